@@ -1,0 +1,79 @@
+"""``twin bench``: performance figures measured side by side in one run (a benchmark, not a test).
+
+Absolute times vary on shared machines; ratios measured in the same process, interleaved, are what to
+compare. Each figure is the median of ``repeats`` interleaved repetitions.
+
+- ``ch3_sim1_infinity_rtf``: real-time factor of the whole ch3_sim1_infinity loop on the physics plant
+  (simulated seconds per wall second, one core), including controller, logging and sensors; and the same
+  on the kinematic plant (``ch3_sim1_infinity_rtf_kinematic``).
+- ``loop_over_bare_mj_step``: wall time of that loop divided by bare ``mj_step`` of the same compiled scene
+  for the same simulated time (same model, ctrl held at a mid-range voltage).
+- ``osqp_update_solve_us_median`` / ``_p99``: OSQP's q/l/u update + solve per control step, from the
+  run's own ``control.parquet``.
+"""
+
+from __future__ import annotations
+
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from twin.runner import run_scenario
+from twin.scenario import load_scenario
+from twin.scene import build_scene, compile_model
+
+
+def _bare_mj_step_s(scenario: str, sim_time_s: float) -> float:
+    scn, _ = load_scenario(scenario)
+    model = compile_model(build_scene(scn))
+    data = mujoco.MjData(model)
+    data.ctrl[:] = 3.0
+    nstep = round(sim_time_s / model.opt.timestep)
+    start = time.perf_counter()
+    mujoco.mj_step(model, data, nstep=nstep)
+    return time.perf_counter() - start
+
+
+def run_bench(repeats: int = 3) -> dict[str, Any]:
+    """Run every benchmark; print a table and return the figures as a flat dict."""
+    scenario = "ch3_sim1_infinity"
+    loops, bares, kin, solve = [], [], [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        for _ in range(repeats):
+            scn, path = load_scenario(scenario)
+            outcome = run_scenario(scn, path, Path(tmp))
+            loops.append(outcome.metrics["wall_s"])
+            solve = [outcome.metrics["mpc_solve_us_median"], outcome.metrics["mpc_solve_us_p99"]]
+            bares.append(_bare_mj_step_s(scenario, scn.duration_s))
+            scn_k, _ = load_scenario(scenario, {"plant": "kinematic"})
+            kin.append(run_scenario(scn_k, path, Path(tmp)).metrics["wall_s"])
+        duration = scn.duration_s
+    loop_s, bare_s, kin_s = float(np.median(loops)), float(np.median(bares)), float(np.median(kin))
+    results: dict[str, Any] = {
+        "ch3_sim1_infinity_rtf": duration / loop_s,
+        "ch3_sim1_infinity_rtf_kinematic": duration / kin_s,
+        "bare_mj_step_rtf": duration / bare_s,
+        "loop_over_bare_mj_step": loop_s / bare_s,
+        "osqp_update_solve_us_median": solve[0],
+        "osqp_update_solve_us_p99": solve[1],
+        "repeats": repeats,
+    }
+    _print_table(results)
+    return results
+
+
+_TARGETS = {
+    "ch3_sim1_infinity_rtf": "≥ 100",
+    "loop_over_bare_mj_step": "≤ 1.3",
+    "osqp_update_solve_us_median": "≤ 50",
+}
+
+
+def _print_table(results: dict[str, Any]) -> None:
+    print(f"{'figure':36s} {'value':>12s}  target")
+    for k, v in results.items():
+        print(f"{k:36s} {v:12.3f}  {_TARGETS.get(k, '')}" if isinstance(v, float) else f"{k:36s} {v:>12}")

@@ -1,0 +1,129 @@
+"""The ``twin`` command line.
+
+    twin list
+    twin run SCENARIO [SCENARIO ...] [--out DIR] [--seed N] [--plant mujoco|kinematic]
+             [--sensors ideal|lab] [--duration S]
+    twin plot RUN_DIR
+    twin bench [--out FILE]
+
+Exit codes: 0 success; 2 invalid input (the message names the file, the field and the value, and nothing
+is written); 1 a run failed (e.g. the physics diverged): its logs are kept and the failure is an event.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from twin.scenario import ScenarioError, list_scenarios, load_scenario
+
+EXIT_OK, EXIT_FAILED, EXIT_INVALID = 0, 1, 2
+
+_SUMMARY_KEYS = ("tracking_rmse_m", "max_tracking_error_m", "real_time_factor", "collisions",
+                 "mocap_dropouts", "solver_fallbacks")
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="twin", description="The QGV digital twin.")
+    sub = p.add_subparsers(dest="command", required=True)
+    sub.add_parser("list", help="scenario ids and one-line descriptions")
+    run = sub.add_parser("run", help="run scenarios (ids from scenarios/ or YAML paths)")
+    run.add_argument("scenarios", nargs="+", metavar="SCENARIO")
+    run.add_argument("--out", type=Path, default=Path("runs"), help="output root (default runs/)")
+    run.add_argument("--seed", type=int)
+    run.add_argument("--plant", choices=("mujoco", "kinematic"))
+    run.add_argument("--sensors", choices=("ideal", "lab"))
+    run.add_argument("--duration", type=float, dest="duration_s", metavar="S")
+    plot = sub.add_parser("plot", help="redraw the plots of a run directory from its logs")
+    plot.add_argument("run_dir", type=Path)
+    bench = sub.add_parser("bench", help="performance figures: a table on stdout, JSON to --out")
+    bench.add_argument("--out", type=Path, default=Path("bench.json"))
+    return p
+
+
+def _cmd_list() -> int:
+    for sid, desc in list_scenarios():
+        print(f"{sid:28s} {desc}")
+    return EXIT_OK
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    overrides = {"seed": args.seed, "plant": args.plant, "sensors": args.sensors, "duration_s": args.duration_s}
+    loaded = []
+    try:  # validate everything before writing anything
+        for ref in args.scenarios:
+            loaded.append(load_scenario(ref, overrides))
+    except ScenarioError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return EXIT_INVALID
+    from twin.runner import run_scenario  # heavy imports only once the input is valid
+
+    status = EXIT_OK
+    for scn, path in loaded:
+        progress = _progress(scn.id, scn.duration_s)
+        try:
+            outcome = run_scenario(scn, path, args.out, progress)
+        finally:
+            if progress is not None:
+                progress.close()
+        m = outcome.metrics
+        summary = ", ".join(f"{k}={_fmt(m[k])}" for k in _SUMMARY_KEYS if k in m)
+        print(f"{scn.id}: {m['status']} → {outcome.run_dir}  ({summary})")
+        if outcome.failed:
+            print(f"error: {scn.id}: {m.get('failure')}", file=sys.stderr)
+            status = EXIT_FAILED
+    return status
+
+
+def _fmt(v: object) -> str:
+    return f"{v:.4g}" if isinstance(v, float) else str(v)
+
+
+def _progress(label: str, total_s: float):  # noqa: ANN202 - tqdm or None
+    if not sys.stderr.isatty():
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total_s, desc=label, unit="sim s", leave=False,
+                bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.0f} sim s [{elapsed}<{remaining}]")
+
+
+def _cmd_plot(run_dir: Path) -> int:
+    from twin.plots import make_plots
+    from twin.robots import trajectory_of
+
+    try:
+        scn, path = load_scenario(str(run_dir / "scenario.yaml"))
+    except ScenarioError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return EXIT_INVALID
+    trajectories = {r.name: t for r in scn.robots if (t := trajectory_of(r.controller)) is not None}
+    for p in make_plots(run_dir, scn, trajectories):
+        print(p)
+    return EXIT_OK
+
+
+def _cmd_bench(out: Path) -> int:
+    from twin.bench import run_bench
+
+    results = run_bench()
+    out.write_text(json.dumps(results, indent=2, sort_keys=True) + "\n")
+    print(f"JSON written to {out}")
+    return EXIT_OK
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    if args.command == "list":
+        return _cmd_list()
+    if args.command == "run":
+        return _cmd_run(args)
+    if args.command == "plot":
+        return _cmd_plot(args.run_dir)
+    return _cmd_bench(args.out)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

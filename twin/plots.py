@@ -1,0 +1,141 @@
+"""Plots of a run, drawn from its logs into ``plots/`` (thesis Figs. 3.7–3.9 and the motor chain).
+
+- ``trajectory.png``: each robot's true path and its reference, obstacles as boxes (Fig. 3.7);
+- ``states.png``: x, y and heading against their references over time (Fig. 3.8);
+- ``mpc_cost.png``: the LMPC objective J(k) over time (Fig. 3.9);
+- ``tracking_error.png``: distance to the reference over time;
+- ``motors.png``: PWM duty, terminal volts, armature current and wheel speed per wheel.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from controllers.trajectory import Trajectory  # noqa: E402
+from twin.metrics import reference_positions  # noqa: E402
+from twin.runlog import table_columns  # noqa: E402
+from twin.scenario import Scenario  # noqa: E402
+
+
+def _reference_heading(t: np.ndarray, traj: Trajectory) -> np.ndarray:
+    vel = np.array([traj.eval(float(ti))[1] for ti in t]).reshape(-1, 2)
+    return np.arctan2(vel[:, 1], vel[:, 0])
+
+
+def make_plots(run_dir: Path, scn: Scenario, trajectories: dict[str, Trajectory]) -> list[Path]:
+    """Draw every plot that the run's logs support; returns the files written."""
+    out_dir = Path(run_dir) / "plots"
+    out_dir.mkdir(exist_ok=True)
+    truth = {r: table_columns(run_dir, "truth", r) for r in scn.robot_names}
+    if not any(truth.values()):
+        return []
+    written = [_trajectory(out_dir, scn, truth, trajectories)]
+    tracked = {r: trajectories[r] for r in scn.robot_names if r in trajectories and truth[r]}
+    if tracked:
+        written += [_states(out_dir, truth, tracked), _tracking_error(out_dir, truth, tracked, scn)]
+        control = {r: table_columns(run_dir, "control", r) for r in tracked}
+        if any(c and np.isfinite(c["mpc_cost"]).any() for c in control.values()):
+            written.append(_mpc_cost(out_dir, control))
+    motors = {r: table_columns(run_dir, "motors", r) for r in scn.robot_names}
+    if any(motors.values()):
+        written.append(_motors(out_dir, motors))
+    return written
+
+
+def _save(fig: plt.Figure, path: Path) -> Path:
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _trajectory(out_dir: Path, scn: Scenario, truth: dict, trajectories: dict) -> Path:
+    fig, ax = plt.subplots(figsize=(6.4, 5.6))
+    for o in scn.obstacles:
+        cx, cy = o.center_m
+        ax.add_patch(plt.Rectangle((cx - o.size_m[0] / 2, cy - o.size_m[1] / 2), *o.size_m,
+                                   color="tab:brown", alpha=0.5))
+    for name, cols in truth.items():
+        if not cols:
+            continue
+        line, = ax.plot(cols["x"], cols["y"], lw=1.6, label=f"{name} (actual)")
+        ax.plot(cols["x"][0], cols["y"][0], "o", color=line.get_color())
+        if name in trajectories:
+            ref = reference_positions(cols["t"], trajectories[name])
+            ax.plot(ref[:, 0], ref[:, 1], "--", color=line.get_color(), lw=1.0, label=f"{name} (reference)")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(f"{scn.id}: trajectory vs reference")
+    return _save(fig, out_dir / "trajectory.png")
+
+
+def _states(out_dir: Path, truth: dict, tracked: dict) -> Path:
+    fig, axes = plt.subplots(3, 1, figsize=(7.5, 7), sharex=True)
+    for name, traj in tracked.items():
+        c = truth[name]
+        ref = reference_positions(c["t"], traj)
+        for ax, actual, reference, label in (
+            (axes[0], c["x"], ref[:, 0], "x [m]"),
+            (axes[1], c["y"], ref[:, 1], "y [m]"),
+            (axes[2], np.unwrap(c["yaw"]), np.unwrap(_reference_heading(c["t"], traj)), "heading [rad]"),
+        ):
+            line, = ax.plot(c["t"], actual, lw=1.4, label=f"{name}")
+            ax.plot(c["t"], reference, "--", color=line.get_color(), lw=1.0, label=f"{name} reference")
+            ax.set_ylabel(label)
+            ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    axes[-1].set_xlabel("t [s]")
+    return _save(fig, out_dir / "states.png")
+
+
+def _tracking_error(out_dir: Path, truth: dict, tracked: dict, scn: Scenario) -> Path:
+    fig, ax = plt.subplots(figsize=(7.5, 3.2))
+    for name, traj in tracked.items():
+        c = truth[name]
+        ref = reference_positions(c["t"], traj)
+        ax.plot(c["t"], 1000 * np.hypot(c["x"] - ref[:, 0], c["y"] - ref[:, 1]), label=name)
+    ax.axvline(scn.metrics.tracking_from_s, color="k", lw=0.8, ls=":", label="RMSE window starts")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("tracking error [mm]")
+    ax.set_yscale("log")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    return _save(fig, out_dir / "tracking_error.png")
+
+
+def _mpc_cost(out_dir: Path, control: dict) -> Path:
+    fig, ax = plt.subplots(figsize=(7.5, 3.2))
+    for name, c in control.items():
+        ax.plot(c["t"], c["mpc_cost"], label=name)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("LMPC cost J(k)")
+    ax.set_yscale("log")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    return _save(fig, out_dir / "mpc_cost.png")
+
+
+def _motors(out_dir: Path, motors: dict) -> Path:
+    fig, axes = plt.subplots(4, 1, figsize=(7.5, 8.5), sharex=True)
+    for name, c in motors.items():
+        if not c:
+            continue
+        for wheel, ls in (("left", "-"), ("right", "--")):
+            for ax, key in zip(axes, ("duty", "volts", "current", "wheel_speed")):
+                ax.plot(c["t"], c[f"{key}_{wheel}"], ls, lw=1.0, label=f"{name} {wheel}")
+    for ax, label in zip(axes, ("PWM duty [-]", "terminal voltage [V]", "armature current [A]",
+                                "wheel speed [rad/s]")):
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8, ncol=2)
+    axes[-1].set_xlabel("t [s]")
+    return _save(fig, out_dir / "motors.png")

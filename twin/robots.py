@@ -1,0 +1,138 @@
+"""The I/O layer between the twin and the controllers: builds each robot's ground-station controller
+from its scenario entry and adapts it to the loop's :class:`~twin.loop.RobotController` interface.
+
+The controllers themselves (``controllers/``) never see the simulator: an adapter hands them mocap samples
+and encoder readings and takes PWM duty back, exactly what a real-robot I/O layer would do.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from controllers.low_level import DriverModel, InverseMotorMap, MotorModel
+from controllers.openloop import Chirp, DutyProgram, DutyReplay
+from controllers.tracking import TrackerParams, TrajectoryTracker
+from controllers.trajectory import Circle, Lissajous, Polyline, Trajectory
+from twin.loop import ControlStep
+from twin.mocap import MocapSample
+from twin.runlog import table_columns
+from twin.scenario import (
+    CircleCfg,
+    ControllerCfg,
+    LissajousCfg,
+    OpenLoopCfg,
+    PolylineCfg,
+    ReplayCfg,
+    RobotCfg,
+    Scenario,
+    ScenarioError,
+    TrackingCfg,
+    TrajectoryCfg,
+    resolve_relative,
+)
+
+
+def make_trajectory(cfg: TrajectoryCfg) -> Trajectory:
+    if isinstance(cfg, LissajousCfg):
+        return Lissajous(center_m=cfg.center_m, amplitude_m=cfg.amplitude_m, period_s=cfg.period_s)
+    if isinstance(cfg, CircleCfg):
+        return Circle(center_m=cfg.center_m, radius_m=cfg.radius_m,
+                      angular_rate_rad_s=cfg.angular_rate_rad_s, phase_rad=cfg.phase_rad)
+    assert isinstance(cfg, PolylineCfg)
+    return Polyline(corners_m=np.array(cfg.corners_m, dtype=float), speed_m_s=cfg.speed_m_s,
+                    blend_radius_m=cfg.blend_radius_m, closed=cfg.closed)
+
+
+def trajectory_of(cfg: ControllerCfg) -> Trajectory | None:
+    """The reference a controller tracks (for metrics and plots), or None for open-loop controllers."""
+    return make_trajectory(cfg.trajectory) if isinstance(cfg, TrackingCfg) else None
+
+
+class TrackingAdapter:
+    """Chapter-3 tracker on the ground station: starts at the first valid mocap sample, zero duty before."""
+
+    def __init__(self, tracker: TrajectoryTracker) -> None:
+        self.tracker = tracker
+        self.started = False
+
+    def on_measurement(self, s: MocapSample) -> None:
+        if not self.started and s.valid:
+            self.tracker.start(s.t_capture, s.x, s.y, s.yaw)
+            self.started = True
+        self.tracker.on_measurement(s.t_capture, s.x, s.y, s.yaw, s.valid)
+
+    def step(self, t: float, encoder_counts: np.ndarray, encoder_speed: np.ndarray) -> ControlStep:
+        if not self.started:
+            return ControlStep(np.zeros(2), {"mpc_status": "waiting_for_mocap"})
+        out = self.tracker.step(t)
+        est = self.tracker.estimator.estimate(t)
+        fields = {
+            "v_cmd": out.v_cmd, "w_cmd": out.w_cmd,
+            "x_ref": out.ref_position[0], "y_ref": out.ref_position[1], "yaw_ref": out.ref_heading,
+            "x_est": est.x, "y_est": est.y, "vx_est": est.vx, "vy_est": est.vy,
+            "xi": out.xi, "mpc_cost": out.mpc_cost, "mpc_status": out.mpc_status,
+        }
+        events = [("solver_fallback", {"status": out.mpc_status})] if out.fallback else []
+        return ControlStep(out.duty, fields, events, solve_us=out.solve_time_s * 1e6)
+
+
+class DutyAdapter:
+    """Open-loop duty program or replay: the duty at the control tick, no feedback."""
+
+    def __init__(self, program: DutyProgram | DutyReplay) -> None:
+        self.program = program
+
+    def on_measurement(self, s: MocapSample) -> None:
+        pass  # open loop: measurements are logged by the loop, not used
+
+    def step(self, t: float, encoder_counts: np.ndarray, encoder_speed: np.ndarray) -> ControlStep:
+        return ControlStep(self.program.duty(t), {})
+
+
+def _tracker(cfg: TrackingCfg, scn: Scenario) -> TrajectoryTracker:
+    params = TrackerParams(
+        Ts_s=scn.timing.control_period_s, Q_diag=cfg.q_diag, R_diag=cfg.r_diag,
+        horizon_pred=cfg.horizon_pred, horizon_ctrl=cfg.horizon_ctrl, accel_max_m_s2=cfg.accel_max_m_s2,
+        v_max_m_s=cfg.v_max_m_s, w_max_rad_s=cfg.w_max_rad_s, terminal_cost=cfg.terminal_cost,
+        reverse=cfg.reverse, velocity_source=cfg.velocity_source, xi_min_m_s=cfg.xi_min_m_s,
+        discretisation=cfg.discretisation,
+    )
+    return TrajectoryTracker(make_trajectory(cfg.trajectory), params, InverseMotorMap(MotorModel(), DriverModel()))
+
+
+def _program(cfg: OpenLoopCfg) -> DutyProgram:
+    steps = sorted(cfg.steps, key=lambda s: s.t_s)
+    return DutyProgram(
+        step_times_s=tuple(s.t_s for s in steps),
+        step_duties=tuple(tuple(s.duty) for s in steps),
+        chirps=tuple(Chirp(c.wheel, c.t_start_s, c.t_end_s, c.f0_hz, c.f1_hz, c.amplitude) for c in cfg.chirps),
+    )
+
+
+def load_replay(cfg: ReplayCfg, robot: str, scenario_file: Path) -> DutyReplay:
+    """Duty sequence from a CSV (t, duty_left, duty_right) or a run directory's ``control.parquet``."""
+    src = resolve_relative(cfg.source, scenario_file)
+    if src.is_dir():
+        cols = table_columns(src, "control", cfg.robot or robot)
+        if not cols or not len(cols["t"]):
+            raise ScenarioError(f"{scenario_file}: controller.source: value {cfg.source!r}: "
+                                f"no control rows for robot {cfg.robot or robot!r}")
+        return DutyReplay(cols["t"], np.column_stack([cols["duty_left"], cols["duty_right"]]))
+    try:
+        data = np.genfromtxt(src, delimiter=",", names=True)
+        return DutyReplay(np.atleast_1d(data["t"]),
+                          np.column_stack([np.atleast_1d(data["duty_left"]), np.atleast_1d(data["duty_right"])]))
+    except (ValueError, KeyError) as e:
+        raise ScenarioError(f"{scenario_file}: controller.source: value {cfg.source!r}: "
+                            f"expected CSV columns t, duty_left, duty_right ({e})") from None
+
+
+def make_controller(robot: RobotCfg, scn: Scenario, scenario_file: Path) -> TrackingAdapter | DutyAdapter:
+    c = robot.controller
+    if isinstance(c, TrackingCfg):
+        return TrackingAdapter(_tracker(c, scn))
+    if isinstance(c, OpenLoopCfg):
+        return DutyAdapter(_program(c))
+    return DutyAdapter(load_replay(c, robot.name, scenario_file))

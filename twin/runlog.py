@@ -1,0 +1,171 @@
+"""The run log: incremental Parquet tables and the JSON-lines event stream of a run directory.
+
+Each table (``truth``, ``mocap``, ``control``, ``motors``) is a Parquet *dataset directory*
+(``truth.parquet/part-00000.parquet``, ...). Rows are buffered column-wise, in blocks (one row per
+robot), and written as a new part every ``flush_rows`` rows or about every ``flush_interval_s`` of wall
+time, whichever comes first. A part is written to a hidden temporary name and renamed, so a run killed
+at any moment (even ``kill -9``) leaves only complete parts and ``pyarrow.parquet.read_table("truth.parquet")`` reads
+everything logged up to the last flush. Events are appended to ``events.jsonl`` and flushed line by line.
+
+The schema of every table is documented in ``docs/logs.md``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+from collections import Counter
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.compute as pc
+import pyarrow.parquet as pq
+
+TABLES = ("truth", "mocap", "control", "motors")
+
+
+class Table:
+    """A column-buffered table written as numbered Parquet parts in a dataset directory."""
+
+    def __init__(self, path: Path, flush_rows: int = 4000, flush_interval_s: float = 1.0) -> None:
+        self.path = path
+        self.path.mkdir(parents=True, exist_ok=True)
+        self.flush_rows = flush_rows
+        self.flush_interval_s = flush_interval_s
+        self._last_flush = time.monotonic()
+        self._cols: dict[str, list[Any]] = {}
+        self._sizes: list[int] = []
+        self._rows = 0
+        self._parts = 0
+
+    def append(self, block: dict[str, Any]) -> None:
+        """Append a block of rows: each value is a scalar (broadcast) or a sequence of the block's length.
+
+        Every block of a table must have the same keys in the same order (the first block fixes them).
+        """
+        n = next((len(v) for v in block.values() if isinstance(v, (np.ndarray, list, tuple))), 1)
+        if not self._cols:
+            self._cols = {k: [] for k in block}
+        elif block.keys() != self._cols.keys():
+            raise KeyError(f"{self.path.name}: columns {list(block)} differ from {list(self._cols)}")
+        for k, v in block.items():
+            self._cols[k].append(v)
+        self._sizes.append(n)
+        self._rows += n
+        if self._rows >= self.flush_rows or time.monotonic() - self._last_flush > self.flush_interval_s:
+            self.flush()
+
+    def flush(self) -> None:
+        self._last_flush = time.monotonic()
+        if self._rows == 0:
+            return
+        sizes = np.asarray(self._sizes)
+        table = pa.table({k: _column(v, sizes) for k, v in self._cols.items()})
+        final = self.path / f"part-{self._parts:05d}.parquet"
+        tmp = self.path / f".{final.name}.tmp"  # hidden: dataset discovery skips it
+        pq.write_table(table, tmp)
+        os.replace(tmp, final)
+        self._parts += 1
+        self._cols = {k: [] for k in self._cols}
+        self._sizes = []
+        self._rows = 0
+
+
+def _column(values: list[Any], sizes: np.ndarray) -> np.ndarray:
+    """One column from its per-block values: scalars are repeated over their block's rows."""
+    if not any(isinstance(v, (np.ndarray, list, tuple)) for v in values):
+        col = np.asarray(values)
+        return col if np.all(sizes == 1) else np.repeat(col, sizes)
+    arrays = [np.asarray(v) for v in values]
+    if all(a.ndim == 1 for a in arrays):
+        return np.concatenate(arrays)
+    return np.concatenate([np.broadcast_to(a, (n,)) for a, n in zip(arrays, sizes)])
+
+
+class EventLog:
+    """``events.jsonl``: one JSON object per line with ``t`` (simulated s) and ``type``."""
+
+    def __init__(self, path: Path) -> None:
+        self._f = path.open("w", encoding="utf-8")
+        self.counts: Counter[str] = Counter()
+
+    def emit(self, t: float, type_: str, **fields: Any) -> None:
+        rec = {"t": round(float(t), 9), "type": type_, **{k: _jsonable(v) for k, v in fields.items()}}
+        self._f.write(json.dumps(rec, sort_keys=False) + "\n")
+        self._f.flush()
+        self.counts[type_] += 1
+
+    def close(self) -> None:
+        self._f.close()
+
+
+def _jsonable(v: Any) -> Any:
+    if isinstance(v, np.ndarray):
+        return [_jsonable(x) for x in v.tolist()]
+    if isinstance(v, (np.floating, float)):
+        f = float(v)
+        return f if math.isfinite(f) else None
+    if isinstance(v, np.integer):
+        return int(v)
+    if isinstance(v, (list, tuple)):
+        return [_jsonable(x) for x in v]
+    if isinstance(v, dict):
+        return {str(k): _jsonable(x) for k, x in v.items()}
+    return v
+
+
+class RunLog:
+    """All tables and the event stream of one run directory."""
+
+    def __init__(self, run_dir: Path, flush_rows: int = 4000, flush_interval_s: float = 1.0) -> None:
+        self.run_dir = run_dir
+        self.tables = {name: Table(run_dir / f"{name}.parquet", flush_rows, flush_interval_s) for name in TABLES}
+        self.events = EventLog(run_dir / "events.jsonl")
+
+    def append(self, table: str, block: dict[str, Any]) -> None:
+        self.tables[table].append(block)
+
+    def event(self, t: float, type_: str, **fields: Any) -> None:
+        self.events.emit(t, type_, **fields)
+
+    def flush(self) -> None:
+        for t in self.tables.values():
+            t.flush()
+
+    def close(self) -> None:
+        self.flush()
+        self.events.close()
+
+
+def read_table(run_dir: Path, name: str) -> pa.Table:
+    """Read a table of a (finished or killed) run; an empty table if nothing was flushed."""
+    path = Path(run_dir) / f"{name}.parquet"
+    if not path.exists() or not any(path.glob("part-*.parquet")):
+        return pa.table({})
+    return pq.read_table(path)
+
+
+def table_columns(run_dir: Path, name: str, robot: str | None = None) -> dict[str, np.ndarray]:
+    """A table of a run as numpy columns, optionally only the rows of one robot."""
+    table = read_table(run_dir, name)
+    if robot is not None and table.num_rows:
+        table = table.filter(pc.equal(table["robot"], robot))
+    return {c: table[c].to_numpy(zero_copy_only=False) for c in table.column_names}
+
+
+def read_events(run_dir: Path) -> list[dict[str, Any]]:
+    path = Path(run_dir) / "events.jsonl"
+    if not path.exists():
+        return []
+    out = []
+    for line in path.read_text().splitlines():
+        if line.strip():
+            try:
+                out.append(json.loads(line))
+            except json.JSONDecodeError:  # the last line of a killed run may be cut
+                break
+    return out

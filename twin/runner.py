@@ -1,0 +1,134 @@
+"""Runs one validated scenario into its run directory: scene, plant, chains, loop, logs, metrics, plots.
+
+Run directory (``<out>/<scenario-id>/``): ``scenario.yaml`` (fully resolved: profiles expanded into their
+parameters, seed and plant included; loading it again reproduces the run), ``scene.xml``, the Parquet
+tables, ``events.jsonl``, ``metrics.json`` and ``plots/``. A run that fails (physics diverged) keeps its
+logs, records a ``run_failed`` event and ``"status": "failed"`` in ``metrics.json``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from twin.encoders import EncoderParams, Encoders
+from twin.loop import MultiRateLoop, RobotChain
+from twin.metrics import compute_metrics
+from twin.mocap import PROFILES as MOCAP_PROFILES
+from twin.mocap import MocapParams, MotionCapture
+from twin.motor_driver import Fault, MotorDriver, MotorDriverParams
+from twin.plant import KinematicPlant, MujocoPlant, Plant
+from twin.plots import make_plots
+from twin.radio import PROFILES as RADIO_PROFILES
+from twin.radio import RadioLink, RadioParams
+from twin.rng import component_rng
+from twin.robots import make_controller, trajectory_of
+from twin.runlog import RunLog
+from twin.scenario import Scenario
+from twin.scene import build_scene, compile_model, save_scene
+
+
+@dataclass
+class RunOutcome:
+    run_dir: Path
+    metrics: dict[str, Any]
+
+    @property
+    def failed(self) -> bool:
+        return self.metrics.get("status") == "failed"
+
+
+def mocap_params(scn: Scenario) -> MocapParams:
+    """The sensor profile named by ``scn.sensors`` with the scenario's ``mocap`` overrides applied."""
+    return dataclasses.replace(MOCAP_PROFILES[scn.sensors], **scn.mocap.model_dump(exclude_none=True))
+
+
+def radio_params(scn: Scenario) -> RadioParams:
+    """The radio profile that goes with ``scn.sensors``, with the scenario's ``radio`` overrides applied."""
+    return dataclasses.replace(RADIO_PROFILES[scn.sensors], **scn.radio.model_dump(exclude_none=True))
+
+
+def resolved_scenario(scn: Scenario) -> dict[str, Any]:
+    """The scenario with its profiles expanded, as written to ``scenario.yaml``."""
+    raw = scn.model_dump(mode="json")
+    raw["mocap"] = dataclasses.asdict(mocap_params(scn))
+    raw["radio"] = dataclasses.asdict(radio_params(scn))
+    return raw
+
+
+def _faults(scn: Scenario, robot: str) -> list[Fault]:
+    return [
+        Fault(wheel=("left", "right").index(f.wheel), t_start_s=f.t_s, kind=f.kind, gamma=f.gamma,
+              stuck_duty=f.stuck_duty, t_end_s=f.t_end_s)
+        for f in scn.faults
+        if f.robot == robot
+    ]
+
+
+def _prepare_dir(run_dir: Path) -> None:
+    if run_dir.exists():
+        shutil.rmtree(run_dir)
+    run_dir.mkdir(parents=True)
+
+
+def build_plant(scn: Scenario, run_dir: Path) -> Plant:
+    spec = build_scene(scn)
+    model = compile_model(spec)
+    save_scene(spec, run_dir / "scene.xml")
+    if scn.plant == "kinematic":
+        starts = np.array([[r.start.x_m, r.start.y_m, r.start.heading_rad] for r in scn.robots])
+        return KinematicPlant(model, scn.robot_names, starts)
+    return MujocoPlant(model, scn.robot_names, scn.obstacles)
+
+
+def run_scenario(scn: Scenario, scenario_file: Path, out_root: Path, progress: Any = None) -> RunOutcome:
+    """Run ``scn`` into ``out_root/<id>/`` and return its metrics."""
+    run_dir = Path(out_root) / scn.id
+    _prepare_dir(run_dir)
+    (run_dir / "scenario.yaml").write_text(yaml.safe_dump(resolved_scenario(scn), sort_keys=False))
+    plant = build_plant(scn, run_dir)
+    chains = [
+        RobotChain(
+            name=r.name,
+            controller=make_controller(r, scn, scenario_file),
+            radio=RadioLink(radio_params(scn), component_rng(scn.seed, f"radio/{r.name}")),
+            driver=MotorDriver(MotorDriverParams(), _faults(scn, r.name)),
+            encoders=Encoders(EncoderParams()),
+        )
+        for r in scn.robots
+    ]
+    mocap = MotionCapture(mocap_params(scn), len(chains), component_rng(scn.seed, "mocap"))
+    log = RunLog(run_dir)
+    loop = MultiRateLoop(plant, chains, mocap, log, scn.timing.control_period_s, scn.duration_s, progress)
+    try:
+        result = loop.run()
+    finally:
+        log.close()
+    trajectories = {r.name: t for r in scn.robots if (t := trajectory_of(r.controller)) is not None}
+    metrics: dict[str, Any] = {
+        "status": "failed" if result.failed else "ok",
+        "scenario": scn.id,
+        "plant": scn.plant,
+        "sensors": scn.sensors,
+        "seed": scn.seed,
+        "duration_s": result.sim_time_s,
+        "wall_s": result.wall_s,
+        "real_time_factor": result.sim_time_s / result.wall_s if result.wall_s > 0 else float("inf"),
+        "mujoco_warnings": int(getattr(plant, "warnings", 0)),
+    }
+    if result.failed:
+        metrics["failure"] = result.failed
+    if result.solve_us:  # wall-clock timings live in metrics.json only, so the logs stay deterministic
+        metrics["mpc_solve_us_median"] = float(np.median(result.solve_us))
+        metrics["mpc_solve_us_p99"] = float(np.percentile(result.solve_us, 99))
+    metrics.update(compute_metrics(run_dir, scn.robot_names, trajectories, scn.metrics.tracking_from_s))
+    (run_dir / "metrics.json").write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
+    make_plots(run_dir, scn, trajectories)
+    return RunOutcome(run_dir, metrics)

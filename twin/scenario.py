@@ -1,0 +1,357 @@
+"""Scenario files: the YAML schema, its validation, and loading by id or path.
+
+A scenario is one experiment of the thesis (ids in SPEC.md §4) or a validation run. Files live in
+``scenarios/<id>.yaml``. Validation is strict (pydantic, ``extra="forbid"``): unknown keys, wrong types,
+out-of-range values and timing that is not an integer multiple of the physics step are refused with a
+:class:`ScenarioError` whose message names the file, the field and the offending value. The CLI turns
+that into exit code 2 before anything is written.
+
+Units are SI in every key; angles are radians unless the key says ``_deg``.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Annotated, Any, Literal, Union
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
+
+Duty = Annotated[float, Field(ge=-1.0, le=1.0)]
+Vec2 = tuple[float, float]
+
+
+class ScenarioError(ValueError):
+    """Invalid scenario input. The message names the file, the field and the value."""
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+# --------------------------------------------------------------------------------------------- poses
+class Pose(_Strict):
+    """Initial pose of the robot's reference point q (midpoint of the driven axle)."""
+
+    x_m: float
+    y_m: float
+    heading_deg: float = 0.0
+
+    @property
+    def heading_rad(self) -> float:
+        return math.radians(self.heading_deg)
+
+
+# ---------------------------------------------------------------------------------------- trajectories
+class LissajousCfg(_Strict):
+    """The thesis's ∞ path, eqs. 3.44–3.45 (misprint fixed): x = cx + ax sin(2πt/T), y = cy + ay sin(4πt/T)."""
+
+    type: Literal["lissajous"]
+    center_m: Vec2 = (0.0, 0.0)
+    amplitude_m: Vec2
+    period_s: float = Field(gt=0)
+
+
+class CircleCfg(_Strict):
+    """Circle of eqs. 3.46–3.47: x = cx + R cos(ωt + θ0), y = cy + R sin(ωt + θ0)."""
+
+    type: Literal["circle"]
+    center_m: Vec2 = (0.0, 0.0)
+    radius_m: float = Field(gt=0)
+    angular_rate_rad_s: float
+    phase_rad: float = 0.0
+
+    @field_validator("angular_rate_rad_s")
+    @classmethod
+    def _nonzero(cls, v: float) -> float:
+        if v == 0.0:
+            raise ValueError("must be non-zero (v_r = R·ω would vanish, Remark 3.2)")
+        return v
+
+
+class PolylineCfg(_Strict):
+    """Path through corners at constant speed with circular corner blends (the lab's square)."""
+
+    type: Literal["polyline"]
+    corners_m: list[Vec2] = Field(min_length=2)
+    speed_m_s: float = Field(gt=0)
+    blend_radius_m: float = Field(default=0.1, ge=0)
+    closed: bool = True
+
+
+TrajectoryCfg = Annotated[Union[LissajousCfg, CircleCfg, PolylineCfg], Field(discriminator="type")]
+
+
+# ----------------------------------------------------------------------------------------- controllers
+class TrackingCfg(_Strict):
+    """Chapter-3 single-robot tracker: feedforward (3.18–3.20) + FL (3.5–3.14) + LMPC (3.21–3.27)."""
+
+    type: Literal["trajectory_tracking"]
+    trajectory: TrajectoryCfg
+    reverse: bool = False
+    horizon_pred: int = Field(default=5, ge=1, le=100)
+    horizon_ctrl: int = Field(default=2, ge=1, le=100)
+    terminal_cost: bool = False
+    q_diag: tuple[float, float, float, float] = (1.0, 1.0, 0.8, 0.8)
+    r_diag: tuple[float, float] = (0.1, 0.1)
+    accel_max_m_s2: float = Field(default=1.5, gt=0)
+    v_max_m_s: float = Field(default=0.5, gt=0)
+    w_max_rad_s: float = Field(default=2.0, gt=0)
+    velocity_source: Literal["estimate", "compensator"] = "estimate"
+    discretisation: Literal["zoh", "euler"] = "zoh"
+    xi_min_m_s: float = Field(default=0.05, gt=0)
+
+    @model_validator(mode="after")
+    def _horizons(self) -> "TrackingCfg":
+        if self.horizon_ctrl > self.horizon_pred:
+            raise ValueError(
+                f"horizon_ctrl ({self.horizon_ctrl}) must not exceed horizon_pred ({self.horizon_pred})"
+            )
+        if min(self.q_diag) < 0 or min(self.r_diag) <= 0:
+            raise ValueError(f"q_diag must be ≥ 0 and r_diag > 0, got {self.q_diag}, {self.r_diag}")
+        return self
+
+
+class DutyStepCfg(_Strict):
+    """From ``t_s`` on, the program commands this (left, right) PWM duty."""
+
+    t_s: float = Field(ge=0)
+    duty: tuple[Duty, Duty]
+
+
+class ChirpCfg(_Strict):
+    """Linear chirp of duty on one or both wheels, added to the step program while active."""
+
+    wheel: Literal["left", "right", "both"]
+    t_start_s: float = Field(ge=0)
+    t_end_s: float = Field(gt=0)
+    f0_hz: float = Field(ge=0)
+    f1_hz: float = Field(ge=0)
+    amplitude: float = Field(gt=0, le=1)
+
+    @model_validator(mode="after")
+    def _order(self) -> "ChirpCfg":
+        if self.t_end_s <= self.t_start_s:
+            raise ValueError(f"t_end_s ({self.t_end_s}) must be after t_start_s ({self.t_start_s})")
+        return self
+
+
+class OpenLoopCfg(_Strict):
+    """Open-loop PWM program (steps and chirps), played at the control rate through the radio."""
+
+    type: Literal["openloop"]
+    steps: list[DutyStepCfg] = Field(default_factory=list)
+    chirps: list[ChirpCfg] = Field(default_factory=list)
+
+
+class ReplayCfg(_Strict):
+    """Replays per-wheel PWM from a CSV (columns t, duty_left, duty_right) or a run directory.
+
+    A run directory's ``control.parquet`` is read for the robot named ``robot`` (default: this robot's
+    own name). Relative paths are resolved against the scenario file's folder.
+    """
+
+    type: Literal["replay"]
+    source: str
+    robot: str | None = None
+
+
+ControllerCfg = Annotated[Union[TrackingCfg, OpenLoopCfg, ReplayCfg], Field(discriminator="type")]
+
+
+# ---------------------------------------------------------------------------------------------- robots
+class RobotCfg(_Strict):
+    name: str = Field(pattern=r"^[a-z][a-z0-9_]*$")
+    start: Pose
+    controller: ControllerCfg
+
+
+class FaultCfg(_Strict):
+    """Actuator fault on one wheel's motor driver (eq. 4.9 for loss of effectiveness)."""
+
+    robot: str
+    wheel: Literal["left", "right"]
+    t_s: float = Field(ge=0)
+    kind: Literal["loss_of_effectiveness", "stuck", "outage"]
+    gamma: float = Field(default=0.0, ge=0, le=1)
+    stuck_duty: Duty = 0.0
+    t_end_s: float | None = None
+
+
+class ObstacleCfg(_Strict):
+    """Box obstacle, 1 × 1 m by default; static, or moving as p(t) = center + velocity·t."""
+
+    name: str = Field(pattern=r"^[a-z][a-z0-9_]*$")
+    center_m: Vec2
+    size_m: Vec2 = (1.0, 1.0)
+    height_m: float = Field(default=0.5, gt=0)
+    velocity_m_s: Vec2 = (0.0, 0.0)
+
+    @property
+    def moving(self) -> bool:
+        return self.velocity_m_s != (0.0, 0.0)
+
+
+# ---------------------------------------------------------------------------------- sensors and links
+class MocapOverrides(_Strict):
+    """Fields that override the selected OptiTrack profile (see ``twin.mocap.MocapParams``)."""
+
+    rate_hz: float | None = Field(default=None, gt=0)
+    latency_s: float | None = Field(default=None, ge=0)
+    pos_noise_std_m: float | None = Field(default=None, ge=0)
+    yaw_noise_std_rad: float | None = Field(default=None, ge=0)
+    dropout_enter_prob: float | None = Field(default=None, ge=0, le=1)
+    dropout_exit_prob: float | None = Field(default=None, gt=0, le=1)
+
+
+class RadioOverrides(_Strict):
+    """Fields that override the selected radio profile (see ``twin.radio.RadioParams``)."""
+
+    delay_s: float | None = Field(default=None, ge=0)
+    loss_prob: float | None = Field(default=None, ge=0, lt=1)
+    p_good_to_bad: float | None = Field(default=None, ge=0, le=1)
+    p_bad_to_good: float | None = Field(default=None, gt=0, le=1)
+
+
+class TimingCfg(_Strict):
+    physics_dt_s: float = Field(default=0.001, gt=0, le=0.01)
+    control_period_s: float = Field(default=0.05, gt=0)
+
+
+class MetricsCfg(_Strict):
+    tracking_from_s: float = Field(default=5.0, ge=0)
+
+
+# -------------------------------------------------------------------------------------------- scenario
+class Scenario(_Strict):
+    id: str = Field(pattern=r"^[a-z0-9_]+$")
+    description: str
+    thesis_section: str | None = None
+    duration_s: float = Field(gt=0, le=3600)
+    seed: int = Field(default=0, ge=0)
+    plant: Literal["mujoco", "kinematic"] = "mujoco"
+    sensors: Literal["ideal", "lab"] = "ideal"
+    arena: Literal["lab", "field"] = "lab"
+    floor_friction: float | None = Field(default=None, gt=0, le=3)
+    timing: TimingCfg = TimingCfg()
+    mocap: MocapOverrides = MocapOverrides()
+    radio: RadioOverrides = RadioOverrides()
+    robots: list[RobotCfg] = Field(min_length=1)
+    faults: list[FaultCfg] = Field(default_factory=list)
+    obstacles: list[ObstacleCfg] = Field(default_factory=list)
+    metrics: MetricsCfg = MetricsCfg()
+    notes: str | None = None
+
+    @model_validator(mode="after")
+    def _consistency(self) -> "Scenario":
+        names = [r.name for r in self.robots]
+        if len(set(names)) != len(names):
+            raise ValueError(f"robot names must be unique, got {names}")
+        for i, f in enumerate(self.faults):
+            if f.robot not in names:
+                raise ValueError(f"faults.{i}.robot: unknown robot {f.robot!r} (robots: {names})")
+        obstacle_names = [o.name for o in self.obstacles]
+        if len(set(obstacle_names)) != len(obstacle_names):
+            raise ValueError(f"obstacle names must be unique, got {obstacle_names}")
+        dt = self.timing.physics_dt_s
+        checks = {
+            "timing.control_period_s": self.timing.control_period_s,
+            "mocap.latency_s": self.mocap.latency_s,
+            "radio.delay_s": self.radio.delay_s,
+            "mocap.rate_hz (as a period)": None if self.mocap.rate_hz is None else 1.0 / self.mocap.rate_hz,
+        }
+        for key, value in checks.items():
+            if value is not None:
+                ensure_multiple(value, dt, key)
+        return self
+
+    @property
+    def robot_names(self) -> list[str]:
+        return [r.name for r in self.robots]
+
+
+def ensure_multiple(value: float, dt: float, key: str) -> int:
+    """Return ``value / dt`` as an integer, or raise if it is not one (the loop runs on a tick grid)."""
+    n = round(value / dt)
+    if abs(n * dt - value) > 1e-9 * max(1.0, abs(value)):
+        raise ValueError(
+            f"{key} = {value} s is not an integer multiple of the physics step {dt} s"
+        )
+    return n
+
+
+# --------------------------------------------------------------------------------------------- loading
+def scenario_path(ref: str) -> Path:
+    """Resolve a scenario id (``scenarios/<id>.yaml``) or a path to a YAML file."""
+    p = Path(ref)
+    if p.suffix in (".yaml", ".yml") or p.exists():
+        return p
+    candidate = SCENARIO_DIR / f"{ref}.yaml"
+    if not candidate.exists():
+        known = ", ".join(sorted(q.stem for q in SCENARIO_DIR.glob("*.yaml")))
+        raise ScenarioError(f"{ref}: no such scenario id or file (known ids: {known})")
+    return candidate
+
+
+def _format_validation_error(path: Path, err: ValidationError) -> str:
+    lines = []
+    for e in err.errors():
+        loc = ".".join(str(x) for x in e["loc"] if not (isinstance(x, str) and x in _UNION_TAGS))
+        value = e.get("input")
+        field = loc or "(top level)"
+        lines.append(f"{path}: {field}: value {value!r}: {e['msg']}")
+    return "\n".join(lines)
+
+
+_UNION_TAGS = {"lissajous", "circle", "polyline", "trajectory_tracking", "openloop", "replay"}
+
+
+def load_scenario(ref: str, overrides: dict[str, Any] | None = None) -> tuple[Scenario, Path]:
+    """Load and validate a scenario by id or path, applying top-level ``overrides`` (CLI flags).
+
+    Raises :class:`ScenarioError` naming the file, the field and the value on any invalid input.
+    """
+    path = scenario_path(ref)
+    try:
+        raw = yaml.safe_load(path.read_text())
+    except FileNotFoundError:
+        raise ScenarioError(f"{path}: file not found") from None
+    except yaml.YAMLError as e:
+        raise ScenarioError(f"{path}: not valid YAML: {e}") from None
+    if not isinstance(raw, dict):
+        raise ScenarioError(f"{path}: (top level): value {raw!r}: expected a mapping of keys")
+    raw = {**raw, **{k: v for k, v in (overrides or {}).items() if v is not None}}
+    try:
+        scn = Scenario.model_validate(raw)
+    except ValidationError as e:
+        raise ScenarioError(_format_validation_error(path, e)) from None
+    _check_files(scn, path)
+    return scn, path
+
+
+def _check_files(scn: Scenario, path: Path) -> None:
+    for i, robot in enumerate(scn.robots):
+        c = robot.controller
+        if isinstance(c, ReplayCfg):
+            src = resolve_relative(c.source, path)
+            if not src.exists():
+                raise ScenarioError(
+                    f"{path}: robots.{i}.controller.source: value {c.source!r}: no such file or directory"
+                )
+
+
+def resolve_relative(ref: str, scenario_file: Path) -> Path:
+    p = Path(ref)
+    return p if p.is_absolute() or p.exists() else (scenario_file.parent / p)
+
+
+def list_scenarios() -> list[tuple[str, str]]:
+    """(id, one-line description) of every scenario in ``scenarios/``."""
+    out = []
+    for p in sorted(SCENARIO_DIR.glob("*.yaml")):
+        raw = yaml.safe_load(p.read_text()) or {}
+        out.append((p.stem, str(raw.get("description", "")).strip().splitlines()[0] if raw else ""))
+    return out
