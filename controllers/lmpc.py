@@ -1,0 +1,180 @@
+"""Linear MPC on the feedback-linearised robot (thesis §3.2.2, eqs. 3.21–3.27), solved with OSQP.
+
+Problem (condensed over the control moves). With the error z_e = z − z_ref and the input deviation
+δu = u − ü_ref (the reference acceleration is fed forward), the error obeys z_e(k+1) = A z_e(k) + B δu(k)
+(eq. 3.21 with (A, B) from ``discrete_double_integrator``). The cost is
+
+    J = Σ_{i=1}^{N_p} z_e(k+i)ᵀ Q_i z_e(k+i) + Σ_{i=0}^{N_p−1} δu(k+i)ᵀ R δu(k+i)     (eqs. 3.22, 3.24)
+
+with Q_i = Q, except Q_{N_p} = Ω (the DARE solution) for the terminal-cost variant of eq. 3.27.
+
+Horizons (Table 3.1: p = 5, c = 2). p is the prediction horizon N_p; c is the control horizon N_c,
+read as move blocking: the decision variables are the N_c moves δu(k), …, δu(k+N_c−1), and the last
+move is held for the rest of the prediction horizon, δu(k+i) = δu(k+N_c−1) for i ≥ N_c. Every input
+that acts inside the prediction horizon is penalised by R (R̂ of eq. 3.24 has N_p blocks). With the
+predictions ẑ = Φ z_e + Γ M U (eq. 3.25; M the blocking matrix, U the moves), J = ½UᵀHU + fᵀU + c with
+H = 2(MᵀΓᵀQ̂ΓM + MᵀR̂M), f = 2MᵀΓᵀQ̂Φ z_e (eq. 3.26) and c = z_eᵀΦᵀQ̂Φ z_e, which ``MPCSolution.cost``
+includes so that J → 0 as the error vanishes (Fig. 3.9).
+
+With move blocking the tail of the plan is not the nominal controller L(z_e) of Theorem 3.3, so Ω
+improves the horizon's approximation of the infinite-horizon cost but does not by itself reproduce
+the theorem's guarantee. The terminal set constraint is not imposed (the thesis gives no 𝒵).
+
+Constraints: box bounds on every move, δu ∈ [u_lo, u_hi], from bounds on the total input:
+δu ∈ [u_min − ü_ref(k), u_max − ü_ref(k)], the current reference acceleration used over the horizon.
+
+Solver. The Hessian and the constraint matrix (identity) are constant: OSQP is set up once in the
+constructor; each ``solve`` updates q (and l, u when bounds are passed) and warm-starts from the
+previous solution. Only the status ``"solved"`` is accepted. Any other status (``"solved inaccurate"``,
+``"maximum iterations reached"``, infeasible, …) returns the fallback: the unconstrained optimum
+U = −H⁻¹f clipped to the bounds, with ``fallback=True`` (the caller logs ``solver_fallback``), and
+re-seeds the warm start with it.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import osqp
+import scipy.linalg
+import scipy.sparse as sp
+
+DEFAULT_OSQP_SETTINGS: Mapping[str, Any] = {
+    "verbose": False,
+    "warm_starting": True,
+    "polishing": False,
+    "eps_abs": 1e-6,
+    "eps_rel": 1e-6,
+    "check_termination": 5,
+    "max_iter": 4000,
+}
+"""OSQP settings. With 2·N_c = 4 variables and a warm start, ADMM needs about 15 iterations
+(≈ 3 µs inside OSQP) at eps = 1e-6, so tight tolerances cost nothing; the per-step wall time
+(≈ 20–25 µs) is dominated by the Python wrapper. Polishing is off (no gain for a box QP at this eps);
+checking termination every 5 iterations instead of 25 stops as soon as converged."""
+
+
+@dataclass(frozen=True)
+class MPCSolution:
+    """Result of one MPC step."""
+
+    u: np.ndarray
+    """First move δu(k|k), shape (2,) [m/s²]."""
+    cost: float
+    """J at the returned moves, including the constant term (eq. 3.22); units of the weighted squares."""
+    status: str
+    """OSQP status string."""
+    solve_time_s: float
+    """Wall time of the OSQP update and solve [s]."""
+    fallback: bool
+    """True when the status was not "solved" and the clipped unconstrained optimum was returned."""
+
+
+def _prediction_matrices(A: np.ndarray, B: np.ndarray, n_pred: int) -> tuple[np.ndarray, np.ndarray]:
+    """Φ = [A; A²; …; A^{N_p}] and the lower block-triangular Γ with blocks A^{i−j}B (eq. 3.25)."""
+    n, m = B.shape
+    powers = [np.eye(n)]
+    for _ in range(n_pred):
+        powers.append(A @ powers[-1])
+    phi = np.vstack(powers[1:])
+    gamma = np.zeros((n * n_pred, m * n_pred))
+    for i in range(n_pred):
+        for j in range(i + 1):
+            gamma[i * n : (i + 1) * n, j * m : (j + 1) * m] = powers[i - j] @ B
+    return phi, gamma
+
+
+def _blocking_matrix(m: int, n_pred: int, n_ctrl: int) -> np.ndarray:
+    """M with û = M U: move j acts at steps j (j < N_c − 1) and N_c − 1 … N_p − 1 (the last, held)."""
+    blocks = np.zeros((n_pred, n_ctrl))
+    blocks[np.arange(n_pred), np.minimum(np.arange(n_pred), n_ctrl - 1)] = 1.0
+    return np.kron(blocks, np.eye(m))
+
+
+class LinearMPC:
+    """Condensed linear MPC of eqs. 3.21–3.27 (see the module docstring for the formulation).
+
+    A (n, n), B (n, m): discrete model. Q (n, n) ≻ 0, R (m, m) ≻ 0: weights. horizon_pred N_p ≥ 1,
+    horizon_ctrl 1 ≤ N_c ≤ N_p. u_min, u_max (m,): default bounds on each move δu. terminal_cost:
+    weight the last predicted state by the DARE solution Ω (eq. 3.27). osqp_settings: overrides of
+    ``DEFAULT_OSQP_SETTINGS``.
+    """
+
+    def __init__(
+        self,
+        A: np.ndarray,
+        B: np.ndarray,
+        Q: np.ndarray,
+        R: np.ndarray,
+        horizon_pred: int,
+        horizon_ctrl: int,
+        u_min: np.ndarray,
+        u_max: np.ndarray,
+        terminal_cost: bool = False,
+        osqp_settings: Mapping[str, Any] | None = None,
+    ) -> None:
+        if not 1 <= horizon_ctrl <= horizon_pred:
+            raise ValueError(f"need 1 <= horizon_ctrl <= horizon_pred, got {horizon_ctrl}, {horizon_pred}")
+        A, B, Q, R = (np.asarray(M_, dtype=float) for M_ in (A, B, Q, R))
+        m = B.shape[1]
+        self.terminal_weight = scipy.linalg.solve_discrete_are(A, B, Q, R) if terminal_cost else Q
+        """Weight of z_e(k+N_p|k): Ω from the DARE when terminal_cost (eq. 3.27), else Q."""
+
+        phi, gamma = _prediction_matrices(A, B, horizon_pred)
+        blocking = _blocking_matrix(m, horizon_pred, horizon_ctrl)
+        q_hat = scipy.linalg.block_diag(*([Q] * (horizon_pred - 1) + [self.terminal_weight]))
+        r_hat = np.kron(np.eye(horizon_pred), R)
+        g = gamma @ blocking
+        self.hessian = 2.0 * (g.T @ q_hat @ g + blocking.T @ r_hat @ blocking)
+        """H of eq. 3.26 over the N_c moves, dense (m·N_c, m·N_c)."""
+        self._f_gain = 2.0 * g.T @ q_hat @ phi  # f = F z_e
+        self._const_gain = phi.T @ q_hat @ phi  # c = z_eᵀ W z_e
+        self._unconstrained_gain = -np.linalg.solve(self.hessian, self._f_gain)  # U* = K z_e
+
+        self._m = m
+        self._lo = np.tile(np.asarray(u_min, dtype=float), horizon_ctrl)
+        self._hi = np.tile(np.asarray(u_max, dtype=float), horizon_ctrl)
+        self.solver = osqp.OSQP()
+        """The OSQP problem, set up once here; ``solve`` only updates its vectors."""
+        self.solver.setup(
+            sp.triu(self.hessian, format="csc"),
+            np.zeros(m * horizon_ctrl),
+            sp.identity(m * horizon_ctrl, format="csc"),
+            self._lo,
+            self._hi,
+            **{**DEFAULT_OSQP_SETTINGS, **(osqp_settings or {})},
+        )
+
+    def linear_term(self, z_err: np.ndarray) -> np.ndarray:
+        """f(k) of eq. 3.26 for the error z_e = z − z_ref, shape (m·N_c,)."""
+        return self._f_gain @ np.asarray(z_err, dtype=float)
+
+    def solve(self, z_err: np.ndarray, u_lo: np.ndarray | None = None, u_hi: np.ndarray | None = None) -> MPCSolution:
+        """Optimal first move δu(k|k) for the error z_e = z − z_ref (4,) [m, m/s].
+
+        u_lo, u_hi (m,): bounds on every move for this step [m/s²] (e.g. u_min − ü_ref); the
+        constructor's u_min, u_max when omitted. Raises ValueError if u_lo > u_hi anywhere.
+        """
+        z_err = np.asarray(z_err, dtype=float)
+        f = self._f_gain @ z_err
+        lo = self._lo if u_lo is None else np.tile(u_lo, len(self._lo) // self._m)
+        hi = self._hi if u_hi is None else np.tile(u_hi, len(self._hi) // self._m)
+        if np.any(lo > hi):  # OSQP would reject the update and silently keep the old bounds
+            raise ValueError(f"u_lo {lo[: self._m]} exceeds u_hi {hi[: self._m]}")
+        start = time.perf_counter()
+        self.solver.update(q=f, l=lo, u=hi)
+        result = self.solver.solve(raise_error=False)
+        solve_time = time.perf_counter() - start
+        status = result.info.status
+        fallback = status != "solved"
+        if fallback:
+            moves = np.clip(self._unconstrained_gain @ z_err, lo, hi)
+            self.solver.warm_start(x=moves, y=np.zeros_like(moves))
+        else:
+            moves = np.clip(result.x, lo, hi)
+        cost = 0.5 * moves @ self.hessian @ moves + f @ moves + z_err @ self._const_gain @ z_err
+        return MPCSolution(moves[: self._m].copy(), float(cost), status, solve_time, fallback)

@@ -1,0 +1,211 @@
+"""Single-robot trajectory tracking: feedback linearisation + linear MPC (thesis §3.2, Figs. 3.1, 3.5).
+
+One control period (``TrajectoryTracker.step``), all on the ground station, no simulator access:
+
+1. estimate (x, y, ẋ, ẏ) at t from the mocap samples received so far (``PoseEstimator``, Remark 3.1),
+   latency compensated by prediction with the acceleration commanded in the previous periods;
+2. reference p_r, ṗ_r, p̈_r at t, and the feedforward v_r, ω_r, φ_r (eqs. 3.18–3.20, for the log);
+3. z_e = z − z_ref with z = (x, y, ẋ, ẏ) (eq. 3.12), LMPC δu (eqs. 3.21–3.27), u = p̈_r + δu,
+   with the total input bounded, |u_i| ≤ a_max;
+4. dynamic compensator (eq. 3.11): (v, ω) to hold over the period;
+5. + the correction (v_c, ω_c) of the obstacle avoidance (Fig. 3.5), saturation to |v| ≤ v_max and
+   |ω| ≤ ω_max; anti-windup: if v was clipped, ξ is reset to the clipped v (minus v_c), so the
+   compensator never integrates a velocity the robot cannot follow (ξ(t+Ts) may still lead the
+   held v by a·Ts/2 ≤ √2·a_max·Ts/2, the ZOH half period);
+6. the acceleration these (v, ω) impose, tangential (ξ(t+Ts) − ξ(t))/Ts and normal v·ω, goes to the
+   estimator as its known input from t on;
+7. wheel speeds (eqs. 2.5–2.6) and PWM duty (``InverseMotorMap``).
+
+Velocity source for z3, z4. ``"estimate"`` (default) uses the filtered mocap velocity (Remark 3.1):
+the MPC then closes the loop on what the robot actually does (slip, motor lag, faults).
+``"compensator"`` uses ξ(cos φ, sin φ) (eq. 3.12) with the measured φ: noise-free, but blind to any
+difference between commanded and actual speed (only the position feedback sees it).
+
+``step`` must be called every ``Ts_s`` seconds: the MPC model and the compensator are discretised at Ts.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from controllers.estimator import EstimatorParams, PoseEstimator
+from controllers.feedback_linearisation import DynamicCompensator, discrete_double_integrator
+from controllers.feedforward import feedforward
+from controllers.lmpc import LinearMPC
+from controllers.low_level import HALF_AXLE_M, WHEEL_RADIUS_M, InverseMotorMap, wheel_speeds
+from controllers.trajectory import Trajectory
+
+
+@dataclass(frozen=True)
+class TrackerParams:
+    """Parameters of the chapter-3 tracker."""
+
+    Ts_s: float = 0.05
+    """Control period (Table 3.1)."""
+    Q_diag: tuple[float, float, float, float] = (1.0, 1.0, 0.8, 0.8)
+    """Diagonal of the state weight Q on (x, y, ẋ, ẏ) errors (§3.6)."""
+    R_diag: tuple[float, float] = (0.1, 0.1)
+    """Diagonal of the input weight R = 0.1·I (§3.6)."""
+    horizon_pred: int = 5
+    """N_p (Table 3.1, p)."""
+    horizon_ctrl: int = 2
+    """N_c (Table 3.1, c), read as move blocking (``controllers.lmpc``)."""
+    accel_max_m_s2: float = 1.5
+    """Bound on each component of u = (ẍ, ÿ). Assumption: below the grip limit of rubber on a
+    lab floor (μ ≈ 0.5 → 5 m/s²) and well above the ∞ path's 0.12 m/s²."""
+    v_max_m_s: float = 0.5
+    """Speed limit |v| (Table 5.1: v ∈ [0, 0.5] m/s)."""
+    w_max_rad_s: float = 2.0
+    """Turn-rate limit |ω|. Assumption: above the ∞ path's peak ω_r of 1.22 rad/s and, with v_max,
+    within the wheel-speed capability (v_max + h·ω_max ≤ r·ω_wheel,max, checked at construction)."""
+    terminal_cost: bool = True
+    """Use the DARE terminal weight of eq. 3.27 (the thesis's stabilising form, Theorem 3.3). Without
+    it (eq. 3.22 alone) the 0.25 s horizon barely sees position errors: the unconstrained closed loop
+    has a position time constant of 5.7 s (0.8 s with it), too slow for the ∞ path of §3.6.1."""
+    reverse: bool = False
+    """Drive backwards (eqs. 3.18, 3.20 with K_d = 1): ξ(0) = −|ṗ_r(0)|."""
+    velocity_source: Literal["estimate", "compensator"] = "estimate"
+    """Where z3, z4 come from (module docstring)."""
+    xi_min_m_s: float = 0.05
+    """Singularity guard of the compensator (``DynamicCompensator``)."""
+    discretisation: Literal["zoh", "euler"] = "zoh"
+    """MPC model (``discrete_double_integrator``); "euler" is the thesis's eq. 3.21."""
+    half_axle_m: float = HALF_AXLE_M
+    """h of eq. 2.5."""
+    wheel_radius_m: float = WHEEL_RADIUS_M
+    """r of eq. 2.6."""
+    estimator: EstimatorParams = field(default_factory=EstimatorParams)
+    """Mocap filter (``controllers.estimator``)."""
+
+
+@dataclass(frozen=True)
+class TrackerOutput:
+    """Commands and diagnostics of one control period."""
+
+    duty: np.ndarray
+    """PWM duty (left, right) in [−1, 1]."""
+    wheel_speed_cmd: np.ndarray
+    """Commanded wheel speeds (left, right) [rad/s]."""
+    v_cmd: float
+    """Commanded linear velocity after correction and saturation [m/s]."""
+    w_cmd: float
+    """Commanded angular velocity after correction and saturation [rad/s]."""
+    saturated: bool
+    """True when v or ω was clipped."""
+    accel_cmd: np.ndarray
+    """u = p̈_r + δu, the linearised input (ẍ, ÿ) [m/s²]."""
+    xi: float
+    """Compensator state ξ at the end of the period [m/s]."""
+    ref_position: np.ndarray
+    """p_r(t) [m]."""
+    ref_velocity: np.ndarray
+    """ṗ_r(t) [m/s]."""
+    ref_heading: float
+    """φ_r(t) (eq. 3.20) [rad]."""
+    v_ref: float
+    """v_r(t) (eq. 3.18) [m/s]."""
+    w_ref: float
+    """ω_r(t) (eq. 3.19) [rad/s]."""
+    mpc_cost: float
+    """J (eq. 3.22) at the solution."""
+    mpc_status: str
+    """OSQP status."""
+    solve_time_s: float
+    """OSQP update + solve wall time [s]."""
+    fallback: bool
+    """The MPC returned its fallback (log a ``solver_fallback`` event)."""
+
+
+class TrajectoryTracker:
+    """The chapter-3 single-robot controller (module docstring)."""
+
+    def __init__(self, trajectory: Trajectory, params: TrackerParams, motor_map: InverseMotorMap) -> None:
+        wheel_limit = params.wheel_radius_m * motor_map.max_wheel_speed_rad_s
+        if params.v_max_m_s + params.half_axle_m * params.w_max_rad_s > wheel_limit:
+            raise ValueError(
+                f"v_max + h·w_max = {params.v_max_m_s + params.half_axle_m * params.w_max_rad_s:.3f} m/s "
+                f"exceeds the wheel-speed capability {wheel_limit:.3f} m/s"
+            )
+        self.trajectory = trajectory
+        self.params = params
+        self.motor_map = motor_map
+        self.estimator = PoseEstimator(params.estimator)
+        A, B = discrete_double_integrator(params.Ts_s, params.discretisation)
+        a_max = np.full(2, params.accel_max_m_s2)
+        self.mpc = LinearMPC(
+            A,
+            B,
+            np.diag(params.Q_diag),
+            np.diag(params.R_diag),
+            params.horizon_pred,
+            params.horizon_ctrl,
+            -a_max,
+            a_max,
+            terminal_cost=params.terminal_cost,
+        )
+        self.compensator = DynamicCompensator(0.0, params.xi_min_m_s)
+        self._correction = (0.0, 0.0)
+
+    def start(self, t0: float, x: float, y: float, yaw: float) -> None:
+        """Begin at time t0 [s] from the measured pose (robot at rest): ξ(t0) = v_r(t0) (Remark 3.3)."""
+        _, dp_r, ddp_r = self.trajectory.eval(t0)
+        self.compensator.reset(feedforward(dp_r, ddp_r, self.params.reverse)[0])
+        self.estimator.reset(t0, x, y, yaw)
+
+    def on_measurement(self, t_capture: float, x: float, y: float, yaw: float, valid: bool) -> None:
+        """Feed one mocap sample (capture time [s], position [m], yaw [rad], tracking flag)."""
+        self.estimator.update(t_capture, x, y, yaw, valid)
+
+    def set_velocity_correction(self, v_c: float, w_c: float) -> None:
+        """Set the correction (v_c [m/s], ω_c [rad/s]) added to (v, ω) from now on (Fig. 3.5)."""
+        self._correction = (float(v_c), float(w_c))
+
+    def step(self, t: float) -> TrackerOutput:
+        """Commands for the control period starting at t [s]."""
+        p = self.params
+        est = self.estimator.estimate(t)
+        p_r, dp_r, ddp_r = self.trajectory.eval(t)
+        v_r, w_r, phi_r = feedforward(dp_r, ddp_r, p.reverse)
+        phi = est.yaw
+        if p.velocity_source == "estimate":
+            velocity = (est.vx, est.vy)
+        else:
+            velocity = (self.compensator.xi * math.cos(phi), self.compensator.xi * math.sin(phi))
+        z_err = np.array([est.x - p_r[0], est.y - p_r[1], velocity[0] - dp_r[0], velocity[1] - dp_r[1]])
+        sol = self.mpc.solve(z_err, -p.accel_max_m_s2 - ddp_r, p.accel_max_m_s2 - ddp_r)
+        u = ddp_r + sol.u
+
+        xi_start = self.compensator.xi
+        v_fl, w_fl = self.compensator.step(u, phi, p.Ts_s)
+        v_c, w_c = self._correction
+        v = min(max(v_fl + v_c, -p.v_max_m_s), p.v_max_m_s)
+        w = min(max(w_fl + w_c, -p.w_max_rad_s), p.w_max_rad_s)
+        v_clipped = v != v_fl + v_c
+        if v_clipped:
+            self.compensator.reset(v - v_c)
+        tangential = (self.compensator.xi - xi_start) / p.Ts_s
+        c, s = math.cos(phi), math.sin(phi)
+        self.estimator.set_acceleration(t, np.array([tangential * c - v * w * s, tangential * s + v * w * c]))
+        speeds = wheel_speeds(v, w, p.half_axle_m, p.wheel_radius_m)
+        return TrackerOutput(
+            duty=self.motor_map.duty(speeds),
+            wheel_speed_cmd=speeds,
+            v_cmd=v,
+            w_cmd=w,
+            saturated=v_clipped or w != w_fl + w_c,
+            accel_cmd=u,
+            xi=self.compensator.xi,
+            ref_position=p_r,
+            ref_velocity=dp_r,
+            ref_heading=phi_r,
+            v_ref=v_r,
+            w_ref=w_r,
+            mpc_cost=sol.cost,
+            mpc_status=sol.status,
+            solve_time_s=sol.solve_time_s,
+            fallback=sol.fallback,
+        )
