@@ -94,7 +94,9 @@ class TrackingCfg(_Strict):
     reverse: bool = False
     horizon_pred: int = Field(default=5, ge=1, le=100)
     horizon_ctrl: int = Field(default=2, ge=1, le=100)
-    terminal_cost: bool = False
+    # Eq. 3.27's DARE terminal weight is on by default: with eq. 3.22 alone and p = 5, c = 2, Ts = 0.05 s
+    # the position error decays with a 5.7 s time constant (0.81 s with it); see controllers/lmpc.py.
+    terminal_cost: bool = True
     q_diag: tuple[float, float, float, float] = (1.0, 1.0, 0.8, 0.8)
     r_diag: tuple[float, float] = (0.1, 0.1)
     accel_max_m_s2: float = Field(default=1.5, gt=0)
