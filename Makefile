@@ -26,7 +26,6 @@ test: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/python -m pytest -q
 
 bench: $(STAMP)
-	$(BIN)/python -m pip install --quiet -e '.[test,bench]'
 	MPLBACKEND=Agg $(BIN)/twin bench --out bench.json
 
 clean:

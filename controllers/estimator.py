@@ -32,7 +32,6 @@ tracking under the ``ideal`` sensor profile (tests/controllers/test_tracking.py)
 
 from __future__ import annotations
 
-import itertools
 import math
 from dataclasses import dataclass
 
@@ -72,48 +71,52 @@ class EstimatedState:
     """Time since the capture of the latest valid sample [s]."""
 
 
-def _transition(dt: float) -> np.ndarray:
-    return np.array([[1.0, dt], [0.0, 1.0]])
-
-
 class PoseEstimator:
     """Constant-velocity Kalman filter on mocap positions, with an optional known acceleration input.
 
     ``reset`` (or the first valid sample, with zero velocity) initialises the filter.
     ``set_acceleration`` declares the acceleration commanded from a given time on (zero before any).
+    The 2-state filter is written out in scalars: it runs on every 100 Hz sample, and numpy's per-call
+    overhead on 2×2 arrays would cost ten times the arithmetic.
     """
 
     def __init__(self, params: EstimatorParams | None = None) -> None:
         self.params = params or EstimatorParams()
         self._t: float | None = None  # time of the filtered state [s]
-        self._s = np.zeros((2, 2))  # rows (position, velocity), columns (x, y)
-        self._P = np.zeros((2, 2))  # shared per-axis covariance
+        self._s = (0.0, 0.0, 0.0, 0.0)  # x, y [m], vx, vy [m/s]
+        self._P = (0.0, 0.0, 0.0)  # shared per-axis covariance: p_pp, p_pv, p_vv
         self._yaw = 0.0
-        self._inputs: list[tuple[float, np.ndarray]] = []  # (start time [s], acceleration (2,) [m/s²])
+        self._inputs: list[tuple[float, float, float]] = []  # (start time [s], ax, ay [m/s²])
 
     def reset(self, t: float, x: float, y: float, yaw: float, vx: float = 0.0, vy: float = 0.0) -> None:
         """Seed the state at time t [s]: position [m], yaw [rad], velocity [m/s]; forget the inputs."""
         self._t = float(t)
-        self._s = np.array([[x, y], [vx, vy]], dtype=float)
-        self._P = np.diag([self.params.position_noise_std_m**2, self.params.initial_velocity_std_m_s**2])
+        self._s = (float(x), float(y), float(vx), float(vy))
+        self._P = (self.params.position_noise_std_m**2, 0.0, self.params.initial_velocity_std_m_s**2)
         self._yaw = float(yaw)
         self._inputs = []
 
     def set_acceleration(self, t: float, accel: np.ndarray) -> None:
         """Known input: the acceleration (ẍ, ÿ) [m/s²] is ``accel`` from time t [s] on."""
-        self._inputs = [seg for seg in self._inputs if seg[0] < t] + [(float(t), np.asarray(accel, dtype=float))]
+        kept = [seg for seg in self._inputs if seg[0] < t]
+        self._inputs = kept + [(float(t), float(accel[0]), float(accel[1]))]
 
-    def _accel_at(self, t: float) -> np.ndarray:
-        active = [accel for start, accel in self._inputs if start <= t]
-        return active[-1] if active else np.zeros(2)
-
-    def _propagate(self, s: np.ndarray, t0: float, t1: float) -> np.ndarray:
-        """State s (2, 2) at t0 [s] moved to t1 [s] under the piecewise-constant known acceleration."""
-        breaks = [t0] + [start for start, _ in self._inputs if t0 < start < t1] + [t1]
-        for lo, hi in itertools.pairwise(breaks):
-            d = hi - lo
-            s = _transition(d) @ s + np.outer([0.5 * d * d, d], self._accel_at(lo))
-        return s
+    def _propagate(self, s: tuple[float, float, float, float], t0: float, t1: float) -> tuple[float, ...]:
+        """State s at t0 [s] moved to t1 [s] under the piecewise-constant known acceleration."""
+        x, y, vx, vy = s
+        ax = ay = 0.0
+        lo = t0
+        for start, bx, by in self._inputs:
+            if start <= t0:
+                ax, ay = bx, by
+                continue
+            if start >= t1:
+                break
+            d = start - lo
+            x, y, vx, vy = x + vx * d + 0.5 * ax * d * d, y + vy * d + 0.5 * ay * d * d, vx + ax * d, vy + ay * d
+            lo, ax, ay = start, bx, by
+        d = t1 - lo
+        return x + vx * d + 0.5 * ax * d * d, y + vy * d + 0.5 * ay * d * d, vx + ax * d, vy + ay * d
 
     def update(self, t_capture: float, x: float, y: float, yaw: float, valid: bool) -> None:
         """Filter one mocap sample captured at t_capture [s] (position [m], yaw [rad])."""
@@ -125,26 +128,31 @@ class PoseEstimator:
         dt = t_capture - self._t
         if dt < 0.0:
             return
-        F = _transition(dt)
         q = self.params.accel_noise_density_m2_s3
-        s = self._propagate(self._s, self._t, t_capture)
-        P = F @ self._P @ F.T + q * np.array([[dt**3 / 3.0, dt**2 / 2.0], [dt**2 / 2.0, dt]])
-        gain = P[:, 0] / (P[0, 0] + self.params.position_noise_std_m**2)
-        self._s = s + np.outer(gain, np.array([x, y]) - s[0])
-        self._P = P - np.outer(gain, P[0, :])
+        px, py, pvx, pvy = self._propagate(self._s, self._t, t_capture)
+        p00, p01, p11 = self._P
+        # P ← F P Fᵀ + q [[Δ³/3, Δ²/2], [Δ²/2, Δ]]
+        p00 = p00 + 2.0 * dt * p01 + dt * dt * p11 + q * dt**3 / 3.0
+        p01 = p01 + dt * p11 + q * dt * dt / 2.0
+        p11 = p11 + q * dt
+        innovation_var = p00 + self.params.position_noise_std_m**2
+        k0, k1 = p00 / innovation_var, p01 / innovation_var
+        ex, ey = x - px, y - py
+        self._s = (px + k0 * ex, py + k0 * ey, pvx + k1 * ex, pvy + k1 * ey)
+        self._P = (p00 - k0 * p00, p01 - k0 * p01, p11 - k1 * p01)
         self._t = float(t_capture)
-        active = [k for k, (start, _) in enumerate(self._inputs) if start <= self._t]
+        active = [k for k, seg in enumerate(self._inputs) if seg[0] <= self._t]
         self._inputs = self._inputs[active[-1] :] if active else self._inputs  # drop inputs now in the past
-        self._yaw += wrap_angle(yaw - self._yaw)
+        self._yaw += float(wrap_angle(yaw - self._yaw))
 
     def estimate(self, t: float) -> EstimatedState:
         """The state predicted to time t [s] (the filter itself is unchanged)."""
         if self._t is None:
             raise RuntimeError("PoseEstimator has no sample yet: call reset() or update() first")
-        (x, y), (vx, vy) = self._propagate(self._s, self._t, t)
-        return EstimatedState(float(x), float(y), float(vx), float(vy), self._yaw, t - self._t)
+        x, y, vx, vy = self._propagate(self._s, self._t, t)
+        return EstimatedState(x, y, vx, vy, self._yaw, t - self._t)
 
     @property
     def position_velocity_std(self) -> tuple[float, float]:
         """Current posterior std of one axis's position [m] and velocity [m/s]."""
-        return math.sqrt(self._P[0, 0]), math.sqrt(self._P[1, 1])
+        return math.sqrt(self._P[0]), math.sqrt(self._P[2])

@@ -32,7 +32,7 @@ from typing import Literal
 
 import numpy as np
 
-from controllers.estimator import EstimatorParams, PoseEstimator
+from controllers.estimator import EstimatedState, EstimatorParams, PoseEstimator
 from controllers.feedback_linearisation import DynamicCompensator, discrete_double_integrator
 from controllers.feedforward import feedforward
 from controllers.lmpc import LinearMPC
@@ -118,6 +118,8 @@ class TrackerOutput:
     """OSQP update + solve wall time [s]."""
     fallback: bool
     """The MPC returned its fallback (log a ``solver_fallback`` event)."""
+    estimate: EstimatedState
+    """The estimator's state at t that this step used (Remark 3.1)."""
 
 
 class TrajectoryTracker:
@@ -208,4 +210,5 @@ class TrajectoryTracker:
             mpc_status=sol.status,
             solve_time_s=sol.solve_time_s,
             fallback=sol.fallback,
+            estimate=est,
         )

@@ -2,22 +2,27 @@
 
 Time is an integer tick counter of the physics step ``dt`` (1 ms by default). Every period and delay is a
 whole number of ticks (checked when the scenario loads). The loop never calls Python at every physics
-step: it computes the next tick at which *something* happens (a motion-capture frame, a control period,
-a radio packet or a mocap sample arriving, a fault switching) and advances the plant to it in one
+step: it computes the next tick at which *something* happens (a motion-capture exposure, a control
+period, a radio packet arriving, a fault switching) and advances the plant to it in one
 ``mj_step(..., nstep=k)`` call.
 
 Order within a tick (fixed, so every period sees consistent data):
 
 1. **faults** that start or end at this tick switch in the motor drivers (``fault_injected`` event), and
    the drivers' outputs are re-applied to the plant;
-2. **motion capture** exposes a frame of every robot's true pose (and the truth/motor tables are logged
-   at this rate); new contact episodes become ``collision`` events;
-3. **mocap samples** whose arrival time has come (exposure + latency) reach each robot's controller;
-4. **control**: each robot's controller reads its encoders and computes a PWM duty, which is sent over
-   its radio link;
-5. **radio packets** that arrive at this tick reach the robot's motor driver, whose terminal volts go to
-   the plant's ``ctrl``. With zero radio delay, a command computed in step 4 is applied in step 5 of the
+2. **exposure**: at every motion-capture period the plant's raw state is copied into a frame buffer (a
+   few µs); new contact episodes become ``collision`` events;
+3. **control** (every control period): the frames exposed since the last control tick are decoded and
+   logged (``truth``, ``motors``) and measured by the OptiTrack (noise, dropouts, latency); every
+   sample whose arrival time (exposure + latency) has come reaches its robot's controller; then each
+   controller reads its encoders and computes a PWM duty, which is sent over its radio link. Batching
+   the 100 Hz work at the 20 Hz control ticks changes nothing a controller can see (it acts only at
+   control ticks, with each sample's exposure time) and keeps Python off the 100 Hz path;
+4. **radio packets** that arrive at this tick reach the robot's motor driver, whose terminal volts go to
+   the plant's ``ctrl``. With zero radio delay, a command computed in step 3 is applied in step 4 of the
    same tick.
+
+At the end of the run (or when the physics diverges) the frames still in the buffer are processed too.
 """
 
 from __future__ import annotations
@@ -33,9 +38,16 @@ import numpy as np
 from twin.encoders import Encoders
 from twin.mocap import MocapSample, MotionCapture
 from twin.motor_driver import MotorDriver
-from twin.plant import Plant, PhysicsDiverged
+from twin.plant import PhysicsDiverged, Plant, decode_frames
 from twin.radio import RadioLink
 from twin.runlog import RunLog
+
+#: Columns of the tables logged at every motion-capture frame (one row per robot), in order.
+FRAME_COLUMNS: dict[str, list[str]] = {
+    "truth": ["x", "y", "z", "yaw", "vx", "vy", "v", "wz", "wheel_speed_left", "wheel_speed_right"],
+    "motors": ["duty_left", "duty_right", "volts_left", "volts_right", "current_left", "current_right",
+               "wheel_speed_left", "wheel_speed_right", "gamma_true_left", "gamma_true_right"],
+}
 
 #: Columns every controller adapter fills in ``control.parquet`` (NaN / "" where not applicable).
 CONTROL_FIELDS: dict[str, Any] = {
@@ -111,9 +123,10 @@ class MultiRateLoop:
         self.n_end = round(duration_s / self.dt)
         self.names = [r.name for r in robots]
         self.progress = progress
-        self._arrivals: list[int] = []  # heap of ticks at which a radio packet or mocap sample arrives
+        self._arrivals: list[int] = []  # heap of ticks at which a radio packet arrives
         self._fault_ticks = sorted({round(t / self.dt) for r in robots for t in r.driver.fault_times()})
         self._was_valid = np.ones(len(robots), dtype=bool)
+        self._frames: list[tuple[float, np.ndarray, np.ndarray, np.ndarray]] = []  # exposed, not yet processed
         self._solve_us: list[float] = []
         self._held = np.array([r.radio.held for r in robots])  # duty each robot's receiver holds
         self._gamma = np.array([r.driver.gamma_true(0.0) for r in robots])  # switched at fault ticks
@@ -155,6 +168,7 @@ class MultiRateLoop:
         except PhysicsDiverged as e:
             failed = str(e)
             self.log.event(self.plant.time, "run_failed", reason=failed)
+        self._process_frames(self._t(tick))  # what was exposed after the last control tick
         return LoopResult(tick, self._t(tick), wallclock.perf_counter() - start, failed, self._solve_us)
 
     def _handle(self, tick: int, t_prev: float) -> None:
@@ -163,8 +177,8 @@ class MultiRateLoop:
             self._switch_faults(t_prev, t)
         if tick % self.n_mocap == 0:
             self._capture(t)
-        self._deliver_mocap(t)
         if tick % self.n_ctrl == 0 and tick < self.n_end:
+            self._process_frames(t)
             self._control(t)
         self._deliver_radio(t)
 
@@ -179,40 +193,31 @@ class MultiRateLoop:
             self._gamma[i] = r.driver.gamma_true(t)
 
     def _capture(self, t: float) -> None:
-        poses = self.plant.poses()
-        vel = self.plant.velocities()
-        ws = self.plant.wheel_speeds()
-        yaw = poses[:, 3]
-        self.log.append("truth", {
-            "t": t, "robot": self.names,
-            "x": poses[:, 0], "y": poses[:, 1], "z": poses[:, 2], "yaw": yaw,
-            "vx": vel[:, 0], "vy": vel[:, 1],
-            "v": vel[:, 0] * np.cos(yaw) + vel[:, 1] * np.sin(yaw), "wz": vel[:, 2],
-            "wheel_speed_left": ws[:, 0], "wheel_speed_right": ws[:, 1],
-        })
-        volts = self.plant.applied_volts()
-        cur = self.plant.motor_currents()
-        held, gamma = self._held, self._gamma
-        self.log.append("motors", {
-            "t": t, "robot": self.names,
-            "duty_left": held[:, 0].copy(), "duty_right": held[:, 1].copy(),
-            "volts_left": volts[:, 0], "volts_right": volts[:, 1],
-            "current_left": cur[:, 0], "current_right": cur[:, 1],
-            "wheel_speed_left": ws[:, 0], "wheel_speed_right": ws[:, 1],
-            "gamma_true_left": gamma[:, 0].copy(), "gamma_true_right": gamma[:, 1].copy(),
-        })
-        samples = self.mocap.capture(t, poses)
-        valid = np.array([s.valid for s in samples])
-        for s in samples:
-            if self._was_valid[s.robot] and not s.valid:
-                self.log.event(t, "mocap_dropout", robot=self.names[s.robot])
-        self._was_valid = valid
-        if samples:
-            self._schedule(samples[0].t_arrival)
+        """Expose a frame: copy the plant's raw state (decoded, logged and measured in batches later)."""
+        self._frames.append((t, self.plant.frame(), self._held.copy(), self._gamma.copy()))
         for a, b in self.plant.new_contacts():
             self.log.event(t, "collision", a=a, b=b)
 
-    def _deliver_mocap(self, t: float) -> None:
+    def _process_frames(self, t: float) -> None:
+        """Log the frames exposed since the last call, measure them with the OptiTrack, and hand the
+        controllers every sample that has arrived by ``t`` (controllers only act at control ticks)."""
+        if self._frames:
+            times = np.array([f[0] for f in self._frames])
+            raw = np.array([f[1] for f in self._frames])
+            d = decode_frames(raw)
+            d.update(
+                duty_left=np.array([f[2][:, 0] for f in self._frames]),
+                duty_right=np.array([f[2][:, 1] for f in self._frames]),
+                gamma_true_left=np.array([f[3][:, 0] for f in self._frames]),
+                gamma_true_right=np.array([f[3][:, 1] for f in self._frames]),
+            )
+            for table, columns in FRAME_COLUMNS.items():
+                self.log.append_frames(table, times, _last_axis(d, columns))
+            for s in self.mocap.capture_frames(times, _last_axis(d, ["x", "y", "z", "yaw"])):
+                if self._was_valid[s.robot] and not s.valid:
+                    self.log.event(s.t_capture, "mocap_dropout", robot=self.names[s.robot])
+                self._was_valid[s.robot] = s.valid
+            self._frames.clear()
         samples = self.mocap.deliver(t)
         if not samples:
             return
@@ -258,3 +263,12 @@ class MultiRateLoop:
             if duty is not None:
                 self._held[i] = duty
                 self.plant.set_volts(i, r.driver.volts(duty, t))
+
+
+def _last_axis(columns: dict[str, np.ndarray], keys: list[str]) -> np.ndarray:
+    """Stack same-shaped arrays along a new last axis (cheaper than ``np.stack`` for small arrays)."""
+    first = columns[keys[0]]
+    out = np.empty(first.shape + (len(keys),))
+    for j, k in enumerate(keys):
+        out[..., j] = columns[k]
+    return out

@@ -20,8 +20,8 @@ robot's reference point q, the midpoint of the driven axle):
   the sample reaches the controller at ``t_arrival = t_capture + latency_s``.
 
 A lost body's sample keeps its slot (``valid=False``) and carries NaN pose and NaN ``mean_error_m``;
-the consumer must check ``valid``. Each frame costs one normal draw of shape (N, 4) and one uniform
-draw of shape (N,) from the component's generator, whatever the parameters.
+the consumer must check ``valid``. A batch of K frames costs one normal draw of shape (K, N, 4) and one
+uniform draw of shape (K, N) from the component's generator, whatever the parameters.
 """
 
 from __future__ import annotations
@@ -170,53 +170,59 @@ class MotionCapture:
         return 1.0 / self.params.rate_hz
 
     def capture(self, t: float, poses: np.ndarray) -> list[MocapSample]:
-        """Expose a frame at time ``t`` (s) of the true poses and queue it for delivery.
+        """Expose one frame at time ``t`` (s) of the true poses (N, 4) ``[x, y, z, yaw]``; see
+        :meth:`capture_frames`."""
+        return self.capture_frames(np.array([t], dtype=float), np.asarray(poses, dtype=float)[None])
+
+    def capture_frames(self, times: np.ndarray, poses: np.ndarray) -> list[MocapSample]:
+        """Expose K frames at once and queue them for delivery.
 
         Args:
-            t: capture time (s); strictly increasing from call to call.
-            poses: true poses, shape (N, 4): ``[x m, y m, z m, yaw rad]`` per robot.
+            times: capture times (K,) in s, strictly increasing, after the previous capture.
+            poses: true poses, shape (K, N, 4): ``[x m, y m, z m, yaw rad]`` per frame and robot.
 
         Returns:
-            The frame's samples, one per robot in row order (also queued for :meth:`deliver`).
+            The samples, frame by frame, one per robot in row order (also queued for :meth:`deliver`).
+            The noise of all K frames is drawn at once (normal (K, N, 4), then uniform (K, N)); the
+            dropout chain steps frame by frame.
 
         Raises:
-            ValueError: if ``poses`` has the wrong shape or non-finite entries, or ``t`` does not
+            ValueError: if ``poses`` has the wrong shape or non-finite entries, or the times do not
                 increase.
         """
+        times = np.asarray(times, dtype=float)
         truth = np.asarray(poses, dtype=float)
-        if truth.shape != (self.n_robots, 4) or not np.all(np.isfinite(truth)):
+        k = len(times)
+        if truth.shape != (k, self.n_robots, 4) or not np.isfinite(truth).all():
             raise ValueError(
-                f"MotionCapture.capture: poses must be finite with shape ({self.n_robots}, 4), "
+                f"MotionCapture.capture: poses must be finite with shape ({k}, {self.n_robots}, 4), "
                 f"got shape {truth.shape}"
             )
-        if not t > self._t_last:
-            raise ValueError(f"MotionCapture.capture: t={t!r} must exceed the last capture {self._t_last!r}")
-        self._t_last = t
+        if not (times[0] > self._t_last and np.all(np.diff(times) > 0)):
+            raise ValueError(f"MotionCapture.capture: times {times.tolist()} must increase and exceed "
+                             f"the last capture {self._t_last!r}")
+        self._t_last = float(times[-1])
         p = self.params
-        noise = self._rng.standard_normal((self.n_robots, 4))
-        u = self._rng.random(self.n_robots)
-        self._lost = np.where(self._lost, u >= p.dropout_exit_prob, u < p.dropout_enter_prob)
+        noise = self._rng.standard_normal((k, self.n_robots, 4))
+        u = self._rng.random((k, self.n_robots))
+        lost = np.empty((k, self.n_robots), dtype=bool)
+        state = self._lost
+        for i in range(k):
+            state = np.where(state, u[i] >= p.dropout_exit_prob, u[i] < p.dropout_enter_prob)
+            lost[i] = state
+        self._lost = state
 
         meas = truth.copy()
-        meas[:, :3] += p.pos_noise_std_m * noise[:, :3]
-        meas[:, 3] = wrap_angle(truth[:, 3] + p.yaw_noise_std_rad * noise[:, 3])
-        meas[self._lost] = np.nan
-        mean_error = np.where(self._lost, np.nan, p.pos_noise_std_m)
-
-        t_arrival = t + p.latency_s
+        meas[..., :3] += p.pos_noise_std_m * noise[..., :3]
+        meas[..., 3] = wrap_angle(truth[..., 3] + p.yaw_noise_std_rad * noise[..., 3])
+        meas[lost] = np.nan
+        mean_error = np.where(lost, np.nan, p.pos_noise_std_m)
+        arrival = times + p.latency_s
         frame = [
-            MocapSample(
-                robot=i,
-                t_capture=t,
-                t_arrival=t_arrival,
-                x=float(meas[i, 0]),
-                y=float(meas[i, 1]),
-                z=float(meas[i, 2]),
-                yaw=float(meas[i, 3]),
-                valid=not bool(self._lost[i]),
-                mean_error_m=float(mean_error[i]),
-            )
-            for i in range(self.n_robots)
+            MocapSample(r, tc, ta, x, y, z, yaw, not bad, err)
+            for tc, ta, rows, lost_k, err_k in zip(times.tolist(), arrival.tolist(), meas.tolist(),
+                                                   lost.tolist(), mean_error.tolist())
+            for r, ((x, y, z, yaw), bad, err) in enumerate(zip(rows, lost_k, err_k))
         ]
         self._queue.extend(frame)
         return frame

@@ -28,6 +28,68 @@ from twin.scene import OBSTACLE_PREFIX
 
 WHEELS = ("left", "right")
 
+#: Layout of a plant's raw frame, one row per robot: what the loop copies at every motion-capture
+#: exposure (a few µs, no derived quantities) and decodes in batches with :func:`decode_frames`.
+FRAME_LAYOUT = {
+    "pos": slice(0, 3),  # x, y, z of q, world [m]
+    "quat": slice(3, 7),  # orientation (w, x, y, z)
+    "wheel_angle": slice(7, 9),  # left, right [rad]
+    "lin_vel": slice(9, 12),  # world velocity of q [m/s]
+    "ang_vel": slice(12, 15),  # body-frame angular velocity [rad/s]
+    "wheel_speed": slice(15, 17),  # left, right [rad/s]
+    "current": slice(17, 19),  # armature current, left, right [A]
+    "volts": slice(19, 21),  # terminal voltage applied, left, right [V]
+}
+FRAME_WIDTH = 21
+
+
+def decode_frames(frames: np.ndarray) -> dict[str, np.ndarray]:
+    """Named quantities of raw frames (..., N, FRAME_WIDTH): poses, yaw, velocities, wheels, motors."""
+    f = {k: frames[..., sl] for k, sl in FRAME_LAYOUT.items()}
+    w, x, y, z = (f["quat"][..., i] for i in range(4))
+    wx, wy, wz = (f["ang_vel"][..., i] for i in range(3))
+    yaw = np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    vx, vy = f["lin_vel"][..., 0], f["lin_vel"][..., 1]
+    return {
+        "x": f["pos"][..., 0], "y": f["pos"][..., 1], "z": f["pos"][..., 2], "yaw": yaw,
+        "vx": vx, "vy": vy, "v": vx * np.cos(yaw) + vy * np.sin(yaw),
+        # world yaw rate: row 3 of R(q) times the body-frame angular velocity
+        "wz": 2 * (x * z - w * y) * wx + 2 * (y * z + w * x) * wy + (1 - 2 * (x * x + y * y)) * wz,
+        "wheel_angle_left": f["wheel_angle"][..., 0], "wheel_angle_right": f["wheel_angle"][..., 1],
+        "wheel_speed_left": f["wheel_speed"][..., 0], "wheel_speed_right": f["wheel_speed"][..., 1],
+        "current_left": f["current"][..., 0], "current_right": f["current"][..., 1],
+        "volts_left": f["volts"][..., 0], "volts_right": f["volts"][..., 1],
+    }
+
+
+class _FrameReadouts:
+    """Named read-outs shared by both plants, all derived from :meth:`frame`."""
+
+    def frame(self) -> np.ndarray:  # pragma: no cover - implemented by each plant
+        raise NotImplementedError
+
+    def poses(self) -> np.ndarray:
+        """(N, 4): x, y, z [m], yaw [rad] of each robot's q."""
+        d = decode_frames(self.frame())
+        return np.column_stack([d["x"], d["y"], d["z"], d["yaw"]])
+
+    def velocities(self) -> np.ndarray:
+        """(N, 3): world vx, vy [m/s] of q and yaw rate wz [rad/s]."""
+        d = decode_frames(self.frame())
+        return np.column_stack([d["vx"], d["vy"], d["wz"]])
+
+    def wheel_angles(self) -> np.ndarray:
+        return self.frame()[:, FRAME_LAYOUT["wheel_angle"]]
+
+    def wheel_speeds(self) -> np.ndarray:
+        return self.frame()[:, FRAME_LAYOUT["wheel_speed"]]
+
+    def motor_currents(self) -> np.ndarray:
+        return self.frame()[:, FRAME_LAYOUT["current"]]
+
+    def applied_volts(self) -> np.ndarray:
+        return self.frame()[:, FRAME_LAYOUT["volts"]]
+
 
 class PhysicsDiverged(RuntimeError):
     """MuJoCo reported a warning (bad qacc, contact overflow, ...) during a chunk of steps."""
@@ -42,12 +104,9 @@ class Plant(Protocol):
 
     def set_volts(self, robot: int, volts: np.ndarray) -> None: ...
     def advance(self, nstep: int) -> None: ...
+    def frame(self) -> np.ndarray: ...
     def poses(self) -> np.ndarray: ...
-    def velocities(self) -> np.ndarray: ...
     def wheel_angles(self) -> np.ndarray: ...
-    def wheel_speeds(self) -> np.ndarray: ...
-    def motor_currents(self) -> np.ndarray: ...
-    def applied_volts(self) -> np.ndarray: ...
     def new_contacts(self) -> list[tuple[str, str]]: ...
 
 
@@ -86,13 +145,7 @@ class DriveGeometry:
         return self.motor_damping_nms * self.steady_wheel_speed(volts) * self.gear / self.motor_const
 
 
-def _yaw_from_quat(q: np.ndarray) -> np.ndarray:
-    """Yaw (rad) of (N, 4) unit quaternions (w, x, y, z): rotation about world z."""
-    w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
-    return np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-
-
-class MujocoPlant:
+class MujocoPlant(_FrameReadouts):
     """The physics twin: stepping, named read-outs, moving obstacles, contact episodes."""
 
     def __init__(
@@ -107,22 +160,26 @@ class MujocoPlant:
         self.robot_names = list(robot_names)
         self.n_robots = len(robot_names)
         root = [model.joint(f"{n}/root") for n in robot_names]
-        self._qpos_root = np.array([j.qposadr[0] for j in root])
-        self._dof_root = np.array([j.dofadr[0] for j in root])
-        self._qpos_wheel = np.array(
-            [[model.joint(f"{n}/{w}_wheel").qposadr[0] for w in WHEELS] for n in robot_names]
-        )
-        self._dof_wheel = np.array(
-            [[model.joint(f"{n}/{w}_wheel").dofadr[0] for w in WHEELS] for n in robot_names]
-        )
+        qpos_root = np.array([j.qposadr[0] for j in root])[:, None]
+        dof_root = np.array([j.dofadr[0] for j in root])[:, None]
+        qpos_wheel = np.array([[model.joint(f"{n}/{w}_wheel").qposadr[0] for w in WHEELS] for n in robot_names])
+        dof_wheel = np.array([[model.joint(f"{n}/{w}_wheel").dofadr[0] for w in WHEELS] for n in robot_names])
         self._act = np.array([[model.actuator(f"{n}/{w}_motor").id for w in WHEELS] for n in robot_names])
-        self._act_state = np.array([[model.actuator_actadr[a] for a in row] for row in self._act])
+        act_state = np.array([[model.actuator_actadr[a] for a in row] for row in self._act])
+        # frame = [qpos: pos, quat, wheel angles | qvel: linear (world), angular (body), wheels | act | ctrl]
+        self._i_qpos = np.hstack([qpos_root + np.arange(7), qpos_wheel])
+        self._i_qvel = np.hstack([dof_root + np.arange(6), dof_wheel])
         self._moving = [
             (model.body(f"{OBSTACLE_PREFIX}{o.name}").mocapid[0], np.array(o.center_m), np.array(o.velocity_m_s))
             for o in obstacles
             if o.moving
         ]
+        self._act_state = act_state
+        self._frame = np.empty((self.n_robots, FRAME_WIDTH))
         self._entity = self._geom_entities(model, robot_names)
+        names = sorted({e for e in self._entity if e is not None})
+        self._entity_names = np.array(names, dtype=object)
+        self._entity_id = np.array([-1 if e is None else names.index(e) for e in self._entity])
         self._touching: set[tuple[str, str]] = set()
         self._warnings = 0
         mujoco.mj_forward(model, self.data)
@@ -175,34 +232,14 @@ class MujocoPlant:
     def warnings(self) -> int:
         return self._warnings
 
-    def poses(self) -> np.ndarray:
-        q = self.data.qpos
-        pos = q[self._qpos_root[:, None] + np.arange(3)]
-        quat = q[self._qpos_root[:, None] + np.arange(3, 7)]
-        return np.column_stack([pos, _yaw_from_quat(quat)])
-
-    def velocities(self) -> np.ndarray:
-        """World-frame (vx, vy) of q and yaw rate wz (rad/s) per robot."""
-        v = self.data.qvel
-        lin = v[self._dof_root[:, None] + np.arange(2)]
-        # free-joint angular velocity is in the body frame: the world yaw rate is row 3 of R(q) times it
-        w, x, y, z = self.data.qpos[self._qpos_root[:, None] + np.arange(3, 7)].T
-        r3 = np.column_stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)])
-        ang_local = v[self._dof_root[:, None] + np.arange(3, 6)]
-        return np.column_stack([lin, np.sum(r3 * ang_local, axis=1)])
-
-    def wheel_angles(self) -> np.ndarray:
-        return self.data.qpos[self._qpos_wheel]
-
-    def wheel_speeds(self) -> np.ndarray:
-        return self.data.qvel[self._dof_wheel]
-
-    def motor_currents(self) -> np.ndarray:
-        return self.data.act[self._act_state]
-
-    def applied_volts(self) -> np.ndarray:
-        """(N, 2) terminal voltages in ``ctrl`` (V)."""
-        return self.data.ctrl[self._act]
+    def frame(self) -> np.ndarray:
+        """Raw per-robot state (N, FRAME_WIDTH), see :data:`FRAME_LAYOUT` (a fresh array)."""
+        f, d = self._frame, self.data
+        f[:, 0:9] = d.qpos[self._i_qpos]
+        f[:, 9:17] = d.qvel[self._i_qvel]
+        f[:, 17:19] = d.act[self._act_state]
+        f[:, 19:21] = d.ctrl[self._act]
+        return f.copy()
 
     def new_contacts(self) -> list[tuple[str, str]]:
         """Contact episodes that started since the last call: pairs of entities now touching.
@@ -210,19 +247,18 @@ class MujocoPlant:
         Entities are robot names, ``obstacle/<name>`` and ``wall``; floor contacts are not collisions. Each
         episode is reported once, when it begins.
         """
-        now: set[tuple[str, str]] = set()
-        geoms = self.data.contact.geom[: self.data.ncon]
-        for g1, g2 in geoms:
-            a, b = self._entity[g1], self._entity[g2]
-            if a is None or b is None or a == b:
-                continue
-            now.add((a, b) if a < b else (b, a))
+        ids = self._entity_id[self.data.contact.geom[: self.data.ncon]]  # (ncon, 2), -1 = floor
+        ids = ids[(ids >= 0).all(axis=1) & (ids[:, 0] != ids[:, 1])]
+        if not len(ids) and not self._touching:
+            return []
+        names = self._entity_names[np.sort(ids, axis=1)]
+        now = {(str(a), str(b)) for a, b in names}
         started = sorted(now - self._touching)
         self._touching = now
         return started
 
 
-class KinematicPlant:
+class KinematicPlant(_FrameReadouts):
     """The ideal unicycle of eq. 2.4 with instantaneous steady-state motors (what the thesis simulated)."""
 
     def __init__(self, model: mujoco.MjModel, robot_names: list[str], start_poses: np.ndarray) -> None:
@@ -244,11 +280,11 @@ class KinematicPlant:
     def set_volts(self, robot: int, volts: np.ndarray) -> None:
         self._volts[robot] = volts
 
-    def wheel_speeds(self) -> np.ndarray:
+    def _wheel_speeds(self) -> np.ndarray:
         return np.array([g.steady_wheel_speed(v) for g, v in zip(self.geometry, self._volts)])
 
     def _body_rates(self) -> tuple[np.ndarray, np.ndarray]:
-        ws = self.wheel_speeds()
+        ws = self._wheel_speeds()
         r = np.array([g.wheel_radius_m for g in self.geometry])
         h = np.array([g.half_axle_m for g in self.geometry])
         v = r * (ws[:, 0] + ws[:, 1]) / 2  # eqs. 2.5–2.6 inverted
@@ -266,25 +302,20 @@ class KinematicPlant:
         dx = np.where(small, v * tau * np.cos(th + w * tau / 2), v / w_safe * (np.sin(th1) - np.sin(th)))
         dy = np.where(small, v * tau * np.sin(th + w * tau / 2), -v / w_safe * (np.cos(th1) - np.cos(th)))
         self._pose = np.column_stack([x + dx, y + dy, np.angle(np.exp(1j * th1))])
-        self._wheel_angle += self.wheel_speeds() * tau
+        self._wheel_angle += self._wheel_speeds() * tau
         self._steps += nstep
 
-    def poses(self) -> np.ndarray:
-        return np.column_stack([self._pose[:, :2], self._z, self._pose[:, 2]])
-
-    def velocities(self) -> np.ndarray:
+    def frame(self) -> np.ndarray:
         v, w = self._body_rates()
         th = self._pose[:, 2]
-        return np.column_stack([v * np.cos(th), v * np.sin(th), w])
-
-    def wheel_angles(self) -> np.ndarray:
-        return self._wheel_angle.copy()
-
-    def motor_currents(self) -> np.ndarray:
-        return np.array([g.steady_current(v) for g, v in zip(self.geometry, self._volts)])
-
-    def applied_volts(self) -> np.ndarray:
-        return self._volts.copy()
+        n = self.n_robots
+        zeros = np.zeros(n)
+        quat = np.column_stack([np.cos(th / 2), zeros, zeros, np.sin(th / 2)])
+        lin = np.column_stack([v * np.cos(th), v * np.sin(th), zeros])
+        ang = np.column_stack([zeros, zeros, w])
+        currents = np.array([g.steady_current(vv) for g, vv in zip(self.geometry, self._volts)])
+        return np.hstack([self._pose[:, :2], self._z[:, None], quat, self._wheel_angle, lin, ang,
+                          self._wheel_speeds(), currents, self._volts])
 
     def new_contacts(self) -> list[tuple[str, str]]:
         """The kinematic plant has no contact model: robots pass through obstacles (as in the thesis)."""

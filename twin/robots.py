@@ -67,7 +67,7 @@ class TrackingAdapter:
         if not self.started:
             return ControlStep(np.zeros(2), {"mpc_status": "waiting_for_mocap"})
         out = self.tracker.step(t)
-        est = self.tracker.estimator.estimate(t)
+        est = out.estimate
         fields = {
             "v_cmd": out.v_cmd, "w_cmd": out.w_cmd,
             "x_ref": out.ref_position[0], "y_ref": out.ref_position[1], "yaw_ref": out.ref_heading,

@@ -86,6 +86,28 @@ def _column(values: list[Any], sizes: np.ndarray) -> np.ndarray:
     return np.concatenate([np.broadcast_to(a, (n,)) for a, n in zip(arrays, sizes)])
 
 
+class FrameTable(Table):
+    """A table of fixed float columns sampled for every robot at once (truth, motors at 100 Hz).
+
+    ``append_frames(t, values)`` takes K frames of an (N, C) array each: no per-row Python objects on the
+    hot path. Written exactly like :class:`Table` (same parts, same reader).
+    """
+
+    def __init__(self, path: Path, robots: list[str], columns: list[str], flush_rows: int = 4000,
+                 flush_interval_s: float = 1.0) -> None:
+        super().__init__(path, flush_rows, flush_interval_s)
+        self.robots = np.asarray(robots)
+        self.columns = list(columns)
+
+    def append_frames(self, t: np.ndarray, values: np.ndarray) -> None:
+        """Append K frames: times (K,) [s] and values (K, N, C) in the order of ``columns``."""
+        k, n = values.shape[:2]
+        self.append({
+            "t": np.repeat(t, n), "robot": np.tile(self.robots, k),
+            **{c: values[:, :, j].reshape(-1) for j, c in enumerate(self.columns)},
+        })
+
+
 class EventLog:
     """``events.jsonl``: one JSON object per line with ``t`` (simulated s) and ``type``."""
 
@@ -121,10 +143,21 @@ def _jsonable(v: Any) -> Any:
 class RunLog:
     """All tables and the event stream of one run directory."""
 
-    def __init__(self, run_dir: Path, flush_rows: int = 4000, flush_interval_s: float = 1.0) -> None:
+    def __init__(self, run_dir: Path, robots: list[str], frame_columns: dict[str, list[str]],
+                 flush_rows: int = 4000, flush_interval_s: float = 1.0) -> None:
+        """``frame_columns`` names the tables written frame-wise (:class:`FrameTable`) and their columns."""
         self.run_dir = run_dir
-        self.tables = {name: Table(run_dir / f"{name}.parquet", flush_rows, flush_interval_s) for name in TABLES}
+        self.tables: dict[str, Table] = {}
+        for name in TABLES:
+            path = run_dir / f"{name}.parquet"
+            if name in frame_columns:
+                self.tables[name] = FrameTable(path, robots, frame_columns[name], flush_rows, flush_interval_s)
+            else:
+                self.tables[name] = Table(path, flush_rows, flush_interval_s)
         self.events = EventLog(run_dir / "events.jsonl")
+
+    def append_frames(self, table: str, t: np.ndarray, values: np.ndarray) -> None:
+        self.tables[table].append_frames(t, values)  # type: ignore[attr-defined]
 
     def append(self, table: str, block: dict[str, Any]) -> None:
         self.tables[table].append(block)

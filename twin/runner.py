@@ -19,7 +19,7 @@ import numpy as np
 import yaml
 
 from twin.encoders import EncoderParams, Encoders
-from twin.loop import MultiRateLoop, RobotChain
+from twin.loop import FRAME_COLUMNS, MultiRateLoop, RobotChain
 from twin.metrics import compute_metrics
 from twin.mocap import PROFILES as MOCAP_PROFILES
 from twin.mocap import MocapParams, MotionCapture
@@ -105,7 +105,7 @@ def run_scenario(scn: Scenario, scenario_file: Path, out_root: Path, progress: A
         for r in scn.robots
     ]
     mocap = MotionCapture(mocap_params(scn), len(chains), component_rng(scn.seed, "mocap"))
-    log = RunLog(run_dir)
+    log = RunLog(run_dir, scn.robot_names, FRAME_COLUMNS)
     loop = MultiRateLoop(plant, chains, mocap, log, scn.timing.control_period_s, scn.duration_s, progress)
     try:
         result = loop.run()
