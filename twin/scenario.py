@@ -237,7 +237,8 @@ class Scenario(_Strict):
     plant: Literal["mujoco", "kinematic"] = "mujoco"
     sensors: Literal["ideal", "lab"] = "ideal"
     arena: Literal["lab", "field"] = "lab"
-    floor_friction: float | None = Field(default=None, gt=0, le=3)
+    # sliding friction of the drive tyres on the floor (model default 0.9, models/qgv/README.md)
+    tyre_floor_friction: float | None = Field(default=None, gt=0, le=3)
     timing: TimingCfg = TimingCfg()
     mocap: MocapOverrides = MocapOverrides()
     radio: RadioOverrides = RadioOverrides()

@@ -3,8 +3,8 @@
 Robot ``name`` is attached from ``models/qgv/qgv.xml`` with prefix ``"<name>/"`` (so its left wheel joint is
 ``leader/left_wheel``) on a frame at its initial pose. Obstacles are 1 × 1 m boxes by default: static ones
 are world geoms, moving ones are mocap bodies whose pose the plant sets (``p(t) = center + velocity·t``).
-The compiled scene is saved as ``scene.xml`` in the run directory, with mesh paths made absolute so that
-anyone can open it in MuJoCo.
+The compiled scene is saved as ``scene.xml`` in the run directory, with absolute mesh paths so that anyone
+can open it in MuJoCo.
 """
 
 from __future__ import annotations
@@ -39,9 +39,15 @@ def yaw_quat(yaw: float) -> np.ndarray:
     return np.array([math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)])
 
 
-def _robot_spec() -> mujoco.MjSpec:
+def _robot_spec(tyre_floor_friction: float | None = None) -> mujoco.MjSpec:
+    """A fresh robot spec (one per attachment) with absolute mesh paths, so a saved scene reloads."""
     spec = mujoco.MjSpec.from_file(str(ROBOT_FILE))
-    spec.meshdir = str((ROBOT_FILE.parent / spec.meshdir).resolve()) if spec.meshdir else str(ROBOT_FILE.parent)
+    mesh_dir = (ROBOT_FILE.parent / spec.meshdir).resolve()
+    for mesh in spec.meshes:
+        mesh.file = str(mesh_dir / mesh.file)
+    if tyre_floor_friction is not None:  # the tyres have contact priority: their friction is the contact's
+        for wheel in ("left_wheel_geom", "right_wheel_geom"):
+            spec.geom(wheel).friction[0] = tyre_floor_friction
     return spec
 
 
@@ -50,16 +56,18 @@ def build_spec(
     robots: list[RobotPlacement],
     obstacles: list[ObstacleCfg] = (),  # type: ignore[assignment]
     physics_dt_s: float = 0.001,
-    floor_friction: float | None = None,
+    tyre_floor_friction: float | None = None,
 ) -> mujoco.MjSpec:
-    """Compose the scene: arena + robots (prefix ``name/``) + obstacles (prefix ``obstacle/``)."""
+    """Compose the scene: arena + robots (prefix ``name/``) + obstacles (prefix ``obstacle/``).
+
+    ``tyre_floor_friction`` overrides the drive tyres' sliding friction coefficient (the robot's contact
+    geoms have priority over the floor, so their coefficient is the contact's).
+    """
     spec = mujoco.MjSpec.from_file(str(ARENA_FILES[arena]))
     spec.option.timestep = physics_dt_s
-    if floor_friction is not None:
-        spec.geom("floor").friction[0] = floor_friction
     for r in robots:
         frame = spec.worldbody.add_frame(pos=[r.x_m, r.y_m, 0.0], quat=yaw_quat(r.yaw_rad))
-        spec.attach(_robot_spec(), frame=frame, prefix=f"{r.name}/")
+        spec.attach(_robot_spec(tyre_floor_friction), frame=frame, prefix=f"{r.name}/")
     for o in obstacles:
         _add_obstacle(spec, o)
     return spec
@@ -88,7 +96,7 @@ def build_scene(scn: Scenario) -> mujoco.MjSpec:
     placements = [
         RobotPlacement(r.name, r.start.x_m, r.start.y_m, r.start.heading_rad) for r in scn.robots
     ]
-    return build_spec(scn.arena, placements, scn.obstacles, scn.timing.physics_dt_s, scn.floor_friction)
+    return build_spec(scn.arena, placements, scn.obstacles, scn.timing.physics_dt_s, scn.tyre_floor_friction)
 
 
 def compile_model(spec: mujoco.MjSpec) -> mujoco.MjModel:

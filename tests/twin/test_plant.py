@@ -115,3 +115,29 @@ def test_two_robots_are_attached_with_prefixes_and_collide() -> None:
         episodes += plant.new_contacts()
     assert ("f1", "leader") in episodes
     assert episodes.count(("f1", "leader")) == 1  # one episode while they push against each other
+
+
+def test_saved_scene_reloads_with_the_same_model(tmp_path) -> None:
+    from twin.scene import save_scene
+
+    scn, _ = load_scenario("ch3_sim1_infinity")
+    spec = build_scene(scn)
+    model = compile_model(spec)
+    save_scene(spec, tmp_path / "scene.xml")
+    again = mujoco.MjModel.from_xml_path(str(tmp_path / "scene.xml"))
+    assert (again.nbody, again.ngeom, again.nu, again.nmesh) == (model.nbody, model.ngeom, model.nu, model.nmesh)
+    assert np.allclose(again.body_mass, model.body_mass)
+
+
+def test_tyre_friction_override_reaches_the_contact() -> None:
+    """A full-voltage launch slips on μ = 0.3 (surface speed ≫ body speed) but not at the default μ."""
+    def slip_ratio(mu: float | None) -> float:
+        model = compile_model(build_spec("field", [RobotPlacement("leader", 0, 0, 0)], tyre_floor_friction=mu))
+        plant = MujocoPlant(model, ["leader"])
+        plant.set_volts(0, np.array([12.0, 12.0]))
+        plant.advance(150)
+        surface = 0.078 * plant.wheel_speeds()[0].mean()
+        return (surface - plant.velocities()[0, 0]) / surface
+
+    assert slip_ratio(0.3) > 0.10
+    assert slip_ratio(None) < slip_ratio(0.3)
