@@ -140,3 +140,22 @@ def test_killed_run_leaves_readable_logs(tmp_path: Path) -> None:
         assert table.num_rows > 0
         t = table["t"].to_numpy()
         assert np.all(np.diff(t) >= 0)
+
+
+@pytest.mark.parametrize("plant", ["kinematic", "mujoco"])
+def test_replaying_a_runs_pwm_reproduces_its_trajectory(tmp_path: Path, write_scenario, plant: str) -> None:
+    """The PWM in control.parquet is the whole input: replayed through the same plant and chain it
+    drives the robot along the same path (ideal sensors, so nothing else is random)."""
+    original = _run("ch3_sim1_infinity", tmp_path / "orig", duration_s=8.0, plant=plant).run_dir
+    replay = write_scenario(
+        "openloop_replay", name="replay.yaml", duration_s=8.0, plant=plant,
+        robots=[{"name": "leader", "start": {"x_m": 1.0, "y_m": 0.7, "heading_deg": 63.43},
+                 "controller": {"type": "replay", "source": str(original)}}],
+    )
+    scn, path = load_scenario(str(replay))
+    replayed = run_scenario(scn, path, tmp_path / "replay").run_dir
+    a, b = table_columns(original, "truth"), table_columns(replayed, "truth")
+    assert np.array_equal(a["t"], b["t"])
+    gap = np.hypot(a["x"] - b["x"], a["y"] - b["y"]).max()
+    assert gap < 1e-9
+    assert np.ptp(a["x"]) > 0.5  # the robot really went somewhere
