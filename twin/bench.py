@@ -7,7 +7,8 @@ compare. Each figure is the median of ``repeats`` interleaved repetitions.
   (simulated seconds per wall second, one core), including controller, logging and sensors; and the same
   on the kinematic plant (``ch3_sim1_infinity_rtf_kinematic``).
 - ``loop_over_bare_mj_step``: wall time of that loop divided by bare ``mj_step`` of the same compiled scene
-  for the same simulated time (same model, ctrl held at a mid-range voltage).
+  over the same motion (the run's own voltages replayed frame by frame: turning costs MuJoCo more solver
+  iterations than driving straight, so a constant-voltage run would flatter the ratio).
 - ``osqp_update_solve_us_median`` / ``_p99``: OSQP's q/l/u update + solve per control step, from the
   run's own ``control.parquet``.
 """
@@ -22,19 +23,25 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from twin.runlog import table_columns
 from twin.runner import run_scenario
 from twin.scenario import load_scenario
 from twin.scene import build_scene, compile_model
 
 
-def _bare_mj_step_s(scenario: str, sim_time_s: float) -> float:
+def _bare_mj_step_s(scenario: str, run_dir: Path) -> float:
+    """Wall time of bare ``mj_step`` over the same motion: the same compiled scene driven by the run's own
+    terminal voltages (``motors.parquet``, held over each 10 ms frame), no sensors, controller or logs."""
     scn, _ = load_scenario(scenario)
     model = compile_model(build_scene(scn))
     data = mujoco.MjData(model)
-    data.ctrl[:] = 3.0
-    nstep = round(sim_time_s / model.opt.timestep)
+    motors = table_columns(run_dir, "motors")
+    volts = np.column_stack([motors["volts_left"], motors["volts_right"]])
+    nstep = round(np.diff(motors["t"][:2])[0] / model.opt.timestep)
     start = time.perf_counter()
-    mujoco.mj_step(model, data, nstep=nstep)
+    for v in volts[:-1]:
+        data.ctrl[:] = v
+        mujoco.mj_step(model, data, nstep=nstep)
     return time.perf_counter() - start
 
 
@@ -48,7 +55,7 @@ def run_bench(repeats: int = 3) -> dict[str, Any]:
             outcome = run_scenario(scn, path, Path(tmp))
             loops.append(outcome.metrics["wall_s"])
             solve = [outcome.metrics["mpc_solve_us_median"], outcome.metrics["mpc_solve_us_p99"]]
-            bares.append(_bare_mj_step_s(scenario, scn.duration_s))
+            bares.append(_bare_mj_step_s(scenario, outcome.run_dir))
             scn_k, _ = load_scenario(scenario, {"plant": "kinematic"})
             kin.append(run_scenario(scn_k, path, Path(tmp)).metrics["wall_s"])
         duration = scn.duration_s

@@ -10,8 +10,9 @@ Order within a tick (fixed, so every period sees consistent data):
 
 1. **faults** that start or end at this tick switch in the motor drivers (``fault_injected`` event), and
    the drivers' outputs are re-applied to the plant;
-2. **exposure**: at every motion-capture period the plant's raw state is copied into a frame buffer (a
-   few µs); new contact episodes become ``collision`` events;
+2. **exposure**: at every motion-capture period the plant's raw state (and, for rendering, the whole
+   scene's ``qpos`` and mocap poses) is copied into a frame buffer (a few µs); new contact episodes
+   become ``collision`` events;
 3. **control** (every control period): the frames exposed since the last control tick are decoded and
    logged (``truth``, ``motors``) and measured by the OptiTrack (noise, dropouts, latency); every
    sample whose arrival time (exposure + latency) has come reaches its robot's controller; then each
@@ -127,6 +128,7 @@ class MultiRateLoop:
         self._fault_ticks = sorted({round(t / self.dt) for r in robots for t in r.driver.fault_times()})
         self._was_valid = np.ones(len(robots), dtype=bool)
         self._frames: list[tuple[float, np.ndarray, np.ndarray, np.ndarray]] = []  # exposed, not yet processed
+        self._states: list[np.ndarray] = []  # the scene's qpos + mocap_pos at the same exposures (rendering)
         self._solve_us: list[float] = []
         self._held = np.array([r.radio.held for r in robots])  # duty each robot's receiver holds
         self._gamma = np.array([r.driver.gamma_true(0.0) for r in robots])  # switched at fault ticks
@@ -195,6 +197,9 @@ class MultiRateLoop:
     def _capture(self, t: float) -> None:
         """Expose a frame: copy the plant's raw state (decoded, logged and measured in batches later)."""
         self._frames.append((t, self.plant.frame(), self._held.copy(), self._gamma.copy()))
+        state = self.plant.scene_state()
+        if state is not None:
+            self._states.append(state)
         for a, b in self.plant.new_contacts():
             self.log.event(t, "collision", a=a, b=b)
 
@@ -218,6 +223,10 @@ class MultiRateLoop:
                     self.log.event(s.t_capture, "mocap_dropout", robot=self.names[s.robot])
                 self._was_valid[s.robot] = s.valid
             self._frames.clear()
+            if self._states:
+                states = np.array(self._states)
+                self.log.append("state", {"t": times, **{f"s{j:03d}": states[:, j] for j in range(states.shape[1])}})
+                self._states.clear()
         samples = self.mocap.deliver(t)
         if not samples:
             return

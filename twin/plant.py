@@ -105,6 +105,7 @@ class Plant(Protocol):
     def set_volts(self, robot: int, volts: np.ndarray) -> None: ...
     def advance(self, nstep: int) -> None: ...
     def frame(self) -> np.ndarray: ...
+    def scene_state(self) -> np.ndarray | None: ...
     def poses(self) -> np.ndarray: ...
     def wheel_angles(self) -> np.ndarray: ...
     def new_contacts(self) -> list[tuple[str, str]]: ...
@@ -232,6 +233,10 @@ class MujocoPlant(_FrameReadouts):
     def warnings(self) -> int:
         return self._warnings
 
+    def scene_state(self) -> np.ndarray:
+        """The whole scene's configuration for rendering: ``[qpos, mocap_pos (flattened)]``."""
+        return np.concatenate([self.data.qpos, self.data.mocap_pos.reshape(-1)])
+
     def frame(self) -> np.ndarray:
         """Raw per-robot state (N, FRAME_WIDTH), see :data:`FRAME_LAYOUT` (a fresh array)."""
         f, d = self._frame, self.data
@@ -304,6 +309,10 @@ class KinematicPlant(_FrameReadouts):
         self._pose = np.column_stack([x + dx, y + dy, np.angle(np.exp(1j * th1))])
         self._wheel_angle += self._wheel_speeds() * tau
         self._steps += nstep
+
+    def scene_state(self) -> None:
+        """No MuJoCo state: a renderer poses the robots from ``truth.parquet`` instead."""
+        return None
 
     def frame(self) -> np.ndarray:
         v, w = self._body_rates()

@@ -35,13 +35,19 @@ def make_plots(run_dir: Path, scn: Scenario, trajectories: dict[str, Trajectory]
     truth = {r: table_columns(run_dir, "truth", r) for r in scn.robot_names}
     if not any(truth.values()):
         return []
-    written = [_trajectory(out_dir, scn, truth, trajectories)]
-    tracked = {r: trajectories[r] for r in scn.robot_names if r in trajectories and truth[r]}
-    if tracked:
-        written += [_states(out_dir, truth, tracked), _tracking_error(out_dir, truth, tracked, scn)]
-        control = {r: table_columns(run_dir, "control", r) for r in tracked}
-        if any(c and np.isfinite(c["mpc_cost"]).any() for c in control.values()):
-            written.append(_mpc_cost(out_dir, control))
+    refs = {r: reference_positions(truth[r]["t"], trajectories[r])
+            for r in scn.robot_names if r in trajectories and truth[r]}
+    written = [_trajectory(out_dir, scn, truth, refs)]
+    if refs:
+        written.append(_states(out_dir, truth, refs, trajectories))
+        errors = {r: (truth[r]["t"], 1000 * np.hypot(truth[r]["x"] - ref[:, 0], truth[r]["y"] - ref[:, 1]))
+                  for r, ref in refs.items()}
+        written.append(_log_series(out_dir / "tracking_error.png", errors, "tracking error [mm]",
+                                   vline=(scn.metrics.tracking_from_s, "RMSE window starts")))
+        control = {r: table_columns(run_dir, "control", r) for r in refs}
+        cost = {r: (c["t"], c["mpc_cost"]) for r, c in control.items() if c and np.isfinite(c["mpc_cost"]).any()}
+        if cost:
+            written.append(_log_series(out_dir / "mpc_cost.png", cost, "LMPC cost J(k)"))
     motors = {r: table_columns(run_dir, "motors", r) for r in scn.robot_names}
     if any(motors.values()):
         written.append(_motors(out_dir, motors))
@@ -55,7 +61,7 @@ def _save(fig: plt.Figure, path: Path) -> Path:
     return path
 
 
-def _trajectory(out_dir: Path, scn: Scenario, truth: dict, trajectories: dict) -> Path:
+def _trajectory(out_dir: Path, scn: Scenario, truth: dict, refs: dict) -> Path:
     fig, ax = plt.subplots(figsize=(6.4, 5.6))
     for o in scn.obstacles:
         cx, cy = o.center_m
@@ -66,9 +72,9 @@ def _trajectory(out_dir: Path, scn: Scenario, truth: dict, trajectories: dict) -
             continue
         line, = ax.plot(cols["x"], cols["y"], lw=1.6, label=f"{name} (actual)")
         ax.plot(cols["x"][0], cols["y"][0], "o", color=line.get_color())
-        if name in trajectories:
-            ref = reference_positions(cols["t"], trajectories[name])
-            ax.plot(ref[:, 0], ref[:, 1], "--", color=line.get_color(), lw=1.0, label=f"{name} (reference)")
+        if name in refs:
+            ax.plot(refs[name][:, 0], refs[name][:, 1], "--", color=line.get_color(), lw=1.0,
+                    label=f"{name} (reference)")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_aspect("equal", adjustable="datalim")
@@ -78,15 +84,15 @@ def _trajectory(out_dir: Path, scn: Scenario, truth: dict, trajectories: dict) -
     return _save(fig, out_dir / "trajectory.png")
 
 
-def _states(out_dir: Path, truth: dict, tracked: dict) -> Path:
+def _states(out_dir: Path, truth: dict, refs: dict, trajectories: dict) -> Path:
     fig, axes = plt.subplots(3, 1, figsize=(7.5, 7), sharex=True)
-    for name, traj in tracked.items():
+    for name, ref in refs.items():
         c = truth[name]
-        ref = reference_positions(c["t"], traj)
         for ax, actual, reference, label in (
             (axes[0], c["x"], ref[:, 0], "x [m]"),
             (axes[1], c["y"], ref[:, 1], "y [m]"),
-            (axes[2], np.unwrap(c["yaw"]), np.unwrap(_reference_heading(c["t"], traj)), "heading [rad]"),
+            (axes[2], np.unwrap(c["yaw"]), np.unwrap(_reference_heading(c["t"], trajectories[name])),
+             "heading [rad]"),
         ):
             line, = ax.plot(c["t"], actual, lw=1.4, label=f"{name}")
             ax.plot(c["t"], reference, "--", color=line.get_color(), lw=1.0, label=f"{name} reference")
@@ -97,31 +103,20 @@ def _states(out_dir: Path, truth: dict, tracked: dict) -> Path:
     return _save(fig, out_dir / "states.png")
 
 
-def _tracking_error(out_dir: Path, truth: dict, tracked: dict, scn: Scenario) -> Path:
+def _log_series(path: Path, series: dict[str, tuple[np.ndarray, np.ndarray]], ylabel: str,
+                vline: tuple[float, str] | None = None) -> Path:
+    """One log-scale time series per robot (tracking error, MPC cost)."""
     fig, ax = plt.subplots(figsize=(7.5, 3.2))
-    for name, traj in tracked.items():
-        c = truth[name]
-        ref = reference_positions(c["t"], traj)
-        ax.plot(c["t"], 1000 * np.hypot(c["x"] - ref[:, 0], c["y"] - ref[:, 1]), label=name)
-    ax.axvline(scn.metrics.tracking_from_s, color="k", lw=0.8, ls=":", label="RMSE window starts")
+    for name, (t, y) in series.items():
+        ax.plot(t, y, label=name)
+    if vline is not None:
+        ax.axvline(vline[0], color="k", lw=0.8, ls=":", label=vline[1])
     ax.set_xlabel("t [s]")
-    ax.set_ylabel("tracking error [mm]")
+    ax.set_ylabel(ylabel)
     ax.set_yscale("log")
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8)
-    return _save(fig, out_dir / "tracking_error.png")
-
-
-def _mpc_cost(out_dir: Path, control: dict) -> Path:
-    fig, ax = plt.subplots(figsize=(7.5, 3.2))
-    for name, c in control.items():
-        ax.plot(c["t"], c["mpc_cost"], label=name)
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("LMPC cost J(k)")
-    ax.set_yscale("log")
-    ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=8)
-    return _save(fig, out_dir / "mpc_cost.png")
+    return _save(fig, path)
 
 
 def _motors(out_dir: Path, motors: dict) -> Path:

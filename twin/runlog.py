@@ -1,6 +1,6 @@
 """The run log: incremental Parquet tables and the JSON-lines event stream of a run directory.
 
-Each table (``truth``, ``mocap``, ``control``, ``motors``) is a Parquet *dataset directory*
+Each table (``truth``, ``mocap``, ``control``, ``motors``, ``state``) is a Parquet *dataset directory*
 (``truth.parquet/part-00000.parquet``, ...). Rows are buffered column-wise, in blocks (one row per
 robot), and written as a new part every ``flush_rows`` rows or about every ``flush_interval_s`` of wall
 time, whichever comes first. A part is written to a hidden temporary name and renamed, so a run killed
@@ -25,7 +25,7 @@ import pyarrow as pa
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
-TABLES = ("truth", "mocap", "control", "motors")
+TABLES = ("truth", "mocap", "control", "motors", "state")
 
 
 class Table:
