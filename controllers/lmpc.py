@@ -136,6 +136,7 @@ class LinearMPC:
         self._unconstrained_gain = -np.linalg.solve(self.hessian, self._f_gain)  # U* = K z_e
 
         self._m = m
+        self._per_move = np.tile(np.arange(m), horizon_ctrl)  # index of each decision variable's input
         self._lo = np.tile(np.asarray(u_min, dtype=float), horizon_ctrl)
         self._hi = np.tile(np.asarray(u_max, dtype=float), horizon_ctrl)
         self.solver = osqp.OSQP()
@@ -161,8 +162,8 @@ class LinearMPC:
         """
         z_err = np.asarray(z_err, dtype=float)
         f = self._f_gain @ z_err
-        lo = self._lo if u_lo is None else np.tile(u_lo, len(self._lo) // self._m)
-        hi = self._hi if u_hi is None else np.tile(u_hi, len(self._hi) // self._m)
+        lo = self._lo if u_lo is None else np.asarray(u_lo, dtype=float)[self._per_move]
+        hi = self._hi if u_hi is None else np.asarray(u_hi, dtype=float)[self._per_move]
         if np.any(lo > hi):  # OSQP would reject the update and silently keep the old bounds
             raise ValueError(f"u_lo {lo[: self._m]} exceeds u_hi {hi[: self._m]}")
         start = time.perf_counter()
