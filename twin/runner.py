@@ -21,13 +21,11 @@ import yaml
 from twin.encoders import EncoderParams, Encoders
 from twin.loop import FRAME_COLUMNS, MultiRateLoop, RobotChain
 from twin.metrics import compute_metrics
-from twin.mocap import PROFILES as MOCAP_PROFILES
-from twin.mocap import MocapParams, MotionCapture
+from twin.mocap import MotionCapture
 from twin.motor_driver import Fault, MotorDriver, MotorDriverParams
 from twin.plant import KinematicPlant, MujocoPlant, Plant
 from twin.plots import make_plots
-from twin.radio import PROFILES as RADIO_PROFILES
-from twin.radio import RadioLink, RadioParams
+from twin.radio import RadioLink
 from twin.rng import component_rng
 from twin.robots import make_controller, trajectory_of
 from twin.runlog import RunLog
@@ -45,21 +43,11 @@ class RunOutcome:
         return self.metrics.get("status") == "failed"
 
 
-def mocap_params(scn: Scenario) -> MocapParams:
-    """The sensor profile named by ``scn.sensors`` with the scenario's ``mocap`` overrides applied."""
-    return dataclasses.replace(MOCAP_PROFILES[scn.sensors], **scn.mocap.model_dump(exclude_none=True))
-
-
-def radio_params(scn: Scenario) -> RadioParams:
-    """The radio profile that goes with ``scn.sensors``, with the scenario's ``radio`` overrides applied."""
-    return dataclasses.replace(RADIO_PROFILES[scn.sensors], **scn.radio.model_dump(exclude_none=True))
-
-
 def resolved_scenario(scn: Scenario) -> dict[str, Any]:
     """The scenario with its profiles expanded, as written to ``scenario.yaml``."""
     raw = scn.model_dump(mode="json")
-    raw["mocap"] = dataclasses.asdict(mocap_params(scn))
-    raw["radio"] = dataclasses.asdict(radio_params(scn))
+    raw["mocap"] = dataclasses.asdict(scn.mocap_params())
+    raw["radio"] = dataclasses.asdict(scn.radio_params())
     return raw
 
 
@@ -98,13 +86,13 @@ def run_scenario(scn: Scenario, scenario_file: Path, out_root: Path, progress: A
         RobotChain(
             name=r.name,
             controller=make_controller(r, scn, scenario_file),
-            radio=RadioLink(radio_params(scn), component_rng(scn.seed, f"radio/{r.name}")),
+            radio=RadioLink(scn.radio_params(), component_rng(scn.seed, f"radio/{r.name}")),
             driver=MotorDriver(MotorDriverParams(), _faults(scn, r.name)),
             encoders=Encoders(EncoderParams()),
         )
         for r in scn.robots
     ]
-    mocap = MotionCapture(mocap_params(scn), len(chains), component_rng(scn.seed, "mocap"))
+    mocap = MotionCapture(scn.mocap_params(), len(chains), component_rng(scn.seed, "mocap"))
     log = RunLog(run_dir, scn.robot_names, FRAME_COLUMNS)
     loop = MultiRateLoop(plant, chains, mocap, log, scn.timing.control_period_s, scn.duration_s, progress)
     try:

@@ -11,12 +11,18 @@ Units are SI in every key; angles are radians unless the key says ``_deg``.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from twin.mocap import PROFILES as MOCAP_PROFILES
+from twin.mocap import MocapParams
+from twin.radio import PROFILES as RADIO_PROFILES
+from twin.radio import RadioParams
 
 SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 
@@ -260,16 +266,24 @@ class Scenario(_Strict):
         if len(set(obstacle_names)) != len(obstacle_names):
             raise ValueError(f"obstacle names must be unique, got {obstacle_names}")
         dt = self.timing.physics_dt_s
+        mocap, radio = self.mocap_params(), self.radio_params()  # the profile with the overrides applied
         checks = {
             "timing.control_period_s": self.timing.control_period_s,
-            "mocap.latency_s": self.mocap.latency_s,
-            "radio.delay_s": self.radio.delay_s,
-            "mocap.rate_hz (as a period)": None if self.mocap.rate_hz is None else 1.0 / self.mocap.rate_hz,
+            "mocap.latency_s": mocap.latency_s,
+            "radio.delay_s": radio.delay_s,
+            "mocap.rate_hz (as a period)": 1.0 / mocap.rate_hz,
         }
         for key, value in checks.items():
-            if value is not None:
-                ensure_multiple(value, dt, key)
+            ensure_multiple(value, dt, key)
         return self
+
+    def mocap_params(self) -> MocapParams:
+        """The OptiTrack profile named by ``sensors`` with the ``mocap`` overrides applied."""
+        return dataclasses.replace(MOCAP_PROFILES[self.sensors], **self.mocap.model_dump(exclude_none=True))
+
+    def radio_params(self) -> RadioParams:
+        """The radio profile that goes with ``sensors``, with the ``radio`` overrides applied."""
+        return dataclasses.replace(RADIO_PROFILES[self.sensors], **self.radio.model_dump(exclude_none=True))
 
     @property
     def robot_names(self) -> list[str]:

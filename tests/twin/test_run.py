@@ -18,7 +18,7 @@ from twin.cli import EXIT_FAILED, main
 from twin.mocap import MocapParams
 from twin.plant import MujocoPlant
 from twin.runlog import read_events, table_columns
-from twin.runner import mocap_params, run_scenario
+from twin.runner import run_scenario
 from twin.scenario import load_scenario
 
 TABLES = ("truth", "mocap", "control", "motors")
@@ -68,7 +68,7 @@ def test_mocap_logs_recover_latency_noise_and_dropouts(tmp_path: Path) -> None:
     """From the logs alone: latency by cross-correlation, noise std against truth, dropout fraction."""
     out = _run("ch3_exp1_infinity", tmp_path, duration_s=30.0, mocap={"dropout_enter_prob": 0.01,
                "dropout_exit_prob": 0.2, "latency_s": 0.02, "pos_noise_std_m": 0.002})
-    params = mocap_params(load_scenario(str(out.run_dir / "scenario.yaml"))[0])
+    params = load_scenario(str(out.run_dir / "scenario.yaml"))[0].mocap_params()
     truth, mocap = table_columns(out.run_dir, "truth"), table_columns(out.run_dir, "mocap")
     valid = mocap["valid"]
     # latency: align the measurement as received with the truth on the 10 ms grid. For signals of equal

@@ -37,6 +37,8 @@ def test_profiles_follow_the_spec() -> None:
         ({"sensors": "perfect"}, "sensors", "'perfect'"),
         ({"timing": {"physics_dt_s": 0.001, "control_period_s": 0.0525}}, "control_period_s", "0.0525"),
         ({"mocap": {"latency_s": 0.0105}}, "latency_s", "0.0105"),
+        # the lab profile's own 10 ms latency and 20 ms radio delay are not multiples of a 3 ms step
+        ({"sensors": "lab", "timing": {"physics_dt_s": 0.003, "control_period_s": 0.051}}, "latency_s", "0.01"),
     ],
 )
 def test_bad_field_is_named_with_its_value(write_scenario, change, field, value) -> None:
