@@ -16,7 +16,9 @@ Order within a tick (fixed, so every period sees consistent data):
 3. **control** (every control period): the frames exposed since the last control tick are decoded and
    logged (``truth``, ``motors``) and measured by the OptiTrack (noise, dropouts, latency); every
    sample whose arrival time (exposure + latency) has come reaches its robot's controller; then each
-   controller reads its encoders and computes a PWM duty, which is sent over its radio link. Batching
+   controller receives its leader's newest broadcast (team link: delay, loss) and its on-board range
+   scan, reads its encoders and computes a PWM duty, which is sent over its radio link; a leader then
+   broadcasts its state to its followers (rows are processed in order, leader first). Batching
    the 100 Hz work at the 20 Hz control ticks changes nothing a controller can see (it acts only at
    control ticks, with each sample's exposure time) and keeps Python off the 100 Hz path;
 4. **radio packets** that arrive at this tick reach the robot's motor driver, whose terminal volts go to
@@ -41,6 +43,7 @@ from twin.mocap import MocapSample, MotionCapture
 from twin.motor_driver import MotorDriver
 from twin.plant import PhysicsDiverged, Plant, decode_frames
 from twin.radio import RadioLink
+from twin.rangefinder import RangeFinder
 from twin.runlog import RunLog
 
 #: Columns of the tables logged at every motion-capture frame (one row per robot), in order.
@@ -64,6 +67,12 @@ CONTROL_FIELDS: dict[str, Any] = {
     "xi": math.nan,
     "mpc_cost": math.nan,
     "mpc_status": "",
+    "v_c": math.nan,
+    "w_c": math.nan,
+    "d_left": math.nan,
+    "alpha_left": math.nan,
+    "d_right": math.nan,
+    "alpha_right": math.nan,
 }
 
 
@@ -81,6 +90,12 @@ class RobotController(Protocol):
     """The ground-station side of one robot: measurements in, PWM duty out. Never reads the simulator."""
 
     def on_measurement(self, sample: MocapSample) -> None: ...
+    def on_range(self, scan: np.ndarray) -> None:
+        """The on-board scanner's closest [d_left, α_left, d_right, α_right] (m, rad), each period."""
+    def on_team_message(self, payload: np.ndarray) -> None:
+        """A broadcast of this robot's leader, as received over the team link."""
+    def broadcast(self, t: float) -> np.ndarray | None:
+        """What this robot tells its followers after its step at t (None: nothing to tell yet)."""
     def step(self, t: float, encoder_counts: np.ndarray, encoder_speed: np.ndarray) -> ControlStep: ...
 
 
@@ -93,6 +108,8 @@ class RobotChain:
     radio: RadioLink
     driver: MotorDriver
     encoders: Encoders
+    leader: int | None = None  # row of the robot whose broadcast this one follows
+    team_link: RadioLink | None = None  # the leader → this robot broadcast link
 
 
 @dataclass
@@ -116,8 +133,11 @@ class MultiRateLoop:
         control_period_s: float,
         duration_s: float,
         progress: Any = None,
+        rangefinder: RangeFinder | None = None,
     ) -> None:
         self.plant, self.robots, self.mocap, self.log = plant, robots, mocap, log
+        self.rangefinder = rangefinder
+        self._followers = [[j for j, f in enumerate(robots) if f.leader == i] for i in range(len(robots))]
         self.dt = plant.dt
         self.n_ctrl = round(control_period_s / self.dt)
         self.n_mocap = round(mocap.period_s / self.dt)
@@ -242,8 +262,13 @@ class MultiRateLoop:
 
     def _control(self, t: float) -> None:
         angles = self.plant.wheel_angles()
+        scans = None if self.rangefinder is None else self.rangefinder.scan(self.plant.geometry_data())
         rows: dict[str, list[Any]] = {}
         for i, r in enumerate(self.robots):
+            if r.team_link is not None and (msg := r.team_link.deliver(t)) is not None:
+                r.controller.on_team_message(msg)
+            if scans is not None:
+                r.controller.on_range(scans[i])
             counts = r.encoders.read(t, angles[i])
             speed = r.encoders.speed(counts, t)
             out = r.controller.step(t, counts, speed)
@@ -253,6 +278,9 @@ class MultiRateLoop:
                 self._solve_us.append(out.solve_us)
             for type_, fields in out.events:
                 self.log.event(t, type_, robot=r.name, **fields)
+            if self._followers[i] and (payload := r.controller.broadcast(t)) is not None:
+                for j in self._followers[i]:
+                    self.robots[j].team_link.send(t, payload)  # type: ignore[union-attr]
             row = {
                 "t": t, "robot": r.name, "duty_left": out.duty[0], "duty_right": out.duty[1],
                 "radio_lost": arrival is None,

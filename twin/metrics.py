@@ -11,8 +11,10 @@ from typing import Any
 
 import numpy as np
 
+from controllers.formation import relative_position
 from controllers.trajectory import Trajectory
 from twin.runlog import read_events, table_columns
+from twin.scenario import ObstacleCfg
 
 
 def reference_positions(t: np.ndarray, traj: Trajectory) -> np.ndarray:
@@ -26,23 +28,72 @@ def tracking_errors(t: np.ndarray, x: np.ndarray, y: np.ndarray, traj: Trajector
     return np.hypot(x - ref[:, 0], y - ref[:, 1])
 
 
+def formation_errors(leader: dict[str, np.ndarray], follower: dict[str, np.ndarray], distance_m: float,
+                     angle_rad: float) -> tuple[np.ndarray, np.ndarray]:
+    """Distance error (m) and angle error (rad, wrapped) of a follower's achieved slot in its leader's
+    frame (eqs. 3.32–3.35) against (l_d, φ_d), at the common truth times."""
+    rel = np.array([relative_position((xl, yl), yaw, (xf, yf)) for xl, yl, yaw, xf, yf in
+                    zip(leader["x"], leader["y"], leader["yaw"], follower["x"], follower["y"])]).reshape(-1, 2)
+    dist_err = np.hypot(rel[:, 0], rel[:, 1]) - distance_m
+    angle_err = np.angle(np.exp(1j * (np.arctan2(rel[:, 1], rel[:, 0]) - angle_rad)))
+    return dist_err, angle_err
+
+
+def obstacle_distance(t: np.ndarray, x: np.ndarray, y: np.ndarray, obstacle: ObstacleCfg) -> np.ndarray:
+    """Distance (m) from the reference point q to the obstacle's footprint (a rectangle moving as
+    center + velocity·t), 0 inside it."""
+    cx = obstacle.center_m[0] + obstacle.velocity_m_s[0] * t
+    cy = obstacle.center_m[1] + obstacle.velocity_m_s[1] * t
+    dx = np.maximum(np.abs(x - cx) - obstacle.size_m[0] / 2, 0.0)
+    dy = np.maximum(np.abs(y - cy) - obstacle.size_m[1] / 2, 0.0)
+    return np.hypot(dx, dy)
+
+
 def compute_metrics(
     run_dir: Path,
     robot_names: list[str],
     trajectories: dict[str, Trajectory],
     tracking_from_s: float,
+    formations: dict[str, tuple[str, float, float]] | None = None,
+    formation_from_s: float = 0.0,
+    obstacles: list[ObstacleCfg] = (),  # type: ignore[assignment]
 ) -> dict[str, Any]:
-    """Tracking, safety, sensing and solver metrics from the tables and events of ``run_dir``."""
+    """Tracking, formation, safety, sensing and solver metrics from the tables and events of ``run_dir``.
+
+    ``formations`` maps each follower to (leader, l_d [m], φ_d [rad]).
+    """
     out: dict[str, Any] = {}
-    for i, name in enumerate(robot_names):
-        traj = trajectories.get(name)
-        truth = table_columns(run_dir, "truth", name)
-        if traj is None or not truth:
+    truth = {name: table_columns(run_dir, "truth", name) for name in robot_names}
+    for follower, (leader, distance, angle) in (formations or {}).items():
+        lead, fol = truth[leader], truth[follower]
+        if not lead or not fol:
             continue
-        keep = truth["t"] >= tracking_from_s - 1e-9
+        n = min(len(lead["t"]), len(fol["t"]))
+        keep = fol["t"][:n] >= formation_from_s - 1e-9
         if not keep.any():
             continue
-        err = tracking_errors(truth["t"][keep], truth["x"][keep], truth["y"][keep], traj)
+        d_err, a_err = formation_errors({k: v[:n][keep] for k, v in lead.items()},
+                                        {k: v[:n][keep] for k, v in fol.items()}, distance, angle)
+        out[f"formation_distance_error_m.{follower}"] = float(np.sqrt(np.mean(d_err**2)))
+        out[f"formation_angle_error_deg.{follower}"] = float(np.degrees(np.sqrt(np.mean(a_err**2))))
+    if len(robot_names) > 1 and all(truth.values()):
+        n = min(len(c["t"]) for c in truth.values())
+        xy = np.stack([np.column_stack([c["x"][:n], c["y"][:n]]) for c in truth.values()], axis=1)  # (K, N, 2)
+        gaps = np.linalg.norm(xy[:, :, None, :] - xy[:, None, :, :], axis=-1)
+        gaps[:, np.arange(len(robot_names)), np.arange(len(robot_names))] = np.inf
+        out["min_robot_distance_m"] = float(gaps.min())
+    if obstacles and any(truth.values()):
+        out["min_obstacle_distance_m"] = float(min(
+            obstacle_distance(c["t"], c["x"], c["y"], o).min() for c in truth.values() if c for o in obstacles
+        ))
+    for i, name in enumerate(robot_names):
+        traj, rows = trajectories.get(name), truth[name]
+        if traj is None or not rows:
+            continue
+        keep = rows["t"] >= tracking_from_s - 1e-9
+        if not keep.any():
+            continue
+        err = tracking_errors(rows["t"][keep], rows["x"][keep], rows["y"][keep], traj)
         rmse, emax = float(np.sqrt(np.mean(err**2))), float(err.max())
         out[f"tracking_rmse_m.{name}"] = rmse
         out[f"max_tracking_error_m.{name}"] = emax

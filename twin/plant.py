@@ -98,6 +98,7 @@ class PhysicsDiverged(RuntimeError):
 class Plant(Protocol):
     """What the multi-rate loop needs from a plant."""
 
+    model: mujoco.MjModel
     dt: float
     n_robots: int
     time: float
@@ -106,6 +107,7 @@ class Plant(Protocol):
     def advance(self, nstep: int) -> None: ...
     def frame(self) -> np.ndarray: ...
     def scene_state(self) -> np.ndarray | None: ...
+    def geometry_data(self) -> mujoco.MjData: ...
     def poses(self) -> np.ndarray: ...
     def wheel_angles(self) -> np.ndarray: ...
     def new_contacts(self) -> list[tuple[str, str]]: ...
@@ -146,6 +148,20 @@ class DriveGeometry:
         return self.motor_damping_nms * self.steady_wheel_speed(volts) * self.gear / self.motor_const
 
 
+def _moving_obstacles(model: mujoco.MjModel, obstacles: list[ObstacleCfg]) -> list[tuple[int, np.ndarray, np.ndarray]]:
+    """(mocap id, p0, velocity) of each moving obstacle: p(t) = p0 + velocity·t."""
+    return [
+        (model.body(f"{OBSTACLE_PREFIX}{o.name}").mocapid[0], np.array(o.center_m), np.array(o.velocity_m_s))
+        for o in obstacles
+        if o.moving
+    ]
+
+
+def _place_obstacles(data: mujoco.MjData, moving: list[tuple[int, np.ndarray, np.ndarray]], t: float) -> None:
+    for mocap_id, p0, vel in moving:
+        data.mocap_pos[mocap_id, :2] = p0 + vel * t
+
+
 class MujocoPlant(_FrameReadouts):
     """The physics twin: stepping, named read-outs, moving obstacles, contact episodes."""
 
@@ -170,11 +186,7 @@ class MujocoPlant(_FrameReadouts):
         # frame = [qpos: pos, quat, wheel angles | qvel: linear (world), angular (body), wheels | act | ctrl]
         self._i_qpos = np.hstack([qpos_root + np.arange(7), qpos_wheel])
         self._i_qvel = np.hstack([dof_root + np.arange(6), dof_wheel])
-        self._moving = [
-            (model.body(f"{OBSTACLE_PREFIX}{o.name}").mocapid[0], np.array(o.center_m), np.array(o.velocity_m_s))
-            for o in obstacles
-            if o.moving
-        ]
+        self._moving = _moving_obstacles(model, obstacles)
         self._act_state = act_state
         self._frame = np.empty((self.n_robots, FRAME_WIDTH))
         self._entity = self._geom_entities(model, robot_names)
@@ -211,10 +223,7 @@ class MujocoPlant(_FrameReadouts):
         self.data.ctrl[self._act[robot]] = volts
 
     def advance(self, nstep: int) -> None:
-        if self._moving:
-            t_mid = self.data.time + 0.5 * nstep * self.dt
-            for mocap_id, p0, vel in self._moving:
-                self.data.mocap_pos[mocap_id, :2] = p0 + vel * t_mid
+        _place_obstacles(self.data, self._moving, self.data.time + 0.5 * nstep * self.dt)
         mujoco.mj_step(self.model, self.data, nstep=nstep)
         n = int(self.data.warning.number.sum())
         if n != self._warnings:
@@ -232,6 +241,10 @@ class MujocoPlant(_FrameReadouts):
     @property
     def warnings(self) -> int:
         return self._warnings
+
+    def geometry_data(self) -> mujoco.MjData:
+        """The MjData whose kinematics the on-board range rays are cast in."""
+        return self.data
 
     def scene_state(self) -> np.ndarray:
         """The whole scene's configuration for rendering: ``[qpos, mocap_pos (flattened)]``."""
@@ -266,7 +279,17 @@ class MujocoPlant(_FrameReadouts):
 class KinematicPlant(_FrameReadouts):
     """The ideal unicycle of eq. 2.4 with instantaneous steady-state motors (what the thesis simulated)."""
 
-    def __init__(self, model: mujoco.MjModel, robot_names: list[str], start_poses: np.ndarray) -> None:
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        robot_names: list[str],
+        start_poses: np.ndarray,
+        obstacles: list[ObstacleCfg] = (),  # type: ignore[assignment]
+    ) -> None:
+        self.model = model
+        self._data = mujoco.MjData(model)  # posed on demand, for range rays only (no dynamics)
+        self._moving = _moving_obstacles(model, obstacles)
+        self._qpos_root = np.array([model.joint(f"{n}/root").qposadr[0] for n in robot_names])
         self.dt = float(model.opt.timestep)
         self.robot_names = list(robot_names)
         self.n_robots = len(robot_names)
@@ -313,6 +336,16 @@ class KinematicPlant(_FrameReadouts):
     def scene_state(self) -> None:
         """No MuJoCo state: a renderer poses the robots from ``truth.parquet`` instead."""
         return None
+
+    def geometry_data(self) -> mujoco.MjData:
+        """An MjData with the robots and moving obstacles where the unicycles are (``mj_kinematics``)."""
+        d = self._data
+        x, y, yaw = self._pose.T
+        for i, adr in enumerate(self._qpos_root):
+            d.qpos[adr : adr + 7] = (x[i], y[i], self._z[i], np.cos(yaw[i] / 2), 0.0, 0.0, np.sin(yaw[i] / 2))
+        _place_obstacles(d, self._moving, self.time)
+        mujoco.mj_kinematics(self.model, d)
+        return d
 
     def frame(self) -> np.ndarray:
         v, w = self._body_rates()

@@ -7,13 +7,16 @@ and encoder readings and takes PWM duty back, exactly what a real-robot I/O laye
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
 
+from controllers.avoidance import ImpedanceAvoidance
+from controllers.formation import FormationSlot, FormationTrajectory
 from controllers.low_level import DriverModel, InverseMotorMap, MotorModel
 from controllers.openloop import Chirp, DutyProgram, DutyReplay
-from controllers.tracking import TrackerParams, TrajectoryTracker
+from controllers.tracking import TrackerOutput, TrackerParams, TrajectoryTracker
 from controllers.trajectory import Circle, Lissajous, Polyline, Trajectory
 from twin.loop import ControlStep
 from twin.mocap import MocapSample
@@ -21,6 +24,7 @@ from twin.runlog import table_columns
 from twin.scenario import (
     CircleCfg,
     ControllerCfg,
+    FormationCfg,
     LissajousCfg,
     OpenLoopCfg,
     PolylineCfg,
@@ -51,11 +55,41 @@ def trajectory_of(cfg: ControllerCfg) -> Trajectory | None:
 
 
 class TrackingAdapter:
-    """Chapter-3 tracker on the ground station: starts at the first valid mocap sample, zero duty before."""
+    """Chapter-3 tracker on the ground station: starts at the first valid mocap sample, zero duty before.
 
-    def __init__(self, tracker: TrajectoryTracker) -> None:
+    Optionally with impedance obstacle avoidance (eqs. 3.41–3.43: the on-board scan's closest left and
+    right obstacles → (v_c, ω_c) added to the LMPC's (v, ω), Fig. 3.5), and, for a follower, a
+    :class:`~controllers.formation.FormationTrajectory` fed by the leader's broadcasts. Every robot with
+    followers broadcasts ``[t, x, y, yaw, vx, vy, ω, ax, ay]`` from its own estimate and commands.
+    """
+
+    def __init__(self, tracker: TrajectoryTracker, avoidance: ImpedanceAvoidance | None = None,
+                 formation: FormationTrajectory | None = None) -> None:
         self.tracker = tracker
+        self.avoidance = avoidance
+        self.formation = formation
         self.started = False
+        self._scan = np.full(4, np.nan)
+        self._correction = (math.nan, math.nan)
+        self._last: TrackerOutput | None = None
+
+    def on_range(self, scan: np.ndarray) -> None:
+        if self.avoidance is None:
+            return
+        self._scan = scan
+        self._correction = self.avoidance.step(*scan)
+        self.tracker.set_velocity_correction(*self._correction)
+
+    def on_team_message(self, payload: np.ndarray) -> None:
+        if self.formation is not None:
+            self.formation.update(*payload)
+
+    def broadcast(self, t: float) -> np.ndarray | None:
+        out = self._last
+        if out is None:
+            return None
+        e = out.estimate
+        return np.array([t, e.x, e.y, e.yaw, e.vx, e.vy, out.w_cmd, out.accel_cmd[0], out.accel_cmd[1]])
 
     def on_measurement(self, s: MocapSample) -> None:
         if not self.started and s.valid:
@@ -66,13 +100,15 @@ class TrackingAdapter:
     def step(self, t: float, encoder_counts: np.ndarray, encoder_speed: np.ndarray) -> ControlStep:
         if not self.started:
             return ControlStep(np.zeros(2), {"mpc_status": "waiting_for_mocap"})
-        out = self.tracker.step(t)
+        out = self._last = self.tracker.step(t)
         est = out.estimate
         fields = {
             "v_cmd": out.v_cmd, "w_cmd": out.w_cmd,
             "x_ref": out.ref_position[0], "y_ref": out.ref_position[1], "yaw_ref": out.ref_heading,
             "x_est": est.x, "y_est": est.y, "vx_est": est.vx, "vy_est": est.vy,
             "xi": out.xi, "mpc_cost": out.mpc_cost, "mpc_status": out.mpc_status,
+            "v_c": self._correction[0], "w_c": self._correction[1],
+            "d_left": self._scan[0], "alpha_left": self._scan[1], "d_right": self._scan[2], "alpha_right": self._scan[3],
         }
         events = [("solver_fallback", {"status": out.mpc_status})] if out.fallback else []
         return ControlStep(out.duty, fields, events, solve_us=out.solve_time_s * 1e6)
@@ -87,11 +123,20 @@ class DutyAdapter:
     def on_measurement(self, s: MocapSample) -> None:
         pass  # open loop: measurements are logged by the loop, not used
 
+    def on_range(self, scan: np.ndarray) -> None:
+        pass
+
+    def on_team_message(self, payload: np.ndarray) -> None:
+        pass
+
+    def broadcast(self, t: float) -> None:
+        return None
+
     def step(self, t: float, encoder_counts: np.ndarray, encoder_speed: np.ndarray) -> ControlStep:
         return ControlStep(self.program.duty(t), {})
 
 
-def _tracker(cfg: TrackingCfg, scn: Scenario) -> TrajectoryTracker:
+def _tracker(cfg: TrackingCfg | FormationCfg, scn: Scenario, trajectory: Trajectory) -> TrajectoryTracker:
     params = TrackerParams(
         Ts_s=scn.timing.control_period_s, Q_diag=cfg.q_diag, R_diag=cfg.r_diag,
         horizon_pred=cfg.horizon_pred, horizon_ctrl=cfg.horizon_ctrl, accel_max_m_s2=cfg.accel_max_m_s2,
@@ -99,7 +144,7 @@ def _tracker(cfg: TrackingCfg, scn: Scenario) -> TrajectoryTracker:
         reverse=cfg.reverse, velocity_source=cfg.velocity_source, xi_min_m_s=cfg.xi_min_m_s,
         discretisation=cfg.discretisation,
     )
-    return TrajectoryTracker(make_trajectory(cfg.trajectory), params, InverseMotorMap(MotorModel(), DriverModel()))
+    return TrajectoryTracker(trajectory, params, InverseMotorMap(MotorModel(), DriverModel()))
 
 
 def _program(cfg: OpenLoopCfg) -> DutyProgram:
@@ -131,8 +176,14 @@ def load_replay(cfg: ReplayCfg, robot: str, scenario_file: Path) -> DutyReplay:
 
 def make_controller(robot: RobotCfg, scn: Scenario, scenario_file: Path) -> TrackingAdapter | DutyAdapter:
     c = robot.controller
-    if isinstance(c, TrackingCfg):
-        return TrackingAdapter(_tracker(c, scn))
+    if isinstance(c, (TrackingCfg, FormationCfg)):
+        formation = None
+        if isinstance(c, FormationCfg):
+            slot = FormationSlot.from_degrees(c.distance_m, c.angle_deg)
+            formation = FormationTrajectory(slot, (robot.start.x_m, robot.start.y_m))
+        trajectory = formation if formation is not None else make_trajectory(c.trajectory)  # type: ignore[union-attr]
+        avoidance = ImpedanceAvoidance(Ts=scn.timing.control_period_s) if c.avoidance else None
+        return TrackingAdapter(_tracker(c, scn, trajectory), avoidance, formation)
     if isinstance(c, OpenLoopCfg):
         return DutyAdapter(_program(c))
     return DutyAdapter(load_replay(c, robot.name, scenario_file))

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import shutil
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,10 +27,11 @@ from twin.motor_driver import Fault, MotorDriver, MotorDriverParams
 from twin.plant import KinematicPlant, MujocoPlant, Plant
 from twin.plots import make_plots
 from twin.radio import RadioLink
+from twin.rangefinder import RangeFinder
 from twin.rng import component_rng
 from twin.robots import make_controller, trajectory_of
 from twin.runlog import RunLog
-from twin.scenario import Scenario
+from twin.scenario import FormationCfg, Scenario
 from twin.scene import build_scene, compile_model, save_scene
 
 
@@ -48,6 +50,7 @@ def resolved_scenario(scn: Scenario) -> dict[str, Any]:
     raw = scn.model_dump(mode="json")
     raw["mocap"] = dataclasses.asdict(scn.mocap_params())
     raw["radio"] = dataclasses.asdict(scn.radio_params())
+    raw["team_link"] = dataclasses.asdict(scn.team_link_params())
     return raw
 
 
@@ -72,7 +75,7 @@ def build_plant(scn: Scenario, run_dir: Path) -> Plant:
     save_scene(spec, run_dir / "scene.xml")
     if scn.plant == "kinematic":
         starts = np.array([[r.start.x_m, r.start.y_m, r.start.heading_rad] for r in scn.robots])
-        return KinematicPlant(model, scn.robot_names, starts)
+        return KinematicPlant(model, scn.robot_names, starts, scn.obstacles)
     return MujocoPlant(model, scn.robot_names, scn.obstacles)
 
 
@@ -89,12 +92,18 @@ def run_scenario(scn: Scenario, scenario_file: Path, out_root: Path, progress: A
             radio=RadioLink(scn.radio_params(), component_rng(scn.seed, f"radio/{r.name}")),
             driver=MotorDriver(MotorDriverParams(), _faults(scn, r.name)),
             encoders=Encoders(EncoderParams()),
+            leader=None if (lead := scn.leader_of(r.name)) is None else scn.robot_names.index(lead),
+            team_link=None if lead is None else RadioLink(
+                scn.team_link_params(), component_rng(scn.seed, f"team/{r.name}"), initial_payload=np.zeros(9)),
         )
         for r in scn.robots
     ]
+    avoiding = [r for r in scn.robots if getattr(r.controller, "avoidance", False)]
+    rangefinder = RangeFinder(plant.model, scn.robot_names) if avoiding else None
     mocap = MotionCapture(scn.mocap_params(), len(chains), component_rng(scn.seed, "mocap"))
     log = RunLog(run_dir, scn.robot_names, FRAME_COLUMNS)
-    loop = MultiRateLoop(plant, chains, mocap, log, scn.timing.control_period_s, scn.duration_s, progress)
+    loop = MultiRateLoop(plant, chains, mocap, log, scn.timing.control_period_s, scn.duration_s, progress,
+                         rangefinder)
     try:
         result = loop.run()
     finally:
@@ -116,7 +125,10 @@ def run_scenario(scn: Scenario, scenario_file: Path, out_root: Path, progress: A
     if result.solve_us:  # wall-clock timings live in metrics.json only, so the logs stay deterministic
         metrics["mpc_solve_us_median"] = float(np.median(result.solve_us))
         metrics["mpc_solve_us_p99"] = float(np.percentile(result.solve_us, 99))
-    metrics.update(compute_metrics(run_dir, scn.robot_names, trajectories, scn.metrics.tracking_from_s))
+    formations = {r.name: (r.controller.leader, r.controller.distance_m, math.radians(r.controller.angle_deg))
+                  for r in scn.robots if isinstance(r.controller, FormationCfg)}
+    metrics.update(compute_metrics(run_dir, scn.robot_names, trajectories, scn.metrics.tracking_from_s,
+                                   formations, scn.metrics.formation_from_s, scn.obstacles))
     (run_dir / "metrics.json").write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
     make_plots(run_dir, scn, trajectories)
     return RunOutcome(run_dir, metrics)

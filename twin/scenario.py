@@ -84,7 +84,7 @@ class PolylineCfg(_Strict):
     type: Literal["polyline"]
     corners_m: list[Vec2] = Field(min_length=2)
     speed_m_s: float = Field(gt=0)
-    blend_radius_m: float = Field(default=0.1, ge=0)
+    blend_radius_m: float = Field(default=0.1, gt=0)
     closed: bool = True
 
 
@@ -92,11 +92,10 @@ TrajectoryCfg = Annotated[Union[LissajousCfg, CircleCfg, PolylineCfg], Field(dis
 
 
 # ----------------------------------------------------------------------------------------- controllers
-class TrackingCfg(_Strict):
-    """Chapter-3 single-robot tracker: feedforward (3.18–3.20) + FL (3.5–3.14) + LMPC (3.21–3.27)."""
+class _TrackerCfg(_Strict):
+    """Settings of the chapter-3 tracker shared by every closed-loop controller: feedforward (3.18–3.20),
+    FL (3.5–3.14), LMPC (3.21–3.27), and the optional impedance obstacle avoidance (3.41–3.43)."""
 
-    type: Literal["trajectory_tracking"]
-    trajectory: TrajectoryCfg
     reverse: bool = False
     horizon_pred: int = Field(default=5, ge=1, le=100)
     horizon_ctrl: int = Field(default=2, ge=1, le=100)
@@ -111,9 +110,11 @@ class TrackingCfg(_Strict):
     velocity_source: Literal["estimate", "compensator"] = "estimate"
     discretisation: Literal["zoh", "euler"] = "zoh"
     xi_min_m_s: float = Field(default=0.05, gt=0)
+    # impedance obstacle avoidance with the on-board range scanner (Table 3.1 parameters)
+    avoidance: bool = False
 
     @model_validator(mode="after")
-    def _horizons(self) -> "TrackingCfg":
+    def _horizons(self) -> "_TrackerCfg":
         if self.horizon_ctrl > self.horizon_pred:
             raise ValueError(
                 f"horizon_ctrl ({self.horizon_ctrl}) must not exceed horizon_pred ({self.horizon_pred})"
@@ -121,6 +122,24 @@ class TrackingCfg(_Strict):
         if min(self.q_diag) < 0 or min(self.r_diag) <= 0:
             raise ValueError(f"q_diag must be ≥ 0 and r_diag > 0, got {self.q_diag}, {self.r_diag}")
         return self
+
+
+class TrackingCfg(_TrackerCfg):
+    """A robot tracking its own reference trajectory (the single robot, or a formation's leader)."""
+
+    type: Literal["trajectory_tracking"]
+    trajectory: TrajectoryCfg
+
+
+class FormationCfg(_TrackerCfg):
+    """A follower keeping the slot (l_d, φ_d) in its leader's frame (eqs. 3.32–3.40), from the leader's
+    state as received over the team link. φ_d counter-clockwise from the leader's heading: 180° behind,
+    135° behind-left, 225° behind-right, 270° abreast on the right."""
+
+    type: Literal["formation"]
+    leader: str = "leader"
+    distance_m: float = Field(gt=0)
+    angle_deg: float
 
 
 class DutyStepCfg(_Strict):
@@ -167,7 +186,7 @@ class ReplayCfg(_Strict):
     robot: str | None = None
 
 
-ControllerCfg = Annotated[Union[TrackingCfg, OpenLoopCfg, ReplayCfg], Field(discriminator="type")]
+ControllerCfg = Annotated[Union[TrackingCfg, FormationCfg, OpenLoopCfg, ReplayCfg], Field(discriminator="type")]
 
 
 # ---------------------------------------------------------------------------------------------- robots
@@ -231,6 +250,8 @@ class TimingCfg(_Strict):
 
 class MetricsCfg(_Strict):
     tracking_from_s: float = Field(default=5.0, ge=0)
+    # formation errors are RMS over t ≥ formation_from_s (the settled part of the run)
+    formation_from_s: float = Field(default=10.0, ge=0)
 
 
 # -------------------------------------------------------------------------------------------- scenario
@@ -248,6 +269,8 @@ class Scenario(_Strict):
     timing: TimingCfg = TimingCfg()
     mocap: MocapOverrides = MocapOverrides()
     radio: RadioOverrides = RadioOverrides()
+    # the leader's state broadcast to its followers (defaults: the same profile as the command radio)
+    team_link: RadioOverrides = RadioOverrides()
     robots: list[RobotCfg] = Field(min_length=1)
     faults: list[FaultCfg] = Field(default_factory=list)
     obstacles: list[ObstacleCfg] = Field(default_factory=list)
@@ -262,6 +285,10 @@ class Scenario(_Strict):
         for i, f in enumerate(self.faults):
             if f.robot not in names:
                 raise ValueError(f"faults.{i}.robot: unknown robot {f.robot!r} (robots: {names})")
+        for i, r in enumerate(self.robots):
+            c = r.controller
+            if isinstance(c, FormationCfg) and (c.leader not in names or c.leader == r.name):
+                raise ValueError(f"robots.{i}.controller.leader: {c.leader!r} is not another robot of {names}")
         obstacle_names = [o.name for o in self.obstacles]
         if len(set(obstacle_names)) != len(obstacle_names):
             raise ValueError(f"obstacle names must be unique, got {obstacle_names}")
@@ -271,6 +298,7 @@ class Scenario(_Strict):
             "timing.control_period_s": self.timing.control_period_s,
             "mocap.latency_s": mocap.latency_s,
             "radio.delay_s": radio.delay_s,
+            "team_link.delay_s": self.team_link_params().delay_s,
             "mocap.rate_hz (as a period)": 1.0 / mocap.rate_hz,
         }
         for key, value in checks.items():
@@ -284,6 +312,15 @@ class Scenario(_Strict):
     def radio_params(self) -> RadioParams:
         """The radio profile that goes with ``sensors``, with the ``radio`` overrides applied."""
         return dataclasses.replace(RADIO_PROFILES[self.sensors], **self.radio.model_dump(exclude_none=True))
+
+    def team_link_params(self) -> RadioParams:
+        """The leader → follower broadcast link: the same profile, with the ``team_link`` overrides."""
+        return dataclasses.replace(RADIO_PROFILES[self.sensors], **self.team_link.model_dump(exclude_none=True))
+
+    def leader_of(self, robot: str) -> str | None:
+        """The robot whose broadcast ``robot`` follows, or None."""
+        c = next(r.controller for r in self.robots if r.name == robot)
+        return c.leader if isinstance(c, FormationCfg) else None
 
     @property
     def robot_names(self) -> list[str]:
@@ -323,7 +360,7 @@ def _format_validation_error(path: Path, err: ValidationError) -> str:
     return "\n".join(lines)
 
 
-_UNION_TAGS = {"lissajous", "circle", "polyline", "trajectory_tracking", "openloop", "replay"}
+_UNION_TAGS = {"lissajous", "circle", "polyline", "trajectory_tracking", "formation", "openloop", "replay"}
 
 
 def load_scenario(ref: str, overrides: dict[str, Any] | None = None) -> tuple[Scenario, Path]:
