@@ -23,6 +23,22 @@ Conventions (fixed here; the thesis's Fig. 3.4 is not specific enough to read th
   This is the printed formula with the thesis's angle measured from the robot's lateral axis,
   sin α_thesis = −cos α: a frontal obstacle slows the robot most, a lateral one (α = ±90°) not at
   all, and one behind (|α| > 90°) pushes it forward, away from the obstacle.
+- A frontal obstacle. A box or wall straight ahead shows its closest points just left and just right
+  of the forward axis, at nearly equal distances: F_L ≈ F_R, so eq. 3.43's ω_c = Z⁻¹(F_R − F_L)
+  vanishes and the robot would stop in front of it (v_c balances the tracker's push at d ≈ 0.9 m)
+  without ever turning. Fig. 3.4 (after Rampinelli et al. 2010) draws the robot passing an obstacle
+  on one side, which needs the symmetric part to turn the robot too. The frontal part of the pair,
+  F_front = 2·min(F_R cos α_R, F_L cos α_L)⁺ (zero unless both sides see something ahead of the
+  axle, so a single obstacle, or two lateral ones in a corridor, leave eq. 3.43 unchanged), is added
+  to the turning input with a side σ = ±1:
+
+      ω_c = Z⁻¹(F_R − F_L + σ·F_front).
+
+  σ is chosen when F_front becomes non-zero and held until it vanishes (no chattering between sides
+  on a symmetric obstacle): the sign of F_R − F_L (turn away from the nearer side, as eq. 3.43) unless
+  the two forces are within ``tie_fraction`` of each other; a tie turns to ``tie_turn`` (left by
+  default: the obstacle is passed on its right-hand side). Once the robot has turned, the obstacle is
+  on one side only, F_front = 0, and eq. 3.43 as printed takes over.
 
 Impedance. Z is a transfer function in the Laplace variable s (not the integer exponent s of
 eq. 3.42): v_c and ω_c are the outputs of the second-order low-pass G(s) = 1/(I s² + B s + K), DC gain
@@ -61,6 +77,10 @@ class ImpedanceParams:
     """B of Z (Table 3.1)."""
     stiffness_n_m: float = 1.2
     """K of Z (Table 3.1)."""
+    tie_fraction: float = 0.1
+    """A frontal encounter is a tie when |F_R − F_L| ≤ tie_fraction·max(F_R, F_L) (module docstring)."""
+    tie_turn: float = 1.0
+    """σ of a tie: +1 turns left (passes the obstacle on its right-hand side), −1 turns right."""
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.d_min_m < self.d_max_m:
@@ -69,6 +89,8 @@ class ImpedanceParams:
             raise ValueError("exponent must be >= 1 and force_max positive")
         if min(self.inertia_n_s2_rad, self.damping_n_s_rad, self.stiffness_n_m) <= 0.0:
             raise ValueError("I, B and K must be positive")
+        if not 0.0 <= self.tie_fraction < 1.0 or self.tie_turn not in (-1.0, 1.0):
+            raise ValueError("need 0 <= tie_fraction < 1 and tie_turn = ±1")
 
     @property
     def gain_c(self) -> float:
@@ -118,10 +140,17 @@ class ImpedanceAvoidance:
         self.B_d: np.ndarray = bd[:, 0]
         """Discrete input vector (2,), exact ZOH."""
         self._x = np.zeros((2, 2))  # rows: the v and ω channels; columns: output y and its rate ẏ
+        self._turn = 0.0  # σ: the side a frontal obstacle is passed on (+1 turn left, −1 right, 0 none)
+        self.authority = 0.0
+        """λ = (d_max − d)/(d_max − d_min) ∈ [0, 1] for the nearest side of the last ``step``'s reading:
+        the share of the robot's turn rate the correction takes over
+        (``controllers.tracking.TrajectoryTracker.set_velocity_correction``)."""
 
     def reset(self) -> None:
-        """Zero the filter state (no obstacle history)."""
+        """Zero the filter state and the frontal turn direction σ (no obstacle history)."""
         self._x = np.zeros((2, 2))
+        self._turn = 0.0
+        self.authority = 0.0
 
     def forces(self, d_left: float, d_right: float) -> tuple[float, float]:
         """(F_L, F_R) of eq. 3.41 for the closest left and right distances [m] (inf: nothing seen)."""
@@ -132,9 +161,19 @@ class ImpedanceAvoidance:
         [rad] from the forward axis, positive to the left (inf distance: nothing seen, angle ignored)."""
         f_left, f_right = self.forces(d_left, d_right)
         # the angle of an unseen side (inf distance, zero force) may be nan: leave it out
-        u_v = -(f_right * math.cos(alpha_right) if f_right else 0.0)
-        u_v -= f_left * math.cos(alpha_left) if f_left else 0.0
-        u_w = f_right - f_left
+        ahead_right = f_right * math.cos(alpha_right) if f_right else 0.0
+        ahead_left = f_left * math.cos(alpha_left) if f_left else 0.0
+        u_v = -ahead_right - ahead_left
+        frontal = 2.0 * max(min(ahead_right, ahead_left), 0.0)
+        if frontal == 0.0:
+            self._turn = 0.0
+        elif self._turn == 0.0:
+            imbalance = f_right - f_left
+            tied = abs(imbalance) <= self.params.tie_fraction * max(f_right, f_left)
+            self._turn = self.params.tie_turn if tied else math.copysign(1.0, imbalance)
+        u_w = f_right - f_left + self._turn * frontal
+        p = self.params
+        self.authority = min(max((p.d_max_m - min(d_left, d_right)) / (p.d_max_m - p.d_min_m), 0.0), 1.0)
         v_c, w_c = float(self._x[0, 0]), float(self._x[1, 0])
         self._x = self._x @ self.A_d.T + np.outer((u_v, u_w), self.B_d)
         if f_left == 0.0 and f_right == 0.0 and np.max(np.abs(self._x)) < self.SETTLED:

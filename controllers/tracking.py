@@ -9,9 +9,29 @@ One control period (``TrajectoryTracker.step``), all on the ground station, no s
    with the total input bounded, |u_i| ≤ a_max;
 4. dynamic compensator (eq. 3.11): (v, ω) to hold over the period;
 5. + the correction (v_c, ω_c) of the obstacle avoidance (Fig. 3.5), saturation to |v| ≤ v_max and
-   |ω| ≤ ω_max; anti-windup: if v was clipped, ξ is reset to the clipped v (minus v_c), so the
-   compensator never integrates a velocity the robot cannot follow (ξ(t+Ts) may still lead the
-   held v by a·Ts/2 ≤ √2·a_max·Ts/2, the ZOH half period);
+   |ω| ≤ ω_max:
+
+       v = sat(sat_dir(v_FL) + v_c),   ω = sat((1 − λ)·sat(ω_FL) + ω_c).
+
+   The tracker's own command is first kept within the robot's limits and its driving direction,
+   v_FL ∈ [0, v_max] (Table 5.1's v ∈ [0, 0.5] m/s; [−v_max, 0] when ``reverse``), |ω_FL| ≤ ω_max.
+   Only v_c may drive the robot against its direction (backing off an obstacle ahead): a robot that
+   faces away from its reference stops and turns (ω = u_⊥/ξ_min with the direction's sign, eq. 3.11's
+   guard) instead of reversing blind, its range scanner covering ±100° ahead only.
+   Anti-windup: ξ is the velocity the tracker itself asks for, so it stays within the same limits;
+   if v was clipped, ξ is reset to the clipped v minus v_c (again within them). The compensator thus
+   never integrates a velocity the robot cannot follow (ξ(t+Ts) may still lead the held v by
+   a·Ts/2 ≤ √2·a_max·Ts/2, the ZOH half period), and a correction larger than 2·v_max wins: with
+   v_c = −2 m/s the robot backs off at −v_max whatever the MPC asks (resetting ξ to v − v_c alone
+   would wind ξ up to 2.5 m/s and cancel the correction).
+   Authority λ ∈ [0, 1] (``set_velocity_correction``; 0 by default, the thesis's plain sum). With the
+   plain sum the MPC, which steers straight back to a reference running through the obstacle, cancels
+   ω_c: a robot facing a box stalls 0.9 m in front of it with ω_FL = −ω_c. ``twin.robots`` passes
+   ``ImpedanceAvoidance.authority`` (0 beyond d_max, 1 at d_min, linear in between), so near an
+   obstacle the correction steers and the tracker's turn rate yields; v is not scaled (v_c already
+   dominates it). Once the obstacle is behind, λ = 0 and the tracker takes the robot back to its
+   reference: the correction is a temporary deviation (§3.6.3). A reference through the middle of an
+   obstacle remains a local minimum of this additive scheme: the robot stops safely, turned away;
 6. the acceleration these (v, ω) impose, tangential (ξ(t+Ts) − ξ(t))/Ts and normal v·ω, goes to the
    estimator as its known input from t on;
 7. wheel speeds (eqs. 2.5–2.6) and PWM duty (``InverseMotorMap``).
@@ -151,6 +171,7 @@ class TrajectoryTracker:
         )
         self.compensator = DynamicCompensator(0.0, params.xi_min_m_s)
         self._correction = (0.0, 0.0)
+        self._tracker_share = 1.0  # 1 − λ of ``set_velocity_correction``
 
     def start(self, t0: float, x: float, y: float, yaw: float) -> None:
         """Begin at time t0 [s] from the measured pose (robot at rest): ξ(t0) = v_r(t0) (Remark 3.3)."""
@@ -162,9 +183,16 @@ class TrajectoryTracker:
         """Feed one mocap sample (capture time [s], position [m], yaw [rad], tracking flag)."""
         self.estimator.update(t_capture, x, y, yaw, valid)
 
-    def set_velocity_correction(self, v_c: float, w_c: float) -> None:
-        """Set the correction (v_c [m/s], ω_c [rad/s]) added to (v, ω) from now on (Fig. 3.5)."""
+    def set_velocity_correction(self, v_c: float, w_c: float, authority: float = 0.0) -> None:
+        """Set the correction (v_c [m/s], ω_c [rad/s]) added to (v, ω) from now on (Fig. 3.5).
+
+        authority λ ∈ [0, 1]: the share of the turn rate the correction takes over,
+        ω = (1 − λ)·ω_FL + ω_c (module docstring, step 5; 0: the thesis's plain sum).
+        """
+        if not 0.0 <= authority <= 1.0:
+            raise ValueError(f"authority must be in [0, 1], got {authority}")
         self._correction = (float(v_c), float(w_c))
+        self._tracker_share = 1.0 - float(authority)
 
     def step(self, t: float) -> TrackerOutput:
         """Commands for the control period starting at t [s]."""
@@ -184,11 +212,19 @@ class TrajectoryTracker:
         xi_start = self.compensator.xi
         v_fl, w_fl = self.compensator.step(u, phi, p.Ts_s)
         v_c, w_c = self._correction
-        v = min(max(v_fl + v_c, -p.v_max_m_s), p.v_max_m_s)
-        w = min(max(w_fl + w_c, -p.w_max_rad_s), p.w_max_rad_s)
-        v_clipped = v != v_fl + v_c
-        if v_clipped:
-            self.compensator.reset(v - v_c)
+        share = self._tracker_share
+        v_lo, v_hi = (-p.v_max_m_s, 0.0) if p.reverse else (0.0, p.v_max_m_s)  # the driving direction
+        if (v_fl > 0.0) if p.reverse else (v_fl < 0.0):
+            # v_FL against the driving direction (ξ ≈ 0, braking): eq. 3.11's guarded denominator
+            # sign(v)·max(|v|, ξ_min) takes the direction's sign instead, so the robot turns toward u
+            w_fl = -w_fl
+        v_own, w_own = min(max(v_fl, v_lo), v_hi), _clip(w_fl, p.w_max_rad_s)  # the tracker's, within limits
+        v = _clip(v_own + v_c, p.v_max_m_s)
+        w = _clip(share * w_own + w_c, p.w_max_rad_s)
+        # anti-windup (module docstring, step 5): ξ within the direction's limits, and what v leaves of it
+        xi_end = min(max(v - v_c if v != v_own + v_c else self.compensator.xi, v_lo), v_hi)
+        if xi_end != self.compensator.xi:
+            self.compensator.reset(xi_end)
         tangential = (self.compensator.xi - xi_start) / p.Ts_s
         c, s = math.cos(phi), math.sin(phi)
         self.estimator.set_acceleration(t, np.array([tangential * c - v * w * s, tangential * s + v * w * c]))
@@ -198,7 +234,7 @@ class TrajectoryTracker:
             wheel_speed_cmd=speeds,
             v_cmd=v,
             w_cmd=w,
-            saturated=v_clipped or w != w_fl + w_c,
+            saturated=v != v_fl + v_c or w != share * w_fl + w_c,
             accel_cmd=u,
             xi=self.compensator.xi,
             ref_position=p_r,
@@ -212,3 +248,8 @@ class TrajectoryTracker:
             fallback=sol.fallback,
             estimate=est,
         )
+
+
+def _clip(value: float, limit: float) -> float:
+    """value clipped to [−limit, limit] (same unit)."""
+    return min(max(value, -limit), limit)

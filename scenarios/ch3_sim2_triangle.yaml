@@ -6,7 +6,8 @@ notes: >-
   where the formation holds to < 0.1 mm) but not QGV-sized bodies: the robots start 0.30 m and 0.25 m
   apart side by side while a QGV is 0.43 m wide over its tyres, and a 0.5 m slot at 135°/225° puts a
   follower's front wheel inside the leader's rear corner. On the physics plant they collide; with the lab
-  experiment's 0.75 m slots and starts 0.55 m apart the same controllers hold 1.8 cm / 4.9° (issue 3).
+  experiment's 0.75 m slots and starts 0.55 m apart (``ch3_exp2_triangle``, lab sensors) the same
+  controllers hold 1.5–1.8 cm / 4.6–4.9° RMS without contact.
 duration_s: 23
 sensors: ideal
 arena: lab

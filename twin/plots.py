@@ -4,7 +4,11 @@
 - ``states.png``: x, y and heading against their references over time (Fig. 3.8);
 - ``mpc_cost.png``: the LMPC objective J(k) over time (Fig. 3.9);
 - ``tracking_error.png``: distance to the reference over time;
-- ``motors.png``: PWM duty, terminal volts, armature current and wheel speed per wheel.
+- ``motors.png``: PWM duty, terminal volts, armature current and wheel speed per wheel;
+- ``formation.png``: each follower's achieved distance l and angle φ to its leader against the slot
+  (l_d, φ_d) over time (Figs. 3.11–3.12, 3.27–3.28);
+- ``avoidance.png``: v and ω commanded, with the avoidance corrections v_c and ω_c (Figs. 3.14, 3.17, 3.30);
+- ``obstacle_distance.png``: each robot's distance to its nearest obstacle, with d_min and d_max (Fig. 3.18).
 """
 
 from __future__ import annotations
@@ -17,10 +21,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from controllers.avoidance import ImpedanceParams  # noqa: E402
+from controllers.formation import relative_position  # noqa: E402
 from controllers.trajectory import Trajectory  # noqa: E402
-from twin.metrics import reference_positions  # noqa: E402
+from twin.metrics import obstacle_distance, reference_positions  # noqa: E402
 from twin.runlog import table_columns  # noqa: E402
-from twin.scenario import Scenario  # noqa: E402
+from twin.scenario import FormationCfg, Scenario  # noqa: E402
 
 
 def _reference_heading(t: np.ndarray, traj: Trajectory) -> np.ndarray:
@@ -51,6 +57,14 @@ def make_plots(run_dir: Path, scn: Scenario, trajectories: dict[str, Trajectory]
     motors = {r: table_columns(run_dir, "motors", r) for r in scn.robot_names}
     if any(motors.values()):
         written.append(_motors(out_dir, motors))
+    slots = {r.name: r.controller for r in scn.robots if isinstance(r.controller, FormationCfg)}
+    if slots:
+        written.append(_formation(out_dir, truth, slots))
+    avoiding = [r.name for r in scn.robots if getattr(r.controller, "avoidance", False)]
+    if avoiding:
+        written.append(_avoidance(out_dir, {r: table_columns(run_dir, "control", r) for r in avoiding}))
+    if scn.obstacles:
+        written.append(_obstacle_distance(out_dir, scn, truth))
     return written
 
 
@@ -134,3 +148,62 @@ def _motors(out_dir: Path, motors: dict) -> Path:
     axes[0].legend(fontsize=8, ncol=2)
     axes[-1].set_xlabel("t [s]")
     return _save(fig, out_dir / "motors.png")
+
+
+def _formation(out_dir: Path, truth: dict, slots: dict[str, FormationCfg]) -> Path:
+    """Achieved (l, φ) of each follower in its leader's frame (eqs. 3.32–3.33) against (l_d, φ_d)."""
+    fig, axes = plt.subplots(2, 1, figsize=(7.5, 5.5), sharex=True)
+    for name, cfg in slots.items():
+        lead, fol = truth[cfg.leader], truth[name]
+        if not lead or not fol:
+            continue
+        n = min(len(lead["t"]), len(fol["t"]))
+        rel = np.array([relative_position((lead["x"][k], lead["y"][k]), lead["yaw"][k], (fol["x"][k], fol["y"][k]))
+                        for k in range(n)]).reshape(-1, 2)
+        angle = np.degrees(np.unwrap(np.arctan2(rel[:, 1], rel[:, 0])))
+        angle += 360.0 * np.round((cfg.angle_deg - angle[-1]) / 360.0)  # the branch of φ_d
+        for ax, actual, desired in ((axes[0], np.hypot(rel[:, 0], rel[:, 1]), cfg.distance_m),
+                                    (axes[1], angle, cfg.angle_deg)):
+            line, = ax.plot(fol["t"][:n], actual, lw=1.4, label=name)
+            ax.axhline(desired, color=line.get_color(), ls="--", lw=1.0, label=f"{name} desired")
+    for ax, label in zip(axes, ("distance to leader l [m]", "angle to leader φ [deg]")):
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8, ncol=2)
+    axes[-1].set_xlabel("t [s]")
+    return _save(fig, out_dir / "formation.png")
+
+
+def _avoidance(out_dir: Path, control: dict) -> Path:
+    """Commanded v, ω (after correction and saturation) and the corrections v_c, ω_c (eq. 3.43)."""
+    fig, axes = plt.subplots(2, 1, figsize=(7.5, 5.5), sharex=True)
+    for name, c in control.items():
+        if not c:
+            continue
+        for ax, command, correction in ((axes[0], "v_cmd", "v_c"), (axes[1], "w_cmd", "w_c")):
+            line, = ax.plot(c["t"], c[command], lw=1.2, label=f"{name} command")
+            ax.plot(c["t"], c[correction], ":", color=line.get_color(), lw=1.2, label=f"{name} correction")
+    for ax, label in zip(axes, ("v, v_c [m/s]", "ω, ω_c [rad/s]")):
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8, ncol=2)
+    axes[-1].set_xlabel("t [s]")
+    return _save(fig, out_dir / "avoidance.png")
+
+
+def _obstacle_distance(out_dir: Path, scn: Scenario, truth: dict) -> Path:
+    """Distance from each robot's q to the nearest obstacle footprint, with d_min and d_max (Table 3.1)."""
+    fig, ax = plt.subplots(figsize=(7.5, 3.2))
+    for name, c in truth.items():
+        if c:
+            nearest = np.min([obstacle_distance(c["t"], c["x"], c["y"], o) for o in scn.obstacles], axis=0)
+            ax.plot(c["t"], nearest, lw=1.2, label=name)
+    p = ImpedanceParams()
+    ax.axhline(p.d_min_m, color="tab:red", ls="--", lw=1.0, label="d_min")
+    ax.axhline(p.d_max_m, color="k", ls=":", lw=1.0, label="d_max")
+    ax.set_ylim(0.0, 3.0 * p.d_max_m)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("nearest obstacle [m]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, ncol=2)
+    return _save(fig, out_dir / "obstacle_distance.png")

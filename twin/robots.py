@@ -7,6 +7,7 @@ and encoder readings and takes PWM duty back, exactly what a real-robot I/O laye
 
 from __future__ import annotations
 
+import cmath
 import math
 from pathlib import Path
 
@@ -58,10 +59,24 @@ class TrackingAdapter:
     """Chapter-3 tracker on the ground station: starts at the first valid mocap sample, zero duty before.
 
     Optionally with impedance obstacle avoidance (eqs. 3.41–3.43: the on-board scan's closest left and
-    right obstacles → (v_c, ω_c) added to the LMPC's (v, ω), Fig. 3.5), and, for a follower, a
+    right obstacles → (v_c, ω_c) added to the LMPC's (v, ω), Fig. 3.5, the LMPC's turn rate yielding
+    by the nearest obstacle's authority λ, ``controllers.tracking`` step 5), and, for a follower, a
     :class:`~controllers.formation.FormationTrajectory` fed by the leader's broadcasts. Every robot with
     followers broadcasts ``[t, x, y, yaw, vx, vy, ω, ax, ay]`` from its own estimate and commands.
+
+    A follower does not avoid its own leader. The scanner sees every robot (Assumption 3.1), but the
+    follower keeps a slot relative to its leader, often closer than d_max (1 m in §3.7.3): avoiding it
+    would push the follower off its slot all the time (0.26 m RMS in ``ch3_exp3_cluttered``), while the
+    thesis's Fig. 3.30 shows corrections only while the obstacle is passed. A side whose closest hit
+    lies within ``LEADER_RADIUS_M`` of the leader's position (newest broadcast, placed with the
+    follower's own estimate of the previous period) is dropped, as if nothing were seen on that side;
+    the follower still avoids the other robots and the obstacles on its other side.
     """
+
+    LEADER_RADIUS_M = 0.45
+    """Hits within this distance [m] of the leader's reference point q are the leader's: the QGV's
+    farthest point from q (front of the arm, rear corners) is ~0.33 m away, plus up to one control
+    period of motion of both robots at v_max (2 × 2.5 cm) and the team link's delay."""
 
     def __init__(self, tracker: TrajectoryTracker, avoidance: ImpedanceAvoidance | None = None,
                  formation: FormationTrajectory | None = None) -> None:
@@ -76,9 +91,23 @@ class TrackingAdapter:
     def on_range(self, scan: np.ndarray) -> None:
         if self.avoidance is None:
             return
-        self._scan = scan
+        self._scan = scan = self._without_leader(scan)
         self._correction = self.avoidance.step(*scan)
-        self.tracker.set_velocity_correction(*self._correction)
+        self.tracker.set_velocity_correction(*self._correction, authority=self.avoidance.authority)
+
+    def _without_leader(self, scan: np.ndarray) -> np.ndarray:
+        """[d_left, α_left, d_right, α_right] (m, rad) with a side whose hit is the leader set to unseen."""
+        leader = None if self.formation is None else self.formation.last_message
+        if leader is None or self._last is None:
+            return scan
+        own = self._last.estimate
+        out = scan.copy()
+        for col in (0, 2):
+            if np.isfinite(out[col]):
+                hit = complex(own.x, own.y) + out[col] * cmath.exp(1j * (own.yaw + out[col + 1]))
+                if abs(hit - leader.position_m) < self.LEADER_RADIUS_M:
+                    out[col], out[col + 1] = math.inf, math.nan
+        return out
 
     def on_team_message(self, payload: np.ndarray) -> None:
         if self.formation is not None:

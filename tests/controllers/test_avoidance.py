@@ -42,8 +42,37 @@ def test_obstacle_on_the_right_turns_left_and_vice_versa() -> None:
 def test_obstacle_ahead_slows_the_robot_and_a_lateral_one_does_not() -> None:
     """v_c = Z⁻¹(−F_R cos α_R − F_L cos α_L): DC gain 1/K, frontal force fully, lateral not at all."""
     f = repulsive_force(1.0, ImpedanceParams())
-    v_ahead, w_ahead = _settle(ImpedanceAvoidance(), (1.0, math.radians(0.5), 1.0, math.radians(-0.5)))
-    assert v_ahead == pytest.approx(-2 * f * math.cos(math.radians(0.5)) / 1.2) and w_ahead == 0.0
+    v_ahead, _ = _settle(ImpedanceAvoidance(), (1.0, math.radians(0.5), 1.0, math.radians(-0.5)))
+    assert v_ahead == pytest.approx(-2 * f * math.cos(math.radians(0.5)) / 1.2)
+    v_side, _ = _settle(ImpedanceAvoidance(), (INF, 0.0, 1.0, -math.pi / 2))
+    assert abs(v_side) < 1e-12
+
+
+def test_a_frontal_tie_turns_left_and_holds_its_side() -> None:
+    """d_L = d_R straight ahead: eq. 3.43's F_R − F_L = 0, the frontal part 2·min(F cos α) turns the robot
+    to ``tie_turn`` (left), and that side is held while the obstacle stays frontal, even when the
+    reading tips slightly toward the other side; a clear imbalance picks the side away from it."""
+    f = repulsive_force(1.0, ImpedanceParams())
+    frontal = 2 * f * math.cos(math.radians(0.5))
+    avoid = ImpedanceAvoidance()
+    _, w_tie = _settle(avoid, (1.0, math.radians(0.5), 1.0, math.radians(-0.5)))
+    assert w_tie == pytest.approx(frontal / 1.2)
+    _, w_held = _settle(avoid, (0.99, math.radians(0.5), 1.0, math.radians(-0.5)))  # left a bit nearer
+    assert w_held > 0.0
+    right = ImpedanceParams(tie_turn=-1.0)
+    assert _settle(ImpedanceAvoidance(right), (1.0, 0.1, 1.0, -0.1))[1] < 0.0
+    _, w_left_nearer = _settle(ImpedanceAvoidance(), (0.8, math.radians(10), 1.2, math.radians(-10)))
+    assert w_left_nearer < 0.0  # turns right, away from the nearer left side
+    corridor = _settle(ImpedanceAvoidance(), (1.0, math.pi / 2, 1.0, -math.pi / 2))
+    assert abs(corridor[1]) < 1e-12  # lateral pair: no frontal part, eq. 3.43 unchanged
+
+
+def test_authority_ramps_from_d_max_to_d_min() -> None:
+    """λ = (d_max − d)/(d_max − d_min) of the nearest side, clipped to [0, 1]."""
+    avoid = ImpedanceAvoidance()
+    for d, expected in ((2.0, 0.0), (1.5, 0.0), (1.0, 0.5), (0.5, 1.0), (0.2, 1.0)):
+        avoid.step(INF, 0.0, d, -1.0)
+        assert avoid.authority == pytest.approx(expected)
     v_side, _ = _settle(ImpedanceAvoidance(), (INF, 0.0, 1.0, -math.pi / 2))
     assert abs(v_side) < 1e-12
 

@@ -89,6 +89,31 @@ def test_velocity_correction_is_added_before_the_wheel_mapping():
     assert b.xi == a.xi  # the correction does not leak into the compensator
 
 
+def test_a_large_correction_wins_and_does_not_wind_the_compensator_up():
+    """v_c = −2 m/s held for 2 s (an obstacle straight ahead): v stays at −v_max every period and ξ
+    within [0, v_max], so the tracker never cancels the correction (the old reset ξ = v − v_c wound ξ up
+    to 2.5 m/s and kept v at +0.5 m/s)."""
+    tracker = TrajectoryTracker(INFINITY, TrackerParams(), InverseMotorMap(MotorModel(), DriverModel()))
+    tracker.start(0.0, *START)
+    tracker.set_velocity_correction(-2.0, 0.0)
+    outputs = [tracker.step(0.05 * k) for k in range(40)]
+    assert all(o.v_cmd == -0.5 and 0.0 <= o.xi <= 0.5 and o.saturated for o in outputs)
+
+
+def test_authority_hands_the_turn_rate_to_the_correction():
+    """ω = (1 − λ)·ω_FL + ω_c: λ = 1 gives ω = ω_c exactly; v is left to v_FL + v_c; λ ∉ [0, 1] refused."""
+    motor_map = InverseMotorMap(MotorModel(), DriverModel())
+    plain, corrected = (TrajectoryTracker(INFINITY, TrackerParams(), motor_map) for _ in range(2))
+    for tracker in (plain, corrected):
+        tracker.start(0.0, START[0] + 0.05, START[1], START[2] + 0.3)  # off the path: ω_FL ≠ 0
+    corrected.set_velocity_correction(-0.05, 0.4, authority=1.0)
+    a, b = plain.step(0.0), corrected.step(0.0)
+    assert abs(a.w_cmd) > 0.1 and b.w_cmd == pytest.approx(0.4)
+    assert b.v_cmd == pytest.approx(a.v_cmd - 0.05)
+    with pytest.raises(ValueError, match="authority"):
+        corrected.set_velocity_correction(0.0, 0.0, authority=1.5)
+
+
 def test_limits_beyond_the_wheel_capability_are_rejected():
     with pytest.raises(ValueError, match="wheel-speed capability"):
         TrajectoryTracker(
