@@ -139,6 +139,7 @@ class NonlinearMPCTracker:
         self.motor_map = motor_map
         self.estimator = PoseEstimator(params.estimator)
         self._correction = (0.0, 0.0)
+        self._mpc_share = 1.0  # 1 − λ of ``set_velocity_correction``
         self._build(_import_casadi())
         self._guess = np.zeros(self._n_var)
 
@@ -205,9 +206,13 @@ class NonlinearMPCTracker:
         """Feed one mocap sample (capture time [s], position [m], yaw [rad], tracking flag)."""
         self.estimator.update(t_capture, x, y, yaw, valid)
 
-    def set_velocity_correction(self, v_c: float, w_c: float) -> None:
-        """Set the correction (v_c [m/s], ω_c [rad/s]) added to (v, ω) from now on (Fig. 3.5)."""
+    def set_velocity_correction(self, v_c: float, w_c: float, authority: float = 0.0) -> None:
+        """Set the correction (v_c [m/s], ω_c [rad/s]) added to (v, ω) from now on (Fig. 3.5), with the
+        same authority λ as ``TrajectoryTracker.set_velocity_correction``: ω = (1 − λ)·ω_MPC + ω_c."""
+        if not 0.0 <= authority <= 1.0:
+            raise ValueError(f"authority must be in [0, 1], got {authority}")
         self._correction = (float(v_c), float(w_c))
+        self._mpc_share = 1.0 - float(authority)
 
     def step(self, t: float) -> TrackerOutput:
         """Commands for the control period starting at t [s]."""
@@ -230,7 +235,7 @@ class NonlinearMPCTracker:
 
         v_c, w_c = self._correction
         v = min(max(v_mpc + v_c, -p.v_max_m_s), p.v_max_m_s)
-        w = min(max(w_mpc + w_c, -p.w_max_rad_s), p.w_max_rad_s)
+        w = min(max(self._mpc_share * w_mpc + w_c, -p.w_max_rad_s), p.w_max_rad_s)
         heading = est.yaw + 0.5 * w * p.Ts_s
         accel = v * w * np.array([-math.sin(heading), math.cos(heading)])
         self.estimator.set_acceleration(t, accel)

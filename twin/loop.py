@@ -119,6 +119,7 @@ class LoopResult:
     wall_s: float
     failed: str | None
     solve_us: list[float]
+    step_us: list[float]
 
 
 class MultiRateLoop:
@@ -150,6 +151,7 @@ class MultiRateLoop:
         self._frames: list[tuple[float, np.ndarray, np.ndarray, np.ndarray]] = []  # exposed, not yet processed
         self._states: list[np.ndarray] = []  # the scene's qpos + mocap_pos at the same exposures (rendering)
         self._solve_us: list[float] = []
+        self._step_us: list[float] = []  # wall time of each robot's controller step (µs)
         self._held = np.array([r.radio.held for r in robots])  # duty each robot's receiver holds
         self._gamma = np.array([r.driver.gamma_true(0.0) for r in robots])  # switched at fault ticks
 
@@ -191,7 +193,7 @@ class MultiRateLoop:
             failed = str(e)
             self.log.event(self.plant.time, "run_failed", reason=failed)
         self._process_frames(self._t(tick))  # what was exposed after the last control tick
-        return LoopResult(tick, self._t(tick), wallclock.perf_counter() - start, failed, self._solve_us)
+        return LoopResult(tick, self._t(tick), wallclock.perf_counter() - start, failed, self._solve_us, self._step_us)
 
     def _handle(self, tick: int, t_prev: float) -> None:
         t = self._t(tick)
@@ -271,7 +273,9 @@ class MultiRateLoop:
                 r.controller.on_range(scans[i])
             counts = r.encoders.read(t, angles[i])
             speed = r.encoders.speed(counts, t)
+            start = wallclock.perf_counter()
             out = r.controller.step(t, counts, speed)
+            self._step_us.append((wallclock.perf_counter() - start) * 1e6)
             arrival = r.radio.send(t, out.duty)
             self._schedule(arrival)
             if out.solve_us is not None:

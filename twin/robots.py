@@ -16,6 +16,7 @@ import numpy as np
 from controllers.avoidance import ImpedanceAvoidance
 from controllers.formation import FormationSlot, FormationTrajectory
 from controllers.low_level import DriverModel, InverseMotorMap, MotorModel
+from controllers.nmpc import NMPCParams, NonlinearMPCTracker
 from controllers.openloop import Chirp, DutyProgram, DutyReplay
 from controllers.tracking import TrackerOutput, TrackerParams, TrajectoryTracker
 from controllers.trajectory import Circle, Lissajous, Polyline, Trajectory
@@ -166,6 +167,12 @@ class DutyAdapter:
 
 
 def _tracker(cfg: TrackingCfg | FormationCfg, scn: Scenario, trajectory: Trajectory) -> TrajectoryTracker:
+    """FL + LMPC (the thesis), or the nonlinear-MPC peer with the same limits and I/O (``mpc: nonlinear``)."""
+    motor_map = InverseMotorMap(MotorModel(), DriverModel())
+    if cfg.mpc == "nonlinear":
+        nmpc = NMPCParams(Ts_s=scn.timing.control_period_s, v_max_m_s=cfg.v_max_m_s, w_max_rad_s=cfg.w_max_rad_s,
+                          reverse=cfg.reverse)
+        return NonlinearMPCTracker(trajectory, nmpc, motor_map)  # type: ignore[return-value]
     params = TrackerParams(
         Ts_s=scn.timing.control_period_s, Q_diag=cfg.q_diag, R_diag=cfg.r_diag,
         horizon_pred=cfg.horizon_pred, horizon_ctrl=cfg.horizon_ctrl, accel_max_m_s2=cfg.accel_max_m_s2,
@@ -173,7 +180,7 @@ def _tracker(cfg: TrackingCfg | FormationCfg, scn: Scenario, trajectory: Traject
         reverse=cfg.reverse, velocity_source=cfg.velocity_source, xi_min_m_s=cfg.xi_min_m_s,
         discretisation=cfg.discretisation,
     )
-    return TrajectoryTracker(trajectory, params, InverseMotorMap(MotorModel(), DriverModel()))
+    return TrajectoryTracker(trajectory, params, motor_map)
 
 
 def _program(cfg: OpenLoopCfg) -> DutyProgram:

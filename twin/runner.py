@@ -2,7 +2,7 @@
 
 Run directory (``<out>/<scenario-id>/``): ``scenario.yaml`` (fully resolved: profiles expanded into their
 parameters, seed and plant included; loading it again reproduces the run), ``scene.xml``, the Parquet
-tables, ``events.jsonl``, ``metrics.json`` and ``plots/``. A run that fails (physics diverged) keeps its
+tables, ``events.jsonl``, ``metrics.json``, ``plots/`` and, when asked for, ``video.mp4``. A run that fails (physics diverged) keeps its
 logs, records a ``run_failed`` event and ``"status": "failed"`` in ``metrics.json``.
 """
 
@@ -28,6 +28,7 @@ from twin.plant import KinematicPlant, MujocoPlant, Plant
 from twin.plots import make_plots
 from twin.radio import RadioLink
 from twin.rangefinder import RangeFinder
+from twin.render import render_run
 from twin.rng import component_rng
 from twin.robots import make_controller, trajectory_of
 from twin.runlog import RunLog
@@ -79,8 +80,10 @@ def build_plant(scn: Scenario, run_dir: Path) -> Plant:
     return MujocoPlant(model, scn.robot_names, scn.obstacles)
 
 
-def run_scenario(scn: Scenario, scenario_file: Path, out_root: Path, progress: Any = None) -> RunOutcome:
-    """Run ``scn`` into ``out_root/<id>/`` and return its metrics."""
+def run_scenario(scn: Scenario, scenario_file: Path, out_root: Path, progress: Any = None,
+                 video: bool = False) -> RunOutcome:
+    """Run ``scn`` into ``out_root/<id>/`` and return its metrics; with ``video``, render ``video.mp4``
+    from the logs at the end (also of a failed run, up to its failure)."""
     run_dir = Path(out_root) / scn.id
     _prepare_dir(run_dir)
     (run_dir / "scenario.yaml").write_text(yaml.safe_dump(resolved_scenario(scn), sort_keys=False))
@@ -125,10 +128,14 @@ def run_scenario(scn: Scenario, scenario_file: Path, out_root: Path, progress: A
     if result.solve_us:  # wall-clock timings live in metrics.json only, so the logs stay deterministic
         metrics["mpc_solve_us_median"] = float(np.median(result.solve_us))
         metrics["mpc_solve_us_p99"] = float(np.percentile(result.solve_us, 99))
+    if result.step_us:
+        metrics["control_step_us_median"] = float(np.median(result.step_us))  # per robot and period
     formations = {r.name: (r.controller.leader, r.controller.distance_m, math.radians(r.controller.angle_deg))
                   for r in scn.robots if isinstance(r.controller, FormationCfg)}
     metrics.update(compute_metrics(run_dir, scn.robot_names, trajectories, scn.metrics.tracking_from_s,
                                    formations, scn.metrics.formation_from_s, scn.obstacles))
     (run_dir / "metrics.json").write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
     make_plots(run_dir, scn, trajectories)
+    if video:
+        render_run(run_dir)
     return RunOutcome(run_dir, metrics)

@@ -112,6 +112,8 @@ class _TrackerCfg(_Strict):
     xi_min_m_s: float = Field(default=0.05, gt=0)
     # impedance obstacle avoidance with the on-board range scanner (Table 3.1 parameters)
     avoidance: bool = False
+    # "linear": FL + LMPC (the thesis); "nonlinear": the CasADi/IPOPT NMPC peer of twin bench (casadi needed)
+    mpc: Literal["linear", "nonlinear"] = "linear"
 
     @model_validator(mode="after")
     def _horizons(self) -> "_TrackerCfg":
