@@ -4,9 +4,8 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
-SCENARIO ?= ch3_sim1_infinity
 
-.PHONY: demo test bench clean
+.PHONY: demo test bench videos clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -27,6 +26,12 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/twin bench --out bench.json
+
+# Every scenario of scenarios/ (twin list) run and filmed into renders/<id>/video.mp4 (1280x720, 30 fps),
+# then the gallery renders/index.html. A failed run still gets its video and card; make exits 1 after.
+videos: $(STAMP)
+	MPLBACKEND=Agg $(BIN)/twin run $$($(BIN)/twin list | cut -d' ' -f1) --out renders --video; \
+	status=$$?; $(BIN)/python -m twin.gallery renders && exit $$status
 
 clean:
 	rm -rf runs renders bench.json

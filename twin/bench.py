@@ -11,6 +11,9 @@ compare. Each figure is the median of ``repeats`` interleaved repetitions.
   iterations than driving straight, so a constant-voltage run would flatter the ratio).
 - ``osqp_update_solve_us_median`` / ``_p99``: OSQP's q/l/u update + solve per control step, from the
   run's own ``control.parquet``.
+- ``render_fps_<size>``, ``encode_fps_<size>``, ``render_encode_fps_<size>`` (640x480, 1280x720): video
+  frames per wall second drawn from that run's logs, encoded, and both together (``twin.render``; one
+  pass of 150 frames each, default video options).
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from twin.render import measure_fps
 from twin.runlog import table_columns
 from twin.runner import run_scenario
 from twin.scenario import load_scenario
@@ -59,6 +63,7 @@ def run_bench(repeats: int = 3) -> dict[str, Any]:
             scn_k, _ = load_scenario(scenario, {"plant": "kinematic"})
             kin.append(run_scenario(scn_k, path, Path(tmp)).metrics["wall_s"])
         duration = scn.duration_s
+        video = measure_fps(outcome.run_dir)
     loop_s, bare_s, kin_s = float(np.median(loops)), float(np.median(bares)), float(np.median(kin))
     results: dict[str, Any] = {
         "ch3_sim1_infinity_rtf": duration / loop_s,
@@ -67,6 +72,7 @@ def run_bench(repeats: int = 3) -> dict[str, Any]:
         "loop_over_bare_mj_step": loop_s / bare_s,
         "osqp_update_solve_us_median": solve[0],
         "osqp_update_solve_us_p99": solve[1],
+        **video,
         "repeats": repeats,
     }
     _print_table(results)
@@ -77,6 +83,7 @@ _TARGETS = {
     "ch3_sim1_infinity_rtf": "≥ 100",
     "loop_over_bare_mj_step": "≤ 1.3",
     "osqp_update_solve_us_median": "≤ 50",
+    "render_encode_fps_640x480": "≥ 100",
 }
 
 

@@ -2,8 +2,10 @@
 
     twin list
     twin run SCENARIO [SCENARIO ...] [--out DIR] [--seed N] [--plant mujoco|kinematic]
-             [--sensors ideal|lab] [--duration S]
+             [--sensors ideal|lab] [--duration S] [--video/--no-video]
     twin plot RUN_DIR
+    twin render RUN_DIR [--camera team|top|chase[:ROBOT]|NAME] [--size WxH] [--fps N] [--codec C]
+             [--quality standard|high] [--out FILE]
     twin bench [--out FILE]
 
 Exit codes: 0 success; 2 invalid input (the message names the file, the field and the value, and nothing
@@ -36,8 +38,19 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--plant", choices=("mujoco", "kinematic"))
     run.add_argument("--sensors", choices=("ideal", "lab"))
     run.add_argument("--duration", type=float, dest="duration_s", metavar="S")
+    run.add_argument("--video", action=argparse.BooleanOptionalAction, default=False,
+                     help="render RUN_DIR/video.mp4 from the logs at the end (default: no)")
     plot = sub.add_parser("plot", help="redraw the plots of a run directory from its logs")
     plot.add_argument("run_dir", type=Path)
+    render = sub.add_parser("render", help="render RUN_DIR/video.mp4 from a (finished or killed) run's logs")
+    render.add_argument("run_dir", type=Path)
+    render.add_argument("--camera", default="team",
+                        help="team (default), top, chase, chase:ROBOT, or a camera of scene.xml (e.g. overview)")
+    render.add_argument("--size", default="1280x720", help="640x480, 1280x720 (default) or 1920x1080")
+    render.add_argument("--fps", type=int, default=30, help="frames per simulated second (default 30)")
+    render.add_argument("--codec", default="h264", help="h264 (default) or vp9")
+    render.add_argument("--quality", default="standard", help="standard (default) or high (MSAA, shadows)")
+    render.add_argument("--out", type=Path, help="output file (default RUN_DIR/video.mp4)")
     bench = sub.add_parser("bench", help="performance figures: a table on stdout, JSON to --out")
     bench.add_argument("--out", type=Path, default=Path("bench.json"))
     return p
@@ -59,12 +72,23 @@ def _cmd_run(args: argparse.Namespace) -> int:
         print(f"error: {e}", file=sys.stderr)
         return EXIT_INVALID
     from twin.runner import run_scenario  # heavy imports only once the input is valid
+    from twin.render import RenderError, gl_backend
 
+    if args.video:
+        try:  # before anything is run: a missing OpenGL library is named now, not after the runs
+            gl_backend()
+        except RenderError as e:
+            print(f"error: {e}", file=sys.stderr)
+            return EXIT_FAILED
     status = EXIT_OK
     for scn, path in loaded:
         progress = _progress(scn.id, scn.duration_s)
         try:
-            outcome = run_scenario(scn, path, args.out, progress)
+            outcome = run_scenario(scn, path, args.out, progress, video=args.video)
+        except RenderError as e:
+            print(f"error: {scn.id}: {e}", file=sys.stderr)
+            status = EXIT_FAILED
+            continue
         finally:
             if progress is not None:
                 progress.close()
@@ -105,6 +129,24 @@ def _cmd_plot(run_dir: Path) -> int:
     return EXIT_OK
 
 
+def _cmd_render(args: argparse.Namespace) -> int:
+    from twin.render import RenderError, RenderInputError, RenderOptions, render_run
+
+    try:
+        options = RenderOptions(camera=args.camera, size=args.size, fps=args.fps, codec=args.codec,
+                                quality=args.quality)
+        result = render_run(args.run_dir, options, args.out)
+    except RenderInputError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return EXIT_INVALID
+    except RenderError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return EXIT_FAILED
+    print(f"{result.path}: {result.frames} frames in {result.wall_s:.1f} s ({result.fps:.0f} frames/s, "
+          f"MUJOCO_GL={result.backend})")
+    return EXIT_OK
+
+
 def _cmd_bench(out: Path) -> int:
     from twin.bench import run_bench
 
@@ -122,6 +164,8 @@ def main(argv: list[str] | None = None) -> int:
         return _cmd_run(args)
     if args.command == "plot":
         return _cmd_plot(args.run_dir)
+    if args.command == "render":
+        return _cmd_render(args)
     return _cmd_bench(args.out)
 
 
