@@ -9,8 +9,14 @@ compare. Each figure is the median of ``repeats`` interleaved repetitions.
 - ``loop_over_bare_mj_step``: wall time of that loop divided by bare ``mj_step`` of the same compiled scene
   over the same motion (the run's own voltages replayed frame by frame: turning costs MuJoCo more solver
   iterations than driving straight, so a constant-voltage run would flatter the ratio).
-- ``osqp_update_solve_us_median`` / ``_p99``: OSQP's q/l/u update + solve per control step, from the
-  run's own ``control.parquet``.
+- ``osqp_update_solve_us_median`` / ``_p99``: OSQP's q/l/u update + solve per control step, timed in
+  the run (kept in ``metrics.json``, out of the deterministic logs).
+- ``lmpc_step_us_median`` / ``nmpc_step_us_median`` / ``nmpc_over_lmpc_step``, ``lmpc_rmse_m`` /
+  ``nmpc_rmse_m``: the thesis's FL + LMPC against the nonlinear MPC a user would pick instead (CasADi +
+  IPOPT, ``controllers/nmpc.py``), each a whole controller step, both tracking ch3_sim1_infinity through
+  the same physics twin in this run (one run each).
+- ``control_us_per_robot_step.n1|n5|n20``: the distributed LMPC's control wall time per robot and period
+  for a leader and 0, 4, 19 followers (kinematic plant: the plant does not enter the control cost).
 - ``render_fps_<size>``, ``encode_fps_<size>``, ``render_encode_fps_<size>`` (640x480, 1280x720): video
   frames per wall second drawn from that run's logs, encoded, and both together (``twin.render``; one
   pass of 150 frames each, default video options).
@@ -18,6 +24,7 @@ compare. Each figure is the median of ``repeats`` interleaved repetitions.
 
 from __future__ import annotations
 
+import math
 import tempfile
 import time
 from pathlib import Path
@@ -29,7 +36,7 @@ import numpy as np
 from twin.render import measure_fps
 from twin.runlog import table_columns
 from twin.runner import run_scenario
-from twin.scenario import load_scenario
+from twin.scenario import Scenario, load_scenario
 from twin.scene import build_scene, compile_model
 
 
@@ -49,6 +56,50 @@ def _bare_mj_step_s(scenario: str, run_dir: Path) -> float:
     return time.perf_counter() - start
 
 
+def _with_controller(scn: Scenario, **fields: Any) -> Scenario:
+    """The scenario with ``fields`` set in every robot's controller (e.g. ``mpc="nonlinear"``)."""
+    raw = scn.model_dump()
+    for robot in raw["robots"]:
+        robot["controller"].update(fields)
+    return Scenario.model_validate(raw)
+
+
+def _team(n: int, duration_s: float = 5.0) -> Scenario:
+    """A leader on a 10 m circle in the open field and n − 1 followers in a V behind it (1.2 m rows,
+    slots at 150° and 210°), each starting on its slot: the distributed LMPC's cost per robot-step."""
+    leader = {"name": "leader", "start": {"x_m": 10.0, "y_m": 0.0, "heading_deg": 90.0},
+              "controller": {"type": "trajectory_tracking",
+                             "trajectory": {"type": "circle", "radius_m": 10.0, "angular_rate_rad_s": 0.03}}}
+    robots = [leader]
+    for k in range(1, n):
+        distance, angle = 1.2 * ((k + 1) // 2), 150.0 if k % 2 else 210.0
+        bearing = math.radians(90.0 + angle)
+        robots.append({"name": f"f{k}", "start": {"x_m": 10.0 + distance * math.cos(bearing),
+                                                  "y_m": distance * math.sin(bearing), "heading_deg": 90.0},
+                       "controller": {"type": "formation", "distance_m": distance, "angle_deg": angle}})
+    return Scenario.model_validate({"id": f"team_{n}", "description": "bench team", "duration_s": duration_s,
+                                    "plant": "kinematic", "arena": "field", "robots": robots})
+
+
+def _controller_figures(tmp: Path) -> dict[str, Any]:
+    """FL + LMPC against the CasADi/IPOPT NMPC on ch3_sim1_infinity through the same physics twin, and the
+    distributed LMPC's control wall time per robot-step for teams of 1, 5 and 20."""
+    scn, path = load_scenario("ch3_sim1_infinity")
+    lmpc = run_scenario(scn, path, tmp / "lmpc").metrics
+    nmpc = run_scenario(_with_controller(scn, mpc="nonlinear"), path, tmp / "nmpc").metrics
+    out: dict[str, Any] = {
+        "lmpc_step_us_median": lmpc["control_step_us_median"],
+        "nmpc_step_us_median": nmpc["control_step_us_median"],
+        "nmpc_over_lmpc_step": nmpc["control_step_us_median"] / lmpc["control_step_us_median"],
+        "lmpc_rmse_m": lmpc["tracking_rmse_m"],
+        "nmpc_rmse_m": nmpc["tracking_rmse_m"],
+    }
+    for n in (1, 5, 20):
+        out[f"control_us_per_robot_step.n{n}"] = run_scenario(_team(n), path, tmp / f"team{n}").metrics[
+            "control_step_us_median"]
+    return out
+
+
 def run_bench(repeats: int = 3) -> dict[str, Any]:
     """Run every benchmark; print a table and return the figures as a flat dict."""
     scenario = "ch3_sim1_infinity"
@@ -64,6 +115,7 @@ def run_bench(repeats: int = 3) -> dict[str, Any]:
             kin.append(run_scenario(scn_k, path, Path(tmp)).metrics["wall_s"])
         duration = scn.duration_s
         video = measure_fps(outcome.run_dir)
+        controllers = _controller_figures(Path(tmp))
     loop_s, bare_s, kin_s = float(np.median(loops)), float(np.median(bares)), float(np.median(kin))
     results: dict[str, Any] = {
         "ch3_sim1_infinity_rtf": duration / loop_s,
@@ -72,6 +124,7 @@ def run_bench(repeats: int = 3) -> dict[str, Any]:
         "loop_over_bare_mj_step": loop_s / bare_s,
         "osqp_update_solve_us_median": solve[0],
         "osqp_update_solve_us_p99": solve[1],
+        **controllers,
         **video,
         "repeats": repeats,
     }
@@ -84,6 +137,7 @@ _TARGETS = {
     "loop_over_bare_mj_step": "≤ 1.3",
     "osqp_update_solve_us_median": "≤ 50",
     "render_encode_fps_640x480": "≥ 100",
+    "nmpc_over_lmpc_step": "≥ 50",
 }
 
 
