@@ -130,3 +130,14 @@ class InverseMotorMap:
         d = self.motor.steady_state_voltage(wheel_speed_rad_s, self.load_torque_nm) / self.driver.battery_v
         d = np.sign(d) * np.maximum(np.abs(d), self.driver.deadband_duty)
         return np.clip(d, -self.driver.max_duty, self.driver.max_duty)
+
+
+def check_speed_limits(v_max_m_s: float, w_max_rad_s: float, half_axle_m: float, wheel_radius_m: float,
+                       motor_map: InverseMotorMap) -> None:
+    """Raise ValueError unless the outer wheel can reach v_max + h·ω_max at full duty (eqs. 2.5–2.6)."""
+    wheel_limit = wheel_radius_m * motor_map.max_wheel_speed_rad_s
+    if v_max_m_s + half_axle_m * w_max_rad_s > wheel_limit:
+        raise ValueError(
+            f"v_max + h·w_max = {v_max_m_s + half_axle_m * w_max_rad_s:.3f} m/s "
+            f"exceeds the wheel-speed capability {wheel_limit:.3f} m/s"
+        )

@@ -17,7 +17,8 @@ WHEEL_INDEX = {"left": (0,), "right": (1,), "both": (0, 1)}
 
 @dataclass(frozen=True)
 class Chirp:
-    """Linear chirp d(t) = A·sin(2π(f0·τ + (f1 − f0)·τ²/(2T))), τ = t − t_start, on ``wheel`` for t in [t_start, t_end)."""
+    """Linear chirp d(t) = A·sin(2π(f0·τ + (f1 − f0)·τ²/(2T))), τ = t − t_start, on ``wheel``, while
+    t is in [t_start, t_end)."""
 
     wheel: str
     t_start_s: float

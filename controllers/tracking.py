@@ -56,7 +56,7 @@ from controllers.estimator import EstimatedState, EstimatorParams, PoseEstimator
 from controllers.feedback_linearisation import DynamicCompensator, discrete_double_integrator
 from controllers.feedforward import feedforward
 from controllers.lmpc import LinearMPC
-from controllers.low_level import HALF_AXLE_M, WHEEL_RADIUS_M, InverseMotorMap, wheel_speeds
+from controllers.low_level import HALF_AXLE_M, WHEEL_RADIUS_M, InverseMotorMap, check_speed_limits, wheel_speeds
 from controllers.trajectory import Trajectory
 
 
@@ -146,12 +146,7 @@ class TrajectoryTracker:
     """The chapter-3 single-robot controller (module docstring)."""
 
     def __init__(self, trajectory: Trajectory, params: TrackerParams, motor_map: InverseMotorMap) -> None:
-        wheel_limit = params.wheel_radius_m * motor_map.max_wheel_speed_rad_s
-        if params.v_max_m_s + params.half_axle_m * params.w_max_rad_s > wheel_limit:
-            raise ValueError(
-                f"v_max + h·w_max = {params.v_max_m_s + params.half_axle_m * params.w_max_rad_s:.3f} m/s "
-                f"exceeds the wheel-speed capability {wheel_limit:.3f} m/s"
-            )
+        check_speed_limits(params.v_max_m_s, params.w_max_rad_s, params.half_axle_m, params.wheel_radius_m, motor_map)
         self.trajectory = trajectory
         self.params = params
         self.motor_map = motor_map

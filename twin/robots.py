@@ -138,7 +138,8 @@ class TrackingAdapter:
             "x_est": est.x, "y_est": est.y, "vx_est": est.vx, "vy_est": est.vy,
             "xi": out.xi, "mpc_cost": out.mpc_cost, "mpc_status": out.mpc_status,
             "v_c": self._correction[0], "w_c": self._correction[1],
-            "d_left": self._scan[0], "alpha_left": self._scan[1], "d_right": self._scan[2], "alpha_right": self._scan[3],
+            "d_left": self._scan[0], "alpha_left": self._scan[1],
+            "d_right": self._scan[2], "alpha_right": self._scan[3],
         }
         events = [("solver_fallback", {"status": out.mpc_status})] if out.fallback else []
         return ControlStep(out.duty, fields, events, solve_us=out.solve_time_s * 1e6)

@@ -2,8 +2,9 @@
 
 Run directory (``<out>/<scenario-id>/``): ``scenario.yaml`` (fully resolved: profiles expanded into their
 parameters, seed and plant included; loading it again reproduces the run), ``scene.xml``, the Parquet
-tables, ``events.jsonl``, ``metrics.json``, ``plots/`` and, when asked for, ``video.mp4``. A run that fails (physics diverged) keeps its
-logs, records a ``run_failed`` event and ``"status": "failed"`` in ``metrics.json``.
+tables, ``events.jsonl``, ``metrics.json``, ``plots/`` and, when asked for, ``video.mp4``. A run that
+fails (physics diverged) keeps its logs, records a ``run_failed`` event and ``"status": "failed"`` in
+``metrics.json``.
 """
 
 from __future__ import annotations
