@@ -1,0 +1,201 @@
+"""Fault detection and diagnosis with a two-stage Kalman filter (thesis §4.1, eqs. 4.1–4.33).
+
+Motor model (eqs. 4.3–4.6). Per motor the state is (ω, i): ω the **motor-shaft** speed [rad/s]
+(the rotor of Table 4.1, before the gearbox) and i the armature current [A]; the input is the
+armature voltage E [V] and the output is ω. Encoders measure the wheel, so the caller feeds
+y = N·ω_wheel with N = ``MotorModel.gear_ratio``. Motors are stacked block-diagonally in the wheel
+order of the project, (left, right); eq. 4.6 prints (right, left), a relabelling only.
+
+Discretisation. L_a/R_a = 0.238 mH / 2.06 Ω ≈ 0.12 ms and the electromechanical time constant
+I_m R_a / K_c² ≈ 0.4 ms are far below any filter period (Ts = 0.05 s in §4.3), so forward Euler
+(A = I + A_c Ts) would be violently unstable. ``discretise`` uses the exact zero-order hold, which is
+exact at any Ts for a voltage held over the period: at Ts = 0.05 s, A ≈ 0 and B is the DC gain.
+
+Fault model (eqs. 4.9–4.11). Loss of effectiveness u_F = (1 − γ) u per motor, so
+x(k+1) = A x(k) + B u(k) − B U(k) γ(k) + w, U = diag(u), γ a random walk (eq. 4.12).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from filterpy.kalman import KalmanFilter
+from scipy.linalg import block_diag, expm
+
+from controllers.low_level import MotorModel
+
+DETECTION_THRESHOLD = 0.1
+"""γ̂ above which a motor counts as faulty (assumption: ≫ the 0.0065 steady error of §4.3.2)."""
+DETECTION_PERSISTENCE_STEPS = 5
+"""Consecutive samples above the threshold before a detection (assumption: 0.25 s at Ts = 0.05 s)."""
+
+
+def motor_model(
+    motor: MotorModel, n_motors: int = 2, load_inertia_kg_m2: float = 0.0
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Continuous (A_c, B_c, C_c) of eq. 4.5 for one motor, stacked block-diagonally (eq. 4.6).
+
+    State (ω_1, i_1, ω_2, i_2, ...) in rad/s (motor shaft) and A; input E [V] per motor; output the
+    motor-shaft speeds [rad/s]. K_c = k_t (the thesis sets k_t = k_e = K_c; Table 4.1 has equal values).
+
+    Reflected load: on the robot the motor also accelerates the robot's mass through the gearbox and
+    the wheel, so the inertia in eq. 4.3 is I = I_m + J_load/N², with J_load [kg·m²] the load's
+    inertia as seen at the wheel (e.g. m r²/2 per wheel for a straight-line share of the robot mass m).
+    ``load_inertia_kg_m2`` = 0 gives the bare rotor of Table 4.1.
+    """
+    inertia = motor.rotor_inertia_kg_m2 + load_inertia_kg_m2 / motor.gear_ratio**2
+    kc, b = motor.torque_const_nm_a, motor.viscous_friction_nm_s
+    ra, la = motor.resistance_ohm, motor.inductance_h
+    a1 = np.array([[-b / inertia, kc / inertia], [-kc / la, -ra / la]])
+    b1 = np.array([[0.0], [1.0 / la]])
+    c1 = np.array([[1.0, 0.0]])
+    return (block_diag(*[a1] * n_motors), block_diag(*[b1] * n_motors), block_diag(*[c1] * n_motors))
+
+
+def discretise(A_c: np.ndarray, B_c: np.ndarray, Ts: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact zero-order-hold (A, B) of eq. 4.7 for a period Ts [s].
+
+    exp([[A_c, B_c], [0, 0]]·Ts) = [[A, B], [0, I]]; exact for inputs held over each period.
+    """
+    n, m = B_c.shape
+    augmented = np.zeros((n + m, n + m))
+    augmented[:n, :n], augmented[:n, n:] = A_c, B_c
+    phi = expm(augmented * Ts)
+    return phi[:n, :n], phi[:n, n:]
+
+
+class TwoStageKalmanFilter:
+    """Optimal two-stage Kalman filter of eqs. 4.16–4.33 (Keller & Darouach 1997; Zhang & Jiang 2002).
+
+    Model: x(k+1) = A x + B u − B U γ + w^x (eq. 4.11, E_k = −B U_k of eq. 4.13), γ(k+1) = γ + w^γ
+    (eq. 4.14), y(k+1) = C x(k+1) + v (eq. 4.15), with cov(w^x) = Qx, cov(w^γ) = Qγ, cov(v) = R,
+    all mutually uncorrelated. The bias-free filter (x̃, P̃x) and the bias filter (γ̂, Pγ) are
+    coupled through V (eqs. 4.28–4.31); x̂ = x̃ + V γ̂ (eq. 4.32).
+
+    Equivalence. With the coupling term W Pγ Wᵀ − V Pγ Vᵀ in eq. 4.22 (the "optimal" TSKF) and
+    uncorrelated noises, the filter reproduces the augmented-state Kalman filter on [x; γ]
+    (``augmented_reference_filter``) exactly for any Qγ, when both start from the same prior
+    (V(0) = 0, i.e. x and γ uncorrelated at k = 0); only round-off separates them.
+
+    Initial values: x0 = 0, γ0 = 0, Px0 = Qx, Pγ0 = Qγ unless given (assumption: the thesis gives none).
+    """
+
+    def __init__(
+        self,
+        A: np.ndarray,
+        B: np.ndarray,
+        C: np.ndarray,
+        Qx: np.ndarray,
+        R: np.ndarray,
+        Qgamma: np.ndarray,
+        x0: np.ndarray | None = None,
+        gamma0: np.ndarray | None = None,
+        Px0: np.ndarray | None = None,
+        Pgamma0: np.ndarray | None = None,
+    ) -> None:
+        self.A, self.B, self.C = (np.asarray(M, dtype=float) for M in (A, B, C))
+        self.Qx, self.R, self.Qgamma = (np.asarray(M, dtype=float) for M in (Qx, R, Qgamma))
+        n, m = self.B.shape
+        self.x_tilde = np.zeros(n) if x0 is None else np.array(x0, dtype=float)
+        self.gamma = np.zeros(m) if gamma0 is None else np.array(gamma0, dtype=float)
+        self.Px_tilde = self.Qx.copy() if Px0 is None else np.array(Px0, dtype=float)
+        self.Pgamma = self.Qgamma.copy() if Pgamma0 is None else np.array(Pgamma0, dtype=float)
+        self.V = np.zeros((n, m))
+
+    @property
+    def x_hat(self) -> np.ndarray:
+        """Compensated state estimate x̂ = x̃ + V γ̂ (eq. 4.32): (ω [rad/s], i [A]) per motor."""
+        return self.x_tilde + self.V @ self.gamma
+
+    @property
+    def P(self) -> np.ndarray:
+        """Covariance of x̂, P̃x + V Pγ Vᵀ (eq. 4.33)."""
+        return self.Px_tilde + self.V @ self.Pgamma @ self.V.T
+
+    def step(self, u: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """One filter cycle: u the commanded voltages [V] held over [k, k+1], y the speeds [rad/s] at k+1.
+
+        Returns (x̂(k+1|k+1), γ̂(k+1|k+1)).
+        """
+        A, B, C = self.A, self.B, self.C
+        u, y = np.asarray(u, dtype=float), np.asarray(y, dtype=float)
+        # Coupling, time update (eqs. 4.28–4.30); U_k = diag(u_k) (eq. 4.11).
+        W = A @ self.V - B @ np.diag(u)  # eq. 4.28
+        Pgamma_pred = self.Pgamma + self.Qgamma  # eq. 4.17
+        V_pred = W @ self.Pgamma @ np.linalg.inv(Pgamma_pred)  # eq. 4.29
+        H = C @ V_pred  # eq. 4.30
+        # Bias-free state, time update (eqs. 4.21–4.22); γ̂(k+1|k) = γ̂(k|k) (eq. 4.16).
+        x_pred = A @ self.x_tilde + B @ u + W @ self.gamma - V_pred @ self.gamma  # eq. 4.21
+        Px_pred = A @ self.Px_tilde @ A.T + self.Qx + W @ self.Pgamma @ W.T - V_pred @ Pgamma_pred @ V_pred.T  # 4.22
+        # Residual and its covariance (eqs. 4.26–4.27).
+        r = y - C @ x_pred  # eq. 4.26
+        S = C @ Px_pred @ C.T + self.R  # eq. 4.27
+        # Bias-free state, measurement update (eqs. 4.23–4.25).
+        Kx = Px_pred @ C.T @ np.linalg.inv(S)  # eq. 4.24
+        self.x_tilde = x_pred + Kx @ r  # eq. 4.23
+        self.Px_tilde = (np.eye(len(x_pred)) - Kx @ C) @ Px_pred  # eq. 4.25
+        # Bias (fault) estimator, measurement update (eqs. 4.18–4.20).
+        Kg = Pgamma_pred @ H.T @ np.linalg.inv(H @ Pgamma_pred @ H.T + S)  # eq. 4.19
+        self.gamma = self.gamma + Kg @ (r - H @ self.gamma)  # eq. 4.18
+        self.Pgamma = (np.eye(len(self.gamma)) - Kg @ H) @ Pgamma_pred  # eq. 4.20
+        self.V = V_pred - Kx @ H  # eq. 4.31
+        return self.x_hat, self.gamma.copy()  # eq. 4.32
+
+
+def augmented_reference_filter(
+    A: np.ndarray,
+    B: np.ndarray,
+    C: np.ndarray,
+    Qx: np.ndarray,
+    R: np.ndarray,
+    Qgamma: np.ndarray,
+    Px0: np.ndarray | None = None,
+    Pgamma0: np.ndarray | None = None,
+) -> KalmanFilter:
+    """The augmented-state Kalman filter (ASKF, §4.1.2) on z = [x; γ], as a ``filterpy`` filter.
+
+    F depends on u (F = [[A, −B diag(u)], [0, I]]), so call ``set_augmented_transition(kf, A, B, u)``
+    before each ``predict(u=u)``, then ``update(y)``. Q = blkdiag(Qx, Qγ), H = [C, 0], same default
+    prior as ``TwoStageKalmanFilter``. An independent reference for testing the two-stage filter.
+    """
+    n, m = B.shape
+    kf = KalmanFilter(dim_x=n + m, dim_z=C.shape[0], dim_u=m)
+    kf.x = np.zeros(n + m)
+    kf.P = block_diag(Qx if Px0 is None else Px0, Qgamma if Pgamma0 is None else Pgamma0)
+    kf.Q = block_diag(Qx, Qgamma)
+    kf.R = np.array(R, dtype=float)
+    kf.H = np.hstack([C, np.zeros((C.shape[0], m))])
+    kf.B = np.vstack([B, np.zeros((m, m))])
+    set_augmented_transition(kf, A, B, np.zeros(m))
+    return kf
+
+
+def set_augmented_transition(kf: KalmanFilter, A: np.ndarray, B: np.ndarray, u: np.ndarray) -> None:
+    """Set the ASKF's F = [[A, −B diag(u)], [0, I]] for the input u [V] of this step (eq. 4.13)."""
+    n, m = B.shape
+    kf.F = np.block([[A, -B @ np.diag(u)], [np.zeros((m, n)), np.eye(m)]])
+
+
+class FaultDetector:
+    """Flags motor i when γ̂_i > threshold for ``persistence_steps`` consecutive samples.
+
+    Detection is latched: a motor is reported once, at the sample that completes the run, and its
+    time t [s] is kept in ``detection_times``. The persistence rejects single-sample spikes of γ̂.
+    """
+
+    def __init__(self, threshold: float = DETECTION_THRESHOLD,
+                 persistence_steps: int = DETECTION_PERSISTENCE_STEPS) -> None:
+        if persistence_steps < 1:
+            raise ValueError("persistence_steps must be at least 1")
+        self.threshold = threshold
+        self.persistence_steps = persistence_steps
+        self._run: np.ndarray | None = None
+        self.detection_times: dict[int, float] = {}
+
+    def update(self, gamma_hat: np.ndarray, t: float) -> list[int]:
+        """Feed γ̂ at time t [s]; return the indices of motors newly detected as faulty."""
+        above = np.asarray(gamma_hat, dtype=float) > self.threshold
+        self._run = np.where(above, (0 if self._run is None else self._run) + 1, 0)
+        new = [i for i in np.flatnonzero(self._run >= self.persistence_steps) if i not in self.detection_times]
+        for i in new:
+            self.detection_times[int(i)] = t
+        return [int(i) for i in new]
