@@ -1,0 +1,98 @@
+"""Control parametrisation and time discretisation, CPTD (thesis §5.2.3, eqs. 5.40–5.47).
+
+The reconfiguration time T = n·Δt (eq. 5.40) is split into n intervals of equal length Δt [s]; on
+interval j each robot i holds a constant input σ_j^i = (v, ω) (eqs. 5.41–5.43, m = 2 inputs), with
+v [m/s] and ω [rad/s]. For a constant input the unicycle of eq. 2.4 (ẋ = v cos φ, ẏ = v sin φ,
+φ̇ = ω) integrates exactly: over an interval of length τ, with θ = ωτ,
+
+    φ⁺ = φ + θ,   (x⁺, y⁺) = (x, y) + vτ · sinc(θ/2) · (cos(φ + θ/2), sin(φ + θ/2)),
+
+sinc(a) = sin(a)/a (the chord of the arc). The form is the arc formula (sin φ⁺ − sin φ)/ω rewritten
+without the division by ω, so the straight line (ω → 0, sinc → 1) needs no branch and loses no
+precision for small |ωτ|. Everything is vectorised over arbitrary leading axes
+(particles × robots) and over the intervals.
+
+Design vector (§5.2.4, Step 1): x = [Ω_1 … Ω_F, Δt] with Ω_i = [v_1 ω_1 v_2 ω_2 … v_n ω_n] of robot
+i, length F·n·2 + 1 (``pack`` / ``unpack``; ``design_bounds`` gives the box of eqs. 5.46–5.47).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+N_INPUTS = 2
+"""m of eq. 5.41: the inputs (v, ω) per robot and interval."""
+
+
+def integrate(pose0: np.ndarray, v: np.ndarray, w: np.ndarray, dt: np.ndarray | float) -> np.ndarray:
+    """Poses at the interval ends under piecewise-constant inputs, exact (eq. 2.4, module docstring).
+
+    pose0 (..., 3): initial (x [m], y [m], φ [rad]); v (..., n) [m/s], w (..., n) [rad/s]: the inputs
+    held on each interval; dt (...) or scalar: the interval length Δt [s]. Returns (..., n+1, 3),
+    index 0 being pose0. φ is not wrapped (continuous).
+    """
+    pose0 = np.asarray(pose0, dtype=float)
+    v, w = np.asarray(v, dtype=float), np.asarray(w, dtype=float)
+    tau = np.asarray(dt, dtype=float)[..., None]
+    theta = w * tau
+    phi_start = pose0[..., 2:3] + np.concatenate([np.zeros_like(theta[..., :1]), np.cumsum(theta, axis=-1)], -1)
+    chord = v * tau * np.sinc(theta / (2.0 * np.pi))  # np.sinc(x) = sin(πx)/(πx)
+    mid = phi_start[..., :-1] + 0.5 * theta
+    steps = np.stack([chord * np.cos(mid), chord * np.sin(mid)], axis=-1)  # (..., n, 2) [m]
+    xy = pose0[..., None, :2] + np.concatenate([np.zeros_like(steps[..., :1, :]), np.cumsum(steps, axis=-2)], -2)
+    return np.concatenate([xy, phi_start[..., None]], axis=-1)
+
+
+def sample_along(
+    pose0: np.ndarray, v: np.ndarray, w: np.ndarray, dt: np.ndarray | float, samples_per_interval: int
+) -> np.ndarray:
+    """Positions at s = ``samples_per_interval`` equally spaced times per interval, exact.
+
+    Same arguments as ``integrate``. Returns (..., n·s + 1, 2) [m]: the start and then s points per
+    interval, the last of each being its end (so every ``integrate`` pose is among them). Between
+    two samples, δ = Δt/s apart, a robot moves at most v_max·δ, so a pair's distance can dip below
+    the smallest sampled one by at most v_max·Δt/s (each robot is within v_max·δ/2 of its nearest
+    sample): this bounds what a check at the samples can miss (SPEC §3, eq. 5.49).
+    """
+    s = int(samples_per_interval)
+    if s < 1:
+        raise ValueError("samples_per_interval must be >= 1")
+    v_fine = np.repeat(np.asarray(v, dtype=float), s, axis=-1)
+    w_fine = np.repeat(np.asarray(w, dtype=float), s, axis=-1)
+    return integrate(pose0, v_fine, w_fine, np.asarray(dt, dtype=float) / s)[..., :2]
+
+
+def pack(v: np.ndarray, w: np.ndarray, dt: float) -> np.ndarray:
+    """Design vector (F·n·2 + 1,) from v (F, n) [m/s], ω (F, n) [rad/s] and Δt [s] (§5.2.4, Step 1)."""
+    v, w = np.asarray(v, dtype=float), np.asarray(w, dtype=float)
+    return np.concatenate([np.stack([v, w], axis=-1).reshape(-1), [float(dt)]])
+
+
+def unpack(x: np.ndarray, n_robots: int, n_intervals: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Inverse of ``pack``, vectorised: x (..., F·n·2 + 1) → v (..., F, n), ω (..., F, n), Δt (...)."""
+    x = np.asarray(x, dtype=float)
+    dim = n_robots * n_intervals * N_INPUTS + 1
+    if x.shape[-1] != dim:
+        raise ValueError(f"design vector has {x.shape[-1]} entries, expected {dim}")
+    sigma = x[..., :-1].reshape(*x.shape[:-1], n_robots, n_intervals, N_INPUTS)
+    return sigma[..., 0], sigma[..., 1], x[..., -1]
+
+
+def design_bounds(
+    n_robots: int,
+    n_intervals: int,
+    v_bounds_m_s: tuple[float, float] = (0.0, 0.5),
+    w_bounds_rad_s: tuple[float, float] = (-0.5, 0.5),
+    dt_bounds_s: tuple[float, float] = (0.05, 10.0),
+) -> tuple[np.ndarray, np.ndarray]:
+    """Lower and upper bounds (F·n·2 + 1,) of the design vector (eqs. 5.46–5.47).
+
+    Defaults: v ∈ [0, 0.5] m/s and ω ∈ [−0.5, 0.5] rad/s (Table 5.1). Δt > 0 (eq. 5.46) becomes
+    Δt ∈ [0.05, 10] s. Assumption: 0.05 s is one control period (Table 3.1), and 10 s per interval
+    is far above the thesis's 2.75 s (§5.3).
+    """
+    lo = pack(np.full((n_robots, n_intervals), v_bounds_m_s[0]), np.full((n_robots, n_intervals), w_bounds_rad_s[0]),
+              dt_bounds_s[0])
+    hi = pack(np.full((n_robots, n_intervals), v_bounds_m_s[1]), np.full((n_robots, n_intervals), w_bounds_rad_s[1]),
+              dt_bounds_s[1])
+    return lo, hi

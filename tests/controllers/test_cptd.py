@@ -1,0 +1,112 @@
+"""CPTD (thesis §5.2.3) and the penalised reconfiguration objective (eqs. 5.45–5.51)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from controllers.cptd import design_bounds, integrate, pack, sample_along, unpack
+from controllers.reconfiguration import ReconfigurationWeights, make_objective
+
+
+def _rk4(pose: np.ndarray, v: float, w: float, dt: float, steps: int) -> np.ndarray:
+    """Classical RK4 on eq. 2.4 with constant (v, ω)."""
+    def f(q: np.ndarray) -> np.ndarray:
+        return np.array([v * np.cos(q[2]), v * np.sin(q[2]), w])
+    h = dt / steps
+    q = pose.copy()
+    for _ in range(steps):
+        k1 = f(q)
+        k2 = f(q + h / 2 * k1)
+        k3 = f(q + h / 2 * k2)
+        k4 = f(q + h * k3)
+        q = q + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return q
+
+
+def test_exact_integration_matches_rk4() -> None:
+    """Arc formulas vs RK4 (1000 steps per interval, error O(h⁴) ≈ 1e-12), ω from 0 to 0.5 rad/s."""
+    rng = np.random.default_rng(3)
+    pose0 = np.array([0.3, -1.2, 2.0])
+    v = rng.uniform(0.0, 0.5, 5)
+    w = np.array([0.0, 1e-9, -0.5, 0.37, 0.5])
+    dt = 2.75
+    poses = integrate(pose0, v, w, dt)
+    q = pose0.copy()
+    for j in range(5):
+        q = _rk4(q, v[j], w[j], dt, 1000)
+        np.testing.assert_allclose(poses[j + 1], q, atol=1e-10)
+
+
+def test_integration_is_vectorised_and_samples_contain_interval_ends() -> None:
+    """(P, m, n) inputs give the same poses as robot-by-robot calls; ``sample_along`` hits the ends."""
+    rng = np.random.default_rng(4)
+    pose0 = rng.normal(size=(3, 2, 3))
+    v, w = rng.uniform(0, 0.5, (3, 2, 4)), rng.uniform(-0.5, 0.5, (3, 2, 4))
+    dt = rng.uniform(0.5, 3.0, (3, 2))
+    batch = integrate(pose0, v, w, dt)
+    samples = sample_along(pose0, v, w, dt, 5)
+    assert batch.shape == (3, 2, 5, 3) and samples.shape == (3, 2, 21, 2)
+    for p in range(3):
+        for i in range(2):
+            np.testing.assert_allclose(batch[p, i], integrate(pose0[p, i], v[p, i], w[p, i], dt[p, i]), atol=1e-14)
+    np.testing.assert_allclose(samples[..., ::5, :], batch[..., :2], atol=1e-12)
+
+
+def test_pack_unpack_round_trip_and_bounds() -> None:
+    """Layout of §5.2.4: [v_1 ω_1 … v_n ω_n] per robot, robots in order, Δt last; length m·n·2 + 1."""
+    v = np.arange(6.0).reshape(2, 3)
+    w = -np.arange(6.0).reshape(2, 3)
+    x = pack(v, w, 1.5)
+    assert x.shape == (13,)
+    np.testing.assert_array_equal(x[:6], [0, 0, 1, -1, 2, -2])
+    v2, w2, dt2 = unpack(np.stack([x, x]), 2, 3)
+    np.testing.assert_array_equal(v2[1], v)
+    np.testing.assert_array_equal(w2[0], w)
+    np.testing.assert_array_equal(dt2, [1.5, 1.5])
+    lo, hi = design_bounds(2, 3)
+    v_lo, w_lo, _ = unpack(lo, 2, 3)
+    v_hi, w_hi, _ = unpack(hi, 2, 3)
+    assert np.all(v_lo == 0.0) and np.all(v_hi == 0.5) and np.all(w_lo == -0.5) and np.all(w_hi == 0.5)
+
+
+def test_penalty_zero_exactly_when_constraints_hold() -> None:
+    """Two robots 2 m apart drive 1 m straight ahead to their slots: cost = n·Δt exactly.
+
+    Off the slot by 0.5 m: the terminal penalty ρ_p(0.5 − tol_p) is added; D above the 2 m gap:
+    ρ_c (D − 2) is added.
+    """
+    weights = ReconfigurationWeights()
+    pose0 = np.array([[0.0, 0.0, 0.0], [0.0, 2.0, 0.0]])
+    targets = np.array([[1.0, 0.0], [1.0, 2.0]])
+    n, dt = 2, 1.0
+    x_ok = pack(np.full((2, n), 0.5), np.zeros((2, n)), dt)
+    x_short = pack(np.full((2, n), 0.25), np.zeros((2, n)), dt)  # stops 0.5 m short
+    cost = make_objective(pose0, targets, n, 0.5, weights)(np.stack([x_ok, x_short]))
+    assert cost[0] == n * dt
+    np.testing.assert_allclose(cost[1], n * dt + 2 * weights.terminal_s_per_m * (0.5 - weights.position_tol_m))
+    too_close = make_objective(pose0, targets, n, 2.5, weights)(x_ok[None])
+    np.testing.assert_allclose(too_close, n * dt + weights.collision_s_per_m * 0.5)
+
+
+def test_collision_between_interval_ends_is_penalised() -> None:
+    """Two robots swap places head-on in one interval: 2 m apart at both ends, coincident mid-way.
+
+    Checking interval ends only would see no violation; the sampled check sees d = 0 < D.
+    """
+    pose0 = np.array([[-1.0, 0.0, 0.0], [1.0, 0.0, np.pi]])
+    targets = np.array([[1.0, 0.0], [-1.0, 0.0]])
+    x = pack(np.full((2, 1), 0.5), np.zeros((2, 1)), 4.0)  # 2 m each in 4 s
+    ends = integrate(pose0, np.full((2, 1), 0.5), np.zeros((2, 1)), 4.0)
+    assert np.min(np.linalg.norm(ends[0, :, :2] - ends[1, :, :2], axis=-1)) == 2.0
+    weights = ReconfigurationWeights(samples_per_interval=10)
+    cost = make_objective(pose0, targets, 1, 0.5, weights)(x[None])
+    np.testing.assert_allclose(cost, 4.0 + weights.collision_s_per_m * 0.5, atol=1e-9)
+
+
+def test_fixed_obstacle_is_kept_at_distance() -> None:
+    """A stopped robot on the straight path is an obstacle: passing through it costs ρ_c·D."""
+    pose0 = np.array([[0.0, 0.0, 0.0]])
+    x = pack(np.full((1, 1), 0.5), np.zeros((1, 1)), 4.0)
+    weights = ReconfigurationWeights()
+    cost = make_objective(pose0, np.array([[2.0, 0.0]]), 1, 0.5, weights, obstacles=np.array([[1.0, 0.0]]))(x[None])
+    np.testing.assert_allclose(cost, 4.0 + weights.collision_s_per_m * 0.5, atol=1e-9)
