@@ -49,9 +49,10 @@ from typing import Any
 
 import numpy as np
 
-from controllers.estimator import EstimatorParams, PoseEstimator
+from controllers.command import CorrectedCommand
+from controllers.estimator import EstimatorParams
 from controllers.feedforward import feedforward
-from controllers.low_level import HALF_AXLE_M, WHEEL_RADIUS_M, InverseMotorMap, check_speed_limits, wheel_speeds
+from controllers.low_level import HALF_AXLE_M, WHEEL_RADIUS_M, InverseMotorMap
 from controllers.tracking import TrackerOutput
 from controllers.trajectory import Trajectory
 
@@ -118,7 +119,7 @@ def _unicycle_arc(ca: ModuleType, s: Any, u: Any, Ts: float) -> Any:
     return ca.vertcat(s[0] + chord * ca.cos(mid), s[1] + chord * ca.sin(mid), s[2] + 2.0 * a)
 
 
-class NonlinearMPCTracker:
+class NonlinearMPCTracker(CorrectedCommand):
     """Single-robot trajectory tracking by nonlinear MPC (module docstring); ``TrajectoryTracker``'s I/O.
 
     ``step`` must be called every ``Ts_s`` seconds. Raises ImportError without CasADi.
@@ -128,13 +129,8 @@ class NonlinearMPCTracker:
     """
 
     def __init__(self, trajectory: Trajectory, params: NMPCParams, motor_map: InverseMotorMap) -> None:
-        check_speed_limits(params.v_max_m_s, params.w_max_rad_s, params.half_axle_m, params.wheel_radius_m, motor_map)
+        super().__init__(params, motor_map)
         self.trajectory = trajectory
-        self.params = params
-        self.motor_map = motor_map
-        self.estimator = PoseEstimator(params.estimator)
-        self._correction = (0.0, 0.0)
-        self._mpc_share = 1.0  # 1 − λ of ``set_velocity_correction``
         self._build(_import_casadi())
         self._guess = np.zeros(self._n_var)
 
@@ -197,18 +193,6 @@ class NonlinearMPCTracker:
         states = np.tile([x, y, yaw], (self.params.horizon_steps + 1, 1))
         self._guess = np.concatenate([states.ravel(), inputs.ravel()])
 
-    def on_measurement(self, t_capture: float, x: float, y: float, yaw: float, valid: bool) -> None:
-        """Feed one mocap sample (capture time [s], position [m], yaw [rad], tracking flag)."""
-        self.estimator.update(t_capture, x, y, yaw, valid)
-
-    def set_velocity_correction(self, v_c: float, w_c: float, authority: float = 0.0) -> None:
-        """Set the correction (v_c [m/s], ω_c [rad/s]) added to (v, ω) from now on (Fig. 3.5), with the
-        same authority λ as ``TrajectoryTracker.set_velocity_correction``: ω = (1 − λ)·ω_MPC + ω_c."""
-        if not 0.0 <= authority <= 1.0:
-            raise ValueError(f"authority must be in [0, 1], got {authority}")
-        self._correction = (float(v_c), float(w_c))
-        self._mpc_share = 1.0 - float(authority)
-
     def step(self, t: float) -> TrackerOutput:
         """Commands for the control period starting at t [s]."""
         p = self.params
@@ -228,15 +212,13 @@ class NonlinearMPCTracker:
         shift = np.vstack([states[1:], states[-1:]]), np.vstack([inputs[1:], inputs[-1:]])
         self._guess = np.concatenate([shift[0].ravel(), shift[1].ravel()])
 
-        v_c, w_c = self._correction
-        v = min(max(v_mpc + v_c, -p.v_max_m_s), p.v_max_m_s)
-        w = min(max(self._mpc_share * w_mpc + w_c, -p.w_max_rad_s), p.w_max_rad_s)
+        v, w = self._corrected(v_mpc, w_mpc)
         heading = est.yaw + 0.5 * w * p.Ts_s
         accel = v * w * np.array([-math.sin(heading), math.cos(heading)])
         self.estimator.set_acceleration(t, accel)
-        speeds = wheel_speeds(v, w, p.half_axle_m, p.wheel_radius_m)
+        speeds, duty = self._wheel_command(v, w)
         return TrackerOutput(
-            duty=self.motor_map.duty(speeds),
+            duty=duty,
             wheel_speed_cmd=speeds,
             v_cmd=v,
             w_cmd=w,

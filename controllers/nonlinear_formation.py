@@ -48,9 +48,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from controllers.estimator import EstimatorParams, PoseEstimator
+from controllers.command import CorrectedCommand, clip
+from controllers.estimator import EstimatorParams
 from controllers.formation import FormationTrajectory
-from controllers.low_level import HALF_AXLE_M, WHEEL_RADIUS_M, InverseMotorMap, check_speed_limits, wheel_speeds
+from controllers.low_level import HALF_AXLE_M, WHEEL_RADIUS_M, InverseMotorMap
 from controllers.tracking import TrackerOutput
 
 _MIN_SLOT_SPEED_M_S = 1e-6
@@ -83,35 +84,19 @@ class NonlinearFormationParams:
     """Mocap filter (``controllers.estimator``)."""
 
 
-class NonlinearFormationController:
+class NonlinearFormationController(CorrectedCommand):
     """A follower's §5.1 controller, with the I/O of ``controllers.tracking.TrajectoryTracker``."""
 
     def __init__(self, formation: FormationTrajectory, params: NonlinearFormationParams,
                  motor_map: InverseMotorMap) -> None:
         if params.k1 <= 0.0 or params.k2 <= 0.0 or params.lookahead_m <= 0.0:
             raise ValueError("k1, k2 and lookahead_m must be positive")
-        check_speed_limits(params.v_max_m_s, params.w_max_rad_s, params.half_axle_m, params.wheel_radius_m, motor_map)
+        super().__init__(params, motor_map)
         self.formation = formation
-        self.params = params
-        self.motor_map = motor_map
-        self.estimator = PoseEstimator(params.estimator)
-        self._correction = (0.0, 0.0)
-        self._own_share = 1.0  # 1 − λ of ``set_velocity_correction``
 
     def start(self, t0: float, x: float, y: float, yaw: float) -> None:
         """Begin at time t0 [s] from the measured pose (position [m], yaw [rad]), robot at rest."""
         self.estimator.reset(t0, x, y, yaw)
-
-    def on_measurement(self, t_capture: float, x: float, y: float, yaw: float, valid: bool) -> None:
-        """Feed one mocap sample (capture time [s], position [m], yaw [rad], tracking flag)."""
-        self.estimator.update(t_capture, x, y, yaw, valid)
-
-    def set_velocity_correction(self, v_c: float, w_c: float, authority: float = 0.0) -> None:
-        """Correction (v_c [m/s], ω_c [rad/s]) added from now on; ω = (1 − λ)·ω_f + ω_c, λ = authority."""
-        if not 0.0 <= authority <= 1.0:
-            raise ValueError(f"authority must be in [0, 1], got {authority}")
-        self._correction = (float(v_c), float(w_c))
-        self._own_share = 1.0 - float(authority)
 
     def control_law(self, follower_pose: tuple[float, float, float], leader_pose: tuple[float, float, float],
                     v_l: float, w_l: float) -> tuple[float, float, np.ndarray]:
@@ -145,7 +130,6 @@ class NonlinearFormationController:
         """Commands for the control period starting at t [s] (module docstring)."""
         p = self.params
         est = self.estimator.estimate(t)
-        v_c, w_c = self._correction
         if self.formation.last_message is None:
             v_f = w_f = 0.0
             ref_pos, ref_vel, ref_heading, v_ref, w_ref = np.array([est.x, est.y]), np.zeros(2), est.yaw, 0.0, 0.0
@@ -159,20 +143,17 @@ class NonlinearFormationController:
             ref_pos, ref_vel, _ = self.formation.eval(t)
             ref_heading = math.atan2(ref_vel[1], ref_vel[0]) if np.hypot(*ref_vel) > _MIN_SLOT_SPEED_M_S else phi_l
             v_ref, w_ref = float(np.hypot(*ref_vel)), w_l
-        v_own = min(max(v_f, 0.0), p.v_max_m_s)
-        w_own = min(max(w_f, -p.w_max_rad_s), p.w_max_rad_s)
-        v = min(max(v_own + v_c, -p.v_max_m_s), p.v_max_m_s)
-        w = min(max(self._own_share * w_own + w_c, -p.w_max_rad_s), p.w_max_rad_s)
+        v, w = self._corrected(min(max(v_f, 0.0), p.v_max_m_s), clip(w_f, p.w_max_rad_s))
         c, s = math.cos(est.yaw), math.sin(est.yaw)
         accel = np.array([-v * w * s, v * w * c])  # normal acceleration of the held (v, ω)
         self.estimator.set_acceleration(t, accel)
-        speeds = wheel_speeds(v, w, p.half_axle_m, p.wheel_radius_m)
+        speeds, duty = self._wheel_command(v, w)
         return TrackerOutput(
-            duty=self.motor_map.duty(speeds),
+            duty=duty,
             wheel_speed_cmd=speeds,
             v_cmd=v,
             w_cmd=w,
-            saturated=v != v_f + v_c or w != self._own_share * w_f + w_c,
+            saturated=self._uncorrected(v, w, v_f, w_f),
             accel_cmd=accel,
             xi=v,
             ref_position=ref_pos,

@@ -52,11 +52,12 @@ from typing import Literal
 
 import numpy as np
 
-from controllers.estimator import EstimatedState, EstimatorParams, PoseEstimator
+from controllers.estimator import EstimatedState, EstimatorParams
 from controllers.feedback_linearisation import DynamicCompensator, discrete_double_integrator
 from controllers.feedforward import feedforward
 from controllers.lmpc import LinearMPC
-from controllers.low_level import HALF_AXLE_M, WHEEL_RADIUS_M, InverseMotorMap, check_speed_limits, wheel_speeds
+from controllers.command import CorrectedCommand, clip
+from controllers.low_level import HALF_AXLE_M, WHEEL_RADIUS_M, InverseMotorMap
 from controllers.trajectory import Trajectory
 
 
@@ -142,15 +143,12 @@ class TrackerOutput:
     """The estimator's state at t that this step used (Remark 3.1)."""
 
 
-class TrajectoryTracker:
+class TrajectoryTracker(CorrectedCommand):
     """The chapter-3 single-robot controller (module docstring)."""
 
     def __init__(self, trajectory: Trajectory, params: TrackerParams, motor_map: InverseMotorMap) -> None:
-        check_speed_limits(params.v_max_m_s, params.w_max_rad_s, params.half_axle_m, params.wheel_radius_m, motor_map)
+        super().__init__(params, motor_map)
         self.trajectory = trajectory
-        self.params = params
-        self.motor_map = motor_map
-        self.estimator = PoseEstimator(params.estimator)
         A, B = discrete_double_integrator(params.Ts_s, params.discretisation)
         a_max = np.full(2, params.accel_max_m_s2)
         self.mpc = LinearMPC(
@@ -165,29 +163,12 @@ class TrajectoryTracker:
             terminal_cost=params.terminal_cost,
         )
         self.compensator = DynamicCompensator(0.0, params.xi_min_m_s)
-        self._correction = (0.0, 0.0)
-        self._tracker_share = 1.0  # 1 − λ of ``set_velocity_correction``
 
     def start(self, t0: float, x: float, y: float, yaw: float) -> None:
         """Begin at time t0 [s] from the measured pose (robot at rest): ξ(t0) = v_r(t0) (Remark 3.3)."""
         _, dp_r, ddp_r = self.trajectory.eval(t0)
         self.compensator.reset(feedforward(dp_r, ddp_r, self.params.reverse)[0])
         self.estimator.reset(t0, x, y, yaw)
-
-    def on_measurement(self, t_capture: float, x: float, y: float, yaw: float, valid: bool) -> None:
-        """Feed one mocap sample (capture time [s], position [m], yaw [rad], tracking flag)."""
-        self.estimator.update(t_capture, x, y, yaw, valid)
-
-    def set_velocity_correction(self, v_c: float, w_c: float, authority: float = 0.0) -> None:
-        """Set the correction (v_c [m/s], ω_c [rad/s]) added to (v, ω) from now on (Fig. 3.5).
-
-        authority λ ∈ [0, 1]: the share of the turn rate the correction takes over,
-        ω = (1 − λ)·ω_FL + ω_c (module docstring, step 5; 0: the thesis's plain sum).
-        """
-        if not 0.0 <= authority <= 1.0:
-            raise ValueError(f"authority must be in [0, 1], got {authority}")
-        self._correction = (float(v_c), float(w_c))
-        self._tracker_share = 1.0 - float(authority)
 
     def step(self, t: float) -> TrackerOutput:
         """Commands for the control period starting at t [s]."""
@@ -206,16 +187,14 @@ class TrajectoryTracker:
 
         xi_start = self.compensator.xi
         v_fl, w_fl = self.compensator.step(u, phi, p.Ts_s)
-        v_c, w_c = self._correction
-        share = self._tracker_share
+        v_c = self._correction[0]
         v_lo, v_hi = (-p.v_max_m_s, 0.0) if p.reverse else (0.0, p.v_max_m_s)  # the driving direction
         if (v_fl > 0.0) if p.reverse else (v_fl < 0.0):
             # v_FL against the driving direction (ξ ≈ 0, braking): eq. 3.11's guarded denominator
             # sign(v)·max(|v|, ξ_min) takes the direction's sign instead, so the robot turns toward u
             w_fl = -w_fl
-        v_own, w_own = min(max(v_fl, v_lo), v_hi), _clip(w_fl, p.w_max_rad_s)  # the tracker's, within limits
-        v = _clip(v_own + v_c, p.v_max_m_s)
-        w = _clip(share * w_own + w_c, p.w_max_rad_s)
+        v_own, w_own = min(max(v_fl, v_lo), v_hi), clip(w_fl, p.w_max_rad_s)  # the tracker's, within limits
+        v, w = self._corrected(v_own, w_own)
         # anti-windup (module docstring, step 5): ξ within the direction's limits, and what v leaves of it
         xi_end = min(max(v - v_c if v != v_own + v_c else self.compensator.xi, v_lo), v_hi)
         if xi_end != self.compensator.xi:
@@ -223,13 +202,13 @@ class TrajectoryTracker:
         tangential = (self.compensator.xi - xi_start) / p.Ts_s
         c, s = math.cos(phi), math.sin(phi)
         self.estimator.set_acceleration(t, np.array([tangential * c - v * w * s, tangential * s + v * w * c]))
-        speeds = wheel_speeds(v, w, p.half_axle_m, p.wheel_radius_m)
+        speeds, duty = self._wheel_command(v, w)
         return TrackerOutput(
-            duty=self.motor_map.duty(speeds),
+            duty=duty,
             wheel_speed_cmd=speeds,
             v_cmd=v,
             w_cmd=w,
-            saturated=v != v_fl + v_c or w != share * w_fl + w_c,
+            saturated=self._uncorrected(v, w, v_fl, w_fl),
             accel_cmd=u,
             xi=self.compensator.xi,
             ref_position=p_r,
@@ -243,8 +222,3 @@ class TrajectoryTracker:
             fallback=sol.fallback,
             estimate=est,
         )
-
-
-def _clip(value: float, limit: float) -> float:
-    """value clipped to [−limit, limit] (same unit)."""
-    return min(max(value, -limit), limit)

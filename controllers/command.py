@@ -1,0 +1,68 @@
+"""What every robot controller of the twin shares between its own law and the wheels.
+
+The chapter-3 tracker (FL + LMPC), the nonlinear-MPC peer and the chapter-5 nonlinear formation
+controller differ in how they compute their own (v, ω); around that they are the same: a pose estimator
+fed by mocap samples (Remark 3.1), the obstacle-avoidance correction (v_c, ω_c) added before the wheel
+mapping (Fig. 3.5) with an authority λ over the turn rate, the speed limits, and the wheel speeds of
+eqs. 2.5–2.6 turned into PWM duty by the inverse motor map. :class:`CorrectedCommand` holds that part once.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from controllers.estimator import PoseEstimator
+from controllers.low_level import InverseMotorMap, check_speed_limits, wheel_speeds
+
+
+def clip(value: float, limit: float) -> float:
+    """value clipped to [−limit, limit] (same unit)."""
+    return min(max(value, -limit), limit)
+
+
+class CorrectedCommand:
+    """Estimator, avoidance correction and wheel command shared by the controllers (module docstring).
+
+    ``params`` needs ``v_max_m_s``, ``w_max_rad_s``, ``half_axle_m``, ``wheel_radius_m`` and ``estimator``.
+    """
+
+    def __init__(self, params: Any, motor_map: InverseMotorMap) -> None:
+        check_speed_limits(params.v_max_m_s, params.w_max_rad_s, params.half_axle_m, params.wheel_radius_m, motor_map)
+        self.params = params
+        self.motor_map = motor_map
+        self.estimator = PoseEstimator(params.estimator)
+        self._correction = (0.0, 0.0)
+        self._own_share = 1.0  # 1 − λ of ``set_velocity_correction``
+
+    def on_measurement(self, t_capture: float, x: float, y: float, yaw: float, valid: bool) -> None:
+        """Feed one mocap sample (capture time [s], position [m], yaw [rad], tracking flag)."""
+        self.estimator.update(t_capture, x, y, yaw, valid)
+
+    def set_velocity_correction(self, v_c: float, w_c: float, authority: float = 0.0) -> None:
+        """Set the correction (v_c [m/s], ω_c [rad/s]) added to (v, ω) from now on (Fig. 3.5).
+
+        authority λ ∈ [0, 1]: the share of the turn rate the correction takes over,
+        ω = (1 − λ)·ω_own + ω_c (0: the thesis's plain sum).
+        """
+        if not 0.0 <= authority <= 1.0:
+            raise ValueError(f"authority must be in [0, 1], got {authority}")
+        self._correction = (float(v_c), float(w_c))
+        self._own_share = 1.0 - float(authority)
+
+    def _corrected(self, v_own: float, w_own: float) -> tuple[float, float]:
+        """(v, ω) after the correction, within the speed limits."""
+        v_c, w_c = self._correction
+        p = self.params
+        return clip(v_own + v_c, p.v_max_m_s), clip(self._own_share * w_own + w_c, p.w_max_rad_s)
+
+    def _uncorrected(self, v: float, w: float, v_own: float, w_own: float) -> bool:
+        """True when the limits cut the corrected command (v, ω) of the law's own (v_own, ω_own)."""
+        v_c, w_c = self._correction
+        return v != v_own + v_c or w != self._own_share * w_own + w_c
+
+    def _wheel_command(self, v: float, w: float) -> tuple[np.ndarray, np.ndarray]:
+        """Wheel speeds (eqs. 2.5–2.6) [rad/s] and the PWM duty that should give them."""
+        speeds = wheel_speeds(v, w, self.params.half_axle_m, self.params.wheel_radius_m)
+        return speeds, self.motor_map.duty(speeds)
