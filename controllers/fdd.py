@@ -27,6 +27,10 @@ DETECTION_THRESHOLD = 0.1
 """γ̂ above which a motor counts as faulty (assumption: ≫ the 0.0065 steady error of §4.3.2)."""
 DETECTION_PERSISTENCE_STEPS = 5
 """Consecutive samples above the threshold before a detection (assumption: 0.25 s at Ts = 0.05 s)."""
+QX_DEFAULT = 0.01
+R_DEFAULT = 0.01
+QGAMMA_DEFAULT = 0.001
+MIN_VOLTS = 0.5
 
 
 def motor_model(
@@ -199,3 +203,99 @@ class FaultDetector:
         for i in new:
             self.detection_times[int(i)] = t
         return [int(i) for i in new]
+
+
+# ------------------------------------------------------------------------------- robot-level FDD
+# The QGV of models/qgv/README.md (mass properties computed by trimesh): 11.4 kg; centre of mass 0.110 m
+# behind the axle midpoint q; yaw inertia 0.315 kg·m² about the centre of mass; each drive wheel
+# 1.209e-3 kg·m² about its axle.
+QGV_MASS_KG = 11.4
+QGV_YAW_INERTIA_Q_KG_M2 = 0.315 + 11.4 * 0.110**2
+"""Yaw inertia about q (parallel axis): the robot turns about q, its lateral velocity being zero there."""
+QGV_WHEEL_INERTIA_KG_M2 = 1.209e-3
+
+
+def wheel_inertia_matrix(
+    mass_kg: float = QGV_MASS_KG,
+    yaw_inertia_kg_m2: float = QGV_YAW_INERTIA_Q_KG_M2,
+    wheel_inertia_kg_m2: float = QGV_WHEEL_INERTIA_KG_M2,
+    half_axle_m: float = 0.20,
+    wheel_radius_m: float = 0.078,
+) -> np.ndarray:
+    """The robot's inertia as seen by the two wheels [kg·m²], (left, right), from its kinetic energy.
+
+    With v = r(ω_L + ω_R)/2 and ω = r(ω_R − ω_L)/(2h) (eqs. 2.5–2.6), ½ m v² + ½ I_q ω² + ½ J_w Σω_i²
+    = ½ ω_wᵀ M ω_w with M = m r²/4 [[1, 1], [1, 1]] + I_q r²/(4h²) [[1, −1], [−1, 1]] + J_w I.
+    For the QGV the two couplings nearly cancel (m r²/4 = 0.0173, I_q r²/4h² = 0.0172 kg·m²), so the
+    wheels are almost decoupled, each with ≈ 0.036 kg·m² (the bare wheel and rotor: 1.4e-3).
+    """
+    r2 = wheel_radius_m**2
+    lin = mass_kg * r2 / 4.0
+    rot = yaw_inertia_kg_m2 * r2 / (4.0 * half_axle_m**2)
+    return np.array([[lin + rot, lin - rot], [lin - rot, lin + rot]]) + wheel_inertia_kg_m2 * np.eye(2)
+
+
+def robot_drive_model(
+    motor: MotorModel, Ts: float, load_inertia: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Discrete (A, B, C) of the two drive motors of a robot, for the period-averaged encoder speed.
+
+    Continuous model: eqs. 4.3–4.5 per motor, I ω̇ = K_c i − b ω and L_a i̇ = E − K_c ω − R_a i, with
+    ω the **motor-shaft** speed, where the inertia is the 2×2 matrix I_m I + M/N² (M the robot's
+    inertia at the wheels, ``wheel_inertia_matrix``) instead of the bare rotor: on the robot the motors
+    accelerate 11.4 kg, which makes the mechanical time constant ≈ 84 ms instead of 0.4 ms.
+
+    Measurement: the encoder speed of period k is the count difference over the period divided by Ts,
+    i.e. the **mean** speed over the period, not the speed at its end (at Ts = 0.05 s < 84 ms the two
+    differ by up to 30 % after a step). The state is therefore augmented with that mean:
+    x = (ω_L, ω_R, i_L, i_R, ω̄_L, ω̄_R), ω̄(k+1) = (1/Ts)∫_k^{k+1} ω dt, which is an exact linear
+    function of (ω(k), i(k), E(k)) under a zero-order hold (``discretise`` on the model with the
+    integrals z = ∫ω appended, reset each period). y = N·(encoder speed) = ω̄. Input E (V), per motor.
+    """
+    M = wheel_inertia_matrix() if load_inertia is None else np.asarray(load_inertia, dtype=float)
+    n = motor.gear_ratio
+    J = motor.rotor_inertia_kg_m2 * np.eye(2) + M / n**2
+    Jinv = np.linalg.inv(J)
+    kc, b = motor.torque_const_nm_a, motor.viscous_friction_nm_s
+    ra, la = motor.resistance_ohm, motor.inductance_h
+    I2, Z2 = np.eye(2), np.zeros((2, 2))
+    # continuous states (ω, i, z = ∫ω)
+    A_c = np.block([[-b * Jinv, kc * Jinv, Z2], [-kc / la * I2, -ra / la * I2, Z2], [I2, Z2, Z2]])
+    B_c = np.vstack([Z2, I2 / la, Z2])
+    A6, B6 = discretise(A_c, B_c, Ts)
+    A = np.zeros((6, 6))
+    A[:4, :4] = A6[:4, :4]
+    A[4:, :4] = A6[4:, :4] / Ts  # z(k) = 0 at the start of each period
+    B = np.vstack([B6[:4], B6[4:] / Ts])
+    C = np.hstack([np.zeros((2, 4)), I2])
+    return A, B, C
+
+
+class DriveFaultMonitor:
+    """Per-robot FDD on the ground station: the two-stage filter on ``robot_drive_model`` + a detector.
+
+    Each control period ``step(u, wheel_speed, t)`` takes the terminal volts the ground station believes
+    it commanded over the period that just ended (``DriverModel.voltage`` of its duty) and the encoder
+    speeds (wheel side, rad/s, mean over that period), and returns (γ̂, newly detected wheels).
+
+    Observability gate: γ enters only through B·diag(u)·γ, so with |E_i| small a motor's γ̂ carries no
+    information (and at E_i = 0 none at all). Motor i's γ̂ is passed to the detector only while
+    |E_i| ≥ ``min_volts`` for this and the previous period; otherwise its persistence count is reset.
+    """
+
+    def __init__(self, motor: MotorModel, Ts: float, Qx: float = QX_DEFAULT, R: float = R_DEFAULT,
+                 Qgamma: float = QGAMMA_DEFAULT, min_volts: float = MIN_VOLTS,
+                 detector: FaultDetector | None = None) -> None:
+        self.gear = motor.gear_ratio
+        A, B, C = robot_drive_model(motor, Ts)
+        self.filter = TwoStageKalmanFilter(A, B, C, Qx * np.eye(6), R * np.eye(2), Qgamma * np.eye(2))
+        self.detector = FaultDetector() if detector is None else detector
+        self.min_volts = min_volts
+        self._u_prev = np.zeros(2)
+
+    def step(self, u: np.ndarray, wheel_speed: np.ndarray, t: float) -> tuple[np.ndarray, list[int]]:
+        u = np.asarray(u, dtype=float)
+        _, gamma = self.filter.step(u, self.gear * np.asarray(wheel_speed, dtype=float))
+        observable = (np.abs(u) >= self.min_volts) & (np.abs(self._u_prev) >= self.min_volts)
+        self._u_prev = u
+        return gamma, self.detector.update(np.where(observable, gamma, -np.inf), t)

@@ -73,6 +73,8 @@ CONTROL_FIELDS: dict[str, Any] = {
     "alpha_left": math.nan,
     "d_right": math.nan,
     "alpha_right": math.nan,
+    "gamma_hat_left": math.nan,
+    "gamma_hat_right": math.nan,
 }
 
 

@@ -99,8 +99,10 @@ def compute_metrics(
         out[f"max_tracking_error_m.{name}"] = emax
         if i == 0:
             out["tracking_rmse_m"], out["max_tracking_error_m"] = rmse, emax
+    events = read_events(run_dir)
+    out.update(fdd_metrics(run_dir, robot_names, events))
     counts: dict[str, int] = {}
-    for e in read_events(run_dir):
+    for e in events:
         counts[e["type"]] = counts.get(e["type"], 0) + 1
     out["collisions"] = counts.get("collision", 0)
     out["mocap_dropouts"] = counts.get("mocap_dropout", 0)
@@ -111,4 +113,49 @@ def compute_metrics(
     control = table_columns(run_dir, "control")
     if control:
         out["radio_lost_packets"] = int(control["radio_lost"].sum())
+    return out
+
+
+def fdd_metrics(run_dir: Path, robot_names: list[str], events: list[dict[str, Any]],
+                final_window_s: float = 2.0) -> dict[str, Any]:
+    """Chapter-4 FDD metrics, for robots whose controller logged γ̂ (``fdd: true``); {} otherwise.
+
+    ``fault_detect_delay_s.<robot>``: first ``fault_detected`` on a wheel with an injected
+    loss-of-effectiveness fault, minus that fault's injection time (None: injected, never detected).
+    ``gamma_hat_final.<robot>_<side>``: mean γ̂ over the last ``final_window_s``; ``gamma_ss_error``: its
+    distance to the true γ at the end (motors.parquet). ``false_alarms``: detections on motors with no
+    injected fault of any kind.
+    """
+    out: dict[str, Any] = {}
+    injected = {(e["robot"], e["wheel"]): e for e in events if e["type"] == "fault_injected"}
+    detected: dict[tuple[str, str], float] = {}
+    for e in events:
+        if e["type"] == "fault_detected":
+            detected.setdefault((e["robot"], e["wheel"]), float(e["t"]))
+    any_fdd, false_alarms = False, 0
+    for name in robot_names:
+        control = table_columns(run_dir, "control", name)
+        if not control or "gamma_hat_left" not in control or not np.isfinite(control["gamma_hat_left"]).any():
+            continue
+        any_fdd = True
+        motors = table_columns(run_dir, "motors", name)
+        t = control["t"]
+        final = t >= t[-1] - final_window_s + 1e-9
+        delays = []
+        for side in ("left", "right"):
+            g_final = float(np.mean(control[f"gamma_hat_{side}"][final]))
+            out[f"gamma_hat_final.{name}_{side}"] = g_final
+            if motors:
+                out[f"gamma_ss_error.{name}_{side}"] = abs(g_final - float(motors[f"gamma_true_{side}"][-1]))
+            fault = injected.get((name, side))
+            if fault is None:
+                false_alarms += (name, side) in detected
+            elif fault["kind"] == "loss_of_effectiveness" and float(fault["t"]) <= t[-1]:
+                d = detected.get((name, side))
+                delays.append(None if d is None else d - float(fault["t"]))
+        if delays:
+            found = [d for d in delays if d is not None]
+            out[f"fault_detect_delay_s.{name}"] = min(found) if found else None
+    if any_fdd:
+        out["false_alarms"] = false_alarms
     return out

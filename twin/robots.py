@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from controllers.avoidance import ImpedanceAvoidance
+from controllers.fdd import DriveFaultMonitor
 from controllers.formation import FormationSlot, FormationTrajectory
 from controllers.low_level import DriverModel, InverseMotorMap, MotorModel
 from controllers.nmpc import NMPCParams, NonlinearMPCTracker
@@ -80,8 +81,11 @@ class TrackingAdapter:
     period of motion of both robots at v_max (2 × 2.5 cm) and the team link's delay."""
 
     def __init__(self, tracker: TrajectoryTracker, avoidance: ImpedanceAvoidance | None = None,
-                 formation: FormationTrajectory | None = None) -> None:
+                 formation: FormationTrajectory | None = None, fdd: DriveFaultMonitor | None = None) -> None:
         self.tracker = tracker
+        self.fdd = fdd
+        self._driver = DriverModel()
+        self._duty = np.zeros(2)  # duty commanded last period: what drove the wheels over that period
         self.avoidance = avoidance
         self.formation = formation
         self.started = False
@@ -128,9 +132,12 @@ class TrackingAdapter:
         self.tracker.on_measurement(s.t_capture, s.x, s.y, s.yaw, s.valid)
 
     def step(self, t: float, encoder_counts: np.ndarray, encoder_speed: np.ndarray) -> ControlStep:
+        fdd_fields, fdd_events = self._diagnose(t, encoder_speed)
         if not self.started:
-            return ControlStep(np.zeros(2), {"mpc_status": "waiting_for_mocap"})
+            self._duty = np.zeros(2)
+            return ControlStep(self._duty, {"mpc_status": "waiting_for_mocap", **fdd_fields}, fdd_events)
         out = self._last = self.tracker.step(t)
+        self._duty = np.asarray(out.duty, dtype=float).copy()
         est = out.estimate
         fields = {
             "v_cmd": out.v_cmd, "w_cmd": out.w_cmd,
@@ -141,8 +148,19 @@ class TrackingAdapter:
             "d_left": self._scan[0], "alpha_left": self._scan[1],
             "d_right": self._scan[2], "alpha_right": self._scan[3],
         }
+        fields.update(fdd_fields)
         events = [("solver_fallback", {"status": out.mpc_status})] if out.fallback else []
-        return ControlStep(out.duty, fields, events, solve_us=out.solve_time_s * 1e6)
+        return ControlStep(out.duty, fields, events + fdd_events, solve_us=out.solve_time_s * 1e6)
+
+    def _diagnose(self, t: float, encoder_speed: np.ndarray) -> tuple[dict, list]:
+        """Chapter-4 FDD: the volts the ground station believes it applied over the period that just ended
+        (its last duty through ``DriverModel``) and the encoder speeds of that period → γ̂, detections."""
+        if self.fdd is None:
+            return {}, []
+        gamma, new = self.fdd.step(self._driver.voltage(self._duty), encoder_speed, t)
+        fields = {"gamma_hat_left": float(gamma[0]), "gamma_hat_right": float(gamma[1])}
+        events = [("fault_detected", {"wheel": ("left", "right")[i], "gamma_hat": float(gamma[i])}) for i in new]
+        return fields, events
 
 
 class DutyAdapter:
@@ -220,7 +238,8 @@ def make_controller(robot: RobotCfg, scn: Scenario, scenario_file: Path) -> Trac
             formation = FormationTrajectory(slot, (robot.start.x_m, robot.start.y_m))
         trajectory = formation if formation is not None else make_trajectory(c.trajectory)  # type: ignore[union-attr]
         avoidance = ImpedanceAvoidance(Ts=scn.timing.control_period_s) if c.avoidance else None
-        return TrackingAdapter(_tracker(c, scn, trajectory), avoidance, formation)
+        fdd = DriveFaultMonitor(MotorModel(), scn.timing.control_period_s) if c.fdd else None
+        return TrackingAdapter(_tracker(c, scn, trajectory), avoidance, formation, fdd)
     if isinstance(c, OpenLoopCfg):
         return DutyAdapter(_program(c))
     return DutyAdapter(load_replay(c, robot.name, scenario_file))

@@ -114,6 +114,9 @@ class _TrackerCfg(_Strict):
     avoidance: bool = False
     # "linear": FL + LMPC (the thesis); "nonlinear": the CasADi/IPOPT NMPC peer of twin bench (casadi needed)
     mpc: Literal["linear", "nonlinear"] = "linear"
+    # chapter-4 fault detection and diagnosis on the ground station (controllers.fdd.DriveFaultMonitor):
+    # γ̂ per wheel in control.parquet, fault_detected events. Off by default (existing runs unchanged).
+    fdd: bool = False
 
     @model_validator(mode="after")
     def _horizons(self) -> "_TrackerCfg":
