@@ -25,6 +25,7 @@ test: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/python -m pytest -q
 
 bench: $(STAMP)
+	$(BIN)/python -m pip install --quiet -e '.[test,bench]'
 	MPLBACKEND=Agg $(BIN)/twin bench --out bench.json
 
 # Every scenario of scenarios/ (twin list) run and filmed into renders/<id>/video.mp4 (1280x720, 30 fps),

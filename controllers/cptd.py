@@ -36,11 +36,19 @@ def integrate(pose0: np.ndarray, v: np.ndarray, w: np.ndarray, dt: np.ndarray | 
     tau = np.asarray(dt, dtype=float)[..., None]
     theta = w * tau
     phi_start = pose0[..., 2:3] + np.concatenate([np.zeros_like(theta[..., :1]), np.cumsum(theta, axis=-1)], -1)
-    chord = v * tau * np.sinc(theta / (2.0 * np.pi))  # np.sinc(x) = sin(πx)/(πx)
+    chord = v * tau * sinc(0.5 * theta)
     mid = phi_start[..., :-1] + 0.5 * theta
     steps = np.stack([chord * np.cos(mid), chord * np.sin(mid)], axis=-1)  # (..., n, 2) [m]
     xy = pose0[..., None, :2] + np.concatenate([np.zeros_like(steps[..., :1, :]), np.cumsum(steps, axis=-2)], -2)
     return np.concatenate([xy, phi_start[..., None]], axis=-1)
+
+
+def sinc(a: np.ndarray) -> np.ndarray:
+    """sin(a)/a, 1 at a = 0. Same values as ``np.sinc(a/π)`` to rounding, faster (np.sinc
+    scales by π and back and replaces zeros with 1e-20 in extra passes); sin(a)/a loses no precision
+    for small |a| since sin is correctly rounded there."""
+    zero = a == 0.0
+    return np.where(zero, 1.0, np.sin(a) / np.where(zero, 1.0, a))
 
 
 def sample_along(

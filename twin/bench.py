@@ -20,6 +20,11 @@ compare. Each figure is the median of ``repeats`` interleaved repetitions.
 - ``render_fps_<size>``, ``encode_fps_<size>``, ``render_encode_fps_<size>`` (640x480, 1280x720): video
   frames per wall second drawn from that run's logs, encoded, and both together (``twin.render``; one
   pass of 150 frames each, default video options).
+- ``pso_compute_s``, ``pso_iterations``, ``pso_T_s``, ``pso_dt_s``, ``pso_feasible``, ``pso_min_distance_m``,
+  ``pyswarms_*``, ``de_*``, ``pso_speedup_vs_pyswarms``, ``pso_speedup_vs_de``: the ch5_sim
+  reconfiguration solved by ``controllers.pso`` (via ``reconfiguration.plan``), by pyswarms'
+  GlobalBestPSO and by scipy's differential_evolution on the same objective and budget, one run each
+  (``_pso_figures``; pyswarms is skipped with a note when it is not installed).
 """
 
 from __future__ import annotations
@@ -100,6 +105,108 @@ def _controller_figures(tmp: Path) -> dict[str, Any]:
     return out
 
 
+def _pso_figures() -> dict[str, Any]:
+    """The ch5_sim reconfiguration (``reconfiguration.ch5_sim_problem``, n = 2, 17 variables) solved in
+    this process by this PSO (``reconfiguration.plan``, default Table 5.1 parameters, seed 0), by
+    pyswarms' GlobalBestPSO and by scipy's differential_evolution on the same objective and budget.
+
+    Budget: pyswarms runs the same swarm (300 particles, c1 = c2 = 2, w 0.9 → 0.4 linearly over the
+    run via ``oh_strategy={"w": "lin_variation"}``, nearest-bound walls, no velocity clamp: pyswarms
+    takes one scalar clamp for all coordinates, ours is per coordinate) for as many iterations as our
+    run took; DE runs popsize 18 (18 × 17 = 306 members, ≈ 300) for as many generations, tol = 0
+    (no early stop), no polishing, seeded. Times are wall clock of each whole call.
+    ``*_time_to_pso_cost_s``: wall time until that optimiser's best cost first was ≤ our final cost
+    (+1e-9 relative), or its whole run when it never got there (``*_reached_pso_cost`` False).
+    ``pso_speedup_vs_pyswarms`` = pyswarms_time_to_pso_cost_s / pso_compute_s.
+    ``*_violation_s``: penalty part of the cost (cost − n·Δt, 0 when feasible); ``*_min_distance_m``:
+    smallest pair or robot–F2 distance at 10 samples per interval (what the objective checks).
+    "Reached" compares costs only: a penalised (infeasible) point whose cost is ≤ ours counts.
+    """
+    from scipy.optimize import differential_evolution
+
+    from controllers.cptd import design_bounds, sample_along, unpack
+    from controllers.pso import PSOParams
+    from controllers.reconfiguration import ch5_sim_problem, make_objective, plan
+
+    pose0, targets, obstacles, n, D = ch5_sim_problem()
+    m = len(pose0)
+    params = PSOParams()
+    cost = make_objective(pose0, targets, n, D, obstacles=obstacles)
+    lower, upper = design_bounds(m, n)
+
+    def min_distance(x: np.ndarray) -> float:
+        v, w, dt = unpack(x, m, n)
+        pos = sample_along(pose0, v, w, np.full(m, dt), 10)
+        i, j = np.triu_indices(m, 1)
+        return float(min(np.linalg.norm(pos[i] - pos[j], axis=-1).min(),
+                         np.linalg.norm(pos[:, :, None] - obstacles, axis=-1).min()))
+
+    def figures(name: str, x: np.ndarray, c: float) -> dict[str, Any]:
+        dt = float(unpack(x, m, n)[2])
+        return {f"{name}_cost": c, f"{name}_violation_s": max(c - n * dt, 0.0),
+                f"{name}_min_distance_m": min_distance(x)}
+
+    start = time.perf_counter()
+    ours = plan(pose0, targets, n, D, pso_params=params, obstacles=obstacles)
+    pso_s = time.perf_counter() - start
+    target = ours.pso.cost * (1.0 + 1e-9)
+    out: dict[str, Any] = {
+        "pso_compute_s": pso_s, "pso_iterations": ours.pso.iterations, "pso_T_s": n * ours.dt_s,
+        "pso_dt_s": ours.dt_s, "pso_feasible": ours.feasible,
+        **figures("pso", ours.pso.x, ours.pso.cost),
+    }
+    budget = ours.pso.iterations
+
+    def timed(fn: Any) -> tuple[Any, list[tuple[float, float]]]:
+        """fn wrapped to record (seconds since the first call, best cost so far) at every call."""
+        trace: list[tuple[float, float]] = []
+        t0: list[float] = []
+
+        def wrapped(x: np.ndarray) -> np.ndarray:
+            t0 or t0.append(time.perf_counter())
+            c = fn(x)
+            trace.append((time.perf_counter() - t0[0], min(float(c.min()), trace[-1][1] if trace else np.inf)))
+            return c
+        return wrapped, trace
+
+    def reached(trace: list[tuple[float, float]], total: float) -> tuple[float, bool]:
+        hit = next((t for t, best in trace if best <= target), None)
+        return (total, False) if hit is None else (hit, True)
+
+    try:
+        import pyswarms
+    except ImportError:
+        print("pyswarms not installed (pip install -e '.[bench]'): its figures are skipped")
+    else:
+        import logging
+
+        logging.getLogger("pyswarms").setLevel(logging.WARNING)
+        np.random.seed(params.seed)  # pyswarms draws from numpy's global generator
+        optimiser = pyswarms.single.GlobalBestPSO(
+            n_particles=params.n_particles, dimensions=lower.size,
+            options={"c1": params.c1, "c2": params.c2, "w": params.inertia_start},
+            bounds=(lower, upper), oh_strategy={"w": "lin_variation"}, bh_strategy="nearest")
+        f, trace = timed(cost)
+        start = time.perf_counter()
+        ps_cost, ps_x = optimiser.optimize(f, iters=budget, verbose=False)  # lin_variation ends at w = 0.4
+        ps_s = time.perf_counter() - start
+        hit_s, hit = reached(trace, ps_s)
+        out |= {"pyswarms_compute_s": ps_s, **figures("pyswarms", np.asarray(ps_x), float(ps_cost)),
+                "pyswarms_time_to_pso_cost_s": hit_s, "pyswarms_reached_pso_cost": hit,
+                "pso_speedup_vs_pyswarms": hit_s / pso_s}
+
+    f, trace = timed(lambda x: cost(x.T))  # DE's vectorised call passes (dim, S)
+    popsize = round(params.n_particles / lower.size)
+    start = time.perf_counter()
+    de = differential_evolution(f, list(zip(lower, upper)), popsize=popsize, maxiter=budget, tol=0.0,
+                                polish=False, seed=params.seed, vectorized=True, updating="deferred")
+    de_s = time.perf_counter() - start
+    hit_s, hit = reached(trace, de_s)
+    out |= {"de_compute_s": de_s, **figures("de", de.x, float(de.fun)), "de_time_to_pso_cost_s": hit_s,
+            "de_reached_pso_cost": hit, "pso_speedup_vs_de": hit_s / pso_s}
+    return out
+
+
 def run_bench(repeats: int = 3) -> dict[str, Any]:
     """Run every benchmark; print a table and return the figures as a flat dict."""
     scenario = "ch3_sim1_infinity"
@@ -116,6 +223,7 @@ def run_bench(repeats: int = 3) -> dict[str, Any]:
         duration = scn.duration_s
         video = measure_fps(outcome.run_dir)
         controllers = _controller_figures(Path(tmp))
+    pso = _pso_figures()
     loop_s, bare_s, kin_s = float(np.median(loops)), float(np.median(bares)), float(np.median(kin))
     results: dict[str, Any] = {
         "ch3_sim1_infinity_rtf": duration / loop_s,
@@ -125,6 +233,7 @@ def run_bench(repeats: int = 3) -> dict[str, Any]:
         "osqp_update_solve_us_median": solve[0],
         "osqp_update_solve_us_p99": solve[1],
         **controllers,
+        **pso,
         **video,
         "repeats": repeats,
     }
@@ -138,10 +247,11 @@ _TARGETS = {
     "osqp_update_solve_us_median": "≤ 50",
     "render_encode_fps_640x480": "≥ 100",
     "nmpc_over_lmpc_step": "≥ 50",
+    "pso_compute_s": "≤ 0.3",
 }
 
 
 def _print_table(results: dict[str, Any]) -> None:
     print(f"{'figure':36s} {'value':>12s}  target")
     for k, v in results.items():
-        print(f"{k:36s} {v:12.3f}  {_TARGETS.get(k, '')}" if isinstance(v, float) else f"{k:36s} {v:>12}")
+        print(f"{k:36s} {v:12.3f}  {_TARGETS.get(k, '')}" if isinstance(v, float) else f"{k:36s} {v!s:>12}")
