@@ -9,12 +9,53 @@ eqs. 2.5–2.6 turned into PWM duty by the inverse motor map. :class:`CorrectedC
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from controllers.estimator import PoseEstimator
+from controllers.estimator import EstimatedState, PoseEstimator
 from controllers.low_level import InverseMotorMap, check_speed_limits, wheel_speeds
+
+
+@dataclass(frozen=True)
+class TrackerOutput:
+    """Commands and diagnostics of one control period."""
+
+    duty: np.ndarray
+    """PWM duty (left, right) in [−1, 1]."""
+    wheel_speed_cmd: np.ndarray
+    """Commanded wheel speeds (left, right) [rad/s]."""
+    v_cmd: float
+    """Commanded linear velocity after correction and saturation [m/s]."""
+    w_cmd: float
+    """Commanded angular velocity after correction and saturation [rad/s]."""
+    saturated: bool
+    """True when v or ω was clipped."""
+    accel_cmd: np.ndarray
+    """u = p̈_r + δu, the linearised input (ẍ, ÿ) [m/s²]."""
+    xi: float
+    """Compensator state ξ at the end of the period [m/s]."""
+    ref_position: np.ndarray
+    """p_r(t) [m]."""
+    ref_velocity: np.ndarray
+    """ṗ_r(t) [m/s]."""
+    ref_heading: float
+    """φ_r(t) (eq. 3.20) [rad]."""
+    v_ref: float
+    """v_r(t) (eq. 3.18) [m/s]."""
+    w_ref: float
+    """ω_r(t) (eq. 3.19) [rad/s]."""
+    mpc_cost: float
+    """J (eq. 3.22) at the solution."""
+    mpc_status: str
+    """OSQP status."""
+    solve_time_s: float
+    """OSQP update + solve wall time [s]."""
+    fallback: bool
+    """The MPC returned its fallback (log a ``solver_fallback`` event)."""
+    estimate: EstimatedState
+    """The estimator's state at t that this step used (Remark 3.1)."""
 
 
 def clip(value: float, limit: float) -> float:
@@ -62,7 +103,8 @@ class CorrectedCommand:
         v_c, w_c = self._correction
         return v != v_own + v_c or w != self._own_share * w_own + w_c
 
-    def _wheel_command(self, v: float, w: float) -> tuple[np.ndarray, np.ndarray]:
-        """Wheel speeds (eqs. 2.5–2.6) [rad/s] and the PWM duty that should give them."""
+    def _output(self, v: float, w: float, **fields: Any) -> TrackerOutput:
+        """The period's output for the command (v [m/s], ω [rad/s]): wheel speeds (eqs. 2.5–2.6) [rad/s],
+        the PWM duty that should give them, and the controller's own ``fields`` (``TrackerOutput``)."""
         speeds = wheel_speeds(v, w, self.params.half_axle_m, self.params.wheel_radius_m)
-        return speeds, self.motor_map.duty(speeds)
+        return TrackerOutput(duty=self.motor_map.duty(speeds), wheel_speed_cmd=speeds, v_cmd=v, w_cmd=w, **fields)

@@ -49,11 +49,10 @@ from typing import Any
 
 import numpy as np
 
-from controllers.command import CorrectedCommand
+from controllers.command import CorrectedCommand, TrackerOutput
 from controllers.estimator import EstimatorParams
 from controllers.feedforward import feedforward
 from controllers.low_level import HALF_AXLE_M, WHEEL_RADIUS_M, InverseMotorMap
-from controllers.tracking import TrackerOutput
 from controllers.trajectory import Trajectory
 
 _ACCEPTED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
@@ -216,12 +215,9 @@ class NonlinearMPCTracker(CorrectedCommand):
         heading = est.yaw + 0.5 * w * p.Ts_s
         accel = v * w * np.array([-math.sin(heading), math.cos(heading)])
         self.estimator.set_acceleration(t, accel)
-        speeds, duty = self._wheel_command(v, w)
-        return TrackerOutput(
-            duty=duty,
-            wheel_speed_cmd=speeds,
-            v_cmd=v,
-            w_cmd=w,
+        return self._output(
+            v,
+            w,
             saturated=abs(v) >= p.v_max_m_s - _AT_BOUND or abs(w) >= p.w_max_rad_s - _AT_BOUND,
             accel_cmd=accel,
             xi=v,

@@ -48,11 +48,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from controllers.command import CorrectedCommand, clip
+from controllers.command import CorrectedCommand, TrackerOutput, clip
 from controllers.estimator import EstimatorParams
 from controllers.formation import FormationTrajectory
 from controllers.low_level import HALF_AXLE_M, WHEEL_RADIUS_M, InverseMotorMap
-from controllers.tracking import TrackerOutput
 
 _MIN_SLOT_SPEED_M_S = 1e-6
 """Below this slot speed [m/s] the aim direction û is the leader's heading."""
@@ -147,12 +146,9 @@ class NonlinearFormationController(CorrectedCommand):
         c, s = math.cos(est.yaw), math.sin(est.yaw)
         accel = np.array([-v * w * s, v * w * c])  # normal acceleration of the held (v, ω)
         self.estimator.set_acceleration(t, accel)
-        speeds, duty = self._wheel_command(v, w)
-        return TrackerOutput(
-            duty=duty,
-            wheel_speed_cmd=speeds,
-            v_cmd=v,
-            w_cmd=w,
+        return self._output(
+            v,
+            w,
             saturated=self._uncorrected(v, w, v_f, w_f),
             accel_cmd=accel,
             xi=v,

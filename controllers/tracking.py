@@ -52,11 +52,11 @@ from typing import Literal
 
 import numpy as np
 
-from controllers.estimator import EstimatedState, EstimatorParams
+from controllers.command import CorrectedCommand, TrackerOutput, clip
+from controllers.estimator import EstimatorParams
 from controllers.feedback_linearisation import DynamicCompensator, discrete_double_integrator
 from controllers.feedforward import feedforward
 from controllers.lmpc import LinearMPC
-from controllers.command import CorrectedCommand, clip
 from controllers.low_level import HALF_AXLE_M, WHEEL_RADIUS_M, InverseMotorMap
 from controllers.trajectory import Trajectory
 
@@ -101,46 +101,6 @@ class TrackerParams:
     """r of eq. 2.6."""
     estimator: EstimatorParams = field(default_factory=EstimatorParams)
     """Mocap filter (``controllers.estimator``)."""
-
-
-@dataclass(frozen=True)
-class TrackerOutput:
-    """Commands and diagnostics of one control period."""
-
-    duty: np.ndarray
-    """PWM duty (left, right) in [−1, 1]."""
-    wheel_speed_cmd: np.ndarray
-    """Commanded wheel speeds (left, right) [rad/s]."""
-    v_cmd: float
-    """Commanded linear velocity after correction and saturation [m/s]."""
-    w_cmd: float
-    """Commanded angular velocity after correction and saturation [rad/s]."""
-    saturated: bool
-    """True when v or ω was clipped."""
-    accel_cmd: np.ndarray
-    """u = p̈_r + δu, the linearised input (ẍ, ÿ) [m/s²]."""
-    xi: float
-    """Compensator state ξ at the end of the period [m/s]."""
-    ref_position: np.ndarray
-    """p_r(t) [m]."""
-    ref_velocity: np.ndarray
-    """ṗ_r(t) [m/s]."""
-    ref_heading: float
-    """φ_r(t) (eq. 3.20) [rad]."""
-    v_ref: float
-    """v_r(t) (eq. 3.18) [m/s]."""
-    w_ref: float
-    """ω_r(t) (eq. 3.19) [rad/s]."""
-    mpc_cost: float
-    """J (eq. 3.22) at the solution."""
-    mpc_status: str
-    """OSQP status."""
-    solve_time_s: float
-    """OSQP update + solve wall time [s]."""
-    fallback: bool
-    """The MPC returned its fallback (log a ``solver_fallback`` event)."""
-    estimate: EstimatedState
-    """The estimator's state at t that this step used (Remark 3.1)."""
 
 
 class TrajectoryTracker(CorrectedCommand):
@@ -202,12 +162,9 @@ class TrajectoryTracker(CorrectedCommand):
         tangential = (self.compensator.xi - xi_start) / p.Ts_s
         c, s = math.cos(phi), math.sin(phi)
         self.estimator.set_acceleration(t, np.array([tangential * c - v * w * s, tangential * s + v * w * c]))
-        speeds, duty = self._wheel_command(v, w)
-        return TrackerOutput(
-            duty=duty,
-            wheel_speed_cmd=speeds,
-            v_cmd=v,
-            w_cmd=w,
+        return self._output(
+            v,
+            w,
             saturated=self._uncorrected(v, w, v_fl, w_fl),
             accel_cmd=u,
             xi=self.compensator.xi,

@@ -22,9 +22,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from controllers.avoidance import ImpedanceParams  # noqa: E402
-from controllers.formation import relative_position  # noqa: E402
 from controllers.trajectory import Trajectory  # noqa: E402
-from twin.metrics import obstacle_distance, reference_positions  # noqa: E402
+from twin.metrics import formation_errors, obstacle_distance, reference_positions  # noqa: E402
 from twin.runlog import table_columns  # noqa: E402
 from twin.scenario import FormationCfg, Scenario  # noqa: E402
 
@@ -68,6 +67,16 @@ def make_plots(run_dir: Path, scn: Scenario, trajectories: dict[str, Trajectory]
     return written
 
 
+def _finish_stack(fig: plt.Figure, axes: np.ndarray, ylabels: tuple[str, ...], path: Path, ncol: int = 2) -> Path:
+    """Label and grid a column of time-series axes sharing t, put the legend on the top one, save."""
+    for ax, label in zip(axes, ylabels):
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8, ncol=ncol)
+    axes[-1].set_xlabel("t [s]")
+    return _save(fig, path)
+
+
 def _save(fig: plt.Figure, path: Path) -> Path:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
@@ -102,19 +111,14 @@ def _states(out_dir: Path, truth: dict, refs: dict, trajectories: dict) -> Path:
     fig, axes = plt.subplots(3, 1, figsize=(7.5, 7), sharex=True)
     for name, ref in refs.items():
         c = truth[name]
-        for ax, actual, reference, label in (
-            (axes[0], c["x"], ref[:, 0], "x [m]"),
-            (axes[1], c["y"], ref[:, 1], "y [m]"),
-            (axes[2], np.unwrap(c["yaw"]), np.unwrap(_reference_heading(c["t"], trajectories[name])),
-             "heading [rad]"),
+        for ax, actual, reference in (
+            (axes[0], c["x"], ref[:, 0]),
+            (axes[1], c["y"], ref[:, 1]),
+            (axes[2], np.unwrap(c["yaw"]), np.unwrap(_reference_heading(c["t"], trajectories[name]))),
         ):
             line, = ax.plot(c["t"], actual, lw=1.4, label=f"{name}")
             ax.plot(c["t"], reference, "--", color=line.get_color(), lw=1.0, label=f"{name} reference")
-            ax.set_ylabel(label)
-            ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=8)
-    axes[-1].set_xlabel("t [s]")
-    return _save(fig, out_dir / "states.png")
+    return _finish_stack(fig, axes, ("x [m]", "y [m]", "heading [rad]"), out_dir / "states.png", ncol=1)
 
 
 def _log_series(path: Path, series: dict[str, tuple[np.ndarray, np.ndarray]], ylabel: str,
@@ -141,13 +145,8 @@ def _motors(out_dir: Path, motors: dict) -> Path:
         for wheel, ls in (("left", "-"), ("right", "--")):
             for ax, key in zip(axes, ("duty", "volts", "current", "wheel_speed")):
                 ax.plot(c["t"], c[f"{key}_{wheel}"], ls, lw=1.0, label=f"{name} {wheel}")
-    for ax, label in zip(axes, ("PWM duty [-]", "terminal voltage [V]", "armature current [A]",
-                                "wheel speed [rad/s]")):
-        ax.set_ylabel(label)
-        ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=8, ncol=2)
-    axes[-1].set_xlabel("t [s]")
-    return _save(fig, out_dir / "motors.png")
+    return _finish_stack(fig, axes, ("PWM duty [-]", "terminal voltage [V]", "armature current [A]",
+                                     "wheel speed [rad/s]"), out_dir / "motors.png")
 
 
 def _formation(out_dir: Path, truth: dict, slots: dict[str, FormationCfg]) -> Path:
@@ -158,20 +157,14 @@ def _formation(out_dir: Path, truth: dict, slots: dict[str, FormationCfg]) -> Pa
         if not lead or not fol:
             continue
         n = min(len(lead["t"]), len(fol["t"]))
-        rel = np.array([relative_position((lead["x"][k], lead["y"][k]), lead["yaw"][k], (fol["x"][k], fol["y"][k]))
-                        for k in range(n)]).reshape(-1, 2)
-        angle = np.degrees(np.unwrap(np.arctan2(rel[:, 1], rel[:, 0])))
-        angle += 360.0 * np.round((cfg.angle_deg - angle[-1]) / 360.0)  # the branch of φ_d
-        for ax, actual, desired in ((axes[0], np.hypot(rel[:, 0], rel[:, 1]), cfg.distance_m),
-                                    (axes[1], angle, cfg.angle_deg)):
+        d_err, a_err = formation_errors({k: v[:n] for k, v in lead.items()}, {k: v[:n] for k, v in fol.items()},
+                                        cfg.distance_m, np.radians(cfg.angle_deg))
+        for ax, actual, desired in ((axes[0], cfg.distance_m + d_err, cfg.distance_m),
+                                    (axes[1], cfg.angle_deg + np.degrees(a_err), cfg.angle_deg)):
             line, = ax.plot(fol["t"][:n], actual, lw=1.4, label=name)
             ax.axhline(desired, color=line.get_color(), ls="--", lw=1.0, label=f"{name} desired")
-    for ax, label in zip(axes, ("distance to leader l [m]", "angle to leader φ [deg]")):
-        ax.set_ylabel(label)
-        ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=8, ncol=2)
-    axes[-1].set_xlabel("t [s]")
-    return _save(fig, out_dir / "formation.png")
+    return _finish_stack(fig, axes, ("distance to leader l [m]", "angle to leader φ [deg]"),
+                         out_dir / "formation.png")
 
 
 def _avoidance(out_dir: Path, control: dict) -> Path:
@@ -183,12 +176,7 @@ def _avoidance(out_dir: Path, control: dict) -> Path:
         for ax, command, correction in ((axes[0], "v_cmd", "v_c"), (axes[1], "w_cmd", "w_c")):
             line, = ax.plot(c["t"], c[command], lw=1.2, label=f"{name} command")
             ax.plot(c["t"], c[correction], ":", color=line.get_color(), lw=1.2, label=f"{name} correction")
-    for ax, label in zip(axes, ("v, v_c [m/s]", "ω, ω_c [rad/s]")):
-        ax.set_ylabel(label)
-        ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=8, ncol=2)
-    axes[-1].set_xlabel("t [s]")
-    return _save(fig, out_dir / "avoidance.png")
+    return _finish_stack(fig, axes, ("v, v_c [m/s]", "ω, ω_c [rad/s]"), out_dir / "avoidance.png")
 
 
 def _obstacle_distance(out_dir: Path, scn: Scenario, truth: dict) -> Path:

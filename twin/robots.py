@@ -14,12 +14,13 @@ from pathlib import Path
 import numpy as np
 
 from controllers.avoidance import ImpedanceAvoidance
+from controllers.command import TrackerOutput
 from controllers.fdd import DriveFaultMonitor
 from controllers.formation import FormationSlot, FormationTrajectory
 from controllers.low_level import DriverModel, InverseMotorMap, MotorModel
 from controllers.nmpc import NMPCParams, NonlinearMPCTracker
 from controllers.openloop import Chirp, DutyProgram, DutyReplay
-from controllers.tracking import TrackerOutput, TrackerParams, TrajectoryTracker
+from controllers.tracking import TrackerParams, TrajectoryTracker
 from controllers.trajectory import Circle, Lissajous, Polyline, Trajectory
 from twin.loop import ControlStep
 from twin.mocap import MocapSample
