@@ -71,3 +71,37 @@ class TimeScaledTrajectory:
             return self.base.eval(t)
         p, dp, ddp = self.base.eval(self.t_switch + self.factor * (t - self.t_switch))
         return p, dp * self.factor, ddp * self.factor**2
+
+
+@dataclass(frozen=True)
+class StateScaledTrajectory:
+    """Eq. 4.38 as printed: z̃_r = (1 − γ)[x_r, y_r, ẋ_r, ẏ_r] from ``t_switch`` [s] on (the other variant).
+
+    p = factor·p_b(t), ṗ = factor·ṗ_b(t), p̈ = factor·p̈_b(t) after the switch (unscaled before). The
+    reference jumps at t_switch by (factor − 1)·p_b(t_switch) (module docstring): selectable for
+    comparison with ``TimeScaledTrajectory``, not the default.
+    """
+
+    base: Trajectory
+    t_switch: float
+    factor: float
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.factor <= 1.0:
+            raise ValueError(f"factor must lie in [0, 1], not {self.factor}")
+
+    def eval(self, t: float) -> TrajectorySample:
+        p, dp, ddp = self.base.eval(t)
+        if t < self.t_switch:
+            return p, dp, ddp
+        return p * self.factor, dp * self.factor, ddp * self.factor
+
+
+Recoordination = Literal["time_scaling", "state_scaling"]
+
+
+def recoordinated(base: Trajectory, t_switch: float, gamma: float, variant: Recoordination = "time_scaling") -> Trajectory:
+    """The leader's re-coordinated reference for a loss of effectiveness γ from t_switch [s] (§4.2.3)."""
+    factor = recoordination_speed_factor(gamma)
+    cls = TimeScaledTrajectory if variant == "time_scaling" else StateScaledTrajectory
+    return cls(base, t_switch, factor)

@@ -68,6 +68,23 @@ class Circle:
 
 
 @dataclass(frozen=True)
+class Translated:
+    """``base`` shifted by a constant ``offset_m`` (2,) [m]: the same motion along a parallel copy of the path.
+
+    A follower promoted to leader (§4.2.1, ``controllers.ftcc``) takes over the mission's reference
+    translated to its own slot, so the team keeps its shape and the parked faulty leader, stopped on
+    the original path, is not driven into.
+    """
+
+    base: Trajectory
+    offset_m: tuple[float, float]
+
+    def eval(self, t: float) -> TrajectorySample:
+        p, dp, ddp = self.base.eval(t)
+        return p + np.asarray(self.offset_m, dtype=float), dp, ddp
+
+
+@dataclass(frozen=True)
 class Stationary:
     """A fixed point with zero derivatives (open-loop and hold scenarios). v_r = 0: see Remark 3.2."""
 

@@ -18,7 +18,9 @@ Order within a tick (fixed, so every period sees consistent data):
    sample whose arrival time (exposure + latency) has come reaches its robot's controller; then each
    controller receives its leader's newest broadcast (team link: delay, loss) and its on-board range
    scan, reads its encoders and computes a PWM duty, which is sent over its radio link; a leader then
-   broadcasts its state to its followers (rows are processed in order, leader first). Batching
+   broadcasts its state to its followers (rows are processed in order, leader first); then the team's
+   FTCC supervisor, if any, sees every robot's step and may re-assign leaders, slots and references
+   for the next period (``twin.supervisor``). Batching
    the 100 Hz work at the 20 Hz control ticks changes nothing a controller can see (it acts only at
    control ticks, with each sample's exposure time) and keeps Python off the 100 Hz path;
 4. **radio packets** that arrive at this tick reach the robot's motor driver, whose terminal volts go to
@@ -88,6 +90,13 @@ class ControlStep:
     solve_us: float | None = None  # wall time of the optimisation, kept out of the (deterministic) logs
 
 
+class Supervisor(Protocol):
+    """A team-level block after the robots' steps (``twin.supervisor``): may re-wire leaders and references."""
+
+    def after_control(self, t: float, steps: list[ControlStep]) -> list[tuple[str, str, dict[str, Any]]]:
+        """This period's steps in robot order → events (type, robot, fields) to log."""
+
+
 class RobotController(Protocol):
     """The ground-station side of one robot: measurements in, PWM duty out. Never reads the simulator."""
 
@@ -137,10 +146,12 @@ class MultiRateLoop:
         duration_s: float,
         progress: Any = None,
         rangefinder: RangeFinder | None = None,
+        supervisor: Supervisor | None = None,
     ) -> None:
         self.plant, self.robots, self.mocap, self.log = plant, robots, mocap, log
         self.rangefinder = rangefinder
-        self._followers = [[j for j, f in enumerate(robots) if f.leader == i] for i in range(len(robots))]
+        self.supervisor = supervisor
+        self._rewire()
         self.dt = plant.dt
         self.n_ctrl = round(control_period_s / self.dt)
         self.n_mocap = round(mocap.period_s / self.dt)
@@ -156,6 +167,10 @@ class MultiRateLoop:
         self._step_us: list[float] = []  # wall time of each robot's controller step (µs)
         self._held = np.array([r.radio.held for r in robots])  # duty each robot's receiver holds
         self._gamma = np.array([r.driver.gamma_true(0.0) for r in robots])  # switched at fault ticks
+
+    def _rewire(self) -> None:
+        """Who broadcasts to whom, from each chain's ``leader`` (re-read after a supervisor's decision)."""
+        self._followers = [[j for j, f in enumerate(self.robots) if f.leader == i] for i in range(len(self.robots))]
 
     # ------------------------------------------------------------------------------------ scheduling
     def _t(self, tick: int) -> float:
@@ -268,6 +283,7 @@ class MultiRateLoop:
         angles = self.plant.wheel_angles()
         scans = None if self.rangefinder is None else self.rangefinder.scan(self.plant.geometry_data())
         rows: dict[str, list[Any]] = {}
+        steps: list[ControlStep] = []
         for i, r in enumerate(self.robots):
             if r.team_link is not None and (msg := r.team_link.deliver(t)) is not None:
                 r.controller.on_team_message(msg)
@@ -278,6 +294,7 @@ class MultiRateLoop:
             start = wallclock.perf_counter()
             out = r.controller.step(t, counts, speed)
             self._step_us.append((wallclock.perf_counter() - start) * 1e6)
+            steps.append(out)
             arrival = r.radio.send(t, out.duty)
             self._schedule(arrival)
             if out.solve_us is not None:
@@ -297,6 +314,10 @@ class MultiRateLoop:
             for k, v in row.items():
                 rows.setdefault(k, []).append(v)
         self.log.append("control", rows)
+        if self.supervisor is not None and (events := self.supervisor.after_control(t, steps)):
+            for type_, robot, fields in events:
+                self.log.event(t, type_, robot=robot, **fields)
+            self._rewire()
         if self.progress is not None:
             self.progress.update(self.n_ctrl * self.dt)
 

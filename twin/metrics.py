@@ -6,6 +6,7 @@ Per-robot keys are ``<key>.<robot>``; the leader's (row 0) tracking metrics also
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any
 
@@ -39,6 +40,62 @@ def formation_errors(leader: dict[str, np.ndarray], follower: dict[str, np.ndarr
     return dist_err, angle_err
 
 
+def _formation_metrics(truth: dict[str, dict[str, np.ndarray]], formations: dict[str, tuple[str, float, float]],
+                       t_from: float, t_until: float, suffix: str = "") -> dict[str, float]:
+    """RMS formation distance [m] and angle [deg] errors of each follower over t_from ≤ t < t_until [s]."""
+    out = {}
+    for follower, (leader, distance, angle) in formations.items():
+        lead, fol = truth[leader], truth[follower]
+        if not lead or not fol:
+            continue
+        n = min(len(lead["t"]), len(fol["t"]))
+        keep = (fol["t"][:n] >= t_from - 1e-9) & (fol["t"][:n] < t_until - 1e-9)
+        if not keep.any():
+            continue
+        d_err, a_err = formation_errors({k: v[:n][keep] for k, v in lead.items()},
+                                        {k: v[:n][keep] for k, v in fol.items()}, distance, angle)
+        out[f"formation_distance_error{suffix}_m.{follower}"] = float(np.sqrt(np.mean(d_err**2)))
+        out[f"formation_angle_error{suffix}_deg.{follower}"] = float(np.degrees(np.sqrt(np.mean(a_err**2))))
+    return out
+
+
+def ftcc_metrics(truth: dict[str, dict[str, np.ndarray]], events: list[dict[str, Any]],
+                 formations: dict[str, tuple[str, float, float]], formation_from_s: float, first_fault_s: float,
+                 after_decision_s: float) -> dict[str, Any]:
+    """Chapter-4 FTCC metrics from the ``decision`` / ``assignment`` / ``reconfiguration_done`` events.
+
+    ``decision.<robot>`` (reassign | recoordinate), ``assignment`` (follower → slot name), ``leader_after``,
+    ``reconfiguration_time_s``; the formation errors after the last decision against the slots then in
+    force (``formation_*_after_*``, RMS over t ≥ decision + ``after_decision_s``); after a re-coordination,
+    ``speed_ratio_after.<robot>``: mean speed after / mean speed before the fault (from formation_from_s).
+    """
+    out: dict[str, Any] = {}
+    decisions = [e for e in events if e["type"] == "decision" and e["decision"] != "none"]
+    for e in decisions:
+        out.setdefault(f"decision.{e['robot']}", e["decision"])
+    slots, leader = dict(formations), decisions[0].get("leader_after")
+    for e in events:
+        if e["type"] == "assignment":
+            out.setdefault("assignment", e["labels"])
+            leader = e["leader"]
+            slots = {f: (leader, s["distance_m"], math.radians(s["angle_deg"])) for f, s in e["slots"].items()}
+    out["leader_after"] = decisions[-1]["leader_after"]
+    done = [e for e in events if e["type"] == "reconfiguration_done"]
+    if done:
+        out["reconfiguration_time_s"] = float(done[0]["duration_s"])
+    t_after = float(decisions[-1]["t"]) + after_decision_s
+    out.update(_formation_metrics(truth, slots, t_after, math.inf, suffix="_after"))
+    if any(e["decision"] == "recoordinate" for e in decisions):
+        for name, rows in truth.items():
+            if not rows:
+                continue
+            before = (rows["t"] >= formation_from_s - 1e-9) & (rows["t"] < first_fault_s)
+            after = rows["t"] >= t_after - 1e-9
+            if before.any() and after.any():
+                out[f"speed_ratio_after.{name}"] = float(np.mean(rows["v"][after]) / np.mean(rows["v"][before]))
+    return out
+
+
 def obstacle_distance(t: np.ndarray, x: np.ndarray, y: np.ndarray, obstacle: ObstacleCfg) -> np.ndarray:
     """Distance (m) from the reference point q to the obstacle's footprint (a rectangle moving as
     center + velocity·t), 0 inside it."""
@@ -57,25 +114,23 @@ def compute_metrics(
     formations: dict[str, tuple[str, float, float]] | None = None,
     formation_from_s: float = 0.0,
     obstacles: list[ObstacleCfg] = (),  # type: ignore[assignment]
+    after_decision_s: float = 15.0,
 ) -> dict[str, Any]:
-    """Tracking, formation, safety, sensing and solver metrics from the tables and events of ``run_dir``.
+    """Tracking, formation, safety, sensing, FDD/FTCC and solver metrics from the tables and events of
+    ``run_dir``.
 
-    ``formations`` maps each follower to (leader, l_d [m], φ_d [rad]).
+    ``formations`` maps each follower to (leader, l_d [m], φ_d [rad]). With an injected fault the formation
+    errors end at the first fault; after an FTCC decision the tracking errors end at the decision (the
+    leader's reference changes there) and ``ftcc_metrics`` adds the errors after it.
     """
     out: dict[str, Any] = {}
     truth = {name: table_columns(run_dir, "truth", name) for name in robot_names}
-    for follower, (leader, distance, angle) in (formations or {}).items():
-        lead, fol = truth[leader], truth[follower]
-        if not lead or not fol:
-            continue
-        n = min(len(lead["t"]), len(fol["t"]))
-        keep = fol["t"][:n] >= formation_from_s - 1e-9
-        if not keep.any():
-            continue
-        d_err, a_err = formation_errors({k: v[:n][keep] for k, v in lead.items()},
-                                        {k: v[:n][keep] for k, v in fol.items()}, distance, angle)
-        out[f"formation_distance_error_m.{follower}"] = float(np.sqrt(np.mean(d_err**2)))
-        out[f"formation_angle_error_deg.{follower}"] = float(np.degrees(np.sqrt(np.mean(a_err**2))))
+    events = read_events(run_dir)
+    first_fault = min((float(e["t"]) for e in events if e["type"] == "fault_injected"), default=math.inf)
+    decisions = [e for e in events if e["type"] == "decision" and e["decision"] != "none"]
+    out.update(_formation_metrics(truth, formations or {}, formation_from_s, first_fault))
+    if decisions:
+        out.update(ftcc_metrics(truth, events, formations or {}, formation_from_s, first_fault, after_decision_s))
     if len(robot_names) > 1 and all(truth.values()):
         n = min(len(c["t"]) for c in truth.values())
         xy = np.stack([np.column_stack([c["x"][:n], c["y"][:n]]) for c in truth.values()], axis=1)  # (K, N, 2)
@@ -86,11 +141,12 @@ def compute_metrics(
         out["min_obstacle_distance_m"] = float(min(
             obstacle_distance(c["t"], c["x"], c["y"], o).min() for c in truth.values() if c for o in obstacles
         ))
+    tracking_until = float(decisions[0]["t"]) if decisions else math.inf  # the reference changes there
     for i, name in enumerate(robot_names):
         traj, rows = trajectories.get(name), truth[name]
         if traj is None or not rows:
             continue
-        keep = rows["t"] >= tracking_from_s - 1e-9
+        keep = (rows["t"] >= tracking_from_s - 1e-9) & (rows["t"] < tracking_until - 1e-9)
         if not keep.any():
             continue
         err = tracking_errors(rows["t"][keep], rows["x"][keep], rows["y"][keep], traj)
@@ -99,7 +155,6 @@ def compute_metrics(
         out[f"max_tracking_error_m.{name}"] = emax
         if i == 0:
             out["tracking_rmse_m"], out["max_tracking_error_m"] = rmse, emax
-    events = read_events(run_dir)
     out.update(fdd_metrics(run_dir, robot_names, events))
     counts: dict[str, int] = {}
     for e in events:

@@ -8,24 +8,23 @@
 - ``formation.png``: each follower's achieved distance l and angle φ to its leader against the slot
   (l_d, φ_d) over time (Figs. 3.11–3.12, 3.27–3.28);
 - ``avoidance.png``: v and ω commanded, with the avoidance corrections v_c and ω_c (Figs. 3.14, 3.17, 3.30);
-- ``obstacle_distance.png``: each robot's distance to its nearest obstacle, with d_min and d_max (Fig. 3.18).
+- ``obstacle_distance.png``: each robot's distance to its nearest obstacle, with d_min and d_max (Fig. 3.18);
+- with faults or an FTCC supervisor, the chapter-4 plots of ``twin.fault_plots``.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from controllers.avoidance import ImpedanceParams  # noqa: E402
-from controllers.trajectory import Trajectory  # noqa: E402
-from twin.metrics import formation_errors, obstacle_distance, reference_positions  # noqa: E402
-from twin.runlog import table_columns  # noqa: E402
-from twin.scenario import FormationCfg, Scenario  # noqa: E402
+from controllers.avoidance import ImpedanceParams
+from controllers.trajectory import Trajectory
+from twin.fault_plots import make_fault_plots
+from twin.metrics import formation_errors, obstacle_distance, reference_positions
+from twin.plot_style import finish_stack, plt, save
+from twin.runlog import table_columns
+from twin.scenario import FormationCfg, Scenario
 
 
 def _reference_heading(t: np.ndarray, traj: Trajectory) -> np.ndarray:
@@ -57,31 +56,14 @@ def make_plots(run_dir: Path, scn: Scenario, trajectories: dict[str, Trajectory]
     if any(motors.values()):
         written.append(_motors(out_dir, motors))
     slots = {r.name: r.controller for r in scn.robots if isinstance(r.controller, FormationCfg)}
-    if slots:
+    if slots and scn.ftcc is None:  # with a supervisor the slots change: ftcc_formation.png instead
         written.append(_formation(out_dir, truth, slots))
     avoiding = [r.name for r in scn.robots if getattr(r.controller, "avoidance", False)]
     if avoiding:
         written.append(_avoidance(out_dir, {r: table_columns(run_dir, "control", r) for r in avoiding}))
     if scn.obstacles:
         written.append(_obstacle_distance(out_dir, scn, truth))
-    return written
-
-
-def _finish_stack(fig: plt.Figure, axes: np.ndarray, ylabels: tuple[str, ...], path: Path, ncol: int = 2) -> Path:
-    """Label and grid a column of time-series axes sharing t, put the legend on the top one, save."""
-    for ax, label in zip(axes, ylabels):
-        ax.set_ylabel(label)
-        ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=8, ncol=ncol)
-    axes[-1].set_xlabel("t [s]")
-    return _save(fig, path)
-
-
-def _save(fig: plt.Figure, path: Path) -> Path:
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return written + make_fault_plots(run_dir, scn, truth)
 
 
 def _trajectory(out_dir: Path, scn: Scenario, truth: dict, refs: dict) -> Path:
@@ -104,7 +86,7 @@ def _trajectory(out_dir: Path, scn: Scenario, truth: dict, refs: dict) -> Path:
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     ax.set_title(f"{scn.id}: trajectory vs reference")
-    return _save(fig, out_dir / "trajectory.png")
+    return save(fig, out_dir / "trajectory.png")
 
 
 def _states(out_dir: Path, truth: dict, refs: dict, trajectories: dict) -> Path:
@@ -118,7 +100,7 @@ def _states(out_dir: Path, truth: dict, refs: dict, trajectories: dict) -> Path:
         ):
             line, = ax.plot(c["t"], actual, lw=1.4, label=f"{name}")
             ax.plot(c["t"], reference, "--", color=line.get_color(), lw=1.0, label=f"{name} reference")
-    return _finish_stack(fig, axes, ("x [m]", "y [m]", "heading [rad]"), out_dir / "states.png", ncol=1)
+    return finish_stack(fig, axes, ("x [m]", "y [m]", "heading [rad]"), out_dir / "states.png", ncol=1)
 
 
 def _log_series(path: Path, series: dict[str, tuple[np.ndarray, np.ndarray]], ylabel: str,
@@ -134,7 +116,7 @@ def _log_series(path: Path, series: dict[str, tuple[np.ndarray, np.ndarray]], yl
     ax.set_yscale("log")
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8)
-    return _save(fig, path)
+    return save(fig, path)
 
 
 def _motors(out_dir: Path, motors: dict) -> Path:
@@ -145,7 +127,7 @@ def _motors(out_dir: Path, motors: dict) -> Path:
         for wheel, ls in (("left", "-"), ("right", "--")):
             for ax, key in zip(axes, ("duty", "volts", "current", "wheel_speed")):
                 ax.plot(c["t"], c[f"{key}_{wheel}"], ls, lw=1.0, label=f"{name} {wheel}")
-    return _finish_stack(fig, axes, ("PWM duty [-]", "terminal voltage [V]", "armature current [A]",
+    return finish_stack(fig, axes, ("PWM duty [-]", "terminal voltage [V]", "armature current [A]",
                                      "wheel speed [rad/s]"), out_dir / "motors.png")
 
 
@@ -163,7 +145,7 @@ def _formation(out_dir: Path, truth: dict, slots: dict[str, FormationCfg]) -> Pa
                                     (axes[1], cfg.angle_deg + np.degrees(a_err), cfg.angle_deg)):
             line, = ax.plot(fol["t"][:n], actual, lw=1.4, label=name)
             ax.axhline(desired, color=line.get_color(), ls="--", lw=1.0, label=f"{name} desired")
-    return _finish_stack(fig, axes, ("distance to leader l [m]", "angle to leader φ [deg]"),
+    return finish_stack(fig, axes, ("distance to leader l [m]", "angle to leader φ [deg]"),
                          out_dir / "formation.png")
 
 
@@ -176,7 +158,7 @@ def _avoidance(out_dir: Path, control: dict) -> Path:
         for ax, command, correction in ((axes[0], "v_cmd", "v_c"), (axes[1], "w_cmd", "w_c")):
             line, = ax.plot(c["t"], c[command], lw=1.2, label=f"{name} command")
             ax.plot(c["t"], c[correction], ":", color=line.get_color(), lw=1.2, label=f"{name} correction")
-    return _finish_stack(fig, axes, ("v, v_c [m/s]", "ω, ω_c [rad/s]"), out_dir / "avoidance.png")
+    return finish_stack(fig, axes, ("v, v_c [m/s]", "ω, ω_c [rad/s]"), out_dir / "avoidance.png")
 
 
 def _obstacle_distance(out_dir: Path, scn: Scenario, truth: dict) -> Path:
@@ -194,4 +176,4 @@ def _obstacle_distance(out_dir: Path, scn: Scenario, truth: dict) -> Path:
     ax.set_ylabel("nearest obstacle [m]")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, ncol=2)
-    return _save(fig, out_dir / "obstacle_distance.png")
+    return save(fig, out_dir / "obstacle_distance.png")

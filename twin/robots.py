@@ -16,6 +16,7 @@ import numpy as np
 from controllers.avoidance import ImpedanceAvoidance
 from controllers.command import TrackerOutput
 from controllers.fdd import DriveFaultMonitor
+from controllers.ftcc import ParkingPath
 from controllers.formation import FormationSlot, FormationTrajectory
 from controllers.low_level import DriverModel, InverseMotorMap, MotorModel
 from controllers.nmpc import NMPCParams, NonlinearMPCTracker
@@ -90,6 +91,8 @@ class TrackingAdapter:
         self.avoidance = avoidance
         self.formation = formation
         self.started = False
+        self._parked_from: float | None = None  # FTCC: from this time [s] on the robot is parked (zero duty)
+        self._accommodation = np.ones(2)  # FTCC: duty gain per wheel of a leaving robot (``park``)
         self._scan = np.full(4, np.nan)
         self._correction = (math.nan, math.nan)
         self._last: TrackerOutput | None = None
@@ -134,11 +137,12 @@ class TrackingAdapter:
 
     def step(self, t: float, encoder_counts: np.ndarray, encoder_speed: np.ndarray) -> ControlStep:
         fdd_fields, fdd_events = self._diagnose(t, encoder_speed)
-        if not self.started:
+        idle = "waiting_for_mocap" if not self.started else "parked" if self._is_parked(t) else None
+        if idle is not None:
             self._duty = np.zeros(2)
-            return ControlStep(self._duty, {"mpc_status": "waiting_for_mocap", **fdd_fields}, fdd_events)
+            return ControlStep(self._duty, {"mpc_status": idle, **fdd_fields}, fdd_events)
         out = self._last = self.tracker.step(t)
-        self._duty = np.asarray(out.duty, dtype=float).copy()
+        self._duty = np.clip(np.asarray(out.duty, dtype=float) * self._accommodation, -1.0, 1.0)
         est = out.estimate
         fields = {
             "v_cmd": out.v_cmd, "w_cmd": out.w_cmd,
@@ -151,7 +155,53 @@ class TrackingAdapter:
         }
         fields.update(fdd_fields)
         events = [("solver_fallback", {"status": out.mpc_status})] if out.fallback else []
-        return ControlStep(out.duty, fields, events + fdd_events, solve_us=out.solve_time_s * 1e6)
+        return ControlStep(self._duty.copy(), fields, events + fdd_events, solve_us=out.solve_time_s * 1e6)
+
+    # ------------------------------------------------------------------- FTCC (twin.supervisor)
+    def pose_estimate(self) -> tuple[float, float, float] | None:
+        """The ground station's newest estimate (x [m], y [m], yaw [rad]) of this robot, None before the first."""
+        if self._last is None:
+            return None
+        e = self._last.estimate
+        return e.x, e.y, e.yaw
+
+    def reference_error_m(self) -> float | None:
+        """Distance [m] from the newest estimate to the reference of the last period (None before the first)."""
+        if self._last is None:
+            return None
+        e, ref = self._last.estimate, self._last.ref_position
+        return math.hypot(e.x - ref[0], e.y - ref[1])
+
+    def set_trajectory(self, trajectory: Trajectory) -> None:
+        """Track ``trajectory`` from the next period on (re-coordination, a promoted leader)."""
+        self.tracker.trajectory = trajectory
+
+    def set_slot(self, slot: FormationSlot) -> None:
+        """Keep ``slot`` in the (possibly new) leader's frame from the next broadcast on."""
+        assert self.formation is not None, "only a follower has a slot"
+        self.formation.slot = slot
+
+    def lead(self, trajectory: Trajectory) -> None:
+        """Stop following: track ``trajectory`` as the team's leader (§4.3.1, the promoted follower)."""
+        if self.formation is not None:
+            self.tracker.trajectory = trajectory
+            self.formation = None
+
+    def park(self, path: ParkingPath, wheel: int, gamma_hat: float, hold_s: float = 2.0) -> None:
+        """Leave the formation along ``path``; from its arrival + ``hold_s`` [s] on, command zero duty.
+
+        While leaving, the diagnosed motor's duty is divided by 1 − γ̂ (saturating at ±1): with one motor
+        at 15 % the tracker alone cannot turn toward that motor's side and the robot would veer into the
+        team. Fault accommodation of the leaving robot only (assumption; the thesis does not say how it
+        gets out); the re-coordinated robots keep the thesis's uncompensated low level."""
+        self.formation = None
+        self.tracker.trajectory = path
+        self._parked_from = path.arrival_s + hold_s
+        self._accommodation = np.ones(2)
+        self._accommodation[wheel] = 1.0 / max(1.0 - gamma_hat, 1e-3)
+
+    def _is_parked(self, t: float) -> bool:
+        return self._parked_from is not None and t >= self._parked_from - 1e-9
 
     def _diagnose(self, t: float, encoder_speed: np.ndarray) -> tuple[dict, list]:
         """Chapter-4 FDD: the volts the ground station believes it applied over the period that just ended

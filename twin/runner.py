@@ -35,6 +35,7 @@ from twin.robots import make_controller, trajectory_of
 from twin.runlog import RunLog
 from twin.scenario import FormationCfg, Scenario
 from twin.scene import build_scene, compile_model, save_scene
+from twin.supervisor import TeamSupervisor
 
 
 @dataclass
@@ -106,8 +107,9 @@ def run_scenario(scn: Scenario, scenario_file: Path, out_root: Path, progress: A
     rangefinder = RangeFinder(plant.model, scn.robot_names) if avoiding else None
     mocap = MotionCapture(scn.mocap_params(), len(chains), component_rng(scn.seed, "mocap"))
     log = RunLog(run_dir, scn.robot_names, FRAME_COLUMNS)
+    supervisor = TeamSupervisor(scn, chains) if scn.ftcc is not None else None
     loop = MultiRateLoop(plant, chains, mocap, log, scn.timing.control_period_s, scn.duration_s, progress,
-                         rangefinder)
+                         rangefinder, supervisor)
     try:
         result = loop.run()
     finally:
@@ -134,7 +136,8 @@ def run_scenario(scn: Scenario, scenario_file: Path, out_root: Path, progress: A
     formations = {r.name: (r.controller.leader, r.controller.distance_m, math.radians(r.controller.angle_deg))
                   for r in scn.robots if isinstance(r.controller, FormationCfg)}
     metrics.update(compute_metrics(run_dir, scn.robot_names, trajectories, scn.metrics.tracking_from_s,
-                                   formations, scn.metrics.formation_from_s, scn.obstacles))
+                                   formations, scn.metrics.formation_from_s, scn.obstacles,
+                                   scn.metrics.after_decision_s))
     (run_dir / "metrics.json").write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
     make_plots(run_dir, scn, trajectories)
     if video:

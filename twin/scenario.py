@@ -19,6 +19,7 @@ from typing import Annotated, Any, Literal, Union
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from controllers.assignment import FORMATION_LIBRARY, formation_slots
 from twin.mocap import PROFILES as MOCAP_PROFILES
 from twin.mocap import MocapParams
 from twin.radio import PROFILES as RADIO_PROFILES
@@ -248,6 +249,26 @@ class RadioOverrides(_Strict):
     p_bad_to_good: float | None = Field(default=None, gt=0, le=1)
 
 
+class FTCCCfg(_Strict):
+    """The chapter-4 FTCC supervisor (``controllers.ftcc``, Algorithm 4.1): decision on the first detection
+    of each robot's FDD (``fdd: true`` on the trackers), then re-assignment or re-coordination.
+
+    ``hungarian`` needs the new formation: ``new_slots_m`` (leader frame [m], named S1, S2, … in order)
+    or a ``new_shape`` of Fig. 4.6's library (``controllers.assignment.FORMATION_LIBRARY``) with
+    ``new_spacing_m``. The leaving robot drives ``park_distance_m`` at ``park_speed_m_s`` 45° off its
+    heading away from the team, then stops (``park_distance_m: 0`` stops it where it is)."""
+
+    method: Literal["graph", "hungarian"] = "hungarian"
+    new_slots_m: list[Vec2] = Field(default_factory=list)
+    new_shape: str | None = None
+    new_spacing_m: float = Field(default=1.0, gt=0)
+    recoordination: Literal["time_scaling", "state_scaling"] = "time_scaling"
+    diagnosis_window_s: float = Field(default=0.5, ge=0)
+    park_distance_m: float = Field(default=1.0, ge=0)
+    park_speed_m_s: float = Field(default=0.1, gt=0)
+    done_tolerance_m: float = Field(default=0.1, gt=0)
+
+
 class TimingCfg(_Strict):
     physics_dt_s: float = Field(default=0.001, gt=0, le=0.01)
     control_period_s: float = Field(default=0.05, gt=0)
@@ -257,6 +278,9 @@ class MetricsCfg(_Strict):
     tracking_from_s: float = Field(default=5.0, ge=0)
     # formation errors are RMS over t ≥ formation_from_s (the settled part of the run)
     formation_from_s: float = Field(default=10.0, ge=0)
+    # with a fault: formation errors "before" end at the first injected fault; "after" errors (against the
+    # slots in force after the FTCC decision) are RMS over t ≥ decision + after_decision_s
+    after_decision_s: float = Field(default=15.0, ge=0)
 
 
 # -------------------------------------------------------------------------------------------- scenario
@@ -279,6 +303,7 @@ class Scenario(_Strict):
     robots: list[RobotCfg] = Field(min_length=1)
     faults: list[FaultCfg] = Field(default_factory=list)
     obstacles: list[ObstacleCfg] = Field(default_factory=list)
+    ftcc: FTCCCfg | None = None
     metrics: MetricsCfg = MetricsCfg()
     notes: str | None = None
 
@@ -294,6 +319,8 @@ class Scenario(_Strict):
             c = r.controller
             if isinstance(c, FormationCfg) and (c.leader not in names or c.leader == r.name):
                 raise ValueError(f"robots.{i}.controller.leader: {c.leader!r} is not another robot of {names}")
+        if self.ftcc is not None:
+            self._check_ftcc(self.ftcc, names)
         obstacle_names = [o.name for o in self.obstacles]
         if len(set(obstacle_names)) != len(obstacle_names):
             raise ValueError(f"obstacle names must be unique, got {obstacle_names}")
@@ -309,6 +336,31 @@ class Scenario(_Strict):
         for key, value in checks.items():
             ensure_multiple(value, dt, key)
         return self
+
+    def _check_ftcc(self, ftcc: FTCCCfg, names: list[str]) -> None:
+        """A star formation led by robots[0] (Algorithm 4.1), and a new formation for one robot fewer."""
+        followers = names[1:]
+        for i, r in enumerate(self.robots[1:], start=1):
+            if not isinstance(r.controller, FormationCfg) or r.controller.leader != names[0]:
+                raise ValueError(f"ftcc: robots.{i} ({r.name!r}) must be a formation follower of {names[0]!r}")
+        if ftcc.method == "hungarian":
+            if ftcc.new_shape is not None:
+                shapes = FORMATION_LIBRARY.get(len(names) - 1, {})
+                if ftcc.new_shape not in shapes:
+                    raise ValueError(f"ftcc.new_shape: {ftcc.new_shape!r} is not a {len(names) - 1}-robot shape "
+                                     f"of the library ({sorted(shapes)})")
+            elif len(ftcc.new_slots_m) != len(followers) - 1:
+                raise ValueError(f"ftcc.new_slots_m: {len(ftcc.new_slots_m)} slots given; after one fault "
+                                 f"{len(followers) - 1} followers need a slot (or give ftcc.new_shape)")
+
+    def ftcc_slots(self) -> tuple[tuple[float, float], ...]:
+        """The new formation's follower slots [m] in the leader's frame (``ftcc.new_slots_m`` or the shape)."""
+        f = self.ftcc
+        if f is None or f.method != "hungarian":
+            return ()
+        if f.new_shape is not None:
+            return tuple(map(tuple, formation_slots(len(self.robots) - 1, f.new_shape, f.new_spacing_m)))
+        return tuple(f.new_slots_m)
 
     def mocap_params(self) -> MocapParams:
         """The OptiTrack profile named by ``sensors`` with the ``mocap`` overrides applied."""
@@ -374,6 +426,19 @@ def load_scenario(ref: str, overrides: dict[str, Any] | None = None) -> tuple[Sc
     Raises :class:`ScenarioError` naming the file, the field and the value on any invalid input.
     """
     path = scenario_path(ref)
+    raw = _read_raw(path, ())
+    raw = {**raw, **{k: v for k, v in (overrides or {}).items() if v is not None}}
+    try:
+        scn = Scenario.model_validate(raw)
+    except ValidationError as e:
+        raise ScenarioError(_format_validation_error(path, e)) from None
+    _check_files(scn, path)
+    return scn, path
+
+
+def _read_raw(path: Path, chain: tuple[Path, ...]) -> dict[str, Any]:
+    """The file's top-level keys; with ``base: <id or path>``, the base scenario's keys updated by this
+    file's (top level only: a ``robots`` or ``faults`` given here replaces the base's whole list)."""
     try:
         raw = yaml.safe_load(path.read_text())
     except FileNotFoundError:
@@ -382,13 +447,13 @@ def load_scenario(ref: str, overrides: dict[str, Any] | None = None) -> tuple[Sc
         raise ScenarioError(f"{path}: not valid YAML: {e}") from None
     if not isinstance(raw, dict):
         raise ScenarioError(f"{path}: (top level): value {raw!r}: expected a mapping of keys")
-    raw = {**raw, **{k: v for k, v in (overrides or {}).items() if v is not None}}
-    try:
-        scn = Scenario.model_validate(raw)
-    except ValidationError as e:
-        raise ScenarioError(_format_validation_error(path, e)) from None
-    _check_files(scn, path)
-    return scn, path
+    if "base" not in raw:
+        return raw
+    base = raw.pop("base")
+    base_path = scenario_path(str(base)) if not Path(str(base)).suffix else resolve_relative(str(base), path)
+    if base_path.resolve() in {p.resolve() for p in (*chain, path)}:
+        raise ScenarioError(f"{path}: base: value {base!r}: the bases form a cycle")
+    return {**_read_raw(base_path, (*chain, path)), **raw}
 
 
 def _check_files(scn: Scenario, path: Path) -> None:
