@@ -88,3 +88,29 @@ def test_twin_list_prints_every_id(capsys) -> None:
     printed = capsys.readouterr().out
     for sid in REQUIRED_IDS:
         assert sid in printed
+
+
+def test_base_scenario_is_extended_at_the_top_level(tmp_path: Path) -> None:
+    path = tmp_path / "child.yaml"
+    path.write_text(yaml.safe_dump({"base": "ch4_sim2_hungarian", "id": "child", "duration_s": 5}))
+    scn, _ = load_scenario(str(path))
+    base, _ = load_scenario("ch4_sim2_hungarian")
+    assert scn.id == "child" and scn.duration_s == 5
+    assert scn.robots == base.robots and scn.ftcc == base.ftcc
+
+
+def test_base_cycle_is_refused(write_scenario, tmp_path: Path) -> None:
+    for name, other in (("a", "b"), ("b", "a")):
+        (tmp_path / f"{name}.yaml").write_text(yaml.safe_dump({"base": str(tmp_path / f"{other}.yaml"), "id": name}))
+    with pytest.raises(ScenarioError, match="cycle"):
+        load_scenario(str(tmp_path / "a.yaml"))
+
+
+def test_ftcc_new_formation_must_fit_the_team(write_scenario) -> None:
+    path = write_scenario("ch4_sim2_hungarian", name="bad.yaml",
+                          ftcc={"method": "hungarian", "new_slots_m": [[-2.0, -2.0]]})
+    with pytest.raises(ScenarioError, match=r"ftcc.new_slots_m: 1 slots given"):
+        load_scenario(str(path))
+    path = write_scenario("ch4_sim2_hungarian", name="bad2.yaml", ftcc={"method": "hungarian", "new_shape": "star"})
+    with pytest.raises(ScenarioError, match="ftcc.new_shape: 'star'"):
+        load_scenario(str(path))

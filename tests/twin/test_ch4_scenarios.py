@@ -1,0 +1,97 @@
+"""The chapter-4 scenarios (thesis §4.3–4.4) on the physics plant: FDD → decision → re-assignment or
+re-coordination, executed through the drive chain (issue 5's in-loop tests).
+
+Bounds: the fault is detected on the faulty motor within 2 s and γ̂ at the decision lies within 0.05 of
+the truth (lab sensors: 0.12, the encoder quantisation and radio loss are in the loop); the decision and
+assignment are the thesis's; no contact; after the reconfiguration the followers hold their new slots
+within 5 cm (field, ideal sensors: the controllers are exact on a straight line) or 8 cm / 10° (lab).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from twin.runlog import read_events
+from twin.runner import run_scenario
+from twin.scenario import load_scenario
+
+
+def _run(tmp_path: Path, scenario: str, **overrides):
+    scn, path = load_scenario(scenario, overrides)
+    outcome = run_scenario(scn, path, tmp_path)
+    return outcome.metrics, read_events(outcome.run_dir)
+
+
+def _decisions(events: list[dict]) -> list[dict]:
+    return [e for e in events if e["type"] == "decision" and e["decision"] != "none"]
+
+
+def _assert_diagnosed(events: list[dict], robot: str, wheel: str, gamma: float, t_fault: float, tol: float) -> dict:
+    detected = [e for e in events if e["type"] == "fault_detected" and e["robot"] == robot and e["t"] >= t_fault]
+    assert detected and detected[0]["wheel"] == wheel and detected[0]["t"] <= t_fault + 2.0
+    (decision,) = _decisions(events)
+    assert decision["robot"] == robot and decision["wheel"] == wheel
+    assert abs(decision["gamma_hat"] - gamma) <= tol
+    return decision
+
+
+def test_sim2_severe_fault_reassigns_by_the_hungarian_algorithm(tmp_path: Path) -> None:
+    """§4.3.2: γ = 0.85 on F2's right motor → reassign, the thesis's cost matrix and F1→S1, F3→S3, F4→S2."""
+    m, events = _run(tmp_path, "ch4_sim2_hungarian")
+    decision = _assert_diagnosed(events, "f2", "right", 0.85, 45.0, 0.05)
+    assert decision["decision"] == "reassign"
+    np.testing.assert_array_equal(np.array(decision["T"])[0], [0, 0, -1, 0, 0])
+    (assignment,) = [e for e in events if e["type"] == "assignment"]
+    s2, s10 = 2 * math.sqrt(2), 2 * math.sqrt(10)
+    np.testing.assert_allclose(assignment["cost_m"], [[0, 4, s2], [s2, s10, 4], [s10, s2, 4]], atol=0.05)
+    assert m["assignment"] == {"f1": "S1", "f3": "S3", "f4": "S2"}
+    assert m["decision.f2"] == "reassign" and m["leader_after"] == "leader"
+    assert m["collisions"] == 0 and m["min_robot_distance_m"] > 0.5
+    for f in ("f1", "f3", "f4"):
+        assert m[f"formation_distance_error_after_m.{f}"] <= 0.05
+    assert any(e["type"] == "reconfiguration_done" for e in events)
+
+
+def test_sim3_non_severe_fault_slows_the_whole_team(tmp_path: Path) -> None:
+    """§4.3.3: γ = 0.35 → recoordinate; every robot then drives at 1 − γ̂ ≈ 65 % of its speed, in formation."""
+    m, events = _run(tmp_path, "ch4_sim3_recoordination")
+    decision = _assert_diagnosed(events, "f2", "right", 0.35, 45.0, 0.05)
+    assert decision["decision"] == "recoordinate" and m["decision.f2"] == "recoordinate"
+    for robot in ("leader", "f1", "f2", "f3", "f4"):
+        assert m[f"speed_ratio_after.{robot}"] == pytest.approx(decision["speed_factor"], abs=0.02)
+    assert m["collisions"] == 0
+    assert max(m[f"formation_distance_error_after_m.{f}"] for f in ("f1", "f2", "f3", "f4")) <= 0.05
+
+
+def test_sim1_faulty_leader_is_replaced_by_the_embedded_graph_reconfiguration(tmp_path: Path) -> None:
+    """§4.3.1: the leader's left motor at 90 % → F1 leads, F3 takes F1's slot; G, H, T as printed."""
+    m, events = _run(tmp_path, "ch4_sim1_graph")
+    decision = _assert_diagnosed(events, "leader", "left", 0.9, 80.0, 0.05)
+    np.testing.assert_array_equal(decision["G"], [[0, 1, 1, 1], [0, 0, 0, 0], [0, 0, 0, 0], [0, 0, 0, 0]])
+    np.testing.assert_array_equal(decision["H"], [[0, 0, 0, 0], [0, 0, 1, 1], [0, 0, 0, 0], [0, 0, 0, 0]])
+    np.testing.assert_array_equal(decision["T"], [[0, -1, -1, -1], [0, 0, 1, 1], [0, 0, 0, 0], [0, 0, 0, 0]])
+    assert m["leader_after"] == "f1" and m["assignment"] == {"f2": "f2", "f3": "f1"}
+    assert m["collisions"] == 0
+    for f in ("f2", "f3"):
+        assert m[f"formation_distance_error_after_m.{f}"] <= 0.05
+
+
+@pytest.mark.parametrize(("scenario", "gamma", "decision"), [("ch4_exp1_severe", 0.92, "reassign"),
+                                                              ("ch4_exp2_degraded", 0.38, "recoordinate")])
+def test_lab_experiments(tmp_path: Path, scenario: str, gamma: float, decision: str) -> None:
+    """§4.4 with lab sensors and radio: F2's left motor; exp1 re-assigns F1 abreast (270°), exp2 slows down."""
+    m, events = _run(tmp_path, scenario)
+    t_fault = 12.0 if decision == "reassign" else 13.0
+    d = _assert_diagnosed(events, "f2", "left", gamma, t_fault, 0.12)
+    assert d["decision"] == decision
+    assert m["collisions"] == 0
+    if decision == "reassign":
+        (assignment,) = [e for e in events if e["type"] == "assignment"]
+        assert assignment["slots"]["f1"]["angle_deg"] == pytest.approx(270.0)
+        assert m["formation_distance_error_after_m.f1"] <= 0.08 and m["formation_angle_error_after_deg.f1"] <= 10
+    else:
+        assert m["speed_ratio_after.leader"] == pytest.approx(d["speed_factor"], abs=0.05)
