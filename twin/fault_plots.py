@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from twin.metrics import formation_errors
+from twin.metrics import formation_errors, position_at
 from twin.plot_style import finish_stack, plt, save
 from twin.runlog import read_events, table_columns
 from twin.scenario import FormationCfg, Scenario
@@ -76,11 +76,6 @@ def _fault_motor(out_dir: Path, motors: dict[str, dict], marks: list[tuple[float
     return finish_stack(fig, axes, ("terminal voltage [V]", "wheel speed [rad/s]"), out_dir / "fault_motor.png")
 
 
-def _at(rows: dict[str, np.ndarray], t: float) -> tuple[float, float]:
-    k = min(int(np.searchsorted(rows["t"], t)), len(rows["t"]) - 1)
-    return float(rows["x"][k]), float(rows["y"][k])
-
-
 def _snapshots(out_dir: Path, scn: Scenario, truth: dict, events: list[dict[str, Any]],
                decisions: list[dict[str, Any]]) -> Path:
     fig, ax = plt.subplots(figsize=(7.0, 5.6))
@@ -93,7 +88,7 @@ def _snapshots(out_dir: Path, scn: Scenario, truth: dict, events: list[dict[str,
     for t, style, label in ((0.5 * t_fault, "k-", "before the fault"), (t_decision, "k--", "decision"),
                             (t_end, "k:", "end")):
         team = [n for n in names if t <= t_decision or n not in out]
-        pts = np.array([_at(truth[n], t) for n in team])
+        pts = np.array([position_at(truth[n], t) for n in team])
         ax.plot(*np.vstack([pts, pts[:1]]).T, style, lw=0.9, label=f"formation at {t:.1f} s ({label})")
         ax.plot(*pts.T, "ko", ms=3)
     for e in events:

@@ -65,7 +65,9 @@ def ftcc_metrics(truth: dict[str, dict[str, np.ndarray]], events: list[dict[str,
     """Chapter-4 FTCC metrics from the ``decision`` / ``assignment`` / ``reconfiguration_done`` events.
 
     ``decision.<robot>`` (reassign | recoordinate), ``assignment`` (follower → slot name), ``leader_after``,
-    ``reconfiguration_time_s``; the formation errors after the last decision against the slots then in
+    ``reconfiguration_time_s``; with a CPTD + PSO reconfiguration the plan's ``pso_*`` figures and
+    ``reconfig_formation_error_m`` (RMS distance of the followers' true positions to their targets at the
+    plan's end, before the formation controller corrects anything); the formation errors after the last decision against the slots then in
     force (``formation_*_after_*``, RMS over t ≥ decision + ``after_decision_s``); after a re-coordination,
     ``speed_ratio_after.<robot>``: mean speed after / mean speed before the fault (from formation_from_s).
     """
@@ -83,6 +85,12 @@ def ftcc_metrics(truth: dict[str, dict[str, np.ndarray]], events: list[dict[str,
     done = [e for e in events if e["type"] == "reconfiguration_done"]
     if done:
         out["reconfiguration_time_s"] = float(done[0]["duration_s"])
+    for e in events:
+        if e["type"] == "reconfiguration":  # chapter 5: the planned paths, and where they really ended
+            out |= {k: e[k] for k in ("pso_iterations", "pso_dt_s", "pso_T_s", "pso_feasible", "pso_min_distance_m")}
+            t_end = float(e["t"]) + float(e["pso_T_s"])
+            ends = [np.hypot(*(np.array(position_at(truth[f], t_end)) - target)) for f, target in zip(e["followers"], e["targets_m"])]
+            out["reconfig_formation_error_m"] = float(np.sqrt(np.mean(np.square(ends))))
     t_after = float(decisions[-1]["t"]) + after_decision_s
     out.update(_formation_metrics(truth, slots, t_after, math.inf, suffix="_after"))
     if any(e["decision"] == "recoordinate" for e in decisions):
@@ -94,6 +102,12 @@ def ftcc_metrics(truth: dict[str, dict[str, np.ndarray]], events: list[dict[str,
             if before.any() and after.any():
                 out[f"speed_ratio_after.{name}"] = float(np.mean(rows["v"][after]) / np.mean(rows["v"][before]))
     return out
+
+
+def position_at(rows: dict[str, np.ndarray], t: float) -> tuple[float, float]:
+    """(x, y) [m] of the first logged row at or after t [s] (the last row if none)."""
+    k = min(int(np.searchsorted(rows["t"], t - 1e-9)), len(rows["t"]) - 1)
+    return float(rows["x"][k]), float(rows["y"][k])
 
 
 def obstacle_distance(t: np.ndarray, x: np.ndarray, y: np.ndarray, obstacle: ObstacleCfg) -> np.ndarray:

@@ -181,6 +181,12 @@ class TrackingAdapter:
         assert self.formation is not None, "only a follower has a slot"
         self.formation.slot = slot
 
+    def rejoin(self, slot: FormationSlot) -> None:
+        """Back to following the leader's broadcasts, now in ``slot`` (after tracking a planned path)."""
+        assert self.formation is not None, "only a follower rejoins"
+        self.formation.slot = slot
+        self.tracker.trajectory = self.formation
+
     def lead(self, trajectory: Trajectory) -> None:
         """Stop following: track ``trajectory`` as the team's leader (§4.3.1, the promoted follower)."""
         if self.formation is not None:

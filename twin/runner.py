@@ -131,6 +131,8 @@ def run_scenario(scn: Scenario, scenario_file: Path, out_root: Path, progress: A
     if result.solve_us:  # wall-clock timings live in metrics.json only, so the logs stay deterministic
         metrics["mpc_solve_us_median"] = float(np.median(result.solve_us))
         metrics["mpc_solve_us_p99"] = float(np.percentile(result.solve_us, 99))
+    if supervisor is not None:
+        metrics.update(supervisor.wall_metrics)
     if result.step_us:
         metrics["control_step_us_median"] = float(np.median(result.step_us))  # per robot and period
     formations = {r.name: (r.controller.leader, r.controller.distance_m, math.radians(r.controller.angle_deg))

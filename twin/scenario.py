@@ -267,6 +267,13 @@ class FTCCCfg(_Strict):
     park_distance_m: float = Field(default=1.0, ge=0)
     park_speed_m_s: float = Field(default=0.1, gt=0)
     done_tolerance_m: float = Field(default=0.1, gt=0)
+    # how the healthy followers reach their new slots: "formation" (the formation controller drives them
+    # there) or "pso" (chapter 5: the team stops, CPTD + PSO plans minimum-time paths, the followers track
+    # them, then the formation controller takes over and the leader resumes)
+    reconfiguration: Literal["formation", "pso"] = "formation"
+    pso_intervals: int = Field(default=2, ge=1, le=10)
+    pso_safety_distance_m: float = Field(default=0.5, gt=0)
+    pso_settle_s: float = Field(default=4.0, ge=0)
 
 
 class TimingCfg(_Strict):

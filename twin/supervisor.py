@@ -12,26 +12,65 @@ supervisor the ground station's pose estimates. A plan is then applied, with no 
 - **re-coordinate**: the leader's reference is re-coordinated (``controllers.decision.recoordinated``,
   time-scaling by default); the followers follow its slower broadcast unchanged.
 
-Events: ``decision`` (with G, H, T for a re-assignment), ``assignment`` (slots, labels, cost matrix) and
-``reconfiguration_done`` once every healthy follower is within ``done_tolerance_m`` of its reference.
+With ``reconfiguration: pso`` (chapter 5) the healthy followers do not drive to their new slots under the
+formation controller: the leader's reference comes to rest (``Paused``), the team settles, CPTD + PSO
+(``controllers.reconfiguration.plan``, Table 5.1) plans minimum-time piecewise-constant (v, ω) from the
+followers' estimated poses to the slots' world positions around the stopped leader, with the leader and
+the parked robot as fixed obstacles, and every follower tracks its planned path (``PiecewiseArcs``:
+the optimal inputs are the tracker's feedforward, through its low level and the drive chain); at the
+plan's end the followers take their slots and the leader resumes.
+
+Events: ``decision`` (with G, H, T for a re-assignment), ``assignment`` (slots, labels, cost matrix),
+``reconfiguration`` (the PSO plan) and ``reconfiguration_done`` once every healthy follower is within
+``done_tolerance_m`` of its reference (or, with PSO, at the plan's end, with each follower's error).
 """
 
 from __future__ import annotations
 
 import math
+import time
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from controllers.decision import recoordinated
-from controllers.formation import FormationSlot
+from controllers.formation import FormationSlot, follower_reference
 from controllers.ftcc import WHEELS, FTCCParams, FTCCSupervisor, ParkingPath, TeamPlan, parking_goal
-from controllers.trajectory import Translated
+from controllers.pso import PSOParams
+from controllers.reconfiguration import plan as reconfiguration_plan
+from controllers.trajectory import Paused, PiecewiseArcs, Translated
 from twin.loop import ControlStep, RobotChain
 from twin.scenario import FormationCfg, Scenario
 
+PAUSE_RAMP_S = 2.0
+"""The leader's reference comes to rest over this time [s] before a CPTD + PSO reconfiguration
+(assumption: 0.22 m/s² from 0.43 m/s, well within the LMPC's 1.5 m/s²)."""
+
 Event = tuple[str, str, dict[str, Any]]
 """(type, robot, fields) of an ``events.jsonl`` record."""
+
+
+@dataclass
+class _PSOStage:
+    plan: TeamPlan
+    t_plan: float
+    paths: dict[str, PiecewiseArcs] | None = None
+    t_end: float = math.inf
+
+
+def planned_min_distance(paths: list[PiecewiseArcs], fixed: np.ndarray, t0: float, t1: float,
+                         step_s: float = 0.02) -> float:
+    """Smallest planned distance [m] between two paths or a path and a fixed point over [t0, t1] [s],
+    sampled every ``step_s`` (at ≤ 0.5 m/s per robot, a dip between samples is < 1 cm)."""
+    times = np.arange(t0, t1 + step_s, step_s)
+    xy = np.array([[p.eval(float(tk))[0] for p in paths] for tk in times])  # (K, m, 2)
+    points = np.concatenate([xy, np.broadcast_to(fixed, (len(times), *fixed.shape))], axis=1)
+    gaps = np.linalg.norm(points[:, :, None] - points[:, None, :], axis=-1)
+    m = len(paths)
+    gaps[:, np.arange(points.shape[1]), np.arange(points.shape[1])] = np.inf
+    gaps[:, m:, m:] = np.inf  # fixed points among themselves
+    return float(gaps.min())
 
 
 class TeamSupervisor:
@@ -49,6 +88,10 @@ class TeamSupervisor:
                             diagnosis_window_s=cfg.diagnosis_window_s)
         self.ftcc = FTCCSupervisor(scn.robot_names, slots, params)
         self._pending_done: float | None = None  # decision time of a re-assignment not yet completed
+        self._pso: _PSOStage | None = None  # a chapter-5 reconfiguration under way
+        self.seed = scn.seed
+        self.wall_metrics: dict[str, float] = {}
+        """Wall-clock figures (``pso_compute_s``): kept out of the logs, which stay deterministic."""
         self._speed_factor = 1.0  # the re-coordination already applied to the leader's reference
 
     def after_control(self, t: float, steps: list[ControlStep]) -> list[Event]:
@@ -63,7 +106,51 @@ class TeamSupervisor:
         events: list[Event] = []
         for plan in self.ftcc.decide(t, poses):
             events += self._apply(plan, t, poses)
+        if self._pso is not None:
+            events += self._pso_step(t, poses)
         return events + self._check_done(t)
+
+    # ---------------------------------------------------------------- chapter 5: CPTD + PSO paths
+    def _pso_step(self, t: float, poses: dict[str, tuple[float, float, float]]) -> list[Event]:
+        """At ``t_plan``: plan minimum-time paths to the new slots (the team at rest; the leader and the
+        parked robot are fixed obstacles) and let every healthy follower track its path; at its end the
+        followers take their new slots and the leader resumes its mission."""
+        stage = self._pso
+        assert stage is not None
+        plan = stage.plan
+        if stage.paths is None and t >= stage.t_plan - 1e-9:
+            followers = list(plan.slots)
+            lx, ly, lyaw = poses[plan.leader]
+            pose0 = np.array([poses[f] for f in followers])
+            targets = np.array([follower_reference((lx, ly), (0.0, 0.0), lyaw, 0.0, plan.slots[f])[0] for f in followers])
+            fixed = np.array([(lx, ly)] + [poses[n][:2] for n in self.ftcc.out])
+            start = time.perf_counter()
+            rec = reconfiguration_plan(pose0, targets, self.cfg.pso_intervals, self.cfg.pso_safety_distance_m,
+                                       pso_params=PSOParams(seed=self.seed), obstacles=fixed)
+            self.wall_metrics["pso_compute_s"] = time.perf_counter() - start
+            stage.paths = {f: PiecewiseArcs(tuple(pose0[i]), tuple(rec.v[i]), tuple(rec.w[i]), rec.dt_s, t)
+                           for i, f in enumerate(followers)}
+            stage.t_end = t + self.cfg.pso_intervals * rec.dt_s
+            for f, path in stage.paths.items():
+                self._adapter(f).set_trajectory(path)
+            return [("reconfiguration", plan.leader, {
+                "method": "cptd_pso", "followers": followers, "targets_m": targets.tolist(),
+                "obstacles_m": fixed.tolist(), "pso_iterations": rec.pso.iterations, "pso_dt_s": rec.dt_s,
+                "pso_T_s": stage.t_end - t, "pso_feasible": rec.feasible, "pso_cost_s": rec.pso.cost,
+                "pso_min_distance_m": planned_min_distance(list(stage.paths.values()), fixed, t, stage.t_end),
+                "v_m_s": rec.v.tolist(), "w_rad_s": rec.w.tolist(),
+            })]
+        if stage.paths is not None and t >= stage.t_end - 1e-9:
+            errors = {f: float(np.hypot(*(np.array(poses[f][:2]) - path.eval(t)[0]))) for f, path in stage.paths.items()}
+            for f, slot in plan.slots.items():
+                self._adapter(f).rejoin(slot)
+            leader = self._adapter(plan.leader)
+            paused = leader.tracker.trajectory
+            leader.set_trajectory(Paused(paused.base, paused.t_stop, paused.ramp_s, t_resume=t))
+            self._pso = None
+            return [("reconfiguration_done", plan.leader, {"duration_s": t - plan.t, "executed_error_m": errors,
+                                                          "max_error_m": max(errors.values())})]
+        return []
 
     # ------------------------------------------------------------------------------------ plans
     def _adapter(self, name: str) -> Any:
@@ -94,10 +181,15 @@ class TeamSupervisor:
             self.robots[self.index[plan.leader]].leader = None
         faulty.controller.park(path, WHEELS.index(plan.wheel), plan.gamma_hat)
         faulty.leader = None
-        for name, slot in plan.slots.items():
-            self._adapter(name).set_slot(slot)
+        for name in plan.slots:
             self.robots[self.index[name]].leader = self.index[plan.leader]
-        self._pending_done = t
+        if self.cfg.reconfiguration == "pso":  # stop the team, plan once it is at rest (``_pso_step``)
+            new_leader.set_trajectory(Paused(new_leader.tracker.trajectory, t, PAUSE_RAMP_S))
+            self._pso = _PSOStage(plan, t + PAUSE_RAMP_S + self.cfg.pso_settle_s)
+        else:
+            for name, slot in plan.slots.items():
+                self._adapter(name).set_slot(slot)
+            self._pending_done = t
         assignment = {
             "method": self.cfg.method, "leader": plan.leader, "labels": plan.slot_labels,
             "slots": {n: {"distance_m": s.distance_m, "angle_deg": math.degrees(s.angle_rad)} for n, s in plan.slots.items()},

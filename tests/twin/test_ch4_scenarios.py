@@ -95,3 +95,17 @@ def test_lab_experiments(tmp_path: Path, scenario: str, gamma: float, decision: 
         assert m["formation_distance_error_after_m.f1"] <= 0.08 and m["formation_angle_error_after_deg.f1"] <= 10
     else:
         assert m["speed_ratio_after.leader"] == pytest.approx(d["speed_factor"], abs=0.05)
+
+
+def test_ch5_sim_reconfigures_along_minimum_time_paths(tmp_path: Path) -> None:
+    """§5.3 (issue 6): after the Hungarian assignment the followers track CPTD + PSO paths planned with
+    D = 0.5 m; executed through the drive chain they keep D (tolerance 5 cm: tracking lag of the planned
+    speed steps), touch nothing, and end within 0.15 m of their slots."""
+    m, events = _run(tmp_path, "ch5_sim_pso")
+    (plan,) = [e for e in events if e["type"] == "reconfiguration"]
+    assert plan["pso_feasible"] and plan["pso_min_distance_m"] >= 0.5
+    assert m["assignment"] == {"f1": "S1", "f3": "S3", "f4": "S2"}
+    assert m["collisions"] == 0 and m["min_robot_distance_m"] >= 0.5 - 0.05
+    assert m["reconfig_formation_error_m"] <= 0.15
+    for f in ("f1", "f3", "f4"):
+        assert m[f"formation_distance_error_after_m.{f}"] <= 0.05
