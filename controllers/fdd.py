@@ -17,11 +17,13 @@ x(k+1) = A x(k) + B u(k) − B U(k) γ(k) + w, U = diag(u), γ a random walk (eq
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from filterpy.kalman import KalmanFilter
 from scipy.linalg import block_diag, expm
 
-from controllers.low_level import MotorModel
+from controllers.low_level import HALF_AXLE_M, WHEEL_RADIUS_M, MotorModel, body_velocity
 
 DETECTION_THRESHOLD = 0.1
 """γ̂ above which a motor counts as faulty (assumption: ≫ the 0.0065 steady error of §4.3.2)."""
@@ -30,7 +32,19 @@ DETECTION_PERSISTENCE_STEPS = 5
 QX_DEFAULT = 0.01
 R_DEFAULT = 0.01
 QGAMMA_DEFAULT = 0.001
-MIN_VOLTS = 0.5
+MIN_VOLTS = 1.5
+"""Observability gate [V] of ``DriveFaultMonitor`` (assumption, sized by the load-model spread)."""
+INPUT_DELAY_S = 0.02
+"""Command → motor latency [s] the robot-level filter models: the lab radio's 20 ms (``twin.radio``,
+an identifiable link property); with the ideal (0 ms) link the estimates are as accurate (measured)."""
+STARTUP_S = 1.0
+"""Detection off for this long [s] after a robot's first command (assumption: caster swing-round)."""
+SLIP_M_S = 0.2
+"""Odometry–pose disagreement [m/s] taken as slip or contact (fault-free runs: 99th percentile 0.1)."""
+SLIP_HOLD_S = 1.0
+"""Detection off for this long [s] after slip (assumption: the transient of a collision)."""
+GAMMA_MARGIN = 0.3
+"""Physical-range gate: γ̂ outside (−0.3, 1.3) on any motor means the model does not hold (assumption)."""
 
 
 def motor_model(
@@ -115,20 +129,28 @@ class TwoStageKalmanFilter:
         """Covariance of x̂, P̃x + V Pγ Vᵀ (eq. 4.33)."""
         return self.Px_tilde + self.V @ self.Pgamma @ self.V.T
 
-    def step(self, u: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def step(self, u: np.ndarray, y: np.ndarray, known: np.ndarray | None = None,
+             E: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """One filter cycle: u the commanded voltages [V] held over [k, k+1], y the speeds [rad/s] at k+1.
+
+        Optional, for a model with more inputs than u: ``known`` (state units) a known additive term of
+        the state equation, x(k+1) = A x + B u + E_k γ + known + w (e.g. a modelled load through its input
+        matrix; it shifts the prediction, eq. 4.21, only), and ``E`` the fault matrix E_k of eq. 4.13
+        (n × m), −B diag(u) by default.
 
         Returns (x̂(k+1|k+1), γ̂(k+1|k+1)).
         """
         A, B, C = self.A, self.B, self.C
         u, y = np.asarray(u, dtype=float), np.asarray(y, dtype=float)
-        # Coupling, time update (eqs. 4.28–4.30); U_k = diag(u_k) (eq. 4.11).
-        W = A @ self.V - B @ np.diag(u)  # eq. 4.28
+        # Coupling, time update (eqs. 4.28–4.30); E_k = −B U_k, U_k = diag(u_k) (eqs. 4.11, 4.13).
+        W = A @ self.V + (-B @ np.diag(u) if E is None else np.asarray(E, dtype=float))  # eq. 4.28
         Pgamma_pred = self.Pgamma + self.Qgamma  # eq. 4.17
         V_pred = W @ self.Pgamma @ np.linalg.inv(Pgamma_pred)  # eq. 4.29
         H = C @ V_pred  # eq. 4.30
         # Bias-free state, time update (eqs. 4.21–4.22); γ̂(k+1|k) = γ̂(k|k) (eq. 4.16).
         x_pred = A @ self.x_tilde + B @ u + W @ self.gamma - V_pred @ self.gamma  # eq. 4.21
+        if known is not None:
+            x_pred = x_pred + np.asarray(known, dtype=float)
         Px_pred = A @ self.Px_tilde @ A.T + self.Qx + W @ self.Pgamma @ W.T - V_pred @ Pgamma_pred @ V_pred.T  # 4.22
         # Residual and its covariance (eqs. 4.26–4.27).
         r = y - C @ x_pred  # eq. 4.26
@@ -213,6 +235,11 @@ QGV_MASS_KG = 11.4
 QGV_YAW_INERTIA_Q_KG_M2 = 0.315 + 11.4 * 0.110**2
 """Yaw inertia about q (parallel axis): the robot turns about q, its lateral velocity being zero there."""
 QGV_WHEEL_INERTIA_KG_M2 = 1.209e-3
+QGV_COM_BEHIND_Q_M = 0.110
+TURN_RESISTANCE_NM = 0.52
+"""T_c of ``wheel_load_torque``: yaw torque [N·m] of tyre and caster scrub at |ω| ≫ ω_s (identified)."""
+TURN_RESISTANCE_RATE_RAD_S = 0.12
+"""ω_s of ``wheel_load_torque`` [rad/s]: yaw rate at which the scrub torque reaches tanh(1) of T_c."""
 
 
 def wheel_inertia_matrix(
@@ -235,23 +262,74 @@ def wheel_inertia_matrix(
     return np.array([[lin + rot, lin - rot], [lin - rot, lin + rot]]) + wheel_inertia_kg_m2 * np.eye(2)
 
 
-def robot_drive_model(
-    motor: MotorModel, Ts: float, load_inertia: np.ndarray | None = None
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Discrete (A, B, C) of the two drive motors of a robot, for the period-averaged encoder speed.
+def wheel_load_torque(
+    wheel_speed_rad_s: np.ndarray,
+    mass_kg: float = QGV_MASS_KG,
+    com_behind_q_m: float = QGV_COM_BEHIND_Q_M,
+    turn_resistance_nm: float = TURN_RESISTANCE_NM,
+    turn_resistance_rate_rad_s: float = TURN_RESISTANCE_RATE_RAD_S,
+    half_axle_m: float = HALF_AXLE_M,
+    wheel_radius_m: float = WHEEL_RADIUS_M,
+) -> np.ndarray:
+    """Load torque [N·m] on each wheel (left, right) beyond the inertia M of ``wheel_inertia_matrix``.
 
-    Continuous model: eqs. 4.3–4.5 per motor, I ω̇ = K_c i − b ω and L_a i̇ = E − K_c ω − R_a i, with
-    ω the **motor-shaft** speed, where the inertia is the 2×2 matrix I_m I + M/N² (M the robot's
+    Positive opposes forward rotation: M ω̇_w = N K_c i − N² b ω_w − τ_load. From the wheel speeds
+    ω_w [rad/s] (v, ω by eqs. 2.5–2.6):
+
+    * centre of mass e behind q (rigid-body terms of the nonholonomic model, absent from M): the
+      forward force m e ω² [N] that keeps the centre of mass on its circle, and the yaw torque
+      −m e v ω [N·m] (the wheels then need less yaw torque in a forward turn);
+    * turning resistance T_c tanh(ω/ω_s) [N·m]: tyre and caster scrub on the floor, a smooth Coulomb
+      torque against the yaw rate, identified on the physics twin (fault-free ch3 runs and
+      ``spin_in_place``, truth currents and speeds): T_c = 0.52 N·m, ω_s = 0.12 rad/s, no dependence
+      on v; 0 on straight lines (``openloop_step``).
+
+    Split between the wheels: force F → r F/2 each, yaw torque T → ∓ r T/(2h) (left, right).
+    """
+    w = np.asarray(wheel_speed_rad_s, dtype=float)
+    v, om = body_velocity(w[0], w[1], half_axle_m, wheel_radius_m)
+    force = mass_kg * com_behind_q_m * om**2
+    yaw = -mass_kg * com_behind_q_m * v * om + turn_resistance_nm * np.tanh(om / turn_resistance_rate_rad_s)
+    r, h = wheel_radius_m, half_axle_m
+    return np.array([r * force / 2.0 - r * yaw / (2.0 * h), r * force / 2.0 + r * yaw / (2.0 * h)])
+
+
+class DriveModel(NamedTuple):
+    """Discrete drive model of ``robot_drive_model``: x(k+1) = A x + B u(k) + B_prev u(k−1) + G τ_load,
+    y = C x, with u the motor volts [V] and τ_load the wheel loads [N·m] (left, right)."""
+
+    A: np.ndarray
+    B: np.ndarray
+    B_prev: np.ndarray
+    C: np.ndarray
+    G: np.ndarray
+
+
+def robot_drive_model(
+    motor: MotorModel, Ts: float, load_inertia: np.ndarray | None = None, input_delay_s: float = 0.0
+) -> DriveModel:
+    """Discrete model of the two drive motors of a robot, for the period-averaged encoder speed.
+
+    Continuous model: eqs. 4.3–4.5 per motor, I ω̇ = K_c i − b ω − τ_load/N and L_a i̇ = E − K_c ω − R_a i,
+    with ω the **motor-shaft** speed, where the inertia is the 2×2 matrix I_m I + M/N² (M the robot's
     inertia at the wheels, ``wheel_inertia_matrix``) instead of the bare rotor: on the robot the motors
-    accelerate 11.4 kg, which makes the mechanical time constant ≈ 84 ms instead of 0.4 ms.
+    accelerate 11.4 kg, which makes the mechanical time constant ≈ 84 ms instead of 0.4 ms. τ_load [N·m]
+    is the wheel-side load (``wheel_load_torque``), reaching the motor through the ideal N:1 gear.
 
     Measurement: the encoder speed of period k is the count difference over the period divided by Ts,
     i.e. the **mean** speed over the period, not the speed at its end (at Ts = 0.05 s < 84 ms the two
     differ by up to 30 % after a step). The state is therefore augmented with that mean:
     x = (ω_L, ω_R, i_L, i_R, ω̄_L, ω̄_R), ω̄(k+1) = (1/Ts)∫_k^{k+1} ω dt, which is an exact linear
     function of (ω(k), i(k), E(k)) under a zero-order hold (``discretise`` on the model with the
-    integrals z = ∫ω appended, reset each period). y = N·(encoder speed) = ω̄. Input E (V), per motor.
+    integrals z = ∫ω appended, reset each period). y = N·(encoder speed) = ω̄.
+
+    Input delay d = ``input_delay_s`` (0 ≤ d < Ts): the volts commanded at k reach the motors d later
+    (the radio link), so over [k, k + 1] the motors see u(k − 1) for d, then u(k): exactly
+    B_prev = Φ(Ts − d) Γ(d) and B = Γ(Ts − d), with Φ, Γ the ZOH matrices of the continuous model.
+    τ_load is held over the whole period (G = Γ_τ(Ts)).
     """
+    if not 0.0 <= input_delay_s < Ts:
+        raise ValueError(f"input_delay_s must be in [0, Ts), got {input_delay_s!r}")
     M = wheel_inertia_matrix() if load_inertia is None else np.asarray(load_inertia, dtype=float)
     n = motor.gear_ratio
     J = motor.rotor_inertia_kg_m2 * np.eye(2) + M / n**2
@@ -259,43 +337,106 @@ def robot_drive_model(
     kc, b = motor.torque_const_nm_a, motor.viscous_friction_nm_s
     ra, la = motor.resistance_ohm, motor.inductance_h
     I2, Z2 = np.eye(2), np.zeros((2, 2))
-    # continuous states (ω, i, z = ∫ω)
+    # continuous states (ω, i, z = ∫ω); inputs (E, τ_load)
     A_c = np.block([[-b * Jinv, kc * Jinv, Z2], [-kc / la * I2, -ra / la * I2, Z2], [I2, Z2, Z2]])
-    B_c = np.vstack([Z2, I2 / la, Z2])
-    A6, B6 = discretise(A_c, B_c, Ts)
-    A = np.zeros((6, 6))
-    A[:4, :4] = A6[:4, :4]
-    A[4:, :4] = A6[4:, :4] / Ts  # z(k) = 0 at the start of each period
-    B = np.vstack([B6[:4], B6[4:] / Ts])
-    C = np.hstack([np.zeros((2, 4)), I2])
-    return A, B, C
+    B_c = np.block([[Z2, -Jinv / n], [I2 / la, Z2], [Z2, Z2]])
+    phi, gam = discretise(A_c, B_c, Ts)
+    phi_late, gam_late = discretise(A_c, B_c, Ts - input_delay_s)
+    gam_early = discretise(A_c, B_c, input_delay_s)[1] if input_delay_s > 0.0 else np.zeros_like(gam)
+    scale = np.diag([1.0, 1.0, 1.0, 1.0, 1.0 / Ts, 1.0 / Ts])  # z(k+1)/Ts = ω̄; z(k) = 0 each period
+    A = scale @ phi
+    A[:, 4:] = 0.0
+    return DriveModel(A=A, B=scale @ gam_late[:, :2], B_prev=scale @ phi_late @ gam_early[:, :2],
+                      C=np.hstack([np.zeros((2, 4)), I2]), G=scale @ gam[:, 2:])
 
 
 class DriveFaultMonitor:
     """Per-robot FDD on the ground station: the two-stage filter on ``robot_drive_model`` + a detector.
 
-    Each control period ``step(u, wheel_speed, t)`` takes the terminal volts the ground station believes
-    it commanded over the period that just ended (``DriverModel.voltage`` of its duty) and the encoder
-    speeds (wheel side, rad/s, mean over that period), and returns (γ̂, newly detected wheels).
+    Each control period ``step(u, wheel_speed, t, pose)`` takes the terminal volts the ground station
+    believes it commanded over the period that just ended (``DriverModel.voltage`` of its duty), the
+    encoder speeds (wheel side, rad/s, mean over that period) and, optionally, the robot's own pose
+    estimate of the previous control instant, and returns (γ̂, newly detected wheels).
 
-    Observability gate: γ enters only through B·diag(u)·γ, so with |E_i| small a motor's γ̂ carries no
-    information (and at E_i = 0 none at all). Motor i's γ̂ is passed to the detector only while
-    |E_i| ≥ ``min_volts`` for this and the previous period; otherwise its persistence count is reset.
+    Model (beyond the thesis's eq. 4.6): the robot's inertia reflected to the motors, the period-mean
+    encoder speed, the radio latency ``input_delay_s`` between command and motor, and the wheel load of
+    ``wheel_load_torque`` (evaluated at the filter's own speed estimate at the start of the period, a
+    known input G τ_load). Qx, R, Qγ are the thesis's values (§4.3).
+
+    Detection gates: motor i's γ̂ is passed to the ``FaultDetector`` only while all hold, otherwise its
+    persistence count is reset:
+
+    * observability: |E_i| ≥ ``min_volts`` this and the previous period. γ enters only through
+      B·diag(u)·γ, so a load-model error δτ moves γ̂ by δτ/(k|E|) (k = N K_c/R_a = 0.456 N·m/V at the
+      wheel): at 1.5 V the 0.1 N·m spread of the identified scrub torque stays below half the threshold;
+    * start-up: at least ``startup_s`` since the first non-zero command (the caster swings round and
+      the robots may start touching; neither is in the model);
+    * no slip: odometry and the pose estimate agree within ``slip_m_s`` (forward and lateral speed of
+      q, h × yaw rate); after a disagreement detection stays off for ``hold_s``. A collision or a robot
+      pushed along a wall stalls or drags its wheels like a large γ would, but moves the body unlike
+      the wheels; a loss of effectiveness leaves the wheels rolling;
+    * physical range: every γ̂ of the robot within (−``gamma_margin``, 1 + ``gamma_margin``); γ ∈ [0, 1]
+      by definition (eq. 4.9), so an estimate far outside says the model does not hold this period.
     """
 
     def __init__(self, motor: MotorModel, Ts: float, Qx: float = QX_DEFAULT, R: float = R_DEFAULT,
                  Qgamma: float = QGAMMA_DEFAULT, min_volts: float = MIN_VOLTS,
-                 detector: FaultDetector | None = None) -> None:
-        self.gear = motor.gear_ratio
-        A, B, C = robot_drive_model(motor, Ts)
-        self.filter = TwoStageKalmanFilter(A, B, C, Qx * np.eye(6), R * np.eye(2), Qgamma * np.eye(2))
+                 detector: FaultDetector | None = None, input_delay_s: float = INPUT_DELAY_S,
+                 startup_s: float = STARTUP_S, slip_m_s: float = SLIP_M_S, hold_s: float = SLIP_HOLD_S,
+                 gamma_margin: float = GAMMA_MARGIN) -> None:
+        self.gear, self.Ts = motor.gear_ratio, Ts
+        self.model = m = robot_drive_model(motor, Ts, input_delay_s=input_delay_s)
+        self.filter = TwoStageKalmanFilter(m.A, m.B, m.C, Qx * np.eye(6), R * np.eye(2), Qgamma * np.eye(2))
         self.detector = FaultDetector() if detector is None else detector
-        self.min_volts = min_volts
+        self.min_volts, self.startup_s, self.gamma_margin = min_volts, startup_s, gamma_margin
+        self.slip_m_s, self.hold_s = slip_m_s, hold_s
+        self.slip = 0.0
+        """Odometry–estimate disagreement of the last step [m/s] (0 without a pose)."""
         self._u_prev = np.zeros(2)
+        self._speed_prev = np.zeros(2)
+        self._yaw_prev: float | None = None
+        self._t_moving: float | None = None
+        self._t_slip = -np.inf
 
-    def step(self, u: np.ndarray, wheel_speed: np.ndarray, t: float) -> tuple[np.ndarray, list[int]]:
+    def step(self, u: np.ndarray, wheel_speed: np.ndarray, t: float,
+             pose: tuple[float, float, float] | None = None) -> tuple[np.ndarray, list[int]]:
+        """One period: u [V] (left, right), wheel_speed [rad/s], t [s]; ``pose`` = (ẋ, ẏ [m/s], yaw [rad])
+        of q from the robot's own estimate at t − Ts. Returns (γ̂, indices of newly detected motors)."""
         u = np.asarray(u, dtype=float)
-        _, gamma = self.filter.step(u, self.gear * np.asarray(wheel_speed, dtype=float))
-        observable = (np.abs(u) >= self.min_volts) & (np.abs(self._u_prev) >= self.min_volts)
+        wheel_speed = np.asarray(wheel_speed, dtype=float)
+        m = self.model
+        load = wheel_load_torque(self.filter.x_hat[:2] / self.gear)
+        known = m.B_prev @ self._u_prev + m.G @ load
+        E = -(m.B @ np.diag(u) + m.B_prev @ np.diag(self._u_prev))  # eq. 4.13 with the delayed input
+        _, gamma = self.filter.step(u, self.gear * wheel_speed, known, E)
+        self.slip = self._slip(wheel_speed, pose)
+        if self.slip > self.slip_m_s:
+            self._t_slip = t
+        if self._t_moving is None and np.any(u != 0.0):
+            self._t_moving = t
+        gate = (np.abs(u) >= self.min_volts) & (np.abs(self._u_prev) >= self.min_volts)
+        gate &= self._t_moving is not None and t - self._t_moving >= self.startup_s
+        gate &= t - self._t_slip >= self.hold_s
+        gate &= bool(np.all((gamma > -self.gamma_margin) & (gamma < 1.0 + self.gamma_margin)))
         self._u_prev = u
-        return gamma, self.detector.update(np.where(observable, gamma, -np.inf), t)
+        return gamma, self.detector.update(np.where(gate, gamma, -np.inf), t)
+
+    def _slip(self, wheel_speed: np.ndarray, pose: tuple[float, float, float] | None) -> float:
+        """Largest disagreement [m/s] between wheel odometry (eqs. 2.5–2.6) and the pose estimate at t − Ts.
+
+        The estimate's velocity at t − Ts is compared with the mean of the two encoder periods around
+        that instant, its yaw rate (yaw difference of two estimates) with the odometry of the period
+        between them, scaled by h; the lateral velocity of q is zero for rolling wheels.
+        """
+        odo_prev, self._speed_prev = self._speed_prev, wheel_speed
+        if pose is None:
+            return 0.0
+        vx, vy, yaw = pose
+        yaw_prev, self._yaw_prev = self._yaw_prev, yaw
+        v_odo, _ = body_velocity(*((odo_prev + wheel_speed) / 2.0))
+        c, s = np.cos(yaw), np.sin(yaw)
+        slip = max(abs(vx * c + vy * s - v_odo), abs(-vx * s + vy * c))
+        if yaw_prev is not None:
+            w_est = float(np.angle(np.exp(1j * (yaw - yaw_prev)))) / self.Ts
+            slip = max(slip, HALF_AXLE_M * abs(w_est - float(body_velocity(*odo_prev)[1])))
+        return float(slip)

@@ -34,8 +34,18 @@ from typing import Literal
 
 import numpy as np
 
-from controllers.assignment import adjacency, assign_slots, cost_matrix, embedded_reconfigurations
-from controllers.decision import Decision, Recoordination, decide, recoordination_speed_factor
+from controllers.assignment import (
+    adjacency,
+    assign_slots,
+    cost_matrix,
+    embedded_reconfigurations,
+)
+from controllers.decision import (
+    Decision,
+    Recoordination,
+    decide,
+    recoordination_speed_factor,
+)
 from controllers.fdd import DETECTION_THRESHOLD
 from controllers.formation import FormationSlot, relative_position
 

@@ -16,8 +16,8 @@ import numpy as np
 from controllers.avoidance import ImpedanceAvoidance
 from controllers.command import TrackerOutput
 from controllers.fdd import DriveFaultMonitor
-from controllers.ftcc import ParkingPath
 from controllers.formation import FormationSlot, FormationTrajectory
+from controllers.ftcc import ParkingPath
 from controllers.low_level import DriverModel, InverseMotorMap, MotorModel
 from controllers.nmpc import NMPCParams, NonlinearMPCTracker
 from controllers.openloop import Chirp, DutyProgram, DutyReplay
@@ -211,10 +211,14 @@ class TrackingAdapter:
 
     def _diagnose(self, t: float, encoder_speed: np.ndarray) -> tuple[dict, list]:
         """Chapter-4 FDD: the volts the ground station believes it applied over the period that just ended
-        (its last duty through ``DriverModel``) and the encoder speeds of that period → γ̂, detections."""
+        (its last duty through ``DriverModel``), the encoder speeds of that period and the robot's own
+        pose estimate of the previous period (velocity and yaw, for the monitor's slip gate) → γ̂,
+        detections."""
         if self.fdd is None:
             return {}, []
-        gamma, new = self.fdd.step(self._driver.voltage(self._duty), encoder_speed, t)
+        est = None if self._last is None else self._last.estimate
+        pose = None if est is None else (est.vx, est.vy, est.yaw)
+        gamma, new = self.fdd.step(self._driver.voltage(self._duty), encoder_speed, t, pose=pose)
         fields = {"gamma_hat_left": float(gamma[0]), "gamma_hat_right": float(gamma[1])}
         events = [("fault_detected", {"wheel": ("left", "right")[i], "gamma_hat": float(gamma[i])}) for i in new]
         return fields, events

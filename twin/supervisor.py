@@ -36,7 +36,14 @@ import numpy as np
 
 from controllers.decision import recoordinated
 from controllers.formation import FormationSlot, follower_reference
-from controllers.ftcc import WHEELS, FTCCParams, FTCCSupervisor, ParkingPath, TeamPlan, parking_goal
+from controllers.ftcc import (
+    WHEELS,
+    FTCCParams,
+    FTCCSupervisor,
+    ParkingPath,
+    TeamPlan,
+    parking_goal,
+)
 from controllers.pso import PSOParams
 from controllers.reconfiguration import plan as reconfiguration_plan
 from controllers.trajectory import Paused, PiecewiseArcs, Translated

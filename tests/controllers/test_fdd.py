@@ -1,4 +1,5 @@
-"""FDD (thesis §4.1): exact ZOH motor model, TSKF ≡ augmented KF, γ convergence, detection."""
+"""FDD (thesis §4.1): exact ZOH motor model, TSKF ≡ augmented KF, γ convergence, detection, and the
+robot-level monitor (load model, radio delay, gates)."""
 
 from __future__ import annotations
 
@@ -8,14 +9,25 @@ from scipy.signal import cont2discrete
 
 from controllers.fdd import (
     DETECTION_THRESHOLD,
+    INPUT_DELAY_S,
+    QGV_COM_BEHIND_Q_M,
+    QGV_MASS_KG,
+    SLIP_HOLD_S,
+    SLIP_M_S,
+    STARTUP_S,
+    TURN_RESISTANCE_NM,
+    TURN_RESISTANCE_RATE_RAD_S,
+    DriveFaultMonitor,
     FaultDetector,
     TwoStageKalmanFilter,
     augmented_reference_filter,
     discretise,
     motor_model,
+    robot_drive_model,
     set_augmented_transition,
+    wheel_load_torque,
 )
-from controllers.low_level import MotorModel
+from controllers.low_level import HALF_AXLE_M, WHEEL_RADIUS_M, MotorModel
 
 TS = 0.05  # filter period of §4.3 [s]
 QX, R, QG = 0.01 * np.eye(4), 0.01 * np.eye(2), 0.001 * np.eye(2)  # §4.3
@@ -119,3 +131,119 @@ def test_fault_detector_persistence_and_latching():
     reports = [det.update(np.array(g), 0.05 * k) for k, g in enumerate(seq)]
     assert reports == [[], [], [], [], [], [0, 1], [], []]
     assert det.detection_times == {0: pytest.approx(0.25), 1: pytest.approx(0.25)}
+
+
+# ------------------------------------------------------------------------------- robot-level FDD
+def test_wheel_load_zero_on_straight_lines_and_opposes_turning():
+    """No load driving straight (openloop_step: the no-load model holds); in a turn the scrub torque
+    opposes the yaw rate (it loads the outer wheel, drives the inner one back), and spinning in place
+    adds the common-mode force m e ω² that keeps the centre of mass on its circle about q."""
+    np.testing.assert_allclose(wheel_load_torque(np.array([5.0, 5.0])), 0.0, atol=1e-15)
+    w = 1.0  # rad/s, spinning in place: wheel speeds ∓ h ω / r
+    spin = wheel_load_torque(np.array([-HALF_AXLE_M * w, HALF_AXLE_M * w]) / WHEEL_RADIUS_M)
+    common = (spin[0] + spin[1]) / 2.0
+    assert common == pytest.approx(WHEEL_RADIUS_M * QGV_MASS_KG * QGV_COM_BEHIND_Q_M * w**2 / 2.0)
+    differential = (spin[1] - spin[0]) / 2.0  # right wheel loaded against the CCW turn
+    assert differential == pytest.approx(
+        WHEEL_RADIUS_M / (2 * HALF_AXLE_M) * TURN_RESISTANCE_NM * np.tanh(w / TURN_RESISTANCE_RATE_RAD_S))
+    mirrored = wheel_load_torque(np.array([HALF_AXLE_M * w, -HALF_AXLE_M * w]) / WHEEL_RADIUS_M)
+    np.testing.assert_allclose(mirrored, spin[::-1])
+
+
+def test_input_delay_splits_the_period_without_changing_a_held_input():
+    """With the radio latency d, u(k−1) acts for d and u(k) for Ts − d: B + B_prev equals the
+    undelayed B (a constant input gives the same response whatever the delay), B_prev = 0 at d = 0, and
+    B_prev grows with d."""
+    motor = MotorModel()
+    plain = robot_drive_model(motor, TS)
+    np.testing.assert_allclose(plain.B_prev, 0.0, atol=0.0)
+    d10, d20 = robot_drive_model(motor, TS, input_delay_s=0.01), robot_drive_model(motor, TS, input_delay_s=0.02)
+    np.testing.assert_allclose(d20.B + d20.B_prev, plain.B, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(d20.A, plain.A, atol=0.0)
+    assert 0.0 < d10.B_prev[4, 0] < d20.B_prev[4, 0]
+    with pytest.raises(ValueError):
+        robot_drive_model(motor, TS, input_delay_s=TS)
+
+
+def _drive_data(gamma_true: np.ndarray, k0: int, n: int, seed: int = 0):
+    """(t, u [V], wheel speed [rad/s]) from the monitor's own model (delay, load, period mean) with a
+    turning input (u_L ≠ u_R, so the load model is exercised) and γ stepping at k0."""
+    motor = MotorModel()
+    m = robot_drive_model(motor, TS, input_delay_s=INPUT_DELAY_S)
+    rng = np.random.default_rng(seed)
+    x, u_prev = np.zeros(6), np.zeros(2)
+    for k in range(n):
+        u = np.array([5.0 + 1.5 * np.sin(0.4 * k * TS), 7.0 + 1.5 * np.cos(0.3 * k * TS)])
+        g = gamma_true if k >= k0 else np.zeros(2)
+        load = wheel_load_torque(x[:2] / motor.gear_ratio)
+        x = m.A @ x + m.B @ ((1 - g) * u) + m.B_prev @ ((1 - g) * u_prev) + m.G @ load
+        u_prev = u
+        yield k * TS, u, (m.C @ x + rng.normal(0.0, 0.05, 2)) / motor.gear_ratio
+
+
+@pytest.mark.parametrize("faulty", [0, 1])
+def test_drive_monitor_estimates_and_isolates_a_fault(faulty):
+    """γ = 0.35 on one wheel while turning: detected within 0.5 s on that wheel only, γ̂ within 0.02
+    after 1 s, steady error < 0.005; the healthy wheel never crosses the threshold."""
+    mon = DriveFaultMonitor(MotorModel(), TS)
+    gamma_true = np.zeros(2)
+    gamma_true[faulty] = 0.35
+    k0 = 100
+    est, detections = [], {}
+    for t, u, w in _drive_data(gamma_true, k0, 300, seed=faulty):
+        g, new = mon.step(u, w, t)
+        est.append(g)
+        detections.update({i: t for i in new})
+    est = np.array(est)
+    assert list(detections) == [faulty] and 0.0 < detections[faulty] - k0 * TS <= 0.5
+    assert np.max(np.abs(est[k0 + 20:, faulty] - 0.35)) < 0.02
+    assert np.mean(np.abs(est[k0 + 40:, faulty] - 0.35)) < 0.005
+    assert np.max(np.abs(est[:, 1 - faulty])) < DETECTION_THRESHOLD
+
+
+def test_drive_monitor_gates_start_up_and_slip():
+    """A wheel that turns at half the commanded speed from the first command (γ = 0.5 in effect) is not
+    flagged during the start-up window, and not while the pose estimate says the body moves unlike the
+    wheels (a collision); it is flagged once neither holds."""
+    motor = MotorModel()
+    model = robot_drive_model(motor, TS, input_delay_s=INPUT_DELAY_S)
+    dc = float((model.C @ np.linalg.solve(np.eye(6) - model.A, model.B + model.B_prev))[0, 0]) / motor.gear_ratio
+    mon = DriveFaultMonitor(motor, TS)
+    u = np.array([6.0, 6.0])
+    wheel = np.array([0.5, 1.0]) * dc * u  # straight enough that the load model is ~0
+    v = float(WHEEL_RADIUS_M * wheel.mean())
+    detected = {}
+    for k in range(120):
+        t = k * TS
+        pose = (0.0, 0.0, 0.0) if t < 3.0 else (v, 0.0, 0.0)  # body standing still before 3 s: slip
+        for i in mon.step(u, wheel, t, pose=pose)[1]:
+            detected[i] = t
+    assert mon.slip < SLIP_M_S
+    assert list(detected) == [0] and 3.0 + SLIP_HOLD_S <= detected[0] <= 3.0 + SLIP_HOLD_S + 0.5
+    fresh = DriveFaultMonitor(motor, TS)
+    first = next(k * TS for k in range(60) if fresh.step(u, wheel, k * TS)[1])
+    assert STARTUP_S <= first <= STARTUP_S + 0.5
+
+
+def test_two_stage_filter_with_known_input_and_delayed_fault_matrix_equals_augmented_filter():
+    """The optional ``known`` term and E_k (here the delayed-input fault matrix of DriveFaultMonitor)
+    keep the TSKF equal to the ASKF on [x; γ] with F = [[A, E_k], [0, I]] and the same known input."""
+    m = robot_drive_model(MotorModel(), TS, input_delay_s=INPUT_DELAY_S)
+    Qx, Rm, Qg = 0.01 * np.eye(6), 0.01 * np.eye(2), 0.001 * np.eye(2)
+    tskf = TwoStageKalmanFilter(m.A, m.B, m.C, Qx, Rm, Qg)
+    askf = augmented_reference_filter(m.A, m.B, m.C, Qx, Rm, Qg)
+    askf.B = np.vstack([np.eye(6), np.zeros((2, 6))])  # the ASKF's input: the whole known drive term
+    rng = np.random.default_rng(3)
+    u_prev, worst = np.zeros(2), 0.0
+    for k in range(80):
+        u = np.array([6.0 + np.sin(0.3 * k), 4.0 + np.cos(0.2 * k)])
+        E = -(m.B @ np.diag(u) + m.B_prev @ np.diag(u_prev))
+        known = m.B_prev @ u_prev + m.G @ np.array([0.1, -0.1])
+        y = 40.0 * np.array([5.0, 3.0]) + rng.normal(0.0, 0.1, 2)
+        _, g = tskf.step(u, y, known, E)
+        askf.F = np.block([[m.A, E], [np.zeros((2, 6)), np.eye(2)]])
+        askf.predict(u=m.B @ u + known)
+        askf.update(y)
+        worst = max(worst, np.max(np.abs(askf.x[6:] - g)))
+        u_prev = u
+    assert worst < 1e-9
