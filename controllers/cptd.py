@@ -14,6 +14,11 @@ precision for small |ωτ|. Everything is vectorised over arbitrary leading axes
 
 Design vector (§5.2.4, Step 1): x = [Ω_1 … Ω_F, Δt] with Ω_i = [v_1 ω_1 v_2 ω_2 … v_n ω_n] of robot
 i, length F·n·2 + 1 (``pack`` / ``unpack``; ``design_bounds`` gives the box of eqs. 5.46–5.47).
+
+Time scaling (``time_scaled``): dividing every σ by λ > 0 and multiplying Δt by λ leaves every
+path, and every robot's position as a function of t/T, unchanged (eq. 2.4 is driftless: the arc of an
+interval depends only on vΔt and ωΔt), so the terminal slots, the headings and every pairwise
+distance profile of eqs. 5.48–5.49 are those of the unscaled design, and only T = n·Δt changes.
 """
 
 from __future__ import annotations
@@ -84,6 +89,29 @@ def unpack(x: np.ndarray, n_robots: int, n_intervals: int) -> tuple[np.ndarray, 
         raise ValueError(f"design vector has {x.shape[-1]} entries, expected {dim}")
     sigma = x[..., :-1].reshape(*x.shape[:-1], n_robots, n_intervals, N_INPUTS)
     return sigma[..., 0], sigma[..., 1], x[..., -1]
+
+
+def time_scaled(x: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """The fastest time scaling of each design vector that stays in the box (module docstring).
+
+    x (..., F·n·2 + 1) inside [lower, upper] (``design_bounds``, which must contain σ = 0 and put
+    the Δt bound last). Returns x with σ/λ and Δt·λ, λ = max(max_c σ_c/upper_c over σ_c > 0,
+    max_c σ_c/lower_c over σ_c < 0, Δt_min/Δt) ≤ 1: the smallest λ keeping every input within its
+    bound and Δt ≥ Δt_min, so that some input is at its bound (or Δt at Δt_min). Same paths, T
+    smaller or equal: a time-optimal design is a fixed point (λ = 1).
+    """
+    x = np.asarray(x, dtype=float)
+    lower, upper = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
+    if np.any(lower[:-1] > 0.0) or np.any(upper[:-1] < 0.0) or not lower[-1] > 0.0:
+        raise ValueError("time scaling needs an input box containing sigma = 0 and a positive dt_min")
+    sigma, dt = x[..., :-1], x[..., -1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(sigma > 0.0, sigma / upper[:-1], np.where(sigma < 0.0, sigma / lower[:-1], 0.0))
+    lam = np.maximum(ratio.max(-1), lower[-1] / dt)
+    out = np.empty_like(x)
+    np.divide(sigma, lam[..., None], out=out[..., :-1])
+    out[..., -1] = dt * lam
+    return out
 
 
 def design_bounds(

@@ -6,29 +6,49 @@ constraints of eqs. 5.47–5.49 written as exact (non-squared) penalties:
     J = n·Δt                                                       (eq. 5.45) [s]
       + ρ_p Σ_i max(0, ‖p_i(T) − s_i‖ − tol_p)                      (terminal slot, eq. 5.48)
       + ρ_φ Σ_i max(0, |wrap(φ_i(T) − φ_i*)| − tol_φ)               (terminal heading, optional)
-      + ρ_c Σ_{i<j} max(0, D − min_t d_ij(t))                       (collisions, eqs. 5.38–5.39, 5.51)
-      + ρ_c Σ_{i,o} max(0, D − min_t ‖p_i(t) − o‖)                  (fixed obstacles, e.g. a stopped robot)
+      + ρ_c Σ_{i<j} max(0, D − d̲_ij)                                (collisions, eqs. 5.38–5.39, 5.51)
+      + ρ_c Σ_{i,o} max(0, D − d̲_io)                                (fixed obstacles, e.g. a stopped robot)
 
-The penalty is exactly zero when every constraint holds, so a feasible particle costs T = n·Δt.
+evaluated at the fastest time scaling of x (``cptd.time_scaled``: same paths and distance profiles,
+σ/λ and λ·Δt with some input at its bound). The scaling changes the landscape, not the problem:
+J(scaled x) ≤ J(x) and a time-optimal design is its own scaling, so both have the same minimisers;
+but the swarm no longer has to find, by chance, the one direction (all σ up, Δt down together) along
+which T shrinks while every slot stays hit (measured on ch5_sim from uniform swarms, 10 seeds: median
+iterations 650 → 544, median T 11.96 → 11.72 s). The penalty is
+exactly zero when every constraint holds, so a feasible particle costs T = n·Δt of its scaling.
+
 Eq. 5.48 fixes each robot's final position relative to the leader; here the slots s_i are absolute
 world positions (the leader's slot is its own end point), which is what the assignment of §4.2.2
 hands over. A tolerance tol_p makes "at the slot" attainable by a stochastic search; ρ_p must exceed
 1/v_max = 2 s/m, the time a metre of terminal error would save, for the exact penalty to prefer
-zero error. min_t is taken over ``samples_per_interval`` points per interval (``cptd.sample_along``),
-which may miss at most v_max·Δt/s of a dip between samples (0.1 m for 2 s intervals and s = 10,
-0.3 m for the ≈ 6 s intervals of ``ch5_sim_problem``); ``guaranteed_clearance`` replaces the sampled
-minimum with a Lipschitz lower bound between samples, so that a zero penalty proves the clearance in
-continuous time. Distances are compared squared; a square root is taken only of a minimum below D.
-The box of eqs. 5.46–5.47 is the PSO's bound (``cptd.design_bounds``), not a penalty.
+zero error.
+
+Distance along the whole trajectory (eq. 5.39, SPEC §3), guaranteed in continuous time: each
+interval is cut into s = ``samples_per_interval`` sub-steps of δ = Δt/s; on a sub-step the relative
+position r(t) = p_i(t) − p_j(t) has |r̈| ≤ a = v_i|ω_i| + v_j|ω_j| (constant inputs: |p̈_i| = v_i|ω_i|),
+so it stays within a·δ²/8 of the straight segment between its end samples (linear interpolation
+error), and d̲_ij = min over sub-steps of (closest approach of that segment to 0) − a·δ²/8 is a lower
+bound of min_t d_ij(t). It is exact for straight motion (a = 0) and below min_t d_ij(t) by at most
+a·δ²/4 (a ≤ 2·v_max·ω_max = 0.5 m/s²: ≤ 5.9 cm for the 2.75 s intervals of §5.3 at s = 4). A zero penalty therefore
+proves d_ij(t) ≥ D for all t ∈ [0, T]. Sampling the points alone, as eq. 5.49 reads, could miss a
+dip of up to v_rel·δ/2 (0.27 m for 5.5 s intervals at 10 samples), first order in δ instead of second.
+
+Implementation: one batched call per swarm, particles on the last (contiguous) axis; headings by
+rotation recurrences (two trigonometric calls per robot and interval, none per sample); the large
+work arrays are allocated once per swarm size and reused (numpy's fresh 100–300 kB temporaries are
+fresh page-faulting mmaps here: measured 100 µs instead of 10 µs for two live 216 kB arrays), so the
+objective is not safe
+to call from two threads at once; it never modifies its argument and returns a new array.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from controllers.cptd import design_bounds, integrate, sinc, unpack
+from controllers.cptd import design_bounds, integrate, sample_along, time_scaled, unpack
 from controllers.pso import BatchedCost, PSOParams, PSOResult, minimise
 
 
@@ -51,14 +71,135 @@ class ReconfigurationWeights:
     """tol_p [m]."""
     heading_tol_rad: float = 0.05
     """tol_φ [rad]."""
-    samples_per_interval: int = 10
-    """Points per interval at which d_ij is checked (``cptd.sample_along``)."""
-    guaranteed_clearance: bool = False
-    """False: the distance constraint is checked at the samples only (a dip between two samples of
-    up to v_max·Δt/s goes unseen). True: between consecutive samples d_k, d_{k+1} (δ = Δt/s apart)
-    the distance is bounded below by (d_k + d_{k+1} − Lδ)/2, L = v_i + v_j (v_i for a fixed obstacle)
-    on that interval, which holds because d is L-Lipschitz (|ḋ| ≤ |ṗ_i − ṗ_j| ≤ v_i + v_j); a zero
-    penalty then proves d ≥ D in continuous time, at the price of up to Lδ/2 of conservatism."""
+    samples_per_interval: int = 4
+    """s: sub-steps per interval of the distance bound (module docstring). Assumption: s = 4 keeps the
+    conservatism a·δ²/8 ≤ 2.4 cm for δ = 5.5 s/4 at a = 0.1 m/s². Measured on ch5_sim (n = 2, 300
+    particles, one core): 0.48 / 0.67 / 1.10 ms per swarm evaluation for s = 2 / 4 / 8, and the same
+    T (±0.2 %, 6 seeds) because no distance constraint is active there (≥ 1.03 m); on ch5_exp it is."""
+
+
+class _Objective:
+    """The batched cost of the module docstring; ``make_objective`` builds it."""
+
+    def __init__(
+        self,
+        pose0: np.ndarray,
+        targets: np.ndarray,
+        n_intervals: int,
+        D: float,
+        weights: ReconfigurationWeights,
+        target_yaw: np.ndarray | None,
+        obstacles: np.ndarray,
+        bounds: tuple[np.ndarray, np.ndarray],
+    ) -> None:
+        self.pose0, self.targets, self.n, self.D, self.w8 = pose0, targets, int(n_intervals), float(D), weights
+        self.yaw_star, self.obstacles = target_yaw, obstacles
+        self.lower, self.upper = bounds
+        self.m = len(pose0)
+        self.s = int(weights.samples_per_interval)
+        if self.s < 1:
+            raise ValueError("samples_per_interval must be >= 1")
+        i, j = np.triu_indices(self.m, 1)
+        self.pairs = [(int(a), int(b)) for a, b in zip(i, j)]
+        self.q = len(self.pairs) + self.m * len(obstacles)
+        self.cos0, self.sin0 = np.cos(pose0[:, 2])[:, None], np.sin(pose0[:, 2])[:, None]
+        self._work: dict[int, dict[str, np.ndarray]] = {}
+
+    def _buffers(self, p: int) -> dict[str, np.ndarray]:
+        """Work arrays for a swarm of p particles, allocated on first use (module docstring)."""
+        work = self._work.get(p)
+        if work is None:
+            k = self.n * self.s + 1
+            work = {"x": np.empty((self.m, k, p)), "y": np.empty((self.m, k, p)),
+                    "rx": np.empty((self.q, k, p)), "ry": np.empty((self.q, k, p))}
+            for name in ("ux", "uy", "t1", "t2", "t3"):
+                work[name] = np.empty((self.q, k - 1, p))
+            work["x"][:, 0], work["y"][:, 0] = self.pose0[:, 0:1], self.pose0[:, 1:2]
+            self._work[p] = work
+        return work
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        m, n, s, w8 = self.m, self.n, self.s, self.w8
+        x = time_scaled(np.asarray(x, dtype=float), self.lower, self.upper)
+        p = len(x)
+        work = self._buffers(p)
+        sigma = x[:, :-1].reshape(p, m, n, 2)
+        dt = x[:, -1]
+        v = np.ascontiguousarray(sigma[..., 0].transpose(1, 2, 0))  # (m, n, P) [m/s]
+        w = np.ascontiguousarray(sigma[..., 1].transpose(1, 2, 0))  # (m, n, P) [rad/s]
+        delta = dt / s  # sub-step [s]
+        beta = w * (0.5 * delta)  # half the turn of a sub-step [rad]
+        sb, cb = np.sin(beta), np.cos(beta)
+        sinc = np.ones_like(beta)
+        np.divide(sb, beta, out=sinc, where=beta != 0.0)
+        chord = v * delta * sinc  # sub-step chord (cptd.integrate) [m]
+        c2, s2 = 1.0 - 2.0 * sb * sb, 2.0 * sb * cb  # rotation by 2β
+        px, py = work["x"], work["y"]
+        c, sn = np.broadcast_to(self.cos0, (m, p)), np.broadcast_to(self.sin0, (m, p))
+        col = 0
+        for j in range(n):  # heading φ_j → first chord direction φ_j + β → … → φ_{j+1}
+            c, sn = c * cb[:, j] - sn * sb[:, j], sn * cb[:, j] + c * sb[:, j]
+            for k in range(s):
+                np.add(px[:, col], chord[:, j] * c, out=px[:, col + 1])
+                np.add(py[:, col], chord[:, j] * sn, out=py[:, col + 1])
+                col += 1
+                if k + 1 < s:
+                    c, sn = c * c2[:, j] - sn * s2[:, j], sn * c2[:, j] + c * s2[:, j]
+            c, sn = c * cb[:, j] - sn * sb[:, j], sn * cb[:, j] + c * sb[:, j]
+        ex, ey = px[:, -1] - self.targets[:, 0:1], py[:, -1] - self.targets[:, 1:2]
+        miss = np.sqrt(ex * ex + ey * ey)
+        total = n * dt + w8.terminal_s_per_m * np.maximum(miss - w8.position_tol_m, 0.0).sum(0)
+        if self.yaw_star is not None:
+            yaw_end = self.pose0[:, 2:3] + (w * dt).sum(1)
+            err = np.abs((yaw_end - self.yaw_star[:, None] + np.pi) % (2.0 * np.pi) - np.pi)
+            total += w8.heading_s_per_rad * np.maximum(err - w8.heading_tol_rad, 0.0).sum(0)
+        if self.q:
+            total += w8.collision_s_per_m * self._intrusion(work, px, py, v * np.abs(w), delta)
+        return total
+
+    def _intrusion(self, work: dict[str, np.ndarray], px: np.ndarray, py: np.ndarray, acc: np.ndarray,
+                   delta: np.ndarray) -> np.ndarray:
+        """Σ over pairs and obstacles of max(0, D − d̲) (P,) [m] (module docstring).
+
+        px, py (m, K, P): sampled positions; acc (m, n, P): v·|ω| [m/s²]; delta (P,): sub-step [s].
+        """
+        rx, ry, ux, uy, t1, t2, t3 = (work[k] for k in ("rx", "ry", "ux", "uy", "t1", "t2", "t3"))
+        n, s, p = self.n, self.s, px.shape[-1]
+        curv = np.empty((self.q, n, p))  # a of each pair and interval [m/s²]
+        q = 0
+        for i, j in self.pairs:
+            np.subtract(px[i], px[j], out=rx[q])
+            np.subtract(py[i], py[j], out=ry[q])
+            np.add(acc[i], acc[j], out=curv[q])
+            q += 1
+        for i in range(self.m):
+            for ox, oy in self.obstacles:
+                np.subtract(px[i], ox, out=rx[q])
+                np.subtract(py[i], oy, out=ry[q])
+                curv[q] = acc[i]
+                q += 1
+        ax, ay = rx[:, :-1], ry[:, :-1]  # segment starts A, segment vectors U = B − A
+        np.subtract(rx[:, 1:], ax, out=ux)
+        np.subtract(ry[:, 1:], ay, out=uy)
+        np.multiply(ux, ux, out=t1)
+        np.multiply(uy, uy, out=t2)
+        np.add(t1, t2, out=t1)  # |U|²
+        np.multiply(ax, ux, out=t2)
+        np.multiply(ay, uy, out=t3)
+        np.add(t2, t3, out=t2)  # A·U
+        np.divide(t2, t1, out=t2, where=t1 > 0.0)  # −τ of the closest point A + τU (A·U = 0 where U = 0)
+        np.clip(t2, -1.0, 0.0, out=t2)
+        np.multiply(t2, ux, out=t3)
+        np.subtract(ax, t3, out=t3)
+        np.multiply(t3, t3, out=t3)
+        np.multiply(t2, uy, out=t1)
+        np.subtract(ay, t1, out=t1)
+        np.multiply(t1, t1, out=t1)
+        np.add(t1, t3, out=t1)  # squared closest approach per sub-step
+        closest = np.sqrt(t1.reshape(self.q, n, s, p).min(2))  # (Q, n, P) [m]
+        curv *= delta * delta / 8.0
+        lowest = (closest - curv).min(1)  # d̲ (Q, P) [m]
+        return np.maximum(self.D - lowest, 0.0).sum(0)
 
 
 def make_objective(
@@ -69,14 +210,15 @@ def make_objective(
     weights: ReconfigurationWeights | None = None,
     target_yaw: np.ndarray | None = None,
     obstacles: np.ndarray | None = None,
+    bounds: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> BatchedCost:
     """The batched cost (P, m·n·2 + 1) → (P,) [s] of the module docstring.
 
     pose0 (m, 3): start poses (x [m], y [m], φ [rad]); targets (m, 2): slots [m]; n_intervals: n;
     D: safety distance [m] (Table 5.1: 0.5 m); target_yaw (m,) [rad] or None (heading free);
-    obstacles (k, 2) [m] or None: fixed points every robot keeps D from.
+    obstacles (k, 2) [m] or None: fixed points every robot keeps D from; bounds: the box of the
+    time scaling (default ``cptd.design_bounds(m, n_intervals)``).
     """
-    w8 = weights or ReconfigurationWeights()
     pose0 = np.asarray(pose0, dtype=float)
     targets = np.asarray(targets, dtype=float)
     m = len(pose0)
@@ -84,105 +226,47 @@ def make_objective(
         raise ValueError(f"targets must be ({m}, 2), got {targets.shape}")
     yaw_star = None if target_yaw is None else np.asarray(target_yaw, dtype=float)
     obst = np.zeros((0, 2)) if obstacles is None else np.asarray(obstacles, dtype=float).reshape(-1, 2)
-    pair_i, pair_j = np.triu_indices(m, 1)
-
-    def cost(x: np.ndarray) -> np.ndarray:
-        v, w, dt = unpack(x, m, n_intervals)  # (P, m, n), (P, m, n), (P,)
-        px, py = _sampled_xy(pose0, v, w, dt, w8.samples_per_interval)  # (P, m, K) each [m]
-        ex, ey = px[:, :, -1] - targets[:, 0], py[:, :, -1] - targets[:, 1]
-        miss = np.sqrt(ex * ex + ey * ey)
-        total = n_intervals * dt + w8.terminal_s_per_m * np.maximum(miss - w8.position_tol_m, 0.0).sum(-1)
-        if yaw_star is not None:
-            yaw_end = pose0[:, 2] + (w * dt[:, None, None]).sum(-1)
-            err = np.abs((yaw_end - yaw_star + np.pi) % (2.0 * np.pi) - np.pi)
-            total += w8.heading_s_per_rad * np.maximum(err - w8.heading_tol_rad, 0.0).sum(-1)
-        s = w8.samples_per_interval
-        if len(pair_i):
-            dx, dy = px[:, pair_i] - px[:, pair_j], py[:, pair_i] - py[:, pair_j]  # (P, pairs, K) [m]
-            d2 = dx * dx + dy * dy
-            if w8.guaranteed_clearance:
-                d2 = _lipschitz_floor(d2, (v[:, pair_i] + v[:, pair_j]) * (dt / s)[:, None, None], s, D)
-            total += w8.collision_s_per_m * _intrusion(d2, D)
-        for ox, oy in obst:
-            dx, dy = px - ox, py - oy  # (P, m, K) [m]
-            d2 = dx * dx + dy * dy
-            if w8.guaranteed_clearance:
-                d2 = _lipschitz_floor(d2, v * (dt / s)[:, None, None], s, D)
-            total += w8.collision_s_per_m * _intrusion(d2, D)
-        return total
-
-    return cost
+    box = bounds if bounds is not None else design_bounds(m, n_intervals)
+    return _Objective(pose0, targets, n_intervals, D, weights or ReconfigurationWeights(), yaw_star, obst, box)
 
 
-def _sampled_xy(
-    pose0: np.ndarray, v: np.ndarray, w: np.ndarray, dt: np.ndarray, s: int
-) -> tuple[np.ndarray, np.ndarray]:
-    """x and y (P, m, n·s + 1) of ``cptd.sample_along(pose0, v, w, dt[:, None], s)``, same values to
-    rounding (≈ 1e-15 m), about 3× faster: trigonometry only once per interval, not per sample.
+def arc_particles(
+    pose0: np.ndarray, targets: np.ndarray, n_intervals: int, lower: np.ndarray, upper: np.ndarray
+) -> np.ndarray:
+    """The "one arc per robot" design (1, m·n·2 + 1): feasible-first seed of the swarm (``plan``).
 
-    On an interval starting at (x_j, y_j, φ_j) with constant (v, ω), the k-th of s samples, τ = kδ,
-    δ = Δt/s, β = ωδ/2, lies at (x_j, y_j) + vτ·sinc(kβ)·(cos(φ_j + kβ), sin(φ_j + kβ)) (exact arc,
-    ``cptd``), and vτ·sinc(kβ) = vδ·sinc(β)·U_{k−1}(cos β) with U the Chebyshev polynomials of the
-    second kind (sin kβ / sin β, no division by ω); U_k and the rotation by kβ follow by recurrence.
-    Components are kept apart because (…, 2)-shaped reductions cost numpy ten times more.
+    From (x, y, φ) the circular arc tangent to φ through the slot s, at distance L and bearing α
+    relative to φ, turns by 2α over the length L·α/sin α (L when α = 0); robot i holds
+    v = (its length)/T, ω = 2α/T on all n intervals, so every robot reaches its slot exactly and at
+    the same T, the smallest for which every v ≤ v_max and |ω| ≤ ω_max (upper bounds of the box;
+    a design below Δt_min is scaled up). Collisions are not considered: the objective's penalty
+    tells whether this seed is feasible (on ch5_sim it is, at T = 11.59 s).
     """
-    s = int(s)
-    if s < 1:
-        raise ValueError("samples_per_interval must be >= 1")
-    ends = integrate(pose0, v, w, dt[:, None])  # (P, m, n+1, 3): interval starts, exact
-    delta = (dt / s)[:, None, None]
-    beta = 0.5 * w * delta  # (P, m, n)
-    cb, sb = np.cos(beta), np.sin(beta)
-    base = v * delta * sinc(beta)  # chord of one sub-step
-    x0, y0, phi = ends[..., :-1, 0], ends[..., :-1, 1], ends[..., :-1, 2]
-    c, sn = np.cos(phi), np.sin(phi)
-    px = np.empty((*v.shape, s))
-    py = np.empty((*v.shape, s))
-    u_prev, u = np.zeros_like(cb), np.ones_like(cb)  # U_{−1}, U_0
-    two_cb = 2.0 * cb
-    for k in range(s):
-        c, sn = c * cb - sn * sb, sn * cb + c * sb  # direction φ_j + (k+1)β
-        chord = base * u  # v·τ_{k+1}·sinc((k+1)β)
-        px[..., k] = x0 + chord * c
-        py[..., k] = y0 + chord * sn
-        u_prev, u = u, two_cb * u - u_prev
-    lead = v.shape[:-1]
-    start_x = np.broadcast_to(np.asarray(pose0, dtype=float)[:, 0:1], (*lead, 1))
-    start_y = np.broadcast_to(np.asarray(pose0, dtype=float)[:, 1:2], (*lead, 1))
-    return (np.concatenate([start_x, px.reshape(*lead, -1)], -1),
-            np.concatenate([start_y, py.reshape(*lead, -1)], -1))
+    pose0, targets = np.asarray(pose0, dtype=float), np.asarray(targets, dtype=float)
+    d = targets - pose0[:, :2]
+    dist = np.hypot(d[:, 0], d[:, 1])
+    alpha = (np.arctan2(d[:, 1], d[:, 0]) - pose0[:, 2] + np.pi) % (2.0 * np.pi) - np.pi
+    length = dist * np.where(alpha == 0.0, 1.0, alpha / np.where(alpha == 0.0, 1.0, np.sin(alpha)))
+    v_max = float(upper[:-1:2].min())
+    w_max = min(float(upper[1:-1:2].min()), -float(lower[1:-1:2].max()))
+    total = max(float(length.max()) / v_max, 2.0 * float(np.abs(alpha).max()) / w_max,
+                n_intervals * float(lower[-1]))
+    sigma = np.repeat(np.stack([length / total, 2.0 * alpha / total], -1)[:, None], n_intervals, 1)
+    return np.concatenate([sigma.reshape(-1), [total / n_intervals]])[None]
 
 
-def _lipschitz_floor(d2: np.ndarray, reach: np.ndarray, s: int, D: float) -> np.ndarray:
-    """Squared lower bounds (…, K − 1) of the distance on each sub-interval (``guaranteed_clearance``).
-
-    d2 (…, K = n·s + 1): squared sampled distances; reach (…, n): L·δ per interval [m]. Each bound
-    max(0, (d_k + d_{k+1} − Lδ)/2) is returned squared, so ``_intrusion`` applies unchanged; where
-    every sampled d² exceeds (D + Lδ)² no bound can fall below D and the square roots are skipped.
-    """
-    worst = (D + reach.max(-1)) ** 2  # (…,)
-    if np.all(d2.min(-1) >= worst):
-        return d2
-    d = np.sqrt(d2)
-    step = np.repeat(reach, s, axis=-1)  # (…, K − 1)
-    floor = np.maximum(0.5 * (d[..., :-1] + d[..., 1:] - step), 0.0)
-    return floor * floor
-
-
-def _intrusion(d2: np.ndarray, D: float) -> np.ndarray:
-    """Σ max(0, D − min_t d) over all but the first axis, from squared sampled distances d2 (P, ..., K).
-
-    Squared distances are compared with D², and the square root is taken only of the minimum over
-    the samples, so a feasible swarm costs one comparison per sample and its penalty is exactly 0.
-    """
-    lowest = d2.min(-1)
-    gap = np.sqrt(np.minimum(lowest, D * D))  # = min_t d where it is below D, D otherwise
-    return (D - gap).reshape(len(d2), -1).sum(-1)
+TRAJECTORY_PERIOD_S = 0.01
+"""Time step of ``ReconfigurationPlan.trajectory``: a robot at v_max moves 5 mm per step, so the
+sampled ``min_distance_m`` is within 1 cm of the continuous minimum."""
 
 
 @dataclass(frozen=True)
 class ReconfigurationPlan:
-    """The optimised piecewise-constant inputs and what they do."""
+    """The optimised piecewise-constant inputs (eqs. 5.41–5.43) and what they do, per robot.
+
+    To execute: robot i holds (v[i, j], w[i, j]) during [j·Δt, (j+1)·Δt), j = 0 … n−1, then stops
+    (eq. 5.43). ``pso.history`` is the best cost after each iteration (Fig. 5.10).
+    """
 
     v: np.ndarray
     """(m, n) linear velocities [m/s], interval by interval."""
@@ -191,11 +275,25 @@ class ReconfigurationPlan:
     dt_s: float
     """Δt [s]; T = n·Δt."""
     poses: np.ndarray
-    """(m, n+1, 3) poses at the interval ends (``cptd.integrate``)."""
+    """(m, n+1, 3) poses at the interval ends (``cptd.integrate``) [m, m, rad]."""
+    t_s: np.ndarray
+    """(K,) times of ``trajectory`` [s], 0 … T, ``TRAJECTORY_PERIOD_S`` apart or less (every interval
+    end included)."""
+    trajectory: np.ndarray
+    """(m, K, 3) planned poses at ``t_s`` (exact, ``cptd.integrate``) [m, m, rad]."""
+    min_distance_m: float
+    """Smallest distance over ``trajectory`` between two robots or a robot and an obstacle [m]
+    (inf when there is no pair); ≥ D when ``feasible`` (the objective's bound guarantees it)."""
     feasible: bool
     """True when the penalty is zero (cost equals n·Δt)."""
     pso: PSOResult
-    """The optimiser's result (cost history, iterations)."""
+    """The optimiser's result of the kept run (cost history, iterations); its x is the design before
+    time scaling (``cptd.time_scaled``), v, w and dt_s are after."""
+
+    @property
+    def duration_s(self) -> float:
+        """T = n·Δt [s] (eq. 5.40)."""
+        return self.v.shape[1] * self.dt_s
 
 
 def plan(
@@ -213,40 +311,63 @@ def plan(
 ) -> ReconfigurationPlan:
     """Minimise ``make_objective`` with ``pso.minimise`` (default box: ``cptd.design_bounds``).
 
-    restarts: when a run ends infeasible (penalty > 0, a swarm stuck in a colliding or short basin),
-    run again at most this many times from a fresh swarm and keep the first feasible result (else
-    the cheapest). Run r ≥ 1 draws from ``default_rng([seed, r])`` (seed = ``pso_params.seed``), so
-    the whole call stays a function of its arguments; ``ReconfigurationPlan.pso`` is the kept run.
+    The swarm is uniform in the box (eq. 5.50) except its first particle, ``arc_particles``
+    (feasible-first seed: the swarm starts from a plan that reaches every slot; measured effect in
+    ``controllers/pso.py``). restarts: when a run ends infeasible, run again at most this many times
+    from a fresh swarm and keep the first feasible result (else the cheapest). Run r ≥ 1 draws from
+    ``default_rng([seed, r])`` (seed = ``pso_params.seed``), so the call is a function of its
+    arguments.
     """
+    pose0 = np.asarray(pose0, dtype=float)
     m = len(pose0)
     params = pso_params or PSOParams()
-    cost = make_objective(pose0, targets, n_intervals, D, weights, target_yaw, obstacles)
     lower, upper = bounds if bounds is not None else design_bounds(m, n_intervals)
+    cost = make_objective(pose0, targets, n_intervals, D, weights, target_yaw, obstacles, (lower, upper))
+    seed = arc_particles(pose0, targets, n_intervals, lower, upper)
     best: PSOResult | None = None
     for attempt in range(max(int(restarts), 0) + 1):
         gen = rng if attempt == 0 else np.random.default_rng([params.seed, attempt])
-        res = minimise(cost, lower, upper, params, gen)
+        res = minimise(cost, lower, upper, params, gen, initial=seed)
         if best is None or res.cost < best.cost:
             best = res
-        if _is_feasible(res, m, n_intervals):
+        if _is_feasible(res, lower, upper, m, n_intervals):
             best = res
             break
     assert best is not None
-    v, w, dt = unpack(best.x, m, n_intervals)
-    poses = integrate(np.asarray(pose0, dtype=float), v, w, np.full(m, dt))
-    return ReconfigurationPlan(v, w, float(dt), poses, _is_feasible(best, m, n_intervals), best)
+    v, w, dt = unpack(time_scaled(best.x, lower, upper), m, n_intervals)
+    dt = float(dt)
+    poses = integrate(pose0, v, w, np.full(m, dt))
+    steps = max(1, math.ceil(dt / TRAJECTORY_PERIOD_S))
+    xy = sample_along(pose0, v, w, np.full(m, dt), steps)  # (m, K, 2)
+    yaw = pose0[:, 2:3] + np.concatenate([np.zeros((m, 1)), np.cumsum(np.repeat(w * (dt / steps), steps, 1), 1)], 1)
+    t = np.arange(n_intervals * steps + 1) * (dt / steps)
+    obst = np.zeros((0, 2)) if obstacles is None else np.asarray(obstacles, dtype=float).reshape(-1, 2)
+    return ReconfigurationPlan(v, w, dt, poses, t, np.concatenate([xy, yaw[..., None]], -1),
+                               _min_distance(xy, obst), _is_feasible(best, lower, upper, m, n_intervals), best)
 
 
-def _is_feasible(res: PSOResult, m: int, n_intervals: int) -> bool:
-    """Zero penalty: the cost equals n·Δt (to rounding)."""
-    dt = float(unpack(res.x, m, n_intervals)[2])
+def _min_distance(xy: np.ndarray, obstacles: np.ndarray) -> float:
+    """Smallest robot–robot or robot–obstacle distance over sampled positions xy (m, K, 2) [m]."""
+    i, j = np.triu_indices(len(xy), 1)
+    gaps = [np.linalg.norm(xy[i] - xy[j], axis=-1).min()] if len(i) else []
+    if len(obstacles):
+        gaps.append(np.linalg.norm(xy[:, :, None] - obstacles, axis=-1).min())
+    return float(min(gaps)) if gaps else math.inf
+
+
+def _is_feasible(res: PSOResult, lower: np.ndarray, upper: np.ndarray, m: int, n_intervals: int) -> bool:
+    """Zero penalty: the cost equals n·Δt of the time-scaled design (to rounding)."""
+    dt = float(unpack(time_scaled(res.x, lower, upper), m, n_intervals)[2])
     return bool(res.cost <= n_intervals * dt * (1 + 1e-12))
 
 
 CH5_SIM_N_INTERVALS = 2
-"""n for the ch5_sim problem. Assumption: with n = 3–4 about a third of the seeds ended infeasible
-(penalty > 0) and compute grew to 0.6–11 s; n = 2 (2·4·2 + 1 = 17 design variables) is feasible from
-every seed tried and still lets each robot bend its path once around the others."""
+"""n for the ch5_sim problem (the thesis gives none; its Δt ≈ 2.75 s suggests n = 4). Measured with
+``plan`` and the default parameters, seeds 0–9, one core (median / max compute, feasible, median T):
+n = 1: infeasible (T ≤ 10 s by Δt ≤ 10 s, the arc needs 11.59 s); n = 2: 0.15 / 0.30 s, 10/10,
+11.50 s; n = 3: 0.14 / 0.26 s, 10/10, 11.51 s; n = 4: 0.22 / 0.59 s, 10/10, 11.51 s; n = 6:
+0.39 / 0.77 s, 10/10, 11.52 s. More intervals buy no shorter T from this swarm and cost time,
+so n = 2 (17 design variables), which still lets each robot bend its path once."""
 
 
 def ch5_sim_problem(
@@ -273,4 +394,38 @@ def ch5_sim_problem(
     pose0 = np.column_stack([starts, np.zeros(len(starts))])
     targets = np.vstack([leader_shift, slots + leader_shift])
     obstacles = np.array([[-2.0, 2.0]])  # F2, stopped
+    return pose0, targets, obstacles, int(n_intervals), 0.5
+
+
+CH5_EXP_N_INTERVALS = 2
+"""n for the ch5_exp problem, as for ch5_sim (``CH5_SIM_N_INTERVALS``): T ≈ 5 s gives Δt ≈ 2.5 s
+against the thesis's "almost 2 s" (§5.4)."""
+
+
+def ch5_exp_problem(
+    n_intervals: int = CH5_EXP_N_INTERVALS,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, int, float]:
+    """The thesis's lab reconfiguration (§5.4): ``(pose0, targets, obstacles, n_intervals, D)``.
+
+    Three real robots (leader, F2, F3) and a virtual F1. The thesis gives only the new slots,
+    S1 [0.65, −0.65] and S2 [−0.65, −0.65] in the leader's frame, and the assignment (F2 keeps its
+    place, F3 moves to S1, each robot travels at most ≈ 2 m). Assumptions, chosen to reproduce that:
+    the leader at the lab origin heading +x (leader frame = lab frame at the start), the four-robot
+    formation before the fault F1 [0.65, −0.65] (= S1), F2 [−0.65, −0.65] (= S2), F3 [−0.65, 0.65],
+    all heading +x; F1's severe fault drove it out of the formation to (1.5, −1.5), where it stopped
+    (a fixed obstacle, as F2 in §5.3). ``assignment.assign_slots`` of F2, F3 to {S1, S2} gives
+    F2 → S2 (cost 0), F3 → S1 (1.84 m). During the reconfiguration the leader drives 0.5 m ahead
+    (the lab allows little more), so the targets are the slots shifted by (0.5, 0): leader (0.5, 0),
+    F2 (−0.15, −0.65), F3 (1.15, −0.65). F3's straight route crosses the leader's, so the collision
+    constraint is active. D = 0.5 m (Table 5.1). Lower bound on T: ‖(1.8, −1.3)‖/v_max ≈ 4.44 s.
+    """
+    from controllers.assignment import assign_slots
+
+    leader_shift = np.array([0.5, 0.0])
+    followers = np.array([[-0.65, -0.65], [-0.65, 0.65]])  # F2, F3 (leader frame)
+    slots = np.array([[0.65, -0.65], [-0.65, -0.65]])  # S1, S2
+    starts = np.vstack([[0.0, 0.0], followers])
+    pose0 = np.column_stack([starts, np.zeros(len(starts))])
+    targets = np.vstack([leader_shift, slots[assign_slots(followers, slots)] + leader_shift])
+    obstacles = np.array([[1.5, -1.5]])  # virtual F1, stopped
     return pose0, targets, obstacles, int(n_intervals), 0.5

@@ -21,10 +21,11 @@ compare. Each figure is the median of ``repeats`` interleaved repetitions.
   frames per wall second drawn from that run's logs, encoded, and both together (``twin.render``; one
   pass of 150 frames each, default video options).
 - ``pso_compute_s``, ``pso_iterations``, ``pso_T_s``, ``pso_dt_s``, ``pso_feasible``, ``pso_min_distance_m``,
-  ``pyswarms_*``, ``de_*``, ``pso_speedup_vs_pyswarms``, ``pso_speedup_vs_de``: the ch5_sim
-  reconfiguration solved by ``controllers.pso`` (via ``reconfiguration.plan``), by pyswarms'
-  GlobalBestPSO and by scipy's differential_evolution on the same objective and budget, one run each
-  (``_pso_figures``; pyswarms is skipped with a note when it is not installed).
+  ``pyswarms_*``, ``pyswarms_seeded_*``, ``de_*``, ``pso_speedup_vs_pyswarms``,
+  ``pso_speedup_vs_pyswarms_seeded``, ``pso_speedup_vs_de``: the ch5_sim reconfiguration solved by
+  ``controllers.pso`` (via ``reconfiguration.plan``), by pyswarms' GlobalBestPSO (from its own and
+  from our initial swarm) and by scipy's differential_evolution on the same objective and budget, one
+  run each (``_pso_figures``; pyswarms is skipped with a note when it is not installed).
 """
 
 from __future__ import annotations
@@ -107,43 +108,55 @@ def _controller_figures(tmp: Path) -> dict[str, Any]:
 
 def _pso_figures() -> dict[str, Any]:
     """The ch5_sim reconfiguration (``reconfiguration.ch5_sim_problem``, n = 2, 17 variables) solved in
-    this process by this PSO (``reconfiguration.plan``, default Table 5.1 parameters, seed 0), by
-    pyswarms' GlobalBestPSO and by scipy's differential_evolution on the same objective and budget.
+    this process by this PSO (``reconfiguration.plan``, default parameters, seed 0), by pyswarms'
+    GlobalBestPSO and by scipy's differential_evolution on the same objective and budget.
 
-    Budget: pyswarms runs the same swarm (300 particles, c1 = c2 = 2, w 0.9 → 0.4 linearly over the
-    run via ``oh_strategy={"w": "lin_variation"}``, nearest-bound walls, no velocity clamp: pyswarms
-    takes one scalar clamp for all coordinates, ours is per coordinate) for as many iterations as our
-    run took; DE runs popsize 18 (18 × 17 = 306 members, ≈ 300) for as many generations, tol = 0
-    (no early stop), no polishing, seeded. Times are wall clock of each whole call.
+    Fair comparison: the same objective object (time-scaled, ``reconfiguration`` docstring), the same
+    swarm (300 particles, c1 = c2 = 2, w 0.9 → 0.4 linearly: pyswarms' ``lin_variation`` can only
+    ramp over its whole run, ours ramps over 50 iterations and holds 0.4), walls on the bounds
+    (pyswarms "nearest"; it takes one scalar velocity clamp for all coordinates, so none), and the
+    budget k_max = 2000 iterations; pyswarms runs all of them (no ftol stop: with Remark 5.2's rule,
+    ftol_iter = 20, it stopped at 68 and 20 iterations without reaching our cost, measured), so its
+    time to our cost is not cut short by a stop rule. pyswarms runs twice: ``pyswarms_*`` from its own uniform
+    swarm (eq. 5.50, as a user would run it), ``pyswarms_seeded_*`` from exactly our initial swarm
+    (same uniform draws plus ``arc_particles``), which isolates the loop from the seeding. DE:
+    popsize 18 (18 × 17 = 306 members, ≈ 300), up to 2000 generations, tol = 0 (no early stop), no
+    polishing, seeded. Times are wall clock of each whole call.
     ``*_time_to_pso_cost_s``: wall time until that optimiser's best cost first was ≤ our final cost
     (+1e-9 relative), or its whole run when it never got there (``*_reached_pso_cost`` False).
-    ``pso_speedup_vs_pyswarms`` = pyswarms_time_to_pso_cost_s / pso_compute_s.
-    ``*_violation_s``: penalty part of the cost (cost − n·Δt, 0 when feasible); ``*_min_distance_m``:
-    smallest pair or robot–F2 distance at 10 samples per interval (what the objective checks).
-    "Reached" compares costs only: a penalised (infeasible) point whose cost is ≤ ours counts.
+    ``pso_speedup_vs_pyswarms`` = pyswarms_time_to_pso_cost_s / pso_compute_s (likewise ``_seeded``,
+    ``_de``), inf when that optimiser never reached our cost. ``*_violation_s``: penalty part of the cost (cost − n·Δt of the time-scaled design, 0 when
+    feasible); ``*_min_distance_m``: smallest pair or robot–F2 distance at 0.01 s steps
+    (``ReconfigurationPlan.min_distance_m``). "Reached" compares costs only: a penalised (infeasible)
+    point whose cost is ≤ ours counts.
     """
     from scipy.optimize import differential_evolution
 
-    from controllers.cptd import design_bounds, sample_along, unpack
+    from controllers.cptd import design_bounds, sample_along, time_scaled, unpack
     from controllers.pso import PSOParams
-    from controllers.reconfiguration import ch5_sim_problem, make_objective, plan
+    from controllers.reconfiguration import (
+        arc_particles,
+        ch5_sim_problem,
+        make_objective,
+        plan,
+    )
 
     pose0, targets, obstacles, n, D = ch5_sim_problem()
     m = len(pose0)
     params = PSOParams()
-    cost = make_objective(pose0, targets, n, D, obstacles=obstacles)
     lower, upper = design_bounds(m, n)
+    cost = make_objective(pose0, targets, n, D, obstacles=obstacles)
 
     def min_distance(x: np.ndarray) -> float:
-        v, w, dt = unpack(x, m, n)
-        pos = sample_along(pose0, v, w, np.full(m, dt), 10)
+        v, w, dt = unpack(time_scaled(x, lower, upper), m, n)
+        pos = sample_along(pose0, v, w, np.full(m, dt), max(1, math.ceil(float(dt) / 0.01)))
         i, j = np.triu_indices(m, 1)
         return float(min(np.linalg.norm(pos[i] - pos[j], axis=-1).min(),
                          np.linalg.norm(pos[:, :, None] - obstacles, axis=-1).min()))
 
     def figures(name: str, x: np.ndarray, c: float) -> dict[str, Any]:
-        dt = float(unpack(x, m, n)[2])
-        return {f"{name}_cost": c, f"{name}_violation_s": max(c - n * dt, 0.0),
+        dt = float(unpack(time_scaled(x, lower, upper), m, n)[2])
+        return {f"{name}_cost": c, f"{name}_T_s": n * dt, f"{name}_violation_s": max(c - n * dt, 0.0),
                 f"{name}_min_distance_m": min_distance(x)}
 
     start = time.perf_counter()
@@ -151,11 +164,11 @@ def _pso_figures() -> dict[str, Any]:
     pso_s = time.perf_counter() - start
     target = ours.pso.cost * (1.0 + 1e-9)
     out: dict[str, Any] = {
-        "pso_compute_s": pso_s, "pso_iterations": ours.pso.iterations, "pso_T_s": n * ours.dt_s,
-        "pso_dt_s": ours.dt_s, "pso_feasible": ours.feasible,
-        **figures("pso", ours.pso.x, ours.pso.cost),
+        "pso_compute_s": pso_s, "pso_iterations": ours.pso.iterations, "pso_T_s": ours.duration_s,
+        "pso_dt_s": ours.dt_s, "pso_feasible": ours.feasible, "pso_cost": ours.pso.cost,
+        "pso_min_distance_m": ours.min_distance_m,
     }
-    budget = ours.pso.iterations
+    budget = params.max_iterations
 
     def timed(fn: Any) -> tuple[Any, list[tuple[float, float]]]:
         """fn wrapped to record (seconds since the first call, best cost so far) at every call."""
@@ -181,19 +194,26 @@ def _pso_figures() -> dict[str, Any]:
         import logging
 
         logging.getLogger("pyswarms").setLevel(logging.WARNING)
-        np.random.seed(params.seed)  # pyswarms draws from numpy's global generator
-        optimiser = pyswarms.single.GlobalBestPSO(
-            n_particles=params.n_particles, dimensions=lower.size,
-            options={"c1": params.c1, "c2": params.c2, "w": params.inertia_start},
-            bounds=(lower, upper), oh_strategy={"w": "lin_variation"}, bh_strategy="nearest")
-        f, trace = timed(cost)
-        start = time.perf_counter()
-        ps_cost, ps_x = optimiser.optimize(f, iters=budget, verbose=False)  # lin_variation ends at w = 0.4
-        ps_s = time.perf_counter() - start
-        hit_s, hit = reached(trace, ps_s)
-        out |= {"pyswarms_compute_s": ps_s, **figures("pyswarms", np.asarray(ps_x), float(ps_cost)),
-                "pyswarms_time_to_pso_cost_s": hit_s, "pyswarms_reached_pso_cost": hit,
-                "pso_speedup_vs_pyswarms": hit_s / pso_s}
+        first = np.random.default_rng(params.seed)  # our initial swarm, drawn as ``pso.minimise`` draws it
+        ours_init = lower + first.random((params.n_particles, lower.size)) * (upper - lower)
+        ours_init[0] = arc_particles(pose0, targets, n, lower, upper)[0]
+        for name, init in (("pyswarms", None), ("pyswarms_seeded", ours_init)):
+            np.random.seed(params.seed)  # pyswarms draws from numpy's global generator
+            optimiser = pyswarms.single.GlobalBestPSO(
+                n_particles=params.n_particles, dimensions=lower.size,
+                options={"c1": params.c1, "c2": params.c2, "w": params.inertia_start},
+                bounds=(lower, upper), oh_strategy={"w": "lin_variation"}, bh_strategy="nearest",
+                init_pos=None if init is None else init.copy())
+            f, trace = timed(cost)
+            start = time.perf_counter()
+            ps_cost, ps_x = optimiser.optimize(f, iters=budget, verbose=False)  # lin_variation ends at w = 0.4
+            ps_s = time.perf_counter() - start
+            hit_s, hit = reached(trace, ps_s)
+            suffix = name.removeprefix("pyswarms")
+            out |= {f"{name}_compute_s": ps_s, f"{name}_iterations": len(trace) - 1,
+                    **figures(name, np.asarray(ps_x), float(ps_cost)),
+                    f"{name}_time_to_pso_cost_s": hit_s, f"{name}_reached_pso_cost": hit,
+                    f"pso_speedup_vs_pyswarms{suffix}": hit_s / pso_s if hit else math.inf}
 
     f, trace = timed(lambda x: cost(x.T))  # DE's vectorised call passes (dim, S)
     popsize = round(params.n_particles / lower.size)
@@ -203,7 +223,7 @@ def _pso_figures() -> dict[str, Any]:
     de_s = time.perf_counter() - start
     hit_s, hit = reached(trace, de_s)
     out |= {"de_compute_s": de_s, **figures("de", de.x, float(de.fun)), "de_time_to_pso_cost_s": hit_s,
-            "de_reached_pso_cost": hit, "pso_speedup_vs_de": hit_s / pso_s}
+            "de_reached_pso_cost": hit, "pso_speedup_vs_de": hit_s / pso_s if hit else math.inf}
     return out
 
 

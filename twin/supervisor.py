@@ -66,20 +66,6 @@ class _PSOStage:
     t_end: float = math.inf
 
 
-def planned_min_distance(paths: list[PiecewiseArcs], fixed: np.ndarray, t0: float, t1: float,
-                         step_s: float = 0.02) -> float:
-    """Smallest planned distance [m] between two paths or a path and a fixed point over [t0, t1] [s],
-    sampled every ``step_s`` (at ≤ 0.5 m/s per robot, a dip between samples is < 1 cm)."""
-    times = np.arange(t0, t1 + step_s, step_s)
-    xy = np.array([[p.eval(float(tk))[0] for p in paths] for tk in times])  # (K, m, 2)
-    points = np.concatenate([xy, np.broadcast_to(fixed, (len(times), *fixed.shape))], axis=1)
-    gaps = np.linalg.norm(points[:, :, None] - points[:, None, :], axis=-1)
-    m = len(paths)
-    gaps[:, np.arange(points.shape[1]), np.arange(points.shape[1])] = np.inf
-    gaps[:, m:, m:] = np.inf  # fixed points among themselves
-    return float(gaps.min())
-
-
 class TeamSupervisor:
     """Algorithm 4.1 in the loop for the scenario's ``ftcc`` block (module docstring)."""
 
@@ -144,7 +130,7 @@ class TeamSupervisor:
                 "method": "cptd_pso", "followers": followers, "targets_m": targets.tolist(),
                 "obstacles_m": fixed.tolist(), "pso_iterations": rec.pso.iterations, "pso_dt_s": rec.dt_s,
                 "pso_T_s": stage.t_end - t, "pso_feasible": rec.feasible, "pso_cost_s": rec.pso.cost,
-                "pso_min_distance_m": planned_min_distance(list(stage.paths.values()), fixed, t, stage.t_end),
+                "pso_min_distance_m": rec.min_distance_m,
                 "v_m_s": rec.v.tolist(), "w_rad_s": rec.w.tolist(),
             })]
         if stage.paths is not None and t >= stage.t_end - 1e-9:

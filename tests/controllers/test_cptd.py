@@ -4,7 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from controllers.cptd import design_bounds, integrate, pack, sample_along, unpack
+from controllers.cptd import (
+    design_bounds,
+    integrate,
+    pack,
+    sample_along,
+    time_scaled,
+    unpack,
+)
 from controllers.reconfiguration import ReconfigurationWeights, make_objective
 
 
@@ -72,8 +79,9 @@ def test_pack_unpack_round_trip_and_bounds() -> None:
 def test_penalty_zero_exactly_when_constraints_hold() -> None:
     """Two robots 2 m apart drive 1 m straight ahead to their slots: cost = n·Δt exactly.
 
-    Off the slot by 0.5 m: the terminal penalty ρ_p(0.5 − tol_p) is added; D above the 2 m gap:
-    ρ_c (D − 2) is added.
+    At half speed they stop 0.5 m short: evaluated at its time scaling (v = 0.5 m/s, Δt/2, same
+    0.5 m short paths) the cost is n·Δt/2 plus the terminal penalty ρ_p(0.5 − tol_p) per robot;
+    D above the 2 m gap: ρ_c (D − 2) is added.
     """
     weights = ReconfigurationWeights()
     pose0 = np.array([[0.0, 0.0, 0.0], [0.0, 2.0, 0.0]])
@@ -83,7 +91,7 @@ def test_penalty_zero_exactly_when_constraints_hold() -> None:
     x_short = pack(np.full((2, n), 0.25), np.zeros((2, n)), dt)  # stops 0.5 m short
     cost = make_objective(pose0, targets, n, 0.5, weights)(np.stack([x_ok, x_short]))
     assert cost[0] == n * dt
-    np.testing.assert_allclose(cost[1], n * dt + 2 * weights.terminal_s_per_m * (0.5 - weights.position_tol_m))
+    np.testing.assert_allclose(cost[1], n * dt / 2 + 2 * weights.terminal_s_per_m * (0.5 - weights.position_tol_m))
     too_close = make_objective(pose0, targets, n, 2.5, weights)(x_ok[None])
     np.testing.assert_allclose(too_close, n * dt + weights.collision_s_per_m * 0.5)
 
@@ -91,14 +99,15 @@ def test_penalty_zero_exactly_when_constraints_hold() -> None:
 def test_collision_between_interval_ends_is_penalised() -> None:
     """Two robots swap places head-on in one interval: 2 m apart at both ends, coincident mid-way.
 
-    Checking interval ends only would see no violation; the sampled check sees d = 0 < D.
+    Checking interval ends only would see no violation; the segment check sees d = 0 < D even with
+    a single sub-step per interval.
     """
     pose0 = np.array([[-1.0, 0.0, 0.0], [1.0, 0.0, np.pi]])
     targets = np.array([[1.0, 0.0], [-1.0, 0.0]])
     x = pack(np.full((2, 1), 0.5), np.zeros((2, 1)), 4.0)  # 2 m each in 4 s
     ends = integrate(pose0, np.full((2, 1), 0.5), np.zeros((2, 1)), 4.0)
     assert np.min(np.linalg.norm(ends[0, :, :2] - ends[1, :, :2], axis=-1)) == 2.0
-    weights = ReconfigurationWeights(samples_per_interval=10)
+    weights = ReconfigurationWeights(samples_per_interval=1)
     cost = make_objective(pose0, targets, 1, 0.5, weights)(x[None])
     np.testing.assert_allclose(cost, 4.0 + weights.collision_s_per_m * 0.5, atol=1e-9)
 
@@ -110,3 +119,47 @@ def test_fixed_obstacle_is_kept_at_distance() -> None:
     weights = ReconfigurationWeights()
     cost = make_objective(pose0, np.array([[2.0, 0.0]]), 1, 0.5, weights, obstacles=np.array([[1.0, 0.0]]))(x[None])
     np.testing.assert_allclose(cost, 4.0 + weights.collision_s_per_m * 0.5, atol=1e-9)
+
+
+def test_time_scaling_keeps_paths_and_puts_an_input_on_its_bound() -> None:
+    """``time_scaled``: same interval-end positions and headings, T not larger, the largest
+    |σ|/bound equal to 1 (or Δt at its minimum), and a scaled design is its own scaling."""
+    m, n = 3, 2
+    lo, hi = design_bounds(m, n)
+    x = lo + np.random.default_rng(5).random((40, lo.size)) * (hi - lo)
+    y = time_scaled(x, lo, hi)
+    pose0 = np.random.default_rng(6).normal(size=(m, 3))
+    for a, b in ((x, y),):
+        va, wa, da = unpack(a, m, n)
+        vb, wb, db = unpack(b, m, n)
+        ends_a = integrate(pose0, va, wa, np.repeat(da[:, None], m, 1))
+        ends_b = integrate(pose0, vb, wb, np.repeat(db[:, None], m, 1))
+        np.testing.assert_allclose(ends_a, ends_b, atol=1e-12)
+        assert np.all(db <= da)
+        ratio = np.maximum(np.abs(b[:, :-1:2]).max(1) / 0.5, np.abs(b[:, 1:-1:2]).max(1) / 0.5)
+        assert np.all(np.isclose(ratio, 1.0) | np.isclose(db, lo[-1]))
+    np.testing.assert_allclose(time_scaled(y, lo, hi), y, rtol=1e-12)
+
+
+def test_distance_bound_is_below_the_continuous_minimum_and_tight() -> None:
+    """d̲ of the objective (read through the penalty with D = 10 m, so it is active) never exceeds
+    the minimum distance of the continuous trajectories (bounded above by 4000 samples per interval)
+    and is below it by at most a·δ²/4, a = v_1|ω_1| + v_2|ω_2| (module docstring of
+    ``reconfiguration``); for straight motion (ω = 0) it is exact."""
+    pose0 = np.array([[0.0, 0.0, 0.3], [2.0, 0.5, 2.5]])
+    targets = np.zeros((2, 2))
+    n, s, D = 2, 3, 10.0
+    weights = ReconfigurationWeights(terminal_s_per_m=0.0, collision_s_per_m=1.0, samples_per_interval=s)
+    cost = make_objective(pose0, targets, n, D, weights)
+    lo, hi = design_bounds(2, n)
+    x = lo + np.random.default_rng(7).random((200, lo.size)) * (hi - lo)
+    x[:20, 1:-1:2] = 0.0  # straight lines
+    x = time_scaled(x, lo, hi)  # the objective's own scaling, so n·Δt below is its time term
+    v, w, dt = unpack(x, 2, n)
+    bound = D - (cost(x) - n * dt)
+    pos = sample_along(pose0, v, w, np.repeat(dt[:, None], 2, 1), 4000)
+    fine = np.linalg.norm(pos[:, 0] - pos[:, 1], axis=-1).min(-1)
+    slack = ((v * np.abs(w)).sum(1).max(-1)) * (dt / s) ** 2 / 4.0
+    assert np.all(bound <= fine + 1e-12)
+    assert np.all(bound >= fine - slack - dt / 8000)  # `fine` overshoots by ≤ v_rel·Δt/8000
+    np.testing.assert_allclose(bound[:20], fine[:20], atol=1e-3)

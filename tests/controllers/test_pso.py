@@ -16,7 +16,7 @@ def _bowl(x: np.ndarray) -> np.ndarray:
 def test_converges_on_quadratic_bowl() -> None:
     """The stall rule (Remark 5.2) stops the run before k_max, at the minimum."""
     lo, hi = np.full(5, -5.0), np.full(5, 5.0)
-    res = minimise(_bowl, lo, hi, PSOParams(n_particles=60, seed=1))
+    res = minimise(_bowl, lo, hi, PSOParams(n_particles=60, seed=1, ftol_abs=1e-12))
     assert res.converged and res.iterations < PSOParams().max_iterations
     np.testing.assert_allclose(res.x, [1.0, -2.0, 0.5, 3.0, -0.7], atol=1e-3)
     assert res.cost < 1e-5
@@ -47,6 +47,16 @@ def test_bounds_hold_for_every_evaluation() -> None:
     allx = np.concatenate(seen)
     assert np.all(allx >= lo) and np.all(allx <= hi)
     np.testing.assert_array_equal(res.x, hi)
+
+
+def test_initial_particles_seed_the_swarm() -> None:
+    """A particle given in ``initial`` is evaluated first: seeded at the minimum, the best cost is 0
+    from the start and the result is that point."""
+    lo, hi = np.full(5, -5.0), np.full(5, 5.0)
+    optimum = np.array([[1.0, -2.0, 0.5, 3.0, -0.7]])
+    res = minimise(_bowl, lo, hi, PSOParams(n_particles=30, seed=2), initial=optimum)
+    assert res.history[0] == 0.0 and res.cost == 0.0
+    np.testing.assert_array_equal(res.x, optimum[0])
 
 
 def test_straight_line_minimum_time() -> None:
