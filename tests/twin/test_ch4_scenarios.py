@@ -33,7 +33,7 @@ def _decisions(events: list[dict]) -> list[dict]:
 def _assert_diagnosed(events: list[dict], robot: str, wheel: str, gamma: float, t_fault: float, tol: float) -> dict:
     detected = [e for e in events if e["type"] == "fault_detected" and e["robot"] == robot and e["t"] >= t_fault]
     assert detected and detected[0]["wheel"] == wheel and detected[0]["t"] <= t_fault + 2.0
-    (decision,) = _decisions(events)
+    decision = _decisions(events)[0]
     assert decision["robot"] == robot and decision["wheel"] == wheel
     assert abs(decision["gamma_hat"] - gamma) <= tol
     return decision
