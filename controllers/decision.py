@@ -50,13 +50,8 @@ def recoordination_speed_factor(gamma: float) -> float:
 
 
 @dataclass(frozen=True)
-class TimeScaledTrajectory:
-    """The reference ``base`` slowed by ``factor`` from ``t_switch`` [s] on (§4.2.3, time-scaling).
-
-    s(t) = t for t < t_switch, t_switch + factor·(t − t_switch) after;
-    p = p_b(s), ṗ = ṗ_b(s)·factor, p̈ = p̈_b(s)·factor² (after the switch; unscaled before).
-    The position is continuous at t_switch; the velocity steps to factor × its value there.
-    """
+class _Recoordinated:
+    """``base`` re-coordinated by ``factor`` = 1 − γ ∈ [0, 1] from ``t_switch`` [s] on (subclasses say how)."""
 
     base: Trajectory
     t_switch: float
@@ -65,6 +60,16 @@ class TimeScaledTrajectory:
     def __post_init__(self) -> None:
         if not 0.0 <= self.factor <= 1.0:
             raise ValueError(f"factor must lie in [0, 1], not {self.factor}")
+
+
+@dataclass(frozen=True)
+class TimeScaledTrajectory(_Recoordinated):
+    """The reference ``base`` slowed by ``factor`` from ``t_switch`` [s] on (§4.2.3, time-scaling).
+
+    s(t) = t for t < t_switch, t_switch + factor·(t − t_switch) after;
+    p = p_b(s), ṗ = ṗ_b(s)·factor, p̈ = p̈_b(s)·factor² (after the switch; unscaled before).
+    The position is continuous at t_switch; the velocity steps to factor × its value there.
+    """
 
     def eval(self, t: float) -> TrajectorySample:
         if t < self.t_switch:
@@ -74,21 +79,13 @@ class TimeScaledTrajectory:
 
 
 @dataclass(frozen=True)
-class StateScaledTrajectory:
+class StateScaledTrajectory(_Recoordinated):
     """Eq. 4.38 as printed: z̃_r = (1 − γ)[x_r, y_r, ẋ_r, ẏ_r] from ``t_switch`` [s] on (the other variant).
 
     p = factor·p_b(t), ṗ = factor·ṗ_b(t), p̈ = factor·p̈_b(t) after the switch (unscaled before). The
     reference jumps at t_switch by (factor − 1)·p_b(t_switch) (module docstring): selectable for
     comparison with ``TimeScaledTrajectory``, not the default.
     """
-
-    base: Trajectory
-    t_switch: float
-    factor: float
-
-    def __post_init__(self) -> None:
-        if not 0.0 <= self.factor <= 1.0:
-            raise ValueError(f"factor must lie in [0, 1], not {self.factor}")
 
     def eval(self, t: float) -> TrajectorySample:
         p, dp, ddp = self.base.eval(t)
