@@ -23,6 +23,8 @@ distance profile of eqs. 5.48–5.49 are those of the unscaled design, and only 
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
+
 import numpy as np
 
 N_INPUTS = 2
@@ -46,6 +48,40 @@ def integrate(pose0: np.ndarray, v: np.ndarray, w: np.ndarray, dt: np.ndarray | 
     steps = np.stack([chord * np.cos(mid), chord * np.sin(mid)], axis=-1)  # (..., n, 2) [m]
     xy = pose0[..., None, :2] + np.concatenate([np.zeros_like(steps[..., :1, :]), np.cumsum(steps, axis=-2)], -2)
     return np.concatenate([xy, phi_start[..., None]], axis=-1)
+
+
+@dataclass(frozen=True, eq=False)
+class PiecewiseArcs:
+    """The path of piecewise-constant (v, ω) from ``pose0`` = (x, y, φ), intervals of ``dt_s`` from ``t0``
+    [s], as a reference trajectory (``controllers.trajectory.Trajectory``): the CPTD inputs of §5.2.3
+    executed by a tracker, with p from ``integrate`` (exact), ṗ = v_k (cos φ, sin φ) and
+    p̈ = v_k ω_k (−sin φ, cos φ) on interval k. Before t0 it holds the start, after the last interval
+    the end (zero velocity, eq. 5.43).
+    """
+
+    pose0: tuple[float, float, float]
+    v: tuple[float, ...]
+    w: tuple[float, ...]
+    dt_s: float
+    t0: float = 0.0
+    _starts: np.ndarray = field(init=False, repr=False)  # (n+1, 3) poses at the interval ends
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_starts", integrate(np.asarray(self.pose0, dtype=float), self.v, self.w, self.dt_s))
+
+    @property
+    def end_s(self) -> float:
+        """When the last interval ends [s]."""
+        return self.t0 + len(self.v) * self.dt_s
+
+    def eval(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Position (2,) [m], velocity (2,) [m/s] and acceleration (2,) [m/s²] at t [s]."""
+        if t < self.t0 or t >= self.end_s:
+            return self._starts[0 if t < self.t0 else -1, :2].copy(), np.zeros(2), np.zeros(2)
+        k = min(int((t - self.t0) / self.dt_s), len(self.v) - 1)
+        x, y, phi = integrate(self._starts[k], self.v[k:k + 1], self.w[k:k + 1], t - self.t0 - k * self.dt_s)[-1]
+        heading = np.array([np.cos(phi), np.sin(phi)])
+        return np.array([x, y]), self.v[k] * heading, self.v[k] * self.w[k] * np.array([-heading[1], heading[0]])
 
 
 def sinc(a: np.ndarray) -> np.ndarray:

@@ -116,6 +116,15 @@ class FTCCSupervisor:
         self._windows: dict[str, tuple[float, int, list[float]]] = {}  # robot → (t_detect, wheel, γ̂ samples)
         self._decided: set[str] = set()
 
+    @property
+    def deciding(self) -> bool:
+        """True while a diagnosis window is open (``decide`` has work)."""
+        return bool(self._windows)
+
+    def diagnosing(self, robot: str) -> bool:
+        """True while ``robot``'s diagnosis window is open (its γ̂ is being collected)."""
+        return robot in self._windows
+
     def observe(self, robot: str, t: float, gamma_hat: np.ndarray, detected: Sequence[int]) -> None:
         """The robot's γ̂ (left, right) at t [s] and the motors its filter newly detected."""
         if robot in self._decided or robot in self.out:

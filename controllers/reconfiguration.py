@@ -48,6 +48,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from controllers.assignment import assign_slots
 from controllers.cptd import design_bounds, integrate, sample_along, time_scaled, unpack
 from controllers.pso import BatchedCost, PSOParams, PSOResult, minimise
 
@@ -384,8 +385,6 @@ def ch5_sim_problem(
     D = 0.5 m (Table 5.1). Straight-line lower bound on T: max_i ‖s_i − p_i‖ / v_max = √29 / 0.5
     ≈ 10.77 s (F4).
     """
-    from controllers.assignment import assign_slots
-
     leader_shift = np.array([3.0, 0.0])
     followers = np.array([[-2.0, -2.0], [-4.0, -4.0], [-4.0, 4.0]])  # F1, F3, F4
     diamond = np.array([[-2.0, -2.0], [-4.0, 0.0], [-2.0, 2.0]])  # leader frame (heading +x)
@@ -419,8 +418,6 @@ def ch5_exp_problem(
     F2 (−0.15, −0.65), F3 (1.15, −0.65). F3's straight route crosses the leader's, so the collision
     constraint is active. D = 0.5 m (Table 5.1). Lower bound on T: ‖(1.8, −1.3)‖/v_max ≈ 4.44 s.
     """
-    from controllers.assignment import assign_slots
-
     leader_shift = np.array([0.5, 0.0])
     followers = np.array([[-0.65, -0.65], [-0.65, 0.65]])  # F2, F3 (leader frame)
     slots = np.array([[0.65, -0.65], [-0.65, -0.65]])  # S1, S2

@@ -8,7 +8,6 @@ tracker feeds forward are free of numerical differentiation.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -113,51 +112,6 @@ class Paused:
         rate = 1.0 - tau / self.ramp_s
         p, dp, ddp = self.base.eval(t - tau * tau / (2.0 * self.ramp_s))
         return p, dp * rate, ddp * rate**2 - dp / self.ramp_s
-
-
-@dataclass(frozen=True)
-class PiecewiseArcs:
-    """The path of piecewise-constant (v, ω) from ``pose0`` = (x, y, φ), intervals of ``dt_s`` from ``t0``
-    (the CPTD inputs of §5.2.3 as a reference: eq. 2.4 integrated exactly on each interval).
-
-    p(τ) = p_k + v_k ∫₀^τ (cos, sin)(φ_k + ω_k s) ds on interval k; ṗ = v_k (cos φ, sin φ), p̈ = v_k ω_k (−sin φ, cos φ).
-    Before t0 it holds the start, after the last interval the end (zero velocity).
-    """
-
-    pose0: tuple[float, float, float]
-    v: tuple[float, ...]
-    w: tuple[float, ...]
-    dt_s: float
-    t0: float = 0.0
-
-    def _pose(self, k: int, tau: float) -> tuple[float, float, float]:
-        x, y, phi = self.pose0
-        for j in range(k + 1):
-            span = tau if j == k else self.dt_s
-            vj, wj = self.v[j], self.w[j]
-            turn = wj * span
-            if abs(turn) < 1e-6:  # straight (series of the arc to first order in the turn)
-                c, s_ = span * (math.cos(phi + turn / 2)), span * (math.sin(phi + turn / 2))
-            else:
-                c, s_ = (math.sin(phi + turn) - math.sin(phi)) / wj, (math.cos(phi) - math.cos(phi + turn)) / wj
-            x, y, phi = x + vj * c, y + vj * s_, phi + turn
-        return x, y, phi
-
-    @property
-    def end_s(self) -> float:
-        return self.t0 + len(self.v) * self.dt_s
-
-    def eval(self, t: float) -> TrajectorySample:
-        n = len(self.v)
-        if t < self.t0:
-            return np.array(self.pose0[:2]), np.zeros(2), np.zeros(2)
-        if t >= self.end_s:
-            x, y, _ = self._pose(n - 1, self.dt_s)
-            return np.array([x, y]), np.zeros(2), np.zeros(2)
-        k = min(int((t - self.t0) / self.dt_s), n - 1)
-        x, y, phi = self._pose(k, t - self.t0 - k * self.dt_s)
-        heading = np.array([math.cos(phi), math.sin(phi)])
-        return np.array([x, y]), self.v[k] * heading, self.v[k] * self.w[k] * np.array([-heading[1], heading[0]])
 
 
 @dataclass(frozen=True)

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from twin.metrics import formation_errors, position_at
-from twin.plot_style import finish_stack, plt, save
+from twin.plot_style import finish_map, finish_stack, plt, save
 from twin.runlog import read_events, table_columns
 from twin.scenario import FormationCfg, Scenario
 
@@ -47,9 +47,11 @@ def make_fault_plots(run_dir: Path, scn: Scenario, truth: dict[str, dict[str, np
     return written
 
 
-def _mark(ax: plt.Axes, marks: list[tuple[float, str]]) -> None:
-    for (t, _), ls in zip(marks, ("-", "--", ":", "-.") * 4):
-        ax.axvline(t, color="0.4", lw=0.8, ls=ls)
+def _mark(axes: np.ndarray, marks: list[tuple[float, str]]) -> None:
+    """Vertical lines at the fault, detection and decision times, labelled (in the legend) on the top axes."""
+    for k, (t, label) in enumerate(marks):
+        for j, ax in enumerate(axes):
+            ax.axvline(t, color=f"C{(k + 3) % 10}", lw=0.8, ls=":", label=f"{label} {t:.2f} s" if j == 0 else None)
 
 
 def _fdd(out_dir: Path, rows: dict[str, tuple[dict, dict]], marks: list[tuple[float, str]]) -> Path:
@@ -59,9 +61,7 @@ def _fdd(out_dir: Path, rows: dict[str, tuple[dict, dict]], marks: list[tuple[fl
             line, = ax.plot(control["t"], control[f"gamma_hat_{side}"], lw=1.3, label=f"{name} γ̂")
             ax.plot(motors["t"], motors[f"gamma_true_{side}"], "--", color=line.get_color(), lw=1.0,
                     label=f"{name} γ true")
-    for ax in axes:
-        _mark(ax, marks)
-    axes[0].set_title(" · ".join(f"{label} {t:.2f} s" for t, label in marks)[:140], fontsize=7)
+    _mark(axes, marks)
     return finish_stack(fig, axes, ("γ left motor", "γ right motor"), out_dir / "fdd.png")
 
 
@@ -71,8 +71,7 @@ def _fault_motor(out_dir: Path, motors: dict[str, dict], marks: list[tuple[float
         for side, ls in (("left", "-"), ("right", "--")):
             axes[0].plot(c["t"], c[f"volts_{side}"], ls, lw=1.0, label=f"{name} {side}")
             axes[1].plot(c["t"], c[f"wheel_speed_{side}"], ls, lw=1.0, label=f"{name} {side}")
-    for ax in axes:
-        _mark(ax, marks)
+    _mark(axes, marks)
     return finish_stack(fig, axes, ("terminal voltage [V]", "wheel speed [rad/s]"), out_dir / "fault_motor.png")
 
 
@@ -94,13 +93,7 @@ def _snapshots(out_dir: Path, scn: Scenario, truth: dict, events: list[dict[str,
     for e in events:
         if e["type"] == "assignment":
             ax.plot(*e["park_goal_m"], "rx", ms=9, label=f"{e['robot']} parking goal")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
-    ax.set_title(f"{scn.id}: paths and formation snapshots")
-    return save(fig, out_dir / "ftcc_snapshots.png")
+    return finish_map(fig, ax, f"{scn.id}: paths and formation snapshots", out_dir / "ftcc_snapshots.png")
 
 
 def _formation_through(out_dir: Path, scn: Scenario, truth: dict, events: list[dict[str, Any]]) -> Path:

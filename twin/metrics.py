@@ -67,20 +67,20 @@ def ftcc_metrics(truth: dict[str, dict[str, np.ndarray]], events: list[dict[str,
     ``decision.<robot>`` (reassign | recoordinate), ``assignment`` (follower → slot name), ``leader_after``,
     ``reconfiguration_time_s``; with a CPTD + PSO reconfiguration the plan's ``pso_*`` figures and
     ``reconfig_formation_error_m`` (RMS distance of the followers' true positions to their targets at the
-    plan's end, before the formation controller corrects anything); the formation errors after the last decision against the slots then in
-    force (``formation_*_after_*``, RMS over t ≥ decision + ``after_decision_s``); after a re-coordination,
+    plan's end, before the formation controller corrects anything); the formation errors after the last
+    decision against the slots then in force (``formation_*_after_*``, RMS over t ≥ decision +
+    ``after_decision_s``); after a re-coordination,
     ``speed_ratio_after.<robot>``: mean speed after / mean speed before the fault (from formation_from_s).
     """
     out: dict[str, Any] = {}
     decisions = [e for e in events if e["type"] == "decision" and e["decision"] != "none"]
     for e in decisions:
         out.setdefault(f"decision.{e['robot']}", e["decision"])
-    slots, leader = dict(formations), decisions[0].get("leader_after")
+    slots = dict(formations)
     for e in events:
         if e["type"] == "assignment":
             out.setdefault("assignment", e["labels"])
-            leader = e["leader"]
-            slots = {f: (leader, s["distance_m"], math.radians(s["angle_deg"])) for f, s in e["slots"].items()}
+            slots = {f: (e["leader"], s["distance_m"], math.radians(s["angle_deg"])) for f, s in e["slots"].items()}
     out["leader_after"] = decisions[-1]["leader_after"]
     done = [e for e in events if e["type"] == "reconfiguration_done"]
     if done:

@@ -21,6 +21,17 @@ def finish_stack(fig: plt.Figure, axes: np.ndarray, ylabels: tuple[str, ...], pa
     return save(fig, path)
 
 
+def finish_map(fig: plt.Figure, ax: plt.Axes, title: str, path: Path) -> Path:
+    """Label a plan view of the floor (x, y in metres, equal scale), grid, legend and title, save."""
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(title)
+    return save(fig, path)
+
+
 def save(fig: plt.Figure, path: Path) -> Path:
     fig.tight_layout()
     fig.savefig(path, dpi=110)

@@ -22,7 +22,7 @@ from controllers.avoidance import ImpedanceParams
 from controllers.trajectory import Trajectory
 from twin.fault_plots import make_fault_plots
 from twin.metrics import formation_errors, obstacle_distance, reference_positions
-from twin.plot_style import finish_stack, plt, save
+from twin.plot_style import finish_map, finish_stack, plt, save
 from twin.runlog import table_columns
 from twin.scenario import FormationCfg, Scenario
 
@@ -80,13 +80,7 @@ def _trajectory(out_dir: Path, scn: Scenario, truth: dict, refs: dict) -> Path:
         if name in refs:
             ax.plot(refs[name][:, 0], refs[name][:, 1], "--", color=line.get_color(), lw=1.0,
                     label=f"{name} (reference)")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    ax.set_title(f"{scn.id}: trajectory vs reference")
-    return save(fig, out_dir / "trajectory.png")
+    return finish_map(fig, ax, f"{scn.id}: trajectory vs reference", out_dir / "trajectory.png")
 
 
 def _states(out_dir: Path, truth: dict, refs: dict, trajectories: dict) -> Path:

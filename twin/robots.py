@@ -189,9 +189,9 @@ class TrackingAdapter:
 
     def lead(self, trajectory: Trajectory) -> None:
         """Stop following: track ``trajectory`` as the team's leader (§4.3.1, the promoted follower)."""
-        if self.formation is not None:
-            self.tracker.trajectory = trajectory
-            self.formation = None
+        assert self.formation is not None, "only a follower is promoted"
+        self.tracker.trajectory = trajectory
+        self.formation = None
 
     def park(self, path: ParkingPath, wheel: int, gamma_hat: float, hold_s: float = 2.0) -> None:
         """Leave the formation along ``path``; from its arrival + ``hold_s`` [s] on, command zero duty.

@@ -17,7 +17,14 @@ from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 
 from controllers.assignment import FORMATION_LIBRARY, formation_slots
 from twin.mocap import PROFILES as MOCAP_PROFILES
@@ -347,6 +354,8 @@ class Scenario(_Strict):
     def _check_ftcc(self, ftcc: FTCCCfg, names: list[str]) -> None:
         """A star formation led by robots[0] (Algorithm 4.1), and a new formation for one robot fewer."""
         followers = names[1:]
+        if not isinstance(self.robots[0].controller, TrackingCfg):
+            raise ValueError(f"ftcc: robots.0 ({names[0]!r}) must be a trajectory_tracking leader")
         for i, r in enumerate(self.robots[1:], start=1):
             if not isinstance(r.controller, FormationCfg) or r.controller.leader != names[0]:
                 raise ValueError(f"ftcc: robots.{i} ({r.name!r}) must be a formation follower of {names[0]!r}")
@@ -483,6 +492,6 @@ def list_scenarios() -> list[tuple[str, str]]:
     """(id, one-line description) of every scenario in ``scenarios/``."""
     out = []
     for p in sorted(SCENARIO_DIR.glob("*.yaml")):
-        raw = yaml.safe_load(p.read_text()) or {}
+        raw = _read_raw(p, ())
         out.append((p.stem, str(raw.get("description", "")).strip().splitlines()[0] if raw else ""))
     return out

@@ -34,6 +34,7 @@ from typing import Any
 
 import numpy as np
 
+from controllers.cptd import PiecewiseArcs
 from controllers.decision import recoordinated
 from controllers.formation import FormationSlot, follower_reference
 from controllers.ftcc import (
@@ -46,7 +47,7 @@ from controllers.ftcc import (
 )
 from controllers.pso import PSOParams
 from controllers.reconfiguration import plan as reconfiguration_plan
-from controllers.trajectory import Paused, PiecewiseArcs, Translated
+from controllers.trajectory import Paused, Translated
 from twin.loop import ControlStep, RobotChain
 from twin.scenario import FormationCfg, Scenario
 
@@ -90,12 +91,13 @@ class TeamSupervisor:
     def after_control(self, t: float, steps: list[ControlStep]) -> list[Event]:
         """Feed this period's γ̂ and detections to the supervisor and apply its plans; return the events."""
         for r, out in zip(self.robots, steps):
-            gamma = np.array([out.fields.get("gamma_hat_left", math.nan), out.fields.get("gamma_hat_right", math.nan)])
-            if np.isnan(gamma).any():
-                continue
             detected = [WHEELS.index(f["wheel"]) for kind, f in out.events if kind == "fault_detected"]
-            self.ftcc.observe(r.name, t, gamma, detected)
-        poses = {r.name: p for r in self.robots if (p := getattr(r.controller, "pose_estimate", lambda: None)()) is not None}
+            if detected or self.ftcc.diagnosing(r.name):
+                gamma = np.array([out.fields["gamma_hat_left"], out.fields["gamma_hat_right"]])
+                self.ftcc.observe(r.name, t, gamma, detected)
+        if not self.ftcc.deciding and self._pso is None and self._pending_done is None:
+            return []  # the usual period: nothing to decide, execute or check
+        poses = {r.name: p for r in self.robots if (p := r.controller.pose_estimate()) is not None}
         events: list[Event] = []
         for plan in self.ftcc.decide(t, poses):
             events += self._apply(plan, t, poses)
@@ -123,13 +125,13 @@ class TeamSupervisor:
             self.wall_metrics["pso_compute_s"] = time.perf_counter() - start
             stage.paths = {f: PiecewiseArcs(tuple(pose0[i]), tuple(rec.v[i]), tuple(rec.w[i]), rec.dt_s, t)
                            for i, f in enumerate(followers)}
-            stage.t_end = t + self.cfg.pso_intervals * rec.dt_s
+            stage.t_end = t + rec.duration_s
             for f, path in stage.paths.items():
                 self._adapter(f).set_trajectory(path)
             return [("reconfiguration", plan.leader, {
                 "method": "cptd_pso", "followers": followers, "targets_m": targets.tolist(),
                 "obstacles_m": fixed.tolist(), "pso_iterations": rec.pso.iterations, "pso_dt_s": rec.dt_s,
-                "pso_T_s": stage.t_end - t, "pso_feasible": rec.feasible, "pso_cost_s": rec.pso.cost,
+                "pso_T_s": rec.duration_s, "pso_feasible": rec.feasible, "pso_cost_s": rec.pso.cost,
                 "pso_min_distance_m": rec.min_distance_m,
                 "v_m_s": rec.v.tolist(), "w_rad_s": rec.w.tolist(),
             })]

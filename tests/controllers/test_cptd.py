@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from controllers.cptd import (
+    PiecewiseArcs,
     design_bounds,
     integrate,
     pack,
@@ -163,3 +164,21 @@ def test_distance_bound_is_below_the_continuous_minimum_and_tight() -> None:
     assert np.all(bound <= fine + 1e-12)
     assert np.all(bound >= fine - slack - dt / 8000)  # `fine` overshoots by ≤ v_rel·Δt/8000
     np.testing.assert_allclose(bound[:20], fine[:20], atol=1e-3)
+
+
+def test_piecewise_arcs_follow_a_fine_integration_of_eq_2_4():
+    """The planned path as a reference: positions inside and at the ends of the intervals match RK4 on
+    eq. 2.4 with the piecewise-constant inputs; velocity and acceleration match finite differences."""
+    pose0, v, w, dt, t0 = np.array([1.0, -2.0, 0.7]), (0.4, 0.2, 0.0), (0.3, -0.5, 0.5), 2.5, 10.0
+    path = PiecewiseArcs(tuple(pose0), v, w, dt, t0=t0)
+    for t in (10.0, 11.3, 12.5, 14.2, 17.4, 20.0):
+        q, left = pose0.copy(), t - t0
+        for vk, wk in zip(v, w):
+            span = min(max(left, 0.0), dt)
+            q, left = (_rk4(q, vk, wk, span, 400) if span > 0 else q), left - dt
+        np.testing.assert_allclose(path.eval(t)[0], q[:2], atol=1e-9)
+    np.testing.assert_array_equal(path.eval(25.0)[1], [0.0, 0.0])  # at rest after the last interval
+    for t in (10.7, 13.1, 16.0):
+        h = 1e-5
+        np.testing.assert_allclose((path.eval(t + h)[0] - path.eval(t - h)[0]) / (2 * h), path.eval(t)[1], atol=1e-6)
+        np.testing.assert_allclose((path.eval(t + h)[1] - path.eval(t - h)[1]) / (2 * h), path.eval(t)[2], atol=1e-5)

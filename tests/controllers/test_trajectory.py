@@ -7,9 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from controllers.cptd import integrate
 from controllers.feedforward import feedforward, wrap_angle
-from controllers.trajectory import Circle, Lissajous, Paused, PiecewiseArcs, Polyline, Stationary
+from controllers.trajectory import Circle, Lissajous, Paused, Polyline, Stationary
 
 INFINITY = Lissajous(center_m=(1.1, 0.9), amplitude_m=(0.7, 0.7), period_s=30.0)
 CIRCLE = Circle(center_m=(0.0, 0.0), radius_m=1.0, angular_rate_rad_s=0.25, phase_rad=0.3)
@@ -110,19 +109,6 @@ def test_open_polyline_holds_its_end_points():
 def test_polyline_rejects_impossible_blends(corners, radius):
     with pytest.raises(ValueError):
         Polyline(np.array(corners, dtype=float), 0.2, radius, closed=True)
-
-
-def test_piecewise_arcs_match_the_exact_cptd_integration():
-    """The planned path as a reference ends where ``cptd.integrate`` puts each interval end (eq. 2.4)."""
-    v, w, dt = np.array([[0.4, 0.2, 0.0]]), np.array([[0.3, -0.5, 0.5]]), 2.5
-    path = PiecewiseArcs((1.0, -2.0, 0.7), tuple(v[0]), tuple(w[0]), dt, t0=10.0)
-    ends = integrate(np.array([[1.0, -2.0, 0.7]]), v, w, np.full(1, dt))[0]
-    for k in range(4):
-        np.testing.assert_allclose(path.eval(10.0 + k * dt - 1e-12)[0] if k else path.eval(10.0)[0], ends[k, :2], atol=1e-9)
-    for t in (10.7, 13.1, 16.0):  # velocity and acceleration against finite differences
-        h = 1e-5
-        np.testing.assert_allclose((path.eval(t + h)[0] - path.eval(t - h)[0]) / (2 * h), path.eval(t)[1], atol=1e-6)
-        np.testing.assert_allclose((path.eval(t + h)[1] - path.eval(t - h)[1]) / (2 * h), path.eval(t)[2], atol=1e-5)
 
 
 def test_paused_reference_stops_holds_and_resumes_continuously():
