@@ -70,7 +70,8 @@ def ftcc_metrics(truth: dict[str, dict[str, np.ndarray]], events: list[dict[str,
     plan's end, before the formation controller corrects anything); the formation errors after the last
     decision against the slots then in force (``formation_*_after_*``, RMS over t ≥ decision +
     ``after_decision_s``); after a re-coordination,
-    ``speed_ratio_after.<robot>``: mean speed after / mean speed before the fault (from formation_from_s).
+    ``speed_ratio_after.<robot>``: mean speed after / mean speed before the fault (from formation_from_s),
+    for the robots still in the formation.
     """
     out: dict[str, Any] = {}
     decisions = [e for e in events if e["type"] == "decision" and e["decision"] != "none"]
@@ -94,8 +95,9 @@ def ftcc_metrics(truth: dict[str, dict[str, np.ndarray]], events: list[dict[str,
     t_after = float(decisions[-1]["t"]) + after_decision_s
     out.update(_formation_metrics(truth, slots, t_after, math.inf, suffix="_after"))
     if any(e["decision"] == "recoordinate" for e in decisions):
+        left = {e["robot"] for e in events if e["type"] == "assignment"}  # parked: no speed to compare
         for name, rows in truth.items():
-            if not rows:
+            if not rows or name in left:
                 continue
             before = (rows["t"] >= formation_from_s - 1e-9) & (rows["t"] < first_fault_s)
             after = rows["t"] >= t_after - 1e-9
