@@ -30,6 +30,11 @@ import numpy as np
 N_INPUTS = 2
 """m of eq. 5.41: the inputs (v, ω) per robot and interval."""
 
+V_BOUNDS_M_S = (0.0, 0.5)
+"""v bounds of eq. 5.35 / Table 5.1 [m/s]."""
+W_BOUNDS_RAD_S = (-0.5, 0.5)
+"""ω bounds of eq. 5.35 / Table 5.1 [rad/s]."""
+
 
 def integrate(pose0: np.ndarray, v: np.ndarray, w: np.ndarray, dt: np.ndarray | float) -> np.ndarray:
     """Poses at the interval ends under piecewise-constant inputs, exact (eq. 2.4, module docstring).
@@ -153,8 +158,8 @@ def time_scaled(x: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarr
 def design_bounds(
     n_robots: int,
     n_intervals: int,
-    v_bounds_m_s: tuple[float, float] = (0.0, 0.5),
-    w_bounds_rad_s: tuple[float, float] = (-0.5, 0.5),
+    v_bounds_m_s: tuple[float, float] = V_BOUNDS_M_S,
+    w_bounds_rad_s: tuple[float, float] = W_BOUNDS_RAD_S,
     dt_bounds_s: tuple[float, float] = (0.05, 10.0),
 ) -> tuple[np.ndarray, np.ndarray]:
     """Lower and upper bounds (F·n·2 + 1,) of the design vector (eqs. 5.46–5.47).

@@ -52,6 +52,12 @@ class FormationSlot:
         """The slot at l_d [m], φ_d [deg] (the thesis and the scenarios give φ_d in degrees)."""
         return cls(float(distance_m), math.radians(angle_deg))
 
+    @classmethod
+    def from_offset(cls, offset_m: np.ndarray | tuple[float, float]) -> FormationSlot:
+        """The slot at the leader-frame offset (l_dx, l_dy) [m] (eqs. 3.34–3.35 inverted)."""
+        dx, dy = (float(c) for c in offset_m)
+        return cls(math.hypot(dx, dy), math.atan2(dy, dx) % (2 * math.pi))
+
     @property
     def offset_m(self) -> np.ndarray:
         """(l_dx, l_dy) = l_d (cos φ_d, sin φ_d), eqs. 3.34–3.35: the slot in the leader's frame [m]."""

@@ -182,7 +182,7 @@ class FTCCSupervisor:
             rel = np.array([relative_position((lx, ly), lyaw, poses[f][:2]) for f in healthy]).reshape(-1, 2)
             cost = cost_matrix(rel, slots_xy)
             index = assign_slots(rel, slots_xy)
-            slots = {f: _slot(slots_xy[k]) for f, k in zip(healthy, index) if k >= 0}
+            slots = {f: FormationSlot.from_offset(slots_xy[k]) for f, k in zip(healthy, index) if k >= 0}
             labels = {f: f"S{k + 1}" for f, k in zip(healthy, index) if k >= 0}
             plan = TeamPlan(t, faulty, wheel, gamma, "reassign", new_leader, slots, labels, G=G,
                             H=adjacency([(new_leader, f) for f in slots], self.names), cost=cost,
@@ -190,11 +190,6 @@ class FTCCSupervisor:
         self.out.append(faulty)
         self.leader, self.slots = plan.leader, dict(plan.slots)
         return plan
-
-
-def _slot(offset_m: np.ndarray) -> FormationSlot:
-    """The slot (l_d, φ_d) at the leader-frame offset (l_dx, l_dy) [m] (eqs. 3.34–3.35 inverted)."""
-    return FormationSlot(float(math.hypot(*offset_m)), float(math.atan2(offset_m[1], offset_m[0]) % (2 * math.pi)))
 
 
 @dataclass(frozen=True)

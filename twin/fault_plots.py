@@ -20,6 +20,7 @@ import numpy as np
 
 from twin.metrics import formation_errors, position_at
 from twin.plot_style import finish_map, finish_stack, plt, save
+from twin.reconfiguration_plots import make_reconfiguration_plots
 from twin.runlog import read_events, table_columns
 from twin.scenario import FormationCfg, Scenario
 
@@ -28,7 +29,7 @@ def make_fault_plots(run_dir: Path, scn: Scenario, truth: dict[str, dict[str, np
     """Every chapter-4 plot the run's logs support (module docstring); returns the files written."""
     out_dir = Path(run_dir) / "plots"
     events = read_events(run_dir)
-    injected = [e for e in events if e["type"] == "fault_injected"]
+    injected = [e for e in events if e["type"] == "fault_injected" and not e.get("virtual")]  # with logs
     decisions = [e for e in events if e["type"] == "decision" and e["decision"] != "none"]
     written = []
     faulty = sorted({e["robot"] for e in injected})
@@ -44,6 +45,7 @@ def make_fault_plots(run_dir: Path, scn: Scenario, truth: dict[str, dict[str, np
         written.append(_snapshots(out_dir, scn, truth, events, decisions))
         written.append(_formation_through(out_dir, scn, truth, events))
         written.append(_velocities(out_dir, truth, decisions))
+        written += make_reconfiguration_plots(run_dir, truth, events, scn.ftcc.pso_safety_distance_m)
     return written
 
 

@@ -256,6 +256,21 @@ class RadioOverrides(_Strict):
     p_bad_to_good: float | None = Field(default=None, gt=0, le=1)
 
 
+class VirtualFaultCfg(_Strict):
+    """A team member that exists only on paper (thesis §5.4: three real robots "plus a virtual faulty
+    one"): it holds ``slot_m`` [m] (leader frame) in the formation until ``t_s`` [s], when a severe fault
+    of γ = ``gamma`` on its ``wheel`` is reported to the supervisor as if its own FDD had diagnosed it;
+    it is then out of the formation, stopped at ``parked_at_m`` [m] (world frame), a fixed obstacle for
+    the chapter-5 planner. No body, no logs: it appears in ``events.jsonl`` only."""
+
+    robot: str = Field(pattern=r"^[a-z][a-z0-9_]*$")
+    slot_m: Vec2
+    t_s: float = Field(ge=0)
+    wheel: Literal["left", "right"] = "right"
+    gamma: float = Field(default=0.9, gt=0, le=1)
+    parked_at_m: Vec2
+
+
 class FTCCCfg(_Strict):
     """The chapter-4 FTCC supervisor (``controllers.ftcc``, Algorithm 4.1): decision on the first detection
     of each robot's FDD (``fdd: true`` on the trackers), then re-assignment or re-coordination.
@@ -281,6 +296,7 @@ class FTCCCfg(_Strict):
     pso_intervals: int = Field(default=2, ge=1, le=10)
     pso_safety_distance_m: float = Field(default=0.5, gt=0)
     pso_settle_s: float = Field(default=4.0, ge=0)
+    virtual_fault: VirtualFaultCfg | None = None
 
 
 class TimingCfg(_Strict):
@@ -354,6 +370,13 @@ class Scenario(_Strict):
     def _check_ftcc(self, ftcc: FTCCCfg, names: list[str]) -> None:
         """A star formation led by robots[0] (Algorithm 4.1), and a new formation for one robot fewer."""
         followers = names[1:]
+        if (v := ftcc.virtual_fault) is not None:
+            if v.robot in names:
+                raise ValueError(f"ftcc.virtual_fault.robot: {v.robot!r} is a real robot (robots: {names})")
+            if ftcc.method != "hungarian":
+                raise ValueError("ftcc.virtual_fault: needs method hungarian (the graph reconfigurations "
+                                 "place every follower by its label)")
+            followers = followers + [v.robot]
         if not isinstance(self.robots[0].controller, TrackingCfg):
             raise ValueError(f"ftcc: robots.0 ({names[0]!r}) must be a trajectory_tracking leader")
         for i, r in enumerate(self.robots[1:], start=1):
@@ -361,9 +384,9 @@ class Scenario(_Strict):
                 raise ValueError(f"ftcc: robots.{i} ({r.name!r}) must be a formation follower of {names[0]!r}")
         if ftcc.method == "hungarian":
             if ftcc.new_shape is not None:
-                shapes = FORMATION_LIBRARY.get(len(names) - 1, {})
+                shapes = FORMATION_LIBRARY.get(len(followers), {})
                 if ftcc.new_shape not in shapes:
-                    raise ValueError(f"ftcc.new_shape: {ftcc.new_shape!r} is not a {len(names) - 1}-robot shape "
+                    raise ValueError(f"ftcc.new_shape: {ftcc.new_shape!r} is not a {len(followers)}-robot shape "
                                      f"of the library ({sorted(shapes)})")
             elif len(ftcc.new_slots_m) != len(followers) - 1:
                 raise ValueError(f"ftcc.new_slots_m: {len(ftcc.new_slots_m)} slots given; after one fault "
@@ -374,8 +397,9 @@ class Scenario(_Strict):
         f = self.ftcc
         if f is None or f.method != "hungarian":
             return ()
-        if f.new_shape is not None:
-            return tuple(map(tuple, formation_slots(len(self.robots) - 1, f.new_shape, f.new_spacing_m)))
+        if f.new_shape is not None:  # the team after the fault: one robot fewer (the virtual one, if any)
+            n_after = len(self.robots) - (f.virtual_fault is None)
+            return tuple(map(tuple, formation_slots(n_after, f.new_shape, f.new_spacing_m)))
         return tuple(f.new_slots_m)
 
     def mocap_params(self) -> MocapParams:

@@ -80,7 +80,13 @@ class TeamSupervisor:
                  for r in scn.robots if isinstance(r.controller, FormationCfg)}
         params = FTCCParams(method=cfg.method, new_slots_m=scn.ftcc_slots(), recoordination=cfg.recoordination,
                             diagnosis_window_s=cfg.diagnosis_window_s)
-        self.ftcc = FTCCSupervisor(scn.robot_names, slots, params)
+        names = scn.robot_names
+        self.virtual = cfg.virtual_fault
+        self._virtual_reported = False
+        if self.virtual is not None:  # on paper only: a slot in the formation, no chain (§5.4)
+            slots[self.virtual.robot] = FormationSlot.from_offset(self.virtual.slot_m)
+            names = [names[0], *sorted([*names[1:], self.virtual.robot])]
+        self.ftcc = FTCCSupervisor(names, slots, params)
         self._pending_done: float | None = None  # decision time of a re-assignment not yet completed
         self._pso: _PSOStage | None = None  # a chapter-5 reconfiguration under way
         self.seed = scn.seed
@@ -90,20 +96,37 @@ class TeamSupervisor:
 
     def after_control(self, t: float, steps: list[ControlStep]) -> list[Event]:
         """Feed this period's γ̂ and detections to the supervisor and apply its plans; return the events."""
+        events = self._report_virtual(t)
         for r, out in zip(self.robots, steps):
             detected = [WHEELS.index(f["wheel"]) for kind, f in out.events if kind == "fault_detected"]
             if detected or self.ftcc.diagnosing(r.name):
                 gamma = np.array([out.fields["gamma_hat_left"], out.fields["gamma_hat_right"]])
                 self.ftcc.observe(r.name, t, gamma, detected)
         if not self.ftcc.deciding and self._pso is None and self._pending_done is None:
-            return []  # the usual period: nothing to decide, execute or check
+            return events  # the usual period: nothing to decide, execute or check
         poses = {r.name: p for r in self.robots if (p := r.controller.pose_estimate()) is not None}
-        events: list[Event] = []
+        if self._virtual_reported:
+            poses[self.virtual.robot] = (*self.virtual.parked_at_m, 0.0)  # type: ignore[union-attr]
         for plan in self.ftcc.decide(t, poses):
             events += self._apply(plan, t, poses)
         if self._pso is not None:
             events += self._pso_step(t, poses)
         return events + self._check_done(t)
+
+    def _report_virtual(self, t: float) -> list[Event]:
+        """The virtual robot's diagnosis (``VirtualFaultCfg``): detected at t_s, its constant γ fed to
+        the diagnosis window like a real robot's γ̂; a ``fault_injected`` event (``virtual: true``)."""
+        v = self.virtual
+        if v is None or t < v.t_s - 1e-9 or (self._virtual_reported and not self.ftcc.diagnosing(v.robot)):
+            return []
+        gamma = np.zeros(2)
+        gamma[WHEELS.index(v.wheel)] = v.gamma
+        self.ftcc.observe(v.robot, t, gamma, [] if self._virtual_reported else [WHEELS.index(v.wheel)])
+        if self._virtual_reported:
+            return []
+        self._virtual_reported = True
+        return [("fault_injected", v.robot, {"wheel": v.wheel, "kind": "loss_of_effectiveness", "gamma": v.gamma,
+                                             "virtual": True, "parked_at_m": list(v.parked_at_m)})]
 
     # ---------------------------------------------------------------- chapter 5: CPTD + PSO paths
     def _pso_step(self, t: float, poses: dict[str, tuple[float, float, float]]) -> list[Event]:
@@ -129,10 +152,10 @@ class TeamSupervisor:
             for f, path in stage.paths.items():
                 self._adapter(f).set_trajectory(path)
             return [("reconfiguration", plan.leader, {
-                "method": "cptd_pso", "followers": followers, "targets_m": targets.tolist(),
-                "obstacles_m": fixed.tolist(), "pso_iterations": rec.pso.iterations, "pso_dt_s": rec.dt_s,
+                "method": "cptd_pso", "followers": followers, "start_poses": pose0.tolist(), "targets_m": targets.tolist(),
+                "obstacles_m": fixed.tolist(), "obstacle_robots": [plan.leader, *self.ftcc.out], "pso_iterations": rec.pso.iterations, "pso_dt_s": rec.dt_s,
                 "pso_T_s": rec.duration_s, "pso_feasible": rec.feasible, "pso_cost_s": rec.pso.cost,
-                "pso_min_distance_m": rec.min_distance_m,
+                "pso_min_distance_m": rec.min_distance_m, "pso_history_s": rec.pso.history.tolist(),
                 "v_m_s": rec.v.tolist(), "w_rad_s": rec.w.tolist(),
             })]
         if stage.paths is not None and t >= stage.t_end - 1e-9:
@@ -163,19 +186,13 @@ class TeamSupervisor:
             self._speed_factor = plan.speed_factor
             return [("decision", plan.faulty, {**decision, "speed_factor": plan.speed_factor,
                                                "variant": self.cfg.recoordination})]
-        faulty = self.robots[self.index[plan.faulty]]
-        others = [p[:2] for n, p in poses.items() if n != plan.faulty and n not in self.ftcc.out]
-        pose = poses[plan.faulty]
-        goal = parking_goal(pose, np.array(others), self.cfg.park_distance_m)
-        path = ParkingPath(pose[:2], (float(goal[0]), float(goal[1])), self.cfg.park_speed_m_s, t)
         new_leader = self._adapter(plan.leader)
         if new_leader.formation is not None:  # a follower takes over the mission (§4.3.1)
             mission = self._adapter(plan.faulty).tracker.trajectory
             offset = new_leader.formation.eval(t)[0] - mission.eval(t)[0]
             new_leader.lead(Translated(mission, (float(offset[0]), float(offset[1]))))
             self.robots[self.index[plan.leader]].leader = None
-        faulty.controller.park(path, WHEELS.index(plan.wheel), plan.gamma_hat)
-        faulty.leader = None
+        goal = self._park(plan, t, poses)
         for name in plan.slots:
             self.robots[self.index[name]].leader = self.index[plan.leader]
         if self.cfg.reconfiguration == "pso":  # stop the team, plan once it is at rest (``_pso_step``)
@@ -194,6 +211,20 @@ class TeamSupervisor:
             assignment |= {"cost_m": plan.cost.tolist(), "cost_rows": list(plan.cost_rows)}
         matrices = {"G": plan.G.tolist(), "H": plan.H.tolist(), "T": plan.T.tolist()}  # type: ignore[union-attr]
         return [("decision", plan.faulty, {**decision, **matrices}), ("assignment", plan.faulty, assignment)]
+
+    def _park(self, plan: TeamPlan, t: float, poses: dict[str, tuple[float, float, float]]) -> np.ndarray:
+        """Send the faulty robot clear of the team (``parking_goal``) and stop its broadcasts; return the
+        goal [m] (the virtual robot's is where it stopped)."""
+        if self.virtual is not None and plan.faulty == self.virtual.robot:
+            return np.array(self.virtual.parked_at_m, dtype=float)
+        faulty = self.robots[self.index[plan.faulty]]
+        others = [p[:2] for n, p in poses.items() if n != plan.faulty and n not in self.ftcc.out]
+        pose = poses[plan.faulty]
+        goal = parking_goal(pose, np.array(others), self.cfg.park_distance_m)
+        path = ParkingPath(pose[:2], (float(goal[0]), float(goal[1])), self.cfg.park_speed_m_s, t)
+        faulty.controller.park(path, WHEELS.index(plan.wheel), plan.gamma_hat)
+        faulty.leader = None
+        return goal
 
     def _check_done(self, t: float) -> list[Event]:
         """After a re-assignment (from the next period on: the steps before it tracked the old slots)."""

@@ -109,3 +109,21 @@ def test_ch5_sim_reconfigures_along_minimum_time_paths(tmp_path: Path) -> None:
     assert m["reconfig_formation_error_m"] <= 0.15
     for f in ("f1", "f3", "f4"):
         assert m[f"formation_distance_error_after_m.{f}"] <= 0.05
+
+
+def test_ch5_lab_reconfigures_around_a_virtual_faulty_robot(tmp_path: Path) -> None:
+    """§5.4 (issue 6), lab sensors: the virtual F1's severe fault leads to the Hungarian assignment of
+    the thesis (F2 keeps S2, F3 moves to S1); F3's straight route passes through the stopped leader, so
+    the planned path keeps D around it, and so does the executed one (tolerance 5 cm, as ch5_sim); every
+    follower ends within 0.15 m of its slot and the new formation holds."""
+    m, events = _run(tmp_path, "ch5_exp_pso")
+    assert m["decision.f1"] == "reassign" and m["assignment"] == {"f2": "S2", "f3": "S1"}
+    (plan,) = [e for e in events if e["type"] == "reconfiguration"]
+    assert plan["pso_feasible"] and plan["pso_min_distance_m"] >= 0.5
+    assert plan["obstacle_robots"] == ["leader", "f1"]
+    assert m["collisions"] == 0 and m["min_robot_distance_m"] >= 0.5 - 0.05
+    assert m["reconfig_formation_error_m"] <= 0.15
+    for f in ("f2", "f3"):
+        assert m[f"formation_distance_error_after_m.{f}"] <= 0.05
+    assert sorted(p.name for p in (tmp_path / "ch5_exp_pso" / "plots").glob("pso_*.png")) == [
+        "pso_cost.png", "pso_distances.png", "pso_inputs.png", "pso_paths.png"]

@@ -8,7 +8,7 @@ import pytest
 import yaml
 
 from twin.cli import EXIT_INVALID, main
-from twin.scenario import SCENARIO_DIR, ScenarioError, list_scenarios, load_scenario
+from twin.scenario import SCENARIO_DIR, ScenarioError, list_scenarios, load_scenario, scenario_path
 
 REQUIRED_IDS = {"ch3_sim1_infinity", "ch3_exp1_infinity", "openloop_step", "openloop_replay", "spin_in_place"}
 
@@ -113,4 +113,17 @@ def test_ftcc_new_formation_must_fit_the_team(write_scenario) -> None:
         load_scenario(str(path))
     path = write_scenario("ch4_sim2_hungarian", name="bad2.yaml", ftcc={"method": "hungarian", "new_shape": "star"})
     with pytest.raises(ScenarioError, match="ftcc.new_shape: 'star'"):
+        load_scenario(str(path))
+
+
+def test_virtual_fault_names_a_robot_that_is_not_real(write_scenario) -> None:
+    scn, _ = load_scenario("ch5_exp_pso")
+    assert scn.ftcc.virtual_fault.robot == "f1" and "f1" not in scn.robot_names
+    assert len(scn.ftcc_slots()) == 2  # the team after the fault: leader, f2, f3
+    ftcc = yaml.safe_load(scenario_path("ch5_exp_pso").read_text())["ftcc"]
+    path = write_scenario("ch5_exp_pso", name="bad.yaml", ftcc={**ftcc, "virtual_fault": {**ftcc["virtual_fault"], "robot": "f2"}})
+    with pytest.raises(ScenarioError, match=r"ftcc.virtual_fault.robot: 'f2' is a real robot"):
+        load_scenario(str(path))
+    path = write_scenario("ch5_exp_pso", name="bad2.yaml", ftcc={**ftcc, "new_slots_m": [[0.65, -0.65]]})
+    with pytest.raises(ScenarioError, match=r"ftcc.new_slots_m: 1 slots given"):
         load_scenario(str(path))
