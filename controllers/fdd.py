@@ -17,12 +17,14 @@ x(k+1) = A x(k) + B u(k) − B U(k) γ(k) + w, U = diag(u), γ a random walk (eq
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
 from filterpy.kalman import KalmanFilter
 from scipy.linalg import block_diag, expm
 
+from controllers.caster import CasterModel
 from controllers.low_level import HALF_AXLE_M, WHEEL_RADIUS_M, MotorModel, body_velocity
 
 DETECTION_THRESHOLD = 0.1
@@ -42,7 +44,11 @@ STARTUP_S = 1.0
 SLIP_M_S = 0.2
 """Odometry–pose disagreement [m/s] taken as slip or contact (fault-free runs: 99th percentile 0.1)."""
 SLIP_HOLD_S = 1.0
-"""Detection off for this long [s] after slip (assumption: the transient of a collision)."""
+"""Detection off for this long [s] after slip or a misaligned caster (assumption: the transient of a
+collision)."""
+CASTER_MISALIGNMENT_RAD = math.pi / 2
+"""Caster gate [rad] (90°): the misalignment of ``controllers.caster.CasterModel`` above which the caster
+points more than sideways to its travel, i.e. swings round (a reversal: 160°; lab chatter: below 64°)."""
 GAMMA_MARGIN = 0.3
 """Physical-range gate: γ̂ outside (−0.3, 1.3) on any motor means the model does not hold (assumption)."""
 
@@ -205,7 +211,8 @@ class FaultDetector:
     """Flags motor i when γ̂_i > threshold for ``persistence_steps`` consecutive samples.
 
     Detection is latched: a motor is reported once, at the sample that completes the run, and its
-    time t [s] is kept in ``detection_times``. The persistence rejects single-sample spikes of γ̂.
+    time t [s] is kept in ``detection_times``, until ``rearm`` (an alarm the supervisor dismissed).
+    The persistence rejects single-sample spikes of γ̂.
     """
 
     def __init__(self, threshold: float = DETECTION_THRESHOLD,
@@ -225,6 +232,12 @@ class FaultDetector:
         for i in new:
             self.detection_times[int(i)] = t
         return [int(i) for i in new]
+
+    def rearm(self, i: int) -> None:
+        """Let motor i be detected again, from a fresh persistence run (its alarm was dismissed)."""
+        self.detection_times.pop(int(i), None)
+        if self._run is not None:
+            self._run[int(i)] = 0
 
 
 # ------------------------------------------------------------------------------- robot-level FDD
@@ -375,6 +388,9 @@ class DriveFaultMonitor:
       q, h × yaw rate); after a disagreement detection stays off for ``hold_s``. A collision or a robot
       pushed along a wall stalls or drags its wheels like a large γ would, but moves the body unlike
       the wheels; a loss of effectiveness leaves the wheels rolling;
+    * caster aligned: the caster of ``controllers.caster.CasterModel``, driven by odometry, within
+      ``caster_rad`` of its direction of travel; after a misalignment detection stays off for
+      ``hold_s``. A caster swinging round drags sideways, a torque the motor model does not have;
     * physical range: every γ̂ of the robot within (−``gamma_margin``, 1 + ``gamma_margin``); γ ∈ [0, 1]
       by definition (eq. 4.9), so an estimate far outside says the model does not hold this period.
     """
@@ -383,20 +399,21 @@ class DriveFaultMonitor:
                  Qgamma: float = QGAMMA_DEFAULT, min_volts: float = MIN_VOLTS,
                  detector: FaultDetector | None = None, input_delay_s: float = INPUT_DELAY_S,
                  startup_s: float = STARTUP_S, slip_m_s: float = SLIP_M_S, hold_s: float = SLIP_HOLD_S,
-                 gamma_margin: float = GAMMA_MARGIN) -> None:
+                 gamma_margin: float = GAMMA_MARGIN, caster_rad: float = CASTER_MISALIGNMENT_RAD) -> None:
         self.gear, self.Ts = motor.gear_ratio, Ts
         self.model = m = robot_drive_model(motor, Ts, input_delay_s=input_delay_s)
         self.filter = TwoStageKalmanFilter(m.A, m.B, m.C, Qx * np.eye(6), R * np.eye(2), Qgamma * np.eye(2))
         self.detector = FaultDetector() if detector is None else detector
         self.min_volts, self.startup_s, self.gamma_margin = min_volts, startup_s, gamma_margin
         self.slip_m_s, self.hold_s = slip_m_s, hold_s
+        self.caster, self.caster_rad = CasterModel(Ts), caster_rad
         self.slip = 0.0
         """Odometry–estimate disagreement of the last step [m/s] (0 without a pose)."""
         self._u_prev = np.zeros(2)
         self._speed_prev = np.zeros(2)
         self._yaw_prev: float | None = None
         self._t_moving: float | None = None
-        self._t_slip = -np.inf
+        self._t_unmodelled = -np.inf  # last slip or caster misalignment [s]
 
     def step(self, u: np.ndarray, wheel_speed: np.ndarray, t: float,
              pose: tuple[float, float, float] | None = None) -> tuple[np.ndarray, list[int]]:
@@ -410,13 +427,14 @@ class DriveFaultMonitor:
         E = -(m.B @ np.diag(u) + m.B_prev @ np.diag(self._u_prev))  # eq. 4.13 with the delayed input
         _, gamma = self.filter.step(u, self.gear * wheel_speed, known, E)
         self.slip = self._slip(wheel_speed, pose)
-        if self.slip > self.slip_m_s:
-            self._t_slip = t
+        misaligned = self.caster.step(*(float(c) for c in body_velocity(*wheel_speed))) > self.caster_rad
+        if self.slip > self.slip_m_s or misaligned:
+            self._t_unmodelled = t
         if self._t_moving is None and np.any(u != 0.0):
             self._t_moving = t
         gate = (np.abs(u) >= self.min_volts) & (np.abs(self._u_prev) >= self.min_volts)
         gate &= self._t_moving is not None and t - self._t_moving >= self.startup_s
-        gate &= t - self._t_slip >= self.hold_s
+        gate &= t - self._t_unmodelled >= self.hold_s
         gate &= bool(np.all((gamma > -self.gamma_margin) & (gamma < 1.0 + self.gamma_margin)))
         self._u_prev = u
         return gamma, self.detector.update(np.where(gate, gamma, -np.inf), t)

@@ -206,6 +206,11 @@ class TrackingAdapter:
         self._accommodation = np.ones(2)
         self._accommodation[wheel] = 1.0 / max(1.0 - gamma_hat, 1e-3)
 
+    def rearm_fdd(self, wheel: int) -> None:
+        """A dismissed alarm (decision ``none``): the wheel's motor may be detected again."""
+        if self.fdd is not None:
+            self.fdd.detector.rearm(wheel)
+
     def _is_parked(self, t: float) -> bool:
         return self._parked_from is not None and t >= self._parked_from - 1e-9
 

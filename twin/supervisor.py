@@ -177,7 +177,9 @@ class TeamSupervisor:
     def _apply(self, plan: TeamPlan, t: float, poses: dict[str, tuple[float, float, float]]) -> list[Event]:
         decision = {"wheel": plan.wheel, "gamma_hat": plan.gamma_hat, "decision": plan.decision,
                     "leader_after": plan.leader}
-        if plan.decision == "none":
+        if plan.decision == "none":  # dismissed: the robot's detector may fire on that motor again
+            if plan.faulty in self.index:
+                self._adapter(plan.faulty).rearm_fdd(WHEELS.index(plan.wheel))
             return [("decision", plan.faulty, decision)]
         if plan.decision == "recoordinate":
             leader = self._adapter(plan.leader)

@@ -133,6 +133,18 @@ def test_fault_detector_persistence_and_latching():
     assert det.detection_times == {0: pytest.approx(0.25), 1: pytest.approx(0.25)}
 
 
+def test_fault_detector_rearmed_motor_needs_a_fresh_run():
+    """After ``rearm`` (a dismissed alarm) the motor is reported again, after a whole new persistence
+    run from the re-arm on; the other motor stays latched."""
+    det = FaultDetector(threshold=0.1, persistence_steps=3)
+    for k in range(3):
+        det.update(np.array([0.5, 0.5]), 0.05 * k)
+    det.rearm(0)
+    assert det.detection_times == {1: pytest.approx(0.1)}
+    reports = [det.update(np.array([0.5, 0.5]), 0.05 * k) for k in range(3, 6)]
+    assert reports == [[], [], [0]] and det.detection_times[0] == pytest.approx(0.25)
+
+
 # ------------------------------------------------------------------------------- robot-level FDD
 def test_wheel_load_zero_on_straight_lines_and_opposes_turning():
     """No load driving straight (openloop_step: the no-load model holds); in a turn the scrub torque

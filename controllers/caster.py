@@ -1,0 +1,75 @@
+"""Kinematic model of the QGV's passive rear swivel caster: is it aligned with its direction of travel?
+
+The FDD's motor model has no caster (``controllers.fdd.wheel_load_torque`` lumps the steady scrub). While
+the caster swings round, after the direction of travel of its swivel axis reverses (a spin reversed,
+driving backwards), it drags sideways on the floor: an unmodelled torque on the wheels that the filter
+reads as a change of effectiveness (measured on ``ch4_sim1_graph``: the promoted leader's spin reversal
+swung its caster by 160° over 0.5 s and its γ̂ rose to 0.12–0.28 on a healthy motor). The detector is
+therefore gated off while the caster is misaligned (``controllers.fdd.DriveFaultMonitor``).
+
+Model. The swivel axis s lies ``d`` behind q on the body's axis; in body axes its velocity is
+u = (v, −d ω) (v, ω by eqs. 2.5–2.6 from the encoders), direction ψ = atan2(−d ω, v). The caster
+wheel touches the floor a trail ``e`` behind the axis along its heading θ_c = φ + δ (δ: swivel angle,
+0 trailing straight behind). Rolling without lateral slip at the contact,
+c = s − e (cos θ_c, sin θ_c) and ċ · (−sin θ_c, cos θ_c) = 0, give
+
+    δ̇ = |u| sin(ψ − δ) / e − ω,
+
+stable at δ = ψ (the caster trails); at ψ − δ = π it is at its unstable equilibrium and the body's own
+turn −ω starts the swing. Integrated with ``substeps`` explicit Euler steps per period (|u|/e ≤ 37 s⁻¹
+at the bounds of Table 3.1, so 5 ms steps are well inside stability). Against MuJoCo's caster joint
+on ``ch4_sim1_graph`` (encoder odometry in, 20 Hz): error median 0.0°, 95th percentile 0.0°; during
+the swing the model lags the physics by ≈ 0.2 s (the real caster also slides), which errs on the
+side of gating longer.
+
+Misalignment is measured against the direction of the swivel axis's *mean* velocity over the last
+``window`` periods: with lab sensors the followers' commands chatter (ω ±0.5 rad/s from period to
+period at 0.2 m/s, ``ch4_exp2_degraded``), which swings the instantaneous ψ by ±40° while the caster
+stays put; over 0.25 s the chatter averages out (99.9th percentile 64° there) and a reversal does not
+(160°).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+
+CASTER_AXIS_BEHIND_Q_M = 0.30
+"""d: swivel axis behind the axle midpoint q [m] (models/qgv/README.md, thesis §2.7.1)."""
+CASTER_TRAIL_M = 0.03
+"""e: swivel axis → caster axle [m] (models/qgv/README.md, assumption there)."""
+MIN_AXIS_SPEED_M_S = 1e-3
+"""Below this swivel-axis speed [m/s] the direction ψ is undefined: only the body's turn moves δ."""
+
+
+class CasterModel:
+    """δ of the module docstring, advanced one control period at a time from odometry (v, ω)."""
+
+    def __init__(self, period_s: float, axis_behind_q_m: float = CASTER_AXIS_BEHIND_Q_M,
+                 trail_m: float = CASTER_TRAIL_M, substeps: int = 10, window: int = 5,
+                 swivel_rad: float = 0.0) -> None:
+        if trail_m <= 0.0 or substeps < 1 or window < 1:
+            raise ValueError("trail_m must be > 0, substeps and window >= 1")
+        self.d, self.e = axis_behind_q_m, trail_m
+        self.dt, self.substeps = period_s / substeps, substeps
+        self.swivel_rad = swivel_rad
+        """δ [rad], wrapped to (−π, π]."""
+        self.misalignment_rad = 0.0
+        """Direction of the mean swivel-axis velocity over the window minus δ [rad], wrapped (0 at rest)."""
+        self._recent: deque[tuple[float, float]] = deque(maxlen=window)
+
+    def step(self, v_m_s: float, w_rad_s: float) -> float:
+        """Advance one period under constant (v [m/s], ω [rad/s]); return the misalignment's size [rad]."""
+        ux, uy = v_m_s, -self.d * w_rad_s
+        speed, psi = math.hypot(ux, uy), math.atan2(uy, ux)
+        delta = self.swivel_rad
+        for _ in range(self.substeps):
+            rate = -w_rad_s + (speed * math.sin(psi - delta) / self.e if speed > MIN_AXIS_SPEED_M_S else 0.0)
+            delta += rate * self.dt
+        self.swivel_rad = math.remainder(delta, 2.0 * math.pi)
+        self._recent.append((ux, uy))
+        mx = sum(u[0] for u in self._recent) / len(self._recent)
+        my = sum(u[1] for u in self._recent) / len(self._recent)
+        moving = math.hypot(mx, my) > MIN_AXIS_SPEED_M_S
+        self.misalignment_rad = math.remainder(math.atan2(my, mx) - self.swivel_rad, 2.0 * math.pi) if moving else 0.0
+        return abs(self.misalignment_rad)
