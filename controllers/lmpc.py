@@ -25,7 +25,12 @@ Constraints: box bounds on every move, δu ∈ [u_lo, u_hi], from bounds on the 
 
 Solver. The Hessian and the constraint matrix (identity) are constant: OSQP is set up once in the
 constructor; each ``solve`` updates q (and l, u when bounds are passed) and warm-starts from the
-previous solution. Only the status ``"solved"`` is accepted. Any other status (``"solved inaccurate"``,
+previous solution. The per-step update and solve call OSQP's compiled solver object (the
+``OSQP._solver`` that ``osqp.OSQP.update`` / ``solve`` wrap) directly: the wrapper clamps l and u to
+OSQP_INFTY through ``importlib`` on every update and rebuilds a namespace of all 28 info fields on every
+solve, 30 µs of Python per step around 3 µs of ADMM (measured: 30 µs through the wrapper, 6.3 µs
+direct, medians of 3000 steps of this problem); the bounds here are finite, so the clamp is a no-op.
+Only the status ``"solved"`` is accepted. Any other status (``"solved inaccurate"``,
 ``"maximum iterations reached"``, infeasible, …) returns the fallback: the unconstrained optimum
 U = −H⁻¹f clipped to the bounds, with ``fallback=True`` (the caller logs ``solver_fallback``), and
 re-seeds the warm start with it.
@@ -53,8 +58,8 @@ DEFAULT_OSQP_SETTINGS: Mapping[str, Any] = {
     "max_iter": 4000,
 }
 """OSQP settings. With 2·N_c = 4 variables and a warm start, ADMM needs about 15 iterations
-(≈ 3 µs inside OSQP) at eps = 1e-6, so tight tolerances cost nothing; the per-step wall time
-(≈ 20–25 µs) is dominated by the Python wrapper. Polishing is off (no gain for a box QP at this eps);
+(≈ 3 µs inside OSQP) at eps = 1e-6, so tight tolerances cost nothing (the per-step wall time, ≈ 6 µs
+with the direct calls of the module docstring, is mostly the call overhead). Polishing is off (no gain for a box QP at this eps);
 checking termination every 5 iterations instead of 25 stops as soon as converged."""
 
 
@@ -149,6 +154,8 @@ class LinearMPC:
             self._hi,
             **{**DEFAULT_OSQP_SETTINGS, **(osqp_settings or {})},
         )
+        self._compiled = self.solver._solver
+        """OSQP's compiled solver object, called directly by ``solve`` (module docstring)."""
 
     def linear_term(self, z_err: np.ndarray) -> np.ndarray:
         """f(k) of eq. 3.26 for the error z_e = z − z_ref, shape (m·N_c,)."""
@@ -167,15 +174,15 @@ class LinearMPC:
         if np.any(lo > hi):  # OSQP would reject the update and silently keep the old bounds
             raise ValueError(f"u_lo {lo[: self._m]} exceeds u_hi {hi[: self._m]}")
         start = time.perf_counter()
-        self.solver.update(q=f, l=lo, u=hi)
-        result = self.solver.solve(raise_error=False)
+        self._compiled.update_data_vec(q=f, l=lo, u=hi)  # direct calls: module docstring
+        self._compiled.solve()
         solve_time = time.perf_counter() - start
-        status = result.info.status
+        status = self._compiled.info.status
         fallback = status != "solved"
         if fallback:
             moves = np.clip(self._unconstrained_gain @ z_err, lo, hi)
             self.solver.warm_start(x=moves, y=np.zeros_like(moves))
         else:
-            moves = np.clip(result.x, lo, hi)
+            moves = np.clip(self._compiled.solution.x, lo, hi)
         cost = 0.5 * moves @ self.hessian @ moves + f @ moves + z_err @ self._const_gain @ z_err
         return MPCSolution(moves[: self._m].copy(), float(cost), status, solve_time, fallback)

@@ -14,7 +14,10 @@ compare. Each figure is the median of ``repeats`` interleaved repetitions.
 - ``lmpc_step_us_median`` / ``nmpc_step_us_median`` / ``nmpc_over_lmpc_step``, ``lmpc_rmse_m`` /
   ``nmpc_rmse_m``: the thesis's FL + LMPC against the nonlinear MPC a user would pick instead (CasADi +
   IPOPT, ``controllers/nmpc.py``), each a whole controller step, both tracking ch3_sim1_infinity through
-  the same physics twin in this run (one run each).
+  the same physics twin in this run (one run each). ``lmpc_solve_us_median`` / ``nmpc_solve_us_median`` /
+  ``nmpc_over_lmpc_solve``: the optimisation alone in the same two runs (OSQP's update + solve of the
+  LMPC's QP, eqs. 3.21–3.27; the IPOPT call of the NMPC); the rest of a step (estimator, feedforward,
+  wheel mapping, logging fields) is the same Python for both.
 - ``control_us_per_robot_step.n1|n5|n20``: the distributed LMPC's control wall time per robot and period
   for a leader and 0, 4, 19 followers (kinematic plant: the plant does not enter the control cost).
 - ``render_fps_<size>``, ``encode_fps_<size>``, ``render_encode_fps_<size>`` (640x480, 1280x720): video
@@ -97,6 +100,9 @@ def _controller_figures(tmp: Path) -> dict[str, Any]:
         "lmpc_step_us_median": lmpc["control_step_us_median"],
         "nmpc_step_us_median": nmpc["control_step_us_median"],
         "nmpc_over_lmpc_step": nmpc["control_step_us_median"] / lmpc["control_step_us_median"],
+        "lmpc_solve_us_median": lmpc["mpc_solve_us_median"],
+        "nmpc_solve_us_median": nmpc["mpc_solve_us_median"],
+        "nmpc_over_lmpc_solve": nmpc["mpc_solve_us_median"] / lmpc["mpc_solve_us_median"],
         "lmpc_rmse_m": lmpc["tracking_rmse_m"],
         "nmpc_rmse_m": nmpc["tracking_rmse_m"],
     }
@@ -267,6 +273,7 @@ _TARGETS = {
     "osqp_update_solve_us_median": "≤ 50",
     "render_encode_fps_640x480": "≥ 100",
     "nmpc_over_lmpc_step": "≥ 50",
+    "nmpc_over_lmpc_solve": "≥ 50",
     "pso_compute_s": "≤ 0.3",
 }
 

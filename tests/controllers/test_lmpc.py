@@ -90,26 +90,38 @@ def test_terminal_cost_speeds_up_the_closed_loop():
 
 
 def test_osqp_is_set_up_once_and_only_updated(monkeypatch):
+    """One setup; each solve updates q, l, u of the compiled solver, never its matrices."""
     calls = {"setup": 0, "update": 0}
-    setup, update = osqp.OSQP.setup, osqp.OSQP.update
+    setup = osqp.OSQP.setup
 
     def counting_setup(self, *args, **kwargs):
         calls["setup"] += 1
         return setup(self, *args, **kwargs)
 
-    def counting_update(self, **kwargs):
-        calls["update"] += 1
-        assert set(kwargs) <= {"q", "l", "u"}  # never the matrices
-        return update(self, **kwargs)
+    class CountingSolver:  # the compiled object cannot be patched: wrap it
+        def __init__(self, inner):
+            self._inner = inner
+
+        def update_data_vec(self, **kwargs):
+            calls["update"] += 1
+            assert set(kwargs) == {"q", "l", "u"}
+            return self._inner.update_data_vec(**kwargs)
+
+        def update_data_mat(self, **kwargs):
+            raise AssertionError("the matrices are constant")
+
+        def __getattr__(self, name):
+            return getattr(self._inner, name)
 
     monkeypatch.setattr(osqp.OSQP, "setup", counting_setup)
-    monkeypatch.setattr(osqp.OSQP, "update", counting_update)
     mpc = make()
     solver = mpc.solver
+    mpc._compiled = CountingSolver(mpc._compiled)
     for k in range(50):
-        mpc.solve(Z_ERR * (1.0 - k / 50), u_lo=-np.ones(2), u_hi=np.ones(2))
+        sol = mpc.solve(Z_ERR * (1.0 - k / 50), u_lo=-np.ones(2), u_hi=np.ones(2))
+        assert sol.status == "solved"
     assert calls == {"setup": 1, "update": 50}
-    assert mpc.solver is solver
+    assert mpc.solver is solver and mpc.solver._solver is mpc._compiled._inner
 
 
 def test_cost_vanishes_at_zero_error():
