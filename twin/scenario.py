@@ -476,6 +476,11 @@ def load_scenario(ref: str, overrides: dict[str, Any] | None = None) -> tuple[Sc
     return scn, path
 
 
+def scenario_dict(ref: str) -> dict[str, Any]:
+    """The scenario's keys as written, ``base:`` resolved, not validated (to derive variants from)."""
+    return _read_raw(scenario_path(ref), ())
+
+
 def _read_raw(path: Path, chain: tuple[Path, ...]) -> dict[str, Any]:
     """The file's top-level keys; with ``base: <id or path>``, the base scenario's keys updated by this
     file's (top level only: a ``robots`` or ``faults`` given here replaces the base's whole list)."""

@@ -4,21 +4,21 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import yaml
+import pytest
 
 from twin.runlog import read_events, table_columns
 from twin.runner import run_scenario
-from twin.scenario import load_scenario, scenario_path
+from twin.scenario import load_scenario, scenario_dict
 
 
 def _run(write_scenario, tmp_path: Path, name: str, faults: list[dict],
-         scenario: str = "ch3_sim1_infinity") -> tuple[dict, list[dict], Path]:
-    """Run ``scenario`` with ``fdd: true`` on every tracker and the given faults."""
-    raw = yaml.safe_load(scenario_path(scenario).read_text())
+         scenario: str = "ch3_sim1_infinity", **fields) -> tuple[dict, list[dict], Path]:
+    """Run ``scenario`` with ``fdd: true`` on every tracker, the given faults and top-level ``fields``."""
+    raw = scenario_dict(scenario)
     for robot in raw["robots"]:
         if robot["controller"]["type"] in ("trajectory_tracking", "formation"):
             robot["controller"]["fdd"] = True
-    path = write_scenario(None, name=f"{name}.yaml", **{**raw, "id": name, "faults": faults})
+    path = write_scenario(None, name=f"{name}.yaml", **{**raw, "id": name, "faults": faults, **fields})
     scn, file = load_scenario(str(path))
     outcome = run_scenario(scn, file, tmp_path / "runs")
     return outcome.metrics, read_events(outcome.run_dir), outcome.run_dir
@@ -64,12 +64,32 @@ def test_small_loss_of_effectiveness_isolated(write_scenario, tmp_path):
     assert [e["wheel"] for e in events if e["type"] == "fault_detected"] == ["right"]
 
 
-def test_lab_formation_without_fault_has_no_false_alarm(write_scenario, tmp_path):
-    """``ch3_exp2_triangle`` (lab sensors: 20 ms radio latency, 1 % loss, mocap noise; three robots,
-    FDD on each): the followers' chattering commands, start-up turns and caster swing gave 4 false
-    alarms before the radio latency, load model and gates; now none, and every γ̂ ends near 0."""
-    m, events, _ = _run(write_scenario, tmp_path, "fdd_lab_triangle", [], scenario="ch3_exp2_triangle")
-    assert m["false_alarms"] == 0
+FAULT_FREE = [
+    *(f"ch3_{s}" for s in ("sim1_infinity", "exp1_infinity", "sim3_static_obstacles", "sim4_moving_obstacles",
+                           "exp1_square", "exp2_triangle", "exp3_cluttered")),
+    "ch4_exp1_severe",  # = ch4_exp2_degraded without its fault
+    "ch5_exp_pso",  # its fault is virtual: the three real robots are healthy through a PSO reconfiguration
+    "ch4_sim1_graph", "ch4_sim2_hungarian",  # = ch4_sim3 and ch5_sim_pso's team without the fault
+]
+"""Every scenario with a closed-loop team, without its motor faults (issue 5). Left out:
+``ch3_sim2_triangle``, whose thesis spacing puts the robots in contact on the physics plant (29–397
+contacts per run with lab sensors; a contact is a real load, and its γ̂ excursions are not false alarms
+of the filter)."""
+FIVE_ROBOT_DURATION_S = 40.0
+"""The ch4 five-robot runs (120 s / 100 s straight east) are cut here: start-up and the settled
+formation are covered, the rest repeats (measured over the whole runs, seeds 0–2: no detection)."""
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+@pytest.mark.parametrize("scenario", FAULT_FREE)
+def test_fault_free_teams_have_no_false_alarm_with_lab_sensors(write_scenario, tmp_path, scenario, seed):
+    """FDD on every tracker, lab sensors (mocap noise and dropouts, 20 ms radio latency, 1 % loss):
+    no detection on any motor of any robot. (γ̂ itself may wander where a robot stands still at the
+    end, e.g. ch5_exp_pso's leader: at zero volts γ is unobservable, eq. 4.11, and the gate holds.)"""
+    fields = {"sensors": "lab", "seed": seed}
+    if scenario.startswith("ch4_sim"):
+        fields["duration_s"] = FIVE_ROBOT_DURATION_S
+    m, events, _ = _run(write_scenario, tmp_path, f"{scenario}_healthy", [], scenario=scenario, **fields)
+    assert m["false_alarms"] == 0 and m["collisions"] == 0
     assert not [e for e in events if e["type"] == "fault_detected"]
-    finals = [v for k, v in m.items() if k.startswith("gamma_hat_final.")]
-    assert len(finals) == 6 and max(abs(v) for v in finals) < 0.05
+    assert any(k.startswith("gamma_hat_final.") for k in m)  # the filters ran
