@@ -22,7 +22,7 @@ demo: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/twin run ch3_sim1_infinity ch3_exp1_infinity --out runs
 
 test: $(STAMP)
-	MPLBACKEND=Agg $(BIN)/python -m pytest -q
+	MPLBACKEND=Agg $(BIN)/python -m pytest -q -n auto
 
 bench: $(STAMP)
 	$(BIN)/python -m pip install --quiet -e '.[test,bench]'
