@@ -79,6 +79,13 @@ class PiecewiseArcs:
         """When the last interval ends [s]."""
         return self.t0 + len(self.v) * self.dt_s
 
+    def moving(self, t: float) -> bool:
+        """True on an interval with v ≠ 0 or ω ≠ 0 (``controllers.trajectory.Trajectory``)."""
+        if t < self.t0 or t >= self.end_s:
+            return False
+        k = min(int((t - self.t0) / self.dt_s), len(self.v) - 1)
+        return self.v[k] != 0.0 or self.w[k] != 0.0
+
     def eval(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Position (2,) [m], velocity (2,) [m/s] and acceleration (2,) [m/s²] at t [s]."""
         if t < self.t0 or t >= self.end_s:

@@ -51,6 +51,10 @@ CASTER_MISALIGNMENT_RAD = math.pi / 2
 points more than sideways to its travel, i.e. swings round (a reversal: 160°; lab chatter: below 64°)."""
 GAMMA_MARGIN = 0.3
 """Physical-range gate: γ̂ outside (−0.3, 1.3) on any motor means the model does not hold (assumption)."""
+RANGE_HOLD_S = 0.5
+"""Detection off for this long [s] after γ̂ left the physical range: the filter's estimate carries the
+excursion for a few periods (ch3_exp3_cluttered, lab, seed 0: after −0.79 on a wheel reversing at
+2 rad/s, γ̂ decayed 0.22, 0.17, 0.13, 0.10 over 0.2 s, enough for a false alarm)."""
 
 
 def motor_model(
@@ -392,19 +396,23 @@ class DriveFaultMonitor:
       ``caster_rad`` of its direction of travel; after a misalignment detection stays off for
       ``hold_s``. A caster swinging round drags sideways, a torque the motor model does not have;
     * physical range: every γ̂ of the robot within (−``gamma_margin``, 1 + ``gamma_margin``); γ ∈ [0, 1]
-      by definition (eq. 4.9), so an estimate far outside says the model does not hold this period.
+      by definition (eq. 4.9), so an estimate far outside says the model does not hold this period;
+      detection stays off for ``range_hold_s`` after it.
     """
 
     def __init__(self, motor: MotorModel, Ts: float, Qx: float = QX_DEFAULT, R: float = R_DEFAULT,
                  Qgamma: float = QGAMMA_DEFAULT, min_volts: float = MIN_VOLTS,
                  detector: FaultDetector | None = None, input_delay_s: float = INPUT_DELAY_S,
                  startup_s: float = STARTUP_S, slip_m_s: float = SLIP_M_S, hold_s: float = SLIP_HOLD_S,
-                 gamma_margin: float = GAMMA_MARGIN, caster_rad: float = CASTER_MISALIGNMENT_RAD) -> None:
+                 gamma_margin: float = GAMMA_MARGIN, caster_rad: float = CASTER_MISALIGNMENT_RAD,
+                 range_hold_s: float = RANGE_HOLD_S) -> None:
         self.gear, self.Ts = motor.gear_ratio, Ts
         self.model = m = robot_drive_model(motor, Ts, input_delay_s=input_delay_s)
         self.filter = TwoStageKalmanFilter(m.A, m.B, m.C, Qx * np.eye(6), R * np.eye(2), Qgamma * np.eye(2))
         self.detector = FaultDetector() if detector is None else detector
         self.min_volts, self.startup_s, self.gamma_margin = min_volts, startup_s, gamma_margin
+        self.range_hold_s = range_hold_s
+        self._t_out_of_range = -np.inf
         self.slip_m_s, self.hold_s = slip_m_s, hold_s
         self.caster, self.caster_rad = CasterModel(Ts), caster_rad
         self.slip = 0.0
@@ -435,7 +443,9 @@ class DriveFaultMonitor:
         gate = (np.abs(u) >= self.min_volts) & (np.abs(self._u_prev) >= self.min_volts)
         gate &= self._t_moving is not None and t - self._t_moving >= self.startup_s
         gate &= t - self._t_unmodelled >= self.hold_s
-        gate &= bool(np.all((gamma > -self.gamma_margin) & (gamma < 1.0 + self.gamma_margin)))
+        if not np.all((gamma > -self.gamma_margin) & (gamma < 1.0 + self.gamma_margin)):
+            self._t_out_of_range = t
+        gate &= t - self._t_out_of_range >= self.range_hold_s
         self._u_prev = u
         return gamma, self.detector.update(np.where(gate, gamma, -np.inf), t)
 

@@ -41,6 +41,15 @@ the MPC then closes the loop on what the robot actually does (slip, motor lag, f
 ``"compensator"`` uses ξ(cos φ, sin φ) (eq. 3.12) with the measured φ: noise-free, but blind to any
 difference between commanded and actual speed (only the position feedback sees it).
 
+Holding. At a reference at rest (|ṗ_r| ≤ ``hold_speed_m_s``, or ``moving(t)`` False where the
+trajectory defines it: the end of an open path, a paused or
+parked mission, a follower whose leader stopped) the unicycle cannot remove a lateral error without
+manoeuvring, and eq. 3.11 at v_r = 0 is the singularity of Remark 3.2: the FL + LMPC loop spins the
+robot back and forth (measured: ch3_exp3_cluttered's follower, ±1.9 rad/s with its slot swinging on the
+leader's yaw jitter, 17 cm off after 1 s). Within ``hold_tolerance_m`` of such a reference the tracker
+holds still instead: v = ω = 0 before the avoidance correction (which still pushes it clear of anything
+approaching), ξ = 0, no MPC solve (``mpc_status`` "holding"). Farther away it tracks as usual.
+
 ``step`` must be called every ``Ts_s`` seconds: the MPC model and the compensator are discretised at Ts.
 """
 
@@ -53,7 +62,7 @@ from typing import Literal
 import numpy as np
 
 from controllers.command import CorrectedCommand, TrackerOutput, clip
-from controllers.estimator import EstimatorParams
+from controllers.estimator import EstimatedState, EstimatorParams
 from controllers.feedback_linearisation import DynamicCompensator, discrete_double_integrator
 from controllers.feedforward import feedforward
 from controllers.lmpc import LinearMPC
@@ -101,6 +110,13 @@ class TrackerParams:
     """r of eq. 2.6."""
     estimator: EstimatorParams = field(default_factory=EstimatorParams)
     """Mocap filter (``controllers.estimator``)."""
+    hold_speed_m_s: float = 0.02
+    """A reference slower than this [m/s] is at rest (module docstring, "Holding"). Assumption: above
+    the lab estimator's velocity noise (≈ 9 mm/s, ``controllers.estimator``) that a follower's slot
+    inherits from a resting leader's broadcast."""
+    hold_tolerance_m: float = 0.1
+    """Position error [m] within which a robot holds still at a reference at rest. Assumption: above
+    the 6.6 cm a lab robot overshoots when its open path ends at 0.23 m/s (ch3_exp3_cluttered)."""
 
 
 class TrajectoryTracker(CorrectedCommand):
@@ -142,6 +158,10 @@ class TrajectoryTracker(CorrectedCommand):
         else:
             velocity = (self.compensator.xi * math.cos(phi), self.compensator.xi * math.sin(phi))
         z_err = np.array([est.x - p_r[0], est.y - p_r[1], velocity[0] - dp_r[0], velocity[1] - dp_r[1]])
+        moving = getattr(self.trajectory, "moving", None)  # optional (``controllers.trajectory.Trajectory``)
+        at_rest = not moving(t) if moving is not None else math.hypot(dp_r[0], dp_r[1]) <= p.hold_speed_m_s
+        if at_rest and math.hypot(z_err[0], z_err[1]) <= p.hold_tolerance_m:
+            return self._hold(t, est, p_r, dp_r, phi_r, v_r, w_r)
         sol = self.mpc.solve(z_err, -p.accel_max_m_s2 - ddp_r, p.accel_max_m_s2 - ddp_r)
         u = ddp_r + sol.u
 
@@ -179,3 +199,13 @@ class TrajectoryTracker(CorrectedCommand):
             fallback=sol.fallback,
             estimate=est,
         )
+
+    def _hold(self, t: float, est: EstimatedState, p_r: np.ndarray, dp_r: np.ndarray, phi_r: float, v_r: float,
+              w_r: float) -> TrackerOutput:
+        """Hold still at a reference at rest (module docstring, "Holding")."""
+        v, w = self._corrected(0.0, 0.0)
+        self.compensator.reset(0.0)
+        self.estimator.set_acceleration(t, np.zeros(2))
+        return self._output(v, w, saturated=False, accel_cmd=np.zeros(2), xi=0.0, ref_position=p_r,
+                            ref_velocity=dp_r, ref_heading=phi_r, v_ref=v_r, w_ref=w_r, mpc_cost=0.0,
+                            mpc_status="holding", solve_time_s=0.0, fallback=False, estimate=est)

@@ -18,7 +18,13 @@ TrajectorySample = tuple[np.ndarray, np.ndarray, np.ndarray]
 
 
 class Trajectory(Protocol):
-    """A planar reference trajectory."""
+    """A planar reference trajectory.
+
+    A trajectory may also define ``moving(t) -> bool``: True while the reference moves *or turns* at
+    t. The tracker holds still at a reference at rest (``controllers.tracking``, "Holding") and judges
+    rest by ``moving`` when it exists, else by the speed |ṗ_r|; a reference that turns on the spot
+    (``controllers.cptd.PiecewiseArcs`` with v = 0, ω ≠ 0) has ṗ_r = 0 but is not at rest.
+    """
 
     def eval(self, t: float) -> TrajectorySample:
         """Position (2,) [m], velocity (2,) [m/s] and acceleration (2,) [m/s²] at time t [s]."""

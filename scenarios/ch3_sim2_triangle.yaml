@@ -5,9 +5,9 @@ notes: >-
   The thesis's starts and slots as given. They fit the thesis's point robots (and the kinematic plant,
   where the formation holds to < 0.1 mm) but not QGV-sized bodies: the robots start 0.30 m and 0.25 m
   apart side by side while a QGV is 0.43 m wide over its tyres, and a 0.5 m slot at 135°/225° puts a
-  follower's front wheel inside the leader's rear corner. On the physics plant they collide; with the lab
-  experiment's 0.75 m slots and starts 0.55 m apart (``ch3_exp2_triangle``, lab sensors) the same
-  controllers hold 1.5–1.8 cm / 4.6–4.9° RMS without contact.
+  follower's front wheel inside the leader's rear corner. On the physics plant they collide (20 contact
+  episodes, seed 0); ``ch3_sim2_triangle_qgv`` is this scenario with the lab experiment's 0.75 m slots
+  and starts 0.55 m apart, where the same controllers hold 0.3–1.0 cm / 0.1–0.34° RMS without contact.
 duration_s: 23
 sensors: ideal
 arena: lab

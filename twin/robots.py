@@ -18,7 +18,7 @@ from controllers.command import TrackerOutput
 from controllers.fdd import DriveFaultMonitor
 from controllers.formation import FormationSlot, FormationTrajectory
 from controllers.ftcc import ParkingPath
-from controllers.low_level import DriverModel, InverseMotorMap, MotorModel
+from controllers.low_level import DriverModel, InverseMotorMap, MotorModel, body_velocity
 from controllers.nmpc import NMPCParams, NonlinearMPCTracker
 from controllers.openloop import Chirp, DutyProgram, DutyReplay
 from controllers.tracking import TrackerParams, TrajectoryTracker
@@ -96,9 +96,11 @@ class TrackingAdapter:
         self._scan = np.full(4, np.nan)
         self._correction = (math.nan, math.nan)
         self._last: TrackerOutput | None = None
+        self._yaw_rate = 0.0  # yaw rate from the encoders over the last period [rad/s] (``broadcast``)
+        self._planned = False  # tracking a planned path (``follow_plan``): no reactive avoidance
 
     def on_range(self, scan: np.ndarray) -> None:
-        if self.avoidance is None:
+        if self.avoidance is None or self._planned:
             return
         self._scan = scan = self._without_leader(scan)
         self._correction = self.avoidance.step(*scan)
@@ -123,11 +125,20 @@ class TrackingAdapter:
             self.formation.update(*payload)
 
     def broadcast(self, t: float) -> np.ndarray | None:
+        """The leader's state for its followers' ``FormationTrajectory.update``: the estimated pose and
+        velocity, the yaw rate the encoders measured over the period that just ended (eqs. 2.5–2.6),
+        and the commanded acceleration.
+
+        The measured yaw rate, not the commanded one: on the physics plant the tyres' and caster's
+        turning resistance makes a robot turn slower than commanded (ch3_sim2_triangle_qgv: ω_cmd
+        0.324 rad/s for a true 0.250 on its circle), and a follower's slot velocity ṗ_fr = ṗ_l +
+        ω × R(φ_l) l with the commanded ω was 5.5 cm/s off its position's derivative, which the
+        follower's MPC settled as a 4–7 cm steady offset (4.9° formation angle error)."""
         out = self._last
         if out is None:
             return None
         e = out.estimate
-        return np.array([t, e.x, e.y, e.yaw, e.vx, e.vy, out.w_cmd, out.accel_cmd[0], out.accel_cmd[1]])
+        return np.array([t, e.x, e.y, e.yaw, e.vx, e.vy, self._yaw_rate, out.accel_cmd[0], out.accel_cmd[1]])
 
     def on_measurement(self, s: MocapSample) -> None:
         if not self.started and s.valid:
@@ -136,6 +147,7 @@ class TrackingAdapter:
         self.tracker.on_measurement(s.t_capture, s.x, s.y, s.yaw, s.valid)
 
     def step(self, t: float, encoder_counts: np.ndarray, encoder_speed: np.ndarray) -> ControlStep:
+        self._yaw_rate = float(body_velocity(*encoder_speed)[1])
         fdd_fields, fdd_events = self._diagnose(t, encoder_speed)
         idle = "waiting_for_mocap" if not self.started else "parked" if self._is_parked(t) else None
         if idle is not None:
@@ -181,11 +193,24 @@ class TrackingAdapter:
         assert self.formation is not None, "only a follower has a slot"
         self.formation.slot = slot
 
+    def follow_plan(self, path: Trajectory) -> None:
+        """Track a collision-free planned path (chapter 5's CPTD + PSO, D kept along the whole path) with
+        the reactive avoidance off until ``rejoin``: the plan already keeps every robot D = 0.5 m apart,
+        and the impedance law, active out to d_max = 1.5 m, would push the robot off it (measured on
+        ch5_sim_pso: F4's path passing 0.7 m from the stopped leader, ω_c up to 0.55 rad/s, 0.47 m off
+        its slot at the plan's end)."""
+        self.tracker.trajectory = path
+        self._planned = True
+        self.tracker.set_velocity_correction(0.0, 0.0)
+        self._correction = (0.0, 0.0)
+
     def rejoin(self, slot: FormationSlot) -> None:
-        """Back to following the leader's broadcasts, now in ``slot`` (after tracking a planned path)."""
+        """Back to following the leader's broadcasts, now in ``slot`` (after tracking a planned path),
+        with the reactive avoidance back on."""
         assert self.formation is not None, "only a follower rejoins"
         self.formation.slot = slot
         self.tracker.trajectory = self.formation
+        self._planned = False
 
     def lead(self, trajectory: Trajectory) -> None:
         """Stop following: track ``trajectory`` as the team's leader (§4.3.1, the promoted follower)."""

@@ -150,7 +150,7 @@ class TeamSupervisor:
                            for i, f in enumerate(followers)}
             stage.t_end = t + rec.duration_s
             for f, path in stage.paths.items():
-                self._adapter(f).set_trajectory(path)
+                self._adapter(f).follow_plan(path)
             return [("reconfiguration", plan.leader, {
                 "method": "cptd_pso", "followers": followers, "start_poses": pose0.tolist(), "targets_m": targets.tolist(),
                 "obstacles_m": fixed.tolist(), "obstacle_robots": [plan.leader, *self.ftcc.out], "pso_iterations": rec.pso.iterations, "pso_dt_s": rec.dt_s,

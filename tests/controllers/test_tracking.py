@@ -9,7 +9,7 @@ import pytest
 
 from controllers.low_level import DriverModel, InverseMotorMap, MotorModel
 from controllers.tracking import TrackerParams, TrajectoryTracker
-from controllers.trajectory import Lissajous, Polyline
+from controllers.trajectory import Lissajous, Polyline, Stationary
 
 INFINITY = Lissajous(center_m=(1.1, 0.9), amplitude_m=(0.7, 0.7), period_s=30.0)  # eqs. 3.44–3.45
 
@@ -119,3 +119,21 @@ def test_limits_beyond_the_wheel_capability_are_rejected():
         TrajectoryTracker(
             INFINITY, TrackerParams(v_max_m_s=0.9, w_max_rad_s=2.0), InverseMotorMap(MotorModel(), DriverModel())
         )
+
+
+def test_holds_still_near_a_reference_at_rest_and_tracks_when_farther():
+    """Remark 3.2's v_r = 0: within hold_tolerance_m of a resting reference the command is exactly zero
+    (ξ = 0, no MPC solve) except for an avoidance correction; 0.3 m away it drives there as usual."""
+    motor_map = InverseMotorMap(MotorModel(), DriverModel())
+    tracker = TrajectoryTracker(Stationary((1.0, 2.0)), TrackerParams(), motor_map)
+    tracker.start(0.0, 1.05, 2.03, 0.7)
+    out = tracker.step(0.0)
+    assert (out.v_cmd, out.w_cmd, out.xi, out.mpc_status) == (0.0, 0.0, 0.0, "holding")
+    np.testing.assert_array_equal(out.duty, 0.0)
+    tracker.set_velocity_correction(-0.1, 0.2)
+    out = tracker.step(0.05)
+    assert (out.v_cmd, out.w_cmd) == (pytest.approx(-0.1), pytest.approx(0.2))
+    far = TrajectoryTracker(Stationary((1.0, 2.0)), TrackerParams(), motor_map)
+    far.start(0.0, 0.7, 2.0, 0.0)  # 0.3 m behind, facing it
+    out = far.step(0.0)
+    assert out.mpc_status == "solved" and out.v_cmd > 0.0

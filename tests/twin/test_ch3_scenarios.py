@@ -43,14 +43,32 @@ def test_lab_square_is_tracked_within_6_cm_corners_included(tmp_path: Path) -> N
 
 
 def test_lab_triangle_holds_its_slots_without_contact(tmp_path: Path) -> None:
-    """§3.7.2 on the physics plant, 25 s: the followers hold 0.75 m @225°/@135° within 5 cm / 8° RMS
-    (mocap noise on the leader's yaw moves the slot: 0.75 m × 1° = 1.3 cm), nobody touches."""
+    """§3.7.2 on the physics plant, 25 s: the followers hold 0.75 m @225°/@135° within 2 cm / 1° RMS
+    (measured 1.0 / 0.3 cm and 0.33° / 0.35°: mocap noise on the leader's yaw moves the slot by
+    0.75 m × 0.2° = 2.6 mm), nobody touches."""
     m = _run(tmp_path, "ch3_exp2_triangle", duration_s=25).metrics
     assert m["collisions"] == 0
     assert m["min_robot_distance_m"] > 0.6
     for f in ("f1", "f2"):
-        assert m[f"formation_distance_error_m.{f}"] < 0.05
-        assert m[f"formation_angle_error_deg.{f}"] < 8.0
+        assert m[f"formation_distance_error_m.{f}"] < 0.02
+        assert m[f"formation_angle_error_deg.{f}"] < 1.0
+
+
+def test_sim_triangle_holds_its_slots_on_the_physics_plant(tmp_path: Path) -> None:
+    """§3.6.2 with QGV-sized spacing (``ch3_sim2_triangle_qgv``; the printed starts overlap): issue 3's
+    bound, ≤ 0.05 m and ≤ 5° RMS from 8 s, met with margin (measured 0.3 / 1.0 cm, 0.34° / 0.10°: the
+    turning resistance makes every robot under-turn by 23 %, which the broadcast's measured yaw rate
+    keeps out of the slots); and the thesis's own geometry on the kinematic plant, where the point
+    robots of the thesis hold their slots to 0.1 mm."""
+    m = _run(tmp_path, "ch3_sim2_triangle_qgv").metrics
+    assert m["collisions"] == 0
+    for f in ("f1", "f2"):
+        assert m[f"formation_distance_error_m.{f}"] <= 0.05
+        assert m[f"formation_angle_error_deg.{f}"] <= 5.0
+        assert m[f"formation_distance_error_m.{f}"] <= 0.02 and m[f"formation_angle_error_deg.{f}"] <= 1.0
+    k = _run(tmp_path / "kinematic", "ch3_sim2_triangle", plant="kinematic").metrics
+    for f in ("f1", "f2"):
+        assert k[f"formation_distance_error_m.{f}"] < 1e-3 and k[f"formation_angle_error_deg.{f}"] < 0.1
 
 
 def test_lab_follower_avoids_the_obstacle_and_returns_to_its_slot(tmp_path: Path) -> None:
