@@ -12,7 +12,9 @@ from typing import Any
 
 import numpy as np
 
+from controllers.fdd import MIN_VOLTS
 from controllers.formation import relative_position
+from controllers.low_level import DriverModel
 from controllers.trajectory import Trajectory
 from twin.runlog import read_events, table_columns
 from twin.scenario import ObstacleCfg
@@ -193,8 +195,9 @@ def fdd_metrics(run_dir: Path, robot_names: list[str], events: list[dict[str, An
 
     ``fault_detect_delay_s.<robot>``: first ``fault_detected`` on a wheel with an injected
     loss-of-effectiveness fault, minus that fault's injection time (None: injected, never detected).
-    ``gamma_hat_final.<robot>_<side>``: mean γ̂ over the last ``final_window_s``; ``gamma_ss_error``: its
-    distance to the true γ at the end (motors.parquet). ``false_alarms``: detections on motors with no
+    ``gamma_hat_final.<robot>_<side>``: mean γ̂ over the last ``final_window_s`` in which the motor was
+    commanded at least the FDD's gate voltage (``_final_observable``); ``gamma_ss_error``: its distance to the true γ at the end
+    (motors.parquet). ``false_alarms``: detections on motors with no
     injected fault of any kind.
     """
     out: dict[str, Any] = {}
@@ -211,9 +214,9 @@ def fdd_metrics(run_dir: Path, robot_names: list[str], events: list[dict[str, An
         any_fdd = True
         motors = table_columns(run_dir, "motors", name)
         t = control["t"]
-        final = t >= t[-1] - final_window_s + 1e-9
         delays = []
         for side in ("left", "right"):
+            final = _final_observable(t, control, side, final_window_s)
             g_final = float(np.mean(control[f"gamma_hat_{side}"][final]))
             out[f"gamma_hat_final.{name}_{side}"] = g_final
             if motors:
@@ -230,3 +233,18 @@ def fdd_metrics(run_dir: Path, robot_names: list[str], events: list[dict[str, An
     if any_fdd:
         out["false_alarms"] = false_alarms
     return out
+
+
+def _final_observable(t: np.ndarray, control: dict[str, np.ndarray], side: str, window_s: float) -> np.ndarray:
+    """Mask of the control times t [s] in the last ``window_s`` of those where the volts the ground
+    station commanded that motor (its duty through ``DriverModel``, what the FDD's filter takes as u)
+    reached the FDD's observability gate (``controllers.fdd.MIN_VOLTS``).
+
+    γ enters the model only through B·diag(u)·γ (eq. 4.11): at zero volts (a parked robot, a robot
+    holding still) it is unobservable and γ̂ drifts on Qγ alone, which says nothing about the
+    diagnosis. If the motor was never driven, the last ``window_s`` of the run."""
+    plain = t >= t[-1] - window_s + 1e-9
+    driven = np.abs(DriverModel().voltage(control[f"duty_{side}"])) >= MIN_VOLTS
+    if not driven.any():
+        return plain
+    return driven & (t >= t[driven][-1] - window_s + 1e-9)
