@@ -20,6 +20,7 @@ from controllers.formation import FormationSlot, FormationTrajectory
 from controllers.ftcc import ParkingPath
 from controllers.low_level import DriverModel, InverseMotorMap, MotorModel, body_velocity
 from controllers.nmpc import NMPCParams, NonlinearMPCTracker
+from controllers.nonlinear_formation import NonlinearFormationController, NonlinearFormationParams
 from controllers.openloop import Chirp, DutyProgram, DutyReplay
 from controllers.tracking import TrackerParams, TrajectoryTracker
 from controllers.trajectory import Circle, Lissajous, Polyline, Trajectory
@@ -330,6 +331,12 @@ def make_controller(robot: RobotCfg, scn: Scenario, scenario_file: Path) -> Trac
         trajectory = formation if formation is not None else make_trajectory(c.trajectory)  # type: ignore[union-attr]
         avoidance = ImpedanceAvoidance(Ts=scn.timing.control_period_s) if c.avoidance else None
         fdd = DriveFaultMonitor(MotorModel(), scn.timing.control_period_s) if c.fdd else None
+        if isinstance(c, FormationCfg) and c.law == "nonlinear":
+            law = NonlinearFormationParams(k1=c.k1_per_s, k2=c.k2_per_s, lookahead_m=c.lookahead_m,
+                                           Ts_s=scn.timing.control_period_s, v_max_m_s=c.v_max_m_s,
+                                           w_max_rad_s=c.w_max_rad_s)
+            tracker = NonlinearFormationController(formation, law, InverseMotorMap(MotorModel(), DriverModel()))
+            return TrackingAdapter(tracker, avoidance, formation, fdd)  # type: ignore[arg-type]
         return TrackingAdapter(_tracker(c, scn, trajectory), avoidance, formation, fdd)
     if isinstance(c, OpenLoopCfg):
         return DutyAdapter(_program(c))

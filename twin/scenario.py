@@ -153,6 +153,14 @@ class FormationCfg(_TrackerCfg):
     leader: str = "leader"
     distance_m: float = Field(gt=0)
     angle_deg: float
+    # "lmpc": FL + LMPC tracking the slot's reference (chapter 3, the default); "nonlinear": the
+    # chapter-5 leader–follower law (eqs. 5.1–5.27, ``controllers.nonlinear_formation``) with gains
+    # k1, k2 [1/s] and look-ahead d [m]; the tracker settings above other than the limits and
+    # avoidance do not apply to it
+    law: Literal["lmpc", "nonlinear"] = "lmpc"
+    k1_per_s: float = Field(default=1.0, gt=0)
+    k2_per_s: float = Field(default=1.0, gt=0)
+    lookahead_m: float = Field(default=0.2, gt=0)
 
 
 class DutyStepCfg(_Strict):
@@ -382,6 +390,10 @@ class Scenario(_Strict):
         for i, r in enumerate(self.robots[1:], start=1):
             if not isinstance(r.controller, FormationCfg) or r.controller.leader != names[0]:
                 raise ValueError(f"ftcc: robots.{i} ({r.name!r}) must be a formation follower of {names[0]!r}")
+            if r.controller.law != "lmpc":
+                raise ValueError(f"ftcc: robots.{i}.controller.law: {r.controller.law!r}: the FTCC supervisor "
+                                 "re-targets followers (promotion, parking, planned paths), which only the "
+                                 "trajectory-tracking law 'lmpc' can follow")
         if ftcc.method == "hungarian":
             if ftcc.new_shape is not None:
                 shapes = FORMATION_LIBRARY.get(len(followers), {})

@@ -127,3 +127,11 @@ def test_virtual_fault_names_a_robot_that_is_not_real(write_scenario) -> None:
     path = write_scenario("ch5_exp_pso", name="bad2.yaml", ftcc={**ftcc, "new_slots_m": [[0.65, -0.65]]})
     with pytest.raises(ScenarioError, match=r"ftcc.new_slots_m: 1 slots given"):
         load_scenario(str(path))
+
+
+def test_ftcc_needs_trajectory_tracking_followers(write_scenario) -> None:
+    raw = yaml.safe_load(scenario_path("ch4_exp1_severe").read_text())
+    raw["robots"][1]["controller"]["law"] = "nonlinear"
+    path = write_scenario(None, name="bad_law.yaml", **raw)
+    with pytest.raises(ScenarioError, match=r"ftcc: robots.1.controller.law: 'nonlinear'"):
+        load_scenario(str(path))
