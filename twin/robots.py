@@ -60,6 +60,11 @@ def trajectory_of(cfg: ControllerCfg) -> Trajectory | None:
     return make_trajectory(cfg.trajectory) if isinstance(cfg, TrackingCfg) else None
 
 
+YAW_RATE_FILTER_S = 0.2
+"""Time constant [s] of the low pass on the yaw rate a leader broadcasts (``TrackingAdapter.broadcast``).
+Assumption: 4 control periods; on a circle (constant ω) it adds no error, in a transient a 0.2 s lag."""
+
+
 class TrackingAdapter:
     """Chapter-3 tracker on the ground station: starts at the first valid mocap sample, zero duty before.
 
@@ -97,7 +102,9 @@ class TrackingAdapter:
         self._scan = np.full(4, np.nan)
         self._correction = (math.nan, math.nan)
         self._last: TrackerOutput | None = None
-        self._yaw_rate = 0.0  # yaw rate from the encoders over the last period [rad/s] (``broadcast``)
+        self._yaw_rate = 0.0  # the encoders' yaw rate, low-passed [rad/s] (``broadcast``)
+        Ts = tracker.params.Ts_s
+        self._yaw_rate_gain = Ts / (YAW_RATE_FILTER_S + Ts)  # first-order low pass, one step per period
         self._planned = False  # tracking a planned path (``follow_plan``): no reactive avoidance
 
     def on_range(self, scan: np.ndarray) -> None:
@@ -127,14 +134,19 @@ class TrackingAdapter:
 
     def broadcast(self, t: float) -> np.ndarray | None:
         """The leader's state for its followers' ``FormationTrajectory.update``: the estimated pose and
-        velocity, the yaw rate the encoders measured over the period that just ended (eqs. 2.5–2.6),
-        and the commanded acceleration.
+        velocity, the yaw rate the encoders measure (eqs. 2.5–2.6), low-passed with time constant
+        ``YAW_RATE_FILTER_S``, and the commanded acceleration.
 
         The measured yaw rate, not the commanded one: on the physics plant the tyres' and caster's
         turning resistance makes a robot turn slower than commanded (ch3_sim2_triangle_qgv: ω_cmd
         0.324 rad/s for a true 0.250 on its circle), and a follower's slot velocity ṗ_fr = ṗ_l +
         ω × R(φ_l) l with the commanded ω was 5.5 cm/s off its position's derivative, which the
-        follower's MPC settled as a 4–7 cm steady offset (4.9° formation angle error)."""
+        follower's MPC settled as a 4–7 cm steady offset (4.9° formation angle error). The low pass:
+        in the lab the encoders' yaw rate varies by 0.03 rad/s from period to period (quantisation and
+        the leader's own wobble), 2.4 cm/s of slot velocity at 0.75 m, which the slow inner follower of
+        ch4_exp2_degraded turned into ω commands jumping by 0.7–0.8 rad/s per period (std) and a γ̂
+        noisy enough to miss its steady-state bound; filtered, 0.28–0.31 rad/s, and its steady γ̂ error
+        fell from 0.02–0.04 to 0.001–0.009 (seeds 0–2), formation errors unchanged."""
         out = self._last
         if out is None:
             return None
@@ -148,7 +160,8 @@ class TrackingAdapter:
         self.tracker.on_measurement(s.t_capture, s.x, s.y, s.yaw, s.valid)
 
     def step(self, t: float, encoder_counts: np.ndarray, encoder_speed: np.ndarray) -> ControlStep:
-        self._yaw_rate = float(body_velocity(*encoder_speed)[1])
+        w = float(body_velocity(*encoder_speed)[1])  # the encoders' yaw rate over the period that just ended
+        self._yaw_rate += self._yaw_rate_gain * (w - self._yaw_rate)
         fdd_fields, fdd_events = self._diagnose(t, encoder_speed)
         idle = "waiting_for_mocap" if not self.started else "parked" if self._is_parked(t) else None
         if idle is not None:
