@@ -111,8 +111,8 @@ def test_field_team_avoids_the_obstacles_and_recovers_its_formation(
 
 def test_chapter5_nonlinear_law_is_selectable_for_the_followers(tmp_path: Path) -> None:
     """``ch3_exp2_triangle_nonlinear`` (``law: nonlinear``, eqs. 5.1–5.27, on the followers), physics
-    plant, lab sensors, 25 s: they hold their slots as the LMPC does (measured 1.2 / 0.35 cm,
-    0.36° / 0.87°), no contact."""
+    plant, lab sensors, 25 s: they hold their slots as the LMPC does (measured over 40 s: 1.2 / 0.2 cm,
+    0.38° / 1.03°), no contact."""
     m = _run(tmp_path, "ch3_exp2_triangle_nonlinear", duration_s=25).metrics
     assert m["collisions"] == 0
     for f in ("f1", "f2"):
