@@ -68,8 +68,11 @@ def test_sim3_non_severe_fault_slows_the_whole_team(tmp_path: Path) -> None:
 
 
 def test_sim1_faulty_leader_is_replaced_by_the_embedded_graph_reconfiguration(tmp_path: Path) -> None:
-    """§4.3.1: the leader's left motor at 90 % → F1 leads, F3 takes F1's slot; G, H, T as printed."""
+    """§4.3.1: the leader's left motor at 90 % → F1 leads, F3 takes F1's slot; G, H, T as printed. The
+    promoted F1 reverses its spin right after the promotion (its caster swings round): no false alarm,
+    hence no second decision (the caster gate of ``controllers.fdd``)."""
     m, events = _run(tmp_path, "ch4_sim1_graph")
+    assert m["false_alarms"] == 0 and len(_decisions(events)) == 1
     decision = _assert_diagnosed(events, "leader", "left", 0.9, 80.0, 0.05)
     np.testing.assert_array_equal(decision["G"], [[0, 1, 1, 1], [0, 0, 0, 0], [0, 0, 0, 0], [0, 0, 0, 0]])
     np.testing.assert_array_equal(decision["H"], [[0, 0, 0, 0], [0, 0, 1, 1], [0, 0, 0, 0], [0, 0, 0, 0]])
