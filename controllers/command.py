@@ -46,16 +46,16 @@ class TrackerOutput:
     """v_r(t) (eq. 3.18) [m/s]."""
     w_ref: float
     """ω_r(t) (eq. 3.19) [rad/s]."""
-    mpc_cost: float
-    """J (eq. 3.22) at the solution."""
-    mpc_status: str
-    """OSQP status."""
-    solve_time_s: float
-    """OSQP update + solve wall time [s]."""
-    fallback: bool
-    """The MPC returned its fallback (log a ``solver_fallback`` event)."""
     estimate: EstimatedState
     """The estimator's state at t that this step used (Remark 3.1)."""
+    mpc_cost: float = 0.0
+    """J (eq. 3.22) at the solution (0 when the period solved no MPC)."""
+    mpc_status: str = "none"
+    """Solver status ("none": no MPC, e.g. the chapter-5 law; "holding": at a reference at rest)."""
+    solve_time_s: float | None = None
+    """Optimisation wall time [s] (None when the period solved no MPC: kept out of the solve statistics)."""
+    fallback: bool = False
+    """The MPC returned its fallback (log a ``solver_fallback`` event)."""
 
 
 def clip(value: float, limit: float) -> float:

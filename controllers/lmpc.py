@@ -59,8 +59,9 @@ DEFAULT_OSQP_SETTINGS: Mapping[str, Any] = {
 }
 """OSQP settings. With 2·N_c = 4 variables and a warm start, ADMM needs about 15 iterations
 (≈ 3 µs inside OSQP) at eps = 1e-6, so tight tolerances cost nothing (the per-step wall time, ≈ 6 µs
-with the direct calls of the module docstring, is mostly the call overhead). Polishing is off (no gain for a box QP at this eps);
-checking termination every 5 iterations instead of 25 stops as soon as converged."""
+with the direct calls of the module docstring, is mostly the call overhead). Polishing is off (no gain
+for a box QP at this eps); checking termination every 5 iterations instead of 25 stops as soon as
+converged."""
 
 
 @dataclass(frozen=True)

@@ -157,9 +157,5 @@ class NonlinearFormationController(CorrectedCommand):
             ref_heading=ref_heading,
             v_ref=v_ref,
             w_ref=w_ref,
-            mpc_cost=0.0,
-            mpc_status="none",
-            solve_time_s=0.0,
-            fallback=False,
             estimate=est,
         )

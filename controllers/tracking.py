@@ -207,5 +207,5 @@ class TrajectoryTracker(CorrectedCommand):
         self.compensator.reset(0.0)
         self.estimator.set_acceleration(t, np.zeros(2))
         return self._output(v, w, saturated=False, accel_cmd=np.zeros(2), xi=0.0, ref_position=p_r,
-                            ref_velocity=dp_r, ref_heading=phi_r, v_ref=v_r, w_ref=w_r, mpc_cost=0.0,
-                            mpc_status="holding", solve_time_s=0.0, fallback=False, estimate=est)
+                            ref_velocity=dp_r, ref_heading=phi_r, v_ref=v_r, w_ref=w_r, estimate=est,
+                            mpc_status="holding")

@@ -196,9 +196,9 @@ def fdd_metrics(run_dir: Path, robot_names: list[str], events: list[dict[str, An
     ``fault_detect_delay_s.<robot>``: first ``fault_detected`` on a wheel with an injected
     loss-of-effectiveness fault, minus that fault's injection time (None: injected, never detected).
     ``gamma_hat_final.<robot>_<side>``: mean γ̂ over the last ``final_window_s`` in which the motor was
-    commanded at least the FDD's gate voltage (``_final_observable``); ``gamma_ss_error``: its distance to the true γ at the end
-    (motors.parquet). ``false_alarms``: detections on motors with no
-    injected fault of any kind.
+    commanded at least the FDD's gate voltage (``_final_observable``); ``gamma_ss_error``: its distance
+    to the true γ at the end (motors.parquet). ``false_alarms``: detections on motors with no injected
+    fault of any kind.
     """
     out: dict[str, Any] = {}
     injected = {(e["robot"], e["wheel"]): e for e in events if e["type"] == "fault_injected"}

@@ -181,7 +181,8 @@ class TrackingAdapter:
         }
         fields.update(fdd_fields)
         events = [("solver_fallback", {"status": out.mpc_status})] if out.fallback else []
-        return ControlStep(self._duty.copy(), fields, events + fdd_events, solve_us=out.solve_time_s * 1e6)
+        solve_us = None if out.solve_time_s is None else out.solve_time_s * 1e6
+        return ControlStep(self._duty.copy(), fields, events + fdd_events, solve_us=solve_us)
 
     # ------------------------------------------------------------------- FTCC (twin.supervisor)
     def pose_estimate(self) -> tuple[float, float, float] | None:
@@ -216,7 +217,7 @@ class TrackingAdapter:
         self.tracker.trajectory = path
         self._planned = True
         self.tracker.set_velocity_correction(0.0, 0.0)
-        self._correction = (0.0, 0.0)
+        self._correction, self._scan = (0.0, 0.0), np.full(4, np.nan)  # nothing sensed or corrected
 
     def rejoin(self, slot: FormationSlot) -> None:
         """Back to following the leader's broadcasts, now in ``slot`` (after tracking a planned path),
@@ -291,8 +292,15 @@ class DutyAdapter:
 
 
 def _tracker(cfg: TrackingCfg | FormationCfg, scn: Scenario, trajectory: Trajectory) -> TrajectoryTracker:
-    """FL + LMPC (the thesis), or the nonlinear-MPC peer with the same limits and I/O (``mpc: nonlinear``)."""
+    """FL + LMPC (the thesis), the nonlinear-MPC peer with the same limits and I/O (``mpc: nonlinear``), or
+    for a follower with ``law: nonlinear`` the chapter-5 law on its ``FormationTrajectory``."""
     motor_map = InverseMotorMap(MotorModel(), DriverModel())
+    if isinstance(cfg, FormationCfg) and cfg.law == "nonlinear":
+        assert isinstance(trajectory, FormationTrajectory)
+        law = NonlinearFormationParams(k1=cfg.k1_per_s, k2=cfg.k2_per_s, lookahead_m=cfg.lookahead_m,
+                                       Ts_s=scn.timing.control_period_s, v_max_m_s=cfg.v_max_m_s,
+                                       w_max_rad_s=cfg.w_max_rad_s)
+        return NonlinearFormationController(trajectory, law, motor_map)  # type: ignore[return-value]
     if cfg.mpc == "nonlinear":
         nmpc = NMPCParams(Ts_s=scn.timing.control_period_s, v_max_m_s=cfg.v_max_m_s, w_max_rad_s=cfg.w_max_rad_s,
                           reverse=cfg.reverse)
@@ -344,12 +352,6 @@ def make_controller(robot: RobotCfg, scn: Scenario, scenario_file: Path) -> Trac
         trajectory = formation if formation is not None else make_trajectory(c.trajectory)  # type: ignore[union-attr]
         avoidance = ImpedanceAvoidance(Ts=scn.timing.control_period_s) if c.avoidance else None
         fdd = DriveFaultMonitor(MotorModel(), scn.timing.control_period_s) if c.fdd else None
-        if isinstance(c, FormationCfg) and c.law == "nonlinear":
-            law = NonlinearFormationParams(k1=c.k1_per_s, k2=c.k2_per_s, lookahead_m=c.lookahead_m,
-                                           Ts_s=scn.timing.control_period_s, v_max_m_s=c.v_max_m_s,
-                                           w_max_rad_s=c.w_max_rad_s)
-            tracker = NonlinearFormationController(formation, law, InverseMotorMap(MotorModel(), DriverModel()))
-            return TrackingAdapter(tracker, avoidance, formation, fdd)  # type: ignore[arg-type]
         return TrackingAdapter(_tracker(c, scn, trajectory), avoidance, formation, fdd)
     if isinstance(c, OpenLoopCfg):
         return DutyAdapter(_program(c))

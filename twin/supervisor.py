@@ -117,12 +117,16 @@ class TeamSupervisor:
         """The virtual robot's diagnosis (``VirtualFaultCfg``): detected at t_s, its constant γ fed to
         the diagnosis window like a real robot's γ̂; a ``fault_injected`` event (``virtual: true``)."""
         v = self.virtual
-        if v is None or t < v.t_s - 1e-9 or (self._virtual_reported and not self.ftcc.diagnosing(v.robot)):
+        if v is None or t < v.t_s - 1e-9:
             return []
+        first = not self._virtual_reported
+        if not first and not self.ftcc.diagnosing(v.robot):
+            return []  # decided: nothing more to report
+        wheel = WHEELS.index(v.wheel)
         gamma = np.zeros(2)
-        gamma[WHEELS.index(v.wheel)] = v.gamma
-        self.ftcc.observe(v.robot, t, gamma, [] if self._virtual_reported else [WHEELS.index(v.wheel)])
-        if self._virtual_reported:
+        gamma[wheel] = v.gamma
+        self.ftcc.observe(v.robot, t, gamma, [wheel] if first else [])
+        if not first:
             return []
         self._virtual_reported = True
         return [("fault_injected", v.robot, {"wheel": v.wheel, "kind": "loss_of_effectiveness", "gamma": v.gamma,
@@ -152,8 +156,10 @@ class TeamSupervisor:
             for f, path in stage.paths.items():
                 self._adapter(f).follow_plan(path)
             return [("reconfiguration", plan.leader, {
-                "method": "cptd_pso", "followers": followers, "start_poses": pose0.tolist(), "targets_m": targets.tolist(),
-                "obstacles_m": fixed.tolist(), "obstacle_robots": [plan.leader, *self.ftcc.out], "pso_iterations": rec.pso.iterations, "pso_dt_s": rec.dt_s,
+                "method": "cptd_pso", "followers": followers, "start_poses": pose0.tolist(),
+                "targets_m": targets.tolist(), "obstacles_m": fixed.tolist(),
+                "obstacle_robots": [plan.leader, *self.ftcc.out], "pso_iterations": rec.pso.iterations,
+                "pso_dt_s": rec.dt_s,
                 "pso_T_s": rec.duration_s, "pso_feasible": rec.feasible, "pso_cost_s": rec.pso.cost,
                 "pso_min_distance_m": rec.min_distance_m, "pso_history_s": rec.pso.history.tolist(),
                 "v_m_s": rec.v.tolist(), "w_rad_s": rec.w.tolist(),

@@ -121,7 +121,8 @@ def test_virtual_fault_names_a_robot_that_is_not_real(write_scenario) -> None:
     assert scn.ftcc.virtual_fault.robot == "f1" and "f1" not in scn.robot_names
     assert len(scn.ftcc_slots()) == 2  # the team after the fault: leader, f2, f3
     ftcc = yaml.safe_load(scenario_path("ch5_exp_pso").read_text())["ftcc"]
-    path = write_scenario("ch5_exp_pso", name="bad.yaml", ftcc={**ftcc, "virtual_fault": {**ftcc["virtual_fault"], "robot": "f2"}})
+    real = {**ftcc["virtual_fault"], "robot": "f2"}
+    path = write_scenario("ch5_exp_pso", name="bad.yaml", ftcc={**ftcc, "virtual_fault": real})
     with pytest.raises(ScenarioError, match=r"ftcc.virtual_fault.robot: 'f2' is a real robot"):
         load_scenario(str(path))
     path = write_scenario("ch5_exp_pso", name="bad2.yaml", ftcc={**ftcc, "new_slots_m": [[0.65, -0.65]]})
