@@ -33,9 +33,9 @@ tracking under the ``ideal`` sensor profile (tests/controllers/test_tracking.py)
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-
-import numpy as np
+from typing import NamedTuple
 
 from controllers.feedforward import wrap_angle
 
@@ -53,8 +53,7 @@ class EstimatorParams:
     """Prior std of the velocity at ``reset`` [m/s]. Assumption: the robot's speed range."""
 
 
-@dataclass(frozen=True)
-class EstimatedState:
+class EstimatedState(NamedTuple):
     """Estimate of the robot's reference point at a requested time."""
 
     x: float
@@ -96,7 +95,7 @@ class PoseEstimator:
         self._yaw = float(yaw)
         self._inputs = []
 
-    def set_acceleration(self, t: float, accel: np.ndarray) -> None:
+    def set_acceleration(self, t: float, accel: Sequence[float]) -> None:
         """Known input: the acceleration (ẍ, ÿ) [m/s²] is ``accel`` from time t [s] on."""
         kept = [seg for seg in self._inputs if seg[0] < t]
         self._inputs = kept + [(float(t), float(accel[0]), float(accel[1]))]

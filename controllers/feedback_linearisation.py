@@ -8,6 +8,7 @@ integrators, ẍ = u1, ÿ = u2 (eq. 3.13), in the coordinates z = (x, y, ẋ, �
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Literal
 
 import numpy as np
@@ -72,7 +73,7 @@ class DynamicCompensator:
         """Set the compensator state ξ [m/s]."""
         self.xi = float(xi)
 
-    def step(self, u: np.ndarray, phi: float, dt: float) -> tuple[float, float]:
+    def step(self, u: Sequence[float], phi: float, dt: float) -> tuple[float, float]:
         """(v [m/s], ω [rad/s]) to hold over [t, t+dt] for the input u = (ẍ, ÿ) [m/s²] at heading φ [rad].
 
         Advances ξ to ξ(t + dt) = ξ(t) + dt·(u1 cos φ + u2 sin φ).

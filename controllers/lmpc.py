@@ -30,6 +30,14 @@ previous solution. The per-step update and solve call OSQP's compiled solver obj
 OSQP_INFTY through ``importlib`` on every update and rebuilds a namespace of all 28 info fields on every
 solve, 30 µs of Python per step around 3 µs of ADMM (measured: 30 µs through the wrapper, 6.3 µs
 direct, medians of 3000 steps of this problem); the bounds here are finite, so the clamp is a no-op.
+
+Per-step arithmetic. Around the solver, ``solve`` works on rows of Python floats (f = F z_e and
+W z_e in one pass, the bounds, the clip) and takes J from OSQP's objective ½UᵀHU + fᵀU plus the
+constant z_eᵀ W z_e: with 4 decision variables each numpy call costs more than its arithmetic.
+Measured on ch3_sim1_infinity, median per step: 48 µs with numpy → 34 µs inside the twin's loop (where
+MuJoCo runs between control periods and the first call of a period finds cold caches), 12.7 µs for the
+controller replayed alone (``twin bench``). The matrices are built with numpy once, in the constructor.
+
 Only the status ``"solved"`` is accepted. Any other status (``"solved inaccurate"``,
 ``"maximum iterations reached"``, infeasible, …) returns the fallback: the unconstrained optimum
 U = −H⁻¹f clipped to the bounds, with ``fallback=True`` (the caller logs ``solver_fallback``), and
@@ -39,9 +47,9 @@ re-seeds the warm start with it.
 from __future__ import annotations
 
 import time
-from collections.abc import Mapping
-from dataclasses import dataclass
-from typing import Any
+from collections.abc import Mapping, Sequence
+from operator import gt, mul
+from typing import Any, NamedTuple
 
 import numpy as np
 import osqp
@@ -64,12 +72,11 @@ for a box QP at this eps); checking termination every 5 iterations instead of 25
 converged."""
 
 
-@dataclass(frozen=True)
-class MPCSolution:
+class MPCSolution(NamedTuple):
     """Result of one MPC step."""
 
-    u: np.ndarray
-    """First move δu(k|k), shape (2,) [m/s²]."""
+    u: tuple[float, ...]
+    """First move δu(k|k), (m,) [m/s²]."""
     cost: float
     """J at the returned moves, including the constant term (eq. 3.22); units of the weighted squares."""
     status: str
@@ -142,17 +149,22 @@ class LinearMPC:
         self._unconstrained_gain = -np.linalg.solve(self.hessian, self._f_gain)  # U* = K z_e
 
         self._m = m
-        self._per_move = np.tile(np.arange(m), horizon_ctrl)  # index of each decision variable's input
-        self._lo = np.tile(np.asarray(u_min, dtype=float), horizon_ctrl)
-        self._hi = np.tile(np.asarray(u_max, dtype=float), horizon_ctrl)
+        self._n_ctrl = horizon_ctrl
+        self._lo = list(map(float, u_min)) * horizon_ctrl  # bounds of the decision variables (every move)
+        self._hi = list(map(float, u_max)) * horizon_ctrl
+        if any(lo > hi for lo, hi in zip(self._lo, self._hi)):
+            raise ValueError(f"u_min {u_min} exceeds u_max {u_max}")
+        # the same matrices as rows of Python floats for ``solve`` (module docstring, "Per-step arithmetic")
+        self._fw_rows = np.vstack([self._f_gain, self._const_gain]).tolist()  # [F; W]: f = F z_e, W z_e
+        self._h_rows, self._k_rows = self.hessian.tolist(), self._unconstrained_gain.tolist()
         self.solver = osqp.OSQP()
         """The OSQP problem, set up once here; ``solve`` only updates its vectors."""
         self.solver.setup(
             sp.triu(self.hessian, format="csc"),
             np.zeros(m * horizon_ctrl),
             sp.identity(m * horizon_ctrl, format="csc"),
-            self._lo,
-            self._hi,
+            np.array(self._lo),
+            np.array(self._hi),
             **{**DEFAULT_OSQP_SETTINGS, **(osqp_settings or {})},
         )
         self._compiled = self.solver._solver
@@ -162,28 +174,34 @@ class LinearMPC:
         """f(k) of eq. 3.26 for the error z_e = z − z_ref, shape (m·N_c,)."""
         return self._f_gain @ np.asarray(z_err, dtype=float)
 
-    def solve(self, z_err: np.ndarray, u_lo: np.ndarray | None = None, u_hi: np.ndarray | None = None) -> MPCSolution:
+    def solve(self, z_err: Sequence[float], u_lo: Sequence[float] | None = None,
+              u_hi: Sequence[float] | None = None) -> MPCSolution:
         """Optimal first move δu(k|k) for the error z_e = z − z_ref (4,) [m, m/s].
 
         u_lo, u_hi (m,): bounds on every move for this step [m/s²] (e.g. u_min − ü_ref); the
         constructor's u_min, u_max when omitted. Raises ValueError if u_lo > u_hi anywhere.
         """
-        z_err = np.asarray(z_err, dtype=float)
-        f = self._f_gain @ z_err
-        lo = self._lo if u_lo is None else np.asarray(u_lo, dtype=float)[self._per_move]
-        hi = self._hi if u_hi is None else np.asarray(u_hi, dtype=float)[self._per_move]
-        if np.any(lo > hi):  # OSQP would reject the update and silently keep the old bounds
-            raise ValueError(f"u_lo {lo[: self._m]} exceeds u_hi {hi[: self._m]}")
+        z = list(map(float, z_err))
+        fw = [sum(map(mul, row, z)) for row in self._fw_rows]
+        f, constant = fw[: len(self._lo)], sum(map(mul, z, fw[len(self._lo) :]))  # f (eq. 3.26), z_eᵀ W z_e
+        if u_lo is None or u_hi is None:
+            lo, hi = self._lo, self._hi
+        else:
+            if any(map(gt, u_lo, u_hi)):  # OSQP would reject the update and silently keep the old bounds
+                raise ValueError(f"u_lo {u_lo} exceeds u_hi {u_hi}")
+            lo, hi = list(map(float, u_lo)) * self._n_ctrl, list(map(float, u_hi)) * self._n_ctrl  # every move
         start = time.perf_counter()
         self._compiled.update_data_vec(q=f, l=lo, u=hi)  # direct calls: module docstring
         self._compiled.solve()
         solve_time = time.perf_counter() - start
-        status = self._compiled.info.status
+        info = self._compiled.info
+        status = info.status
         fallback = status != "solved"
         if fallback:
-            moves = np.clip(self._unconstrained_gain @ z_err, lo, hi)
-            self.solver.warm_start(x=moves, y=np.zeros_like(moves))
+            moves = list(map(min, map(max, (sum(map(mul, row, z)) for row in self._k_rows), lo), hi))
+            self.solver.warm_start(x=np.array(moves), y=np.zeros(len(moves)))
+            objective = sum(map(mul, moves, (0.5 * sum(map(mul, row, moves)) + fi for row, fi in zip(self._h_rows, f))))
         else:
-            moves = np.clip(self._compiled.solution.x, lo, hi)
-        cost = 0.5 * moves @ self.hessian @ moves + f @ moves + z_err @ self._const_gain @ z_err
-        return MPCSolution(moves[: self._m].copy(), float(cost), status, solve_time, fallback)
+            moves = list(map(min, map(max, self._compiled.solution.x.tolist(), lo), hi))
+            objective = info.obj_val  # ½UᵀHU + fᵀU at OSQP's solution (the clip moves U by ≤ eps)
+        return MPCSolution(tuple(moves[: self._m]), objective + constant, status, solve_time, fallback)

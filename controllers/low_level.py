@@ -17,17 +17,15 @@ WHEEL_RADIUS_M = 0.078
 """r of eq. 2.6 (§2.7.1)."""
 
 
-def wheel_speeds(
-    v: float | np.ndarray,
-    w: float | np.ndarray,
-    half_axle_m: float = HALF_AXLE_M,
-    wheel_radius_m: float = WHEEL_RADIUS_M,
-) -> np.ndarray:
-    """Wheel angular velocities (ω_L, ω_R) [rad/s] for body velocities v [m/s], ω [rad/s].
+def wheel_speeds(v: float, w: float, half_axle_m: float = HALF_AXLE_M,
+                 wheel_radius_m: float = WHEEL_RADIUS_M) -> np.ndarray:
+    """Wheel angular velocities (ω_L, ω_R) [rad/s] for body velocities v [m/s], ω [rad/s], shape (2,).
 
-    v_R = v + hω, v_L = v − hω (eq. 2.5), ω_{R,L} = v_{R,L}/r (eq. 2.6). Shape (..., 2).
+    v_R = v + hω, v_L = v − hω (eq. 2.5), ω_{R,L} = v_{R,L}/r (eq. 2.6). Scalar arithmetic: it runs
+    every control period, where numpy's per-call overhead on two numbers is 20× the arithmetic.
     """
-    return np.stack([v - half_axle_m * np.asarray(w), v + half_axle_m * np.asarray(w)], axis=-1) / wheel_radius_m
+    turn = half_axle_m * w
+    return np.array([(v - turn) / wheel_radius_m, (v + turn) / wheel_radius_m])
 
 
 def body_velocity(
@@ -119,17 +117,27 @@ class InverseMotorMap:
         self.motor = motor
         self.driver = driver
         self.load_torque_nm = load_torque_nm
+        # duty = sign(ω)·(gain·|ω| + offset) before the deadband and saturation (eqs. 4.3–4.4 at steady state)
+        self._gain = motor._volts_per_wheel_rad_s() / driver.battery_v
+        self._offset = motor._stall_voltage(load_torque_nm) / driver.battery_v
+        self._min_duty, self._max_duty = driver.deadband_duty, driver.max_duty
 
     @property
     def max_wheel_speed_rad_s(self) -> float:
         """Largest steady wheel speed the map can command [rad/s] (at ±max_duty)."""
         return float(self.motor.steady_state_speed(self.driver.voltage(self.driver.max_duty), self.load_torque_nm))
 
+    def wheel_duty(self, wheel_speed_rad_s: float) -> float:
+        """Duty cycle in [−max_duty, max_duty] for one wheel speed [rad/s] (scalar: every control period)."""
+        w = float(wheel_speed_rad_s)
+        if w == 0.0:
+            return 0.0
+        d = min(max(self._gain * abs(w) + self._offset, self._min_duty), self._max_duty)
+        return d if w > 0.0 else -d
+
     def duty(self, wheel_speed_rad_s: np.ndarray) -> np.ndarray:
-        """Duty cycles in [−max_duty, max_duty] for wheel speeds [rad/s] (any shape)."""
-        d = self.motor.steady_state_voltage(wheel_speed_rad_s, self.load_torque_nm) / self.driver.battery_v
-        d = np.sign(d) * np.maximum(np.abs(d), self.driver.deadband_duty)
-        return np.clip(d, -self.driver.max_duty, self.driver.max_duty)
+        """Duty cycles (``wheel_duty``) for a 1-D array of wheel speeds [rad/s]."""
+        return np.array([self.wheel_duty(w) for w in wheel_speed_rad_s])
 
 
 def check_speed_limits(v_max_m_s: float, w_max_rad_s: float, half_axle_m: float, wheel_radius_m: float,

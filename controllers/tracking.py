@@ -151,19 +151,21 @@ class TrajectoryTracker(CorrectedCommand):
         p = self.params
         est = self.estimator.estimate(t)
         p_r, dp_r, ddp_r = self.trajectory.eval(t)
-        v_r, w_r, phi_r = feedforward(dp_r, ddp_r, p.reverse)
+        (xr, yr), (dxr, dyr), (ax_r, ay_r) = p_r.tolist(), dp_r.tolist(), ddp_r.tolist()  # floats (``controllers.lmpc``)
+        v_r, w_r, phi_r = feedforward((dxr, dyr), (ax_r, ay_r), p.reverse)
         phi = est.yaw
         if p.velocity_source == "estimate":
-            velocity = (est.vx, est.vy)
+            vx, vy = est.vx, est.vy
         else:
-            velocity = (self.compensator.xi * math.cos(phi), self.compensator.xi * math.sin(phi))
-        z_err = np.array([est.x - p_r[0], est.y - p_r[1], velocity[0] - dp_r[0], velocity[1] - dp_r[1]])
+            vx, vy = self.compensator.xi * math.cos(phi), self.compensator.xi * math.sin(phi)
+        z_err = (est.x - xr, est.y - yr, vx - dxr, vy - dyr)
         moving = getattr(self.trajectory, "moving", None)  # optional (``controllers.trajectory.Trajectory``)
-        at_rest = not moving(t) if moving is not None else math.hypot(dp_r[0], dp_r[1]) <= p.hold_speed_m_s
+        at_rest = not moving(t) if moving is not None else math.hypot(dxr, dyr) <= p.hold_speed_m_s
         if at_rest and math.hypot(z_err[0], z_err[1]) <= p.hold_tolerance_m:
             return self._hold(t, est, p_r, dp_r, phi_r, v_r, w_r)
-        sol = self.mpc.solve(z_err, -p.accel_max_m_s2 - ddp_r, p.accel_max_m_s2 - ddp_r)
-        u = ddp_r + sol.u
+        a_max = p.accel_max_m_s2
+        sol = self.mpc.solve(z_err, (-a_max - ax_r, -a_max - ay_r), (a_max - ax_r, a_max - ay_r))
+        u = (ax_r + sol.u[0], ay_r + sol.u[1])
 
         xi_start = self.compensator.xi
         v_fl, w_fl = self.compensator.step(u, phi, p.Ts_s)
@@ -181,12 +183,12 @@ class TrajectoryTracker(CorrectedCommand):
             self.compensator.reset(xi_end)
         tangential = (self.compensator.xi - xi_start) / p.Ts_s
         c, s = math.cos(phi), math.sin(phi)
-        self.estimator.set_acceleration(t, np.array([tangential * c - v * w * s, tangential * s + v * w * c]))
+        self.estimator.set_acceleration(t, (tangential * c - v * w * s, tangential * s + v * w * c))
         return self._output(
             v,
             w,
             saturated=self._uncorrected(v, w, v_fl, w_fl),
-            accel_cmd=u,
+            accel_cmd=np.array(u),
             xi=self.compensator.xi,
             ref_position=p_r,
             ref_velocity=dp_r,
@@ -205,7 +207,7 @@ class TrajectoryTracker(CorrectedCommand):
         """Hold still at a reference at rest (module docstring, "Holding")."""
         v, w = self._corrected(0.0, 0.0)
         self.compensator.reset(0.0)
-        self.estimator.set_acceleration(t, np.zeros(2))
+        self.estimator.set_acceleration(t, (0.0, 0.0))
         return self._output(v, w, saturated=False, accel_cmd=np.zeros(2), xi=0.0, ref_position=p_r,
                             ref_velocity=dp_r, ref_heading=phi_r, v_ref=v_r, w_ref=w_r, estimate=est,
                             mpc_status="holding")

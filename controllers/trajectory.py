@@ -8,6 +8,7 @@ tracker feeds forward are free of numerical differentiation.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -46,10 +47,12 @@ class Lissajous:
     period_s: float = 30.0
 
     def eval(self, t: float) -> TrajectorySample:
-        w = 2.0 * np.pi / self.period_s * np.array([1.0, 2.0])  # angular rates of x and y [rad/s]
-        a = np.asarray(self.amplitude_m, dtype=float)
-        s, c = np.sin(w * t), np.cos(w * t)
-        return np.asarray(self.center_m, dtype=float) + a * s, a * w * c, -a * w**2 * s
+        wx = 2.0 * math.pi / self.period_s  # angular rate of x [rad/s]; y's is 2·wx
+        wy = 2.0 * wx
+        (cx, cy), (ax, ay) = self.center_m, self.amplitude_m
+        sx, cos_x, sy, cos_y = math.sin(wx * t), math.cos(wx * t), math.sin(wy * t), math.cos(wy * t)
+        return (np.array([cx + ax * sx, cy + ay * sy]), np.array([ax * wx * cos_x, ay * wy * cos_y]),
+                np.array([-ax * wx * wx * sx, -ay * wy * wy * sy]))
 
 
 @dataclass(frozen=True)
@@ -65,12 +68,11 @@ class Circle:
     phase_rad: float = 0.0
 
     def eval(self, t: float) -> TrajectorySample:
-        w = self.angular_rate_rad_s
+        w, r = self.angular_rate_rad_s, self.radius_m
         theta = w * t + self.phase_rad
-        radial = np.array([np.cos(theta), np.sin(theta)])
-        tangent = np.array([-np.sin(theta), np.cos(theta)])
-        r = self.radius_m
-        return np.asarray(self.center_m, dtype=float) + r * radial, r * w * tangent, -r * w**2 * radial
+        c, s = math.cos(theta), math.sin(theta)
+        return (np.array([self.center_m[0] + r * c, self.center_m[1] + r * s]), np.array([-r * w * s, r * w * c]),
+                np.array([-r * w * w * c, -r * w * w * s]))
 
 
 @dataclass(frozen=True)

@@ -13,11 +13,18 @@ compare. Each figure is the median of ``repeats`` interleaved repetitions.
   the run (kept in ``metrics.json``, out of the deterministic logs).
 - ``lmpc_step_us_median`` / ``nmpc_step_us_median`` / ``nmpc_over_lmpc_step``, ``lmpc_rmse_m`` /
   ``nmpc_rmse_m``: the thesis's FL + LMPC against the nonlinear MPC a user would pick instead (CasADi +
-  IPOPT, ``controllers/nmpc.py``), each a whole controller step, both tracking ch3_sim1_infinity through
-  the same physics twin in this run (one run each). ``lmpc_solve_us_median`` / ``nmpc_solve_us_median`` /
-  ``nmpc_over_lmpc_solve``: the optimisation alone in the same two runs (OSQP's update + solve of the
-  LMPC's QP, eqs. 3.21–3.27; the IPOPT call of the NMPC); the rest of a step (estimator, feedforward,
-  wheel mapping, logging fields) is the same Python for both.
+  IPOPT, ``controllers/nmpc.py``), both tracking ch3_sim1_infinity through the same physics twin in this
+  run (one run each). The step time is the controller's own: a whole controller step (estimator,
+  reference, optimisation, compensator, wheel map, logging fields), timed on a fresh controller fed the
+  run's recorded inputs in their order (``_replayed_step_us``; it reproduces every duty of the run
+  exactly), i.e. what the ground station computes, without the simulator in between.
+  ``*_step_in_loop_us_median`` / ``nmpc_over_lmpc_step_in_loop``: the same steps timed inside the twin's
+  loop, where the MuJoCo steps, sensors and logs of each 50 ms period run between two controller calls
+  and evict the caches: the LMPC's first ``solve`` of a period takes 40 µs there and 15 µs when repeated
+  at once (measured), a cost of simulating on the same core, not of the controller; IPOPT's 1.5 ms of
+  arithmetic hides it. ``lmpc_solve_us_median`` / ``nmpc_solve_us_median`` / ``nmpc_over_lmpc_solve``:
+  the optimisation alone in the two runs (OSQP's update + solve of the LMPC's QP, eqs. 3.21–3.27; the
+  IPOPT call of the NMPC); the rest of a step is the same Python for both.
 - ``control_us_per_robot_step.n1|n5|n20``: the distributed LMPC's control wall time per robot and period
   for a leader and 0, 4, 19 followers (kinematic plant: the plant does not enter the control cost).
 - ``render_fps_<size>``, ``encode_fps_<size>``, ``render_encode_fps_<size>`` (640x480, 1280x720): video
@@ -42,10 +49,12 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from twin.loop import ControlStep, RobotController
 from twin.render import measure_fps
+from twin.robots import make_controller
 from twin.runlog import table_columns
 from twin.runner import run_scenario
-from twin.scenario import Scenario, load_scenario
+from twin.scenario import RobotCfg, Scenario, load_scenario
 from twin.scene import build_scene, compile_model
 
 
@@ -90,16 +99,85 @@ def _team(n: int, duration_s: float = 5.0) -> Scenario:
                                     "plant": "kinematic", "arena": "field", "robots": robots})
 
 
+class _RecordingController:
+    """A robot's controller with every call the loop makes kept, in order, with its arguments and, for
+    ``step``, the duty it returned (``_replayed_step_us``).
+
+    Arguments are kept by reference, not copied (a copy would be timed as part of the loop's step): the
+    loop hands each call fresh objects, which the replay confirms by reproducing every duty exactly."""
+
+    def __init__(self, inner: RobotController) -> None:
+        self.inner = inner
+        self.calls: list[tuple[str, tuple[Any, ...]]] = []
+        self.duties: list[np.ndarray] = []
+
+    def on_measurement(self, sample: Any) -> None:
+        self.calls.append(("on_measurement", (sample,)))
+        self.inner.on_measurement(sample)
+
+    def on_range(self, scan: np.ndarray) -> None:
+        self.calls.append(("on_range", (scan,)))
+        self.inner.on_range(scan)
+
+    def on_team_message(self, payload: np.ndarray) -> None:
+        self.calls.append(("on_team_message", (payload,)))
+        self.inner.on_team_message(payload)
+
+    def broadcast(self, t: float) -> np.ndarray | None:
+        self.calls.append(("broadcast", (t,)))
+        return self.inner.broadcast(t)
+
+    def step(self, t: float, encoder_counts: np.ndarray, encoder_speed: np.ndarray) -> ControlStep:
+        self.calls.append(("step", (t, encoder_counts, encoder_speed)))
+        out = self.inner.step(t, encoder_counts, encoder_speed)
+        self.duties.append(out.duty)
+        return out
+
+
+def _replayed_step_us(record: _RecordingController, fresh: RobotController) -> list[float]:
+    """Wall time [µs] of each ``step`` of ``fresh`` (a new controller for the same robot) fed the recorded
+    calls in their order, without the simulator in between. Raises RuntimeError unless every duty equals
+    the run's: the replay is then the very computation the run made."""
+    step_us = []
+    duties = iter(record.duties)
+    for name, args in record.calls:
+        if name != "step":
+            getattr(fresh, name)(*args)
+            continue
+        start = time.perf_counter()
+        out = fresh.step(*args)
+        step_us.append((time.perf_counter() - start) * 1e6)
+        if not np.array_equal(out.duty, next(duties)):
+            raise RuntimeError(f"replay diverged from the run at t = {args[0]:.3f} s")
+    return step_us
+
+
+def _controller_step(scn: Scenario, path: Path, out_root: Path) -> tuple[dict[str, Any], float]:
+    """Run ``scn`` (one robot) and replay its controller: (the run's metrics, median replayed step [µs])."""
+    records: list[_RecordingController] = []
+
+    def record(_robot: RobotCfg, controller: RobotController) -> RobotController:
+        records.append(_RecordingController(controller))
+        return records[-1]
+
+    metrics = run_scenario(scn, path, out_root, controller_hook=record).metrics
+    replayed = _replayed_step_us(records[0], make_controller(scn.robots[0], scn, path))
+    return metrics, float(np.median(replayed))
+
+
 def _controller_figures(tmp: Path) -> dict[str, Any]:
     """FL + LMPC against the CasADi/IPOPT NMPC on ch3_sim1_infinity through the same physics twin, and the
     distributed LMPC's control wall time per robot-step for teams of 1, 5 and 20."""
     scn, path = load_scenario("ch3_sim1_infinity")
-    lmpc = run_scenario(scn, path, tmp / "lmpc").metrics
-    nmpc = run_scenario(_with_controller(scn, mpc="nonlinear"), path, tmp / "nmpc").metrics
+    lmpc, lmpc_step = _controller_step(scn, path, tmp / "lmpc")
+    nmpc, nmpc_step = _controller_step(_with_controller(scn, mpc="nonlinear"), path, tmp / "nmpc")
     out: dict[str, Any] = {
-        "lmpc_step_us_median": lmpc["control_step_us_median"],
-        "nmpc_step_us_median": nmpc["control_step_us_median"],
-        "nmpc_over_lmpc_step": nmpc["control_step_us_median"] / lmpc["control_step_us_median"],
+        "lmpc_step_us_median": lmpc_step,
+        "nmpc_step_us_median": nmpc_step,
+        "nmpc_over_lmpc_step": nmpc_step / lmpc_step,
+        "lmpc_step_in_loop_us_median": lmpc["control_step_us_median"],
+        "nmpc_step_in_loop_us_median": nmpc["control_step_us_median"],
+        "nmpc_over_lmpc_step_in_loop": nmpc["control_step_us_median"] / lmpc["control_step_us_median"],
         "lmpc_solve_us_median": lmpc["mpc_solve_us_median"],
         "nmpc_solve_us_median": nmpc["mpc_solve_us_median"],
         "nmpc_over_lmpc_solve": nmpc["mpc_solve_us_median"] / lmpc["mpc_solve_us_median"],

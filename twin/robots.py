@@ -98,7 +98,7 @@ class TrackingAdapter:
         self.formation = formation
         self.started = False
         self._parked_from: float | None = None  # FTCC: from this time [s] on the robot is parked (zero duty)
-        self._accommodation = np.ones(2)  # FTCC: duty gain per wheel of a leaving robot (``park``)
+        self._accommodation: np.ndarray | None = None  # FTCC: duty gain per wheel of a leaving robot (``park``)
         self._scan = np.full(4, np.nan)
         self._correction = (math.nan, math.nan)
         self._last: TrackerOutput | None = None
@@ -160,7 +160,7 @@ class TrackingAdapter:
         self.tracker.on_measurement(s.t_capture, s.x, s.y, s.yaw, s.valid)
 
     def step(self, t: float, encoder_counts: np.ndarray, encoder_speed: np.ndarray) -> ControlStep:
-        w = float(body_velocity(*encoder_speed)[1])  # the encoders' yaw rate over the period that just ended
+        w = body_velocity(*encoder_speed.tolist())[1]  # the encoders' yaw rate over the period that just ended
         self._yaw_rate += self._yaw_rate_gain * (w - self._yaw_rate)
         fdd_fields, fdd_events = self._diagnose(t, encoder_speed)
         idle = "waiting_for_mocap" if not self.started else "parked" if self._is_parked(t) else None
@@ -168,7 +168,7 @@ class TrackingAdapter:
             self._duty = np.zeros(2)
             return ControlStep(self._duty, {"mpc_status": idle, **fdd_fields}, fdd_events)
         out = self._last = self.tracker.step(t)
-        self._duty = np.clip(np.asarray(out.duty, dtype=float) * self._accommodation, -1.0, 1.0)
+        self._duty = out.duty if self._accommodation is None else np.clip(out.duty * self._accommodation, -1.0, 1.0)
         est = out.estimate
         fields = {
             "v_cmd": out.v_cmd, "w_cmd": out.w_cmd,
@@ -182,7 +182,7 @@ class TrackingAdapter:
         fields.update(fdd_fields)
         events = [("solver_fallback", {"status": out.mpc_status})] if out.fallback else []
         solve_us = None if out.solve_time_s is None else out.solve_time_s * 1e6
-        return ControlStep(self._duty.copy(), fields, events + fdd_events, solve_us=solve_us)
+        return ControlStep(self._duty, fields, events + fdd_events, solve_us=solve_us)
 
     # ------------------------------------------------------------------- FTCC (twin.supervisor)
     def pose_estimate(self) -> tuple[float, float, float] | None:

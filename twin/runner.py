@@ -13,6 +13,7 @@ import dataclasses
 import json
 import math
 import shutil
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -21,7 +22,7 @@ import numpy as np
 import yaml
 
 from twin.encoders import EncoderParams, Encoders
-from twin.loop import FRAME_COLUMNS, MultiRateLoop, RobotChain
+from twin.loop import FRAME_COLUMNS, MultiRateLoop, RobotChain, RobotController
 from twin.metrics import compute_metrics
 from twin.mocap import MotionCapture
 from twin.motor_driver import Fault, MotorDriver, MotorDriverParams
@@ -33,9 +34,12 @@ from twin.render import render_run
 from twin.rng import component_rng
 from twin.robots import make_controller, trajectory_of
 from twin.runlog import RunLog
-from twin.scenario import FormationCfg, Scenario
+from twin.scenario import FormationCfg, RobotCfg, Scenario
 from twin.scene import build_scene, compile_model, save_scene
 from twin.supervisor import TeamSupervisor
+
+ControllerHook = Callable[[RobotCfg, RobotController], RobotController]
+"""``run_scenario``'s ``controller_hook``: (the robot's scenario entry, its controller) → the controller to run."""
 
 
 @dataclass
@@ -83,9 +87,11 @@ def build_plant(scn: Scenario, run_dir: Path) -> Plant:
 
 
 def run_scenario(scn: Scenario, scenario_file: Path, out_root: Path, progress: Any = None,
-                 video: bool = False) -> RunOutcome:
+                 video: bool = False, controller_hook: ControllerHook | None = None) -> RunOutcome:
     """Run ``scn`` into ``out_root/<id>/`` and return its metrics; with ``video``, render ``video.mp4``
-    from the logs at the end (also of a failed run, up to its failure)."""
+    from the logs at the end (also of a failed run, up to its failure). ``controller_hook(robot, controller)``
+    returns the controller the loop uses for that robot (``twin bench`` wraps them to record their inputs)."""
+    hook = controller_hook or (lambda _robot, controller: controller)
     run_dir = Path(out_root) / scn.id
     _prepare_dir(run_dir)
     (run_dir / "scenario.yaml").write_text(yaml.safe_dump(resolved_scenario(scn), sort_keys=False))
@@ -93,7 +99,7 @@ def run_scenario(scn: Scenario, scenario_file: Path, out_root: Path, progress: A
     chains = [
         RobotChain(
             name=r.name,
-            controller=make_controller(r, scn, scenario_file),
+            controller=hook(r, make_controller(r, scn, scenario_file)),
             radio=RadioLink(scn.radio_params(), component_rng(scn.seed, f"radio/{r.name}")),
             driver=MotorDriver(MotorDriverParams(), _faults(scn, r.name)),
             encoders=Encoders(EncoderParams()),

@@ -16,9 +16,8 @@ def test_wheel_speeds_follow_eqs_2_5_2_6_and_invert():
     assert w_right == pytest.approx((0.3 + 0.2 * 0.5) / 0.078)
     v, w = body_velocity(w_left, w_right)
     assert (v, w) == (pytest.approx(0.3), pytest.approx(0.5))
-    batch = wheel_speeds(np.array([0.1, -0.2]), np.array([1.0, 0.0]))
-    assert batch.shape == (2, 2)
-    np.testing.assert_allclose(np.array(body_velocity(batch[:, 0], batch[:, 1])).T, [[0.1, 1.0], [-0.2, 0.0]])
+    for v_in, w_in in [(0.1, 1.0), (-0.2, 0.0), (0.0, -2.0)]:
+        assert body_velocity(*wheel_speeds(v_in, w_in)) == (pytest.approx(v_in), pytest.approx(w_in))
 
 
 @pytest.mark.parametrize("load", [0.0, 0.05])
