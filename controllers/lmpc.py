@@ -31,9 +31,10 @@ OSQP_INFTY through ``importlib`` on every update and rebuilds a namespace of all
 solve, 30 µs of Python per step around 3 µs of ADMM (measured: 30 µs through the wrapper, 6.3 µs
 direct, medians of 3000 steps of this problem); the bounds here are finite, so the clamp is a no-op.
 
-Per-step arithmetic. Around the solver, ``solve`` works on rows of Python floats (f = F z_e and
-W z_e in one pass, the bounds, the clip) and takes J from OSQP's objective ½UᵀHU + fᵀU plus the
-constant z_eᵀ W z_e: with 4 decision variables each numpy call costs more than its arithmetic.
+Per-step arithmetic. Around the solver, ``solve`` makes one numpy product (f = F z_e and W z_e
+together) and works on Python floats otherwise (the bounds, the clip, the cost), taking J from OSQP's
+objective ½UᵀHU + fᵀU plus the constant z_eᵀ W z_e: with 4 decision variables each numpy call costs
+more than its arithmetic.
 Measured on ch3_sim1_infinity, median per step: 48 µs with numpy → 34 µs inside the twin's loop (where
 MuJoCo runs between control periods and the first call of a period finds cold caches), 12.7 µs for the
 controller replayed alone (``twin bench``). The matrices are built with numpy once, in the constructor.
@@ -155,8 +156,8 @@ class LinearMPC:
         if any(lo > hi for lo, hi in zip(self._lo, self._hi)):
             raise ValueError(f"u_min {u_min} exceeds u_max {u_max}")
         # the same matrices as rows of Python floats for ``solve`` (module docstring, "Per-step arithmetic")
-        self._fw_rows = np.vstack([self._f_gain, self._const_gain]).tolist()  # [F; W]: f = F z_e, W z_e
-        self._h_rows, self._k_rows = self.hessian.tolist(), self._unconstrained_gain.tolist()
+        self._fw = np.vstack([self._f_gain, self._const_gain])  # [F; W]: f = F z_e and W z_e in one product
+        self._h_rows = self.hessian.tolist()
         self.solver = osqp.OSQP()
         """The OSQP problem, set up once here; ``solve`` only updates its vectors."""
         self.solver.setup(
@@ -181,9 +182,8 @@ class LinearMPC:
         u_lo, u_hi (m,): bounds on every move for this step [m/s²] (e.g. u_min − ü_ref); the
         constructor's u_min, u_max when omitted. Raises ValueError if u_lo > u_hi anywhere.
         """
-        z = list(map(float, z_err))
-        fw = [sum(map(mul, row, z)) for row in self._fw_rows]
-        f, constant = fw[: len(self._lo)], sum(map(mul, z, fw[len(self._lo) :]))  # f (eq. 3.26), z_eᵀ W z_e
+        fw = self._fw.dot(z_err).tolist()
+        f, constant = fw[: len(self._lo)], sum(map(mul, z_err, fw[len(self._lo) :]))  # f (eq. 3.26), z_eᵀ W z_e
         if u_lo is None or u_hi is None:
             lo, hi = self._lo, self._hi
         else:
@@ -198,7 +198,7 @@ class LinearMPC:
         status = info.status
         fallback = status != "solved"
         if fallback:
-            moves = list(map(min, map(max, (sum(map(mul, row, z)) for row in self._k_rows), lo), hi))
+            moves = list(map(min, map(max, self._unconstrained_gain.dot(z_err).tolist(), lo), hi))
             self.solver.warm_start(x=np.array(moves), y=np.zeros(len(moves)))
             objective = sum(map(mul, moves, (0.5 * sum(map(mul, row, moves)) + fi for row, fi in zip(self._h_rows, f))))
         else:

@@ -152,25 +152,31 @@ def _replayed_step_us(record: _RecordingController, fresh: RobotController) -> l
     return step_us
 
 
-def _controller_step(scn: Scenario, path: Path, out_root: Path) -> tuple[dict[str, Any], float]:
-    """Run ``scn`` (one robot) and replay its controller: (the run's metrics, median replayed step [µs])."""
+def _recorded_run(scn: Scenario, path: Path, out_root: Path) -> tuple[dict[str, Any], _RecordingController]:
+    """Run ``scn`` (its first robot's controller recorded): (the run's metrics, the recording)."""
     records: list[_RecordingController] = []
 
     def record(_robot: RobotCfg, controller: RobotController) -> RobotController:
         records.append(_RecordingController(controller))
         return records[-1]
 
-    metrics = run_scenario(scn, path, out_root, controller_hook=record).metrics
-    replayed = _replayed_step_us(records[0], make_controller(scn.robots[0], scn, path))
-    return metrics, float(np.median(replayed))
+    return run_scenario(scn, path, out_root, controller_hook=record).metrics, records[0]
 
 
-def _controller_figures(tmp: Path) -> dict[str, Any]:
-    """FL + LMPC against the CasADi/IPOPT NMPC on ch3_sim1_infinity through the same physics twin, and the
-    distributed LMPC's control wall time per robot-step for teams of 1, 5 and 20."""
+def _controller_figures(tmp: Path, repeats: int) -> dict[str, Any]:
+    """FL + LMPC against the CasADi/IPOPT NMPC on ch3_sim1_infinity through the same physics twin (the
+    controller steps replayed ``repeats`` times, interleaved, each a fresh controller: median of the
+    passes' medians), and the distributed LMPC's control wall time per robot-step for teams of 1, 5, 20."""
     scn, path = load_scenario("ch3_sim1_infinity")
-    lmpc, lmpc_step = _controller_step(scn, path, tmp / "lmpc")
-    nmpc, nmpc_step = _controller_step(_with_controller(scn, mpc="nonlinear"), path, tmp / "nmpc")
+    runs = {"lmpc": (scn, *_recorded_run(scn, path, tmp / "lmpc"))}
+    scn_n = _with_controller(scn, mpc="nonlinear")
+    runs["nmpc"] = (scn_n, *_recorded_run(scn_n, path, tmp / "nmpc"))
+    passes: dict[str, list[float]] = {"lmpc": [], "nmpc": []}
+    for _ in range(repeats):
+        for name, (s, _, record) in runs.items():
+            passes[name].append(float(np.median(_replayed_step_us(record, make_controller(s.robots[0], s, path)))))
+    lmpc, nmpc = runs["lmpc"][1], runs["nmpc"][1]
+    lmpc_step, nmpc_step = float(np.median(passes["lmpc"])), float(np.median(passes["nmpc"]))
     out: dict[str, Any] = {
         "lmpc_step_us_median": lmpc_step,
         "nmpc_step_us_median": nmpc_step,
@@ -326,7 +332,7 @@ def run_bench(repeats: int = 3) -> dict[str, Any]:
             kin.append(run_scenario(scn_k, path, Path(tmp)).metrics["wall_s"])
         duration = scn.duration_s
         video = measure_fps(outcome.run_dir)
-        controllers = _controller_figures(Path(tmp))
+        controllers = _controller_figures(Path(tmp), repeats)
     pso = _pso_figures()
     loop_s, bare_s, kin_s = float(np.median(loops)), float(np.median(bares)), float(np.median(kin))
     results: dict[str, Any] = {
