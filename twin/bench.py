@@ -17,7 +17,8 @@ compare. Each figure is the median of ``repeats`` interleaved repetitions.
   run (one run each). The step time is the controller's own: a whole controller step (estimator,
   reference, optimisation, compensator, wheel map, logging fields), timed on a fresh controller fed the
   run's recorded inputs in their order (``_replayed_step_us``; it reproduces every duty of the run
-  exactly), i.e. what the ground station computes, without the simulator in between.
+  exactly), i.e. what the ground station computes, without the simulator in between; ``repeats``
+  replays of each, LMPC and NMPC interleaved, the median of the passes' medians.
   ``*_step_in_loop_us_median`` / ``nmpc_over_lmpc_step_in_loop``: the same steps timed inside the twin's
   loop, where the MuJoCo steps, sensors and logs of each 50 ms period run between two controller calls
   and evict the caches: the LMPC's first ``solve`` of a period takes 40 µs there and 15 µs when repeated
