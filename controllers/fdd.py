@@ -13,24 +13,30 @@ exact at any Ts for a voltage held over the period: at Ts = 0.05 s, A ≈ 0 and 
 
 Fault model (eqs. 4.9–4.11). Loss of effectiveness u_F = (1 − γ) u per motor, so
 x(k+1) = A x(k) + B u(k) − B U(k) γ(k) + w, U = diag(u), γ a random walk (eq. 4.12).
+
+On the robot (``DriveFaultMonitor``) the filter runs on ``robot_drive_model`` with a known wheel load
+(``wheel_load_torque`` + ``caster_load_torque``); its γ̂ feeds the detector, and the monitor's output
+is a diagnosis: the median of the filter's observable γ̂, restarted at a detection.
 """
 
 from __future__ import annotations
 
 import math
+from collections import deque
 from typing import NamedTuple
 
 import numpy as np
 from filterpy.kalman import KalmanFilter
 from scipy.linalg import block_diag, expm
 
-from controllers.caster import CasterModel
+from controllers.caster import CASTER_AXIS_BEHIND_Q_M, CASTER_TRAIL_M, CasterModel
 from controllers.low_level import HALF_AXLE_M, WHEEL_RADIUS_M, MotorModel, body_velocity
 
 DETECTION_THRESHOLD = 0.1
 """γ̂ above which a motor counts as faulty (assumption: ≫ the 0.0065 steady error of §4.3.2)."""
 DETECTION_PERSISTENCE_STEPS = 5
-"""Consecutive samples above the threshold before a detection (assumption: 0.25 s at Ts = 0.05 s)."""
+"""Consecutive samples above the threshold before a detection (assumption: 0.25 s at Ts = 0.05 s; in
+``DriveFaultMonitor`` consecutive *observable* samples, see ``DriveFaultMonitor.step``)."""
 QX_DEFAULT = 0.01
 R_DEFAULT = 0.01
 QGAMMA_DEFAULT = 0.001
@@ -51,6 +57,14 @@ CASTER_MISALIGNMENT_RAD = math.pi / 2
 points more than sideways to its travel, i.e. swings round (a reversal: 160°; lab chatter: below 64°)."""
 GAMMA_MARGIN = 0.3
 """Physical-range gate: γ̂ outside (−0.3, 1.3) on any motor means the model does not hold (assumption)."""
+DIAGNOSIS_SAMPLES = 60
+"""Observable samples (3 s of driven motor at Ts = 0.05 s) whose median γ̂ is the diagnosis output of
+``DriveFaultMonitor``. After a detection the window restarts from the 5 samples of the detecting run, so
+its length sets only the noise of the settled estimate, not the response to the fault. Measured on
+ch4_exp2_degraded (lab; filter replayed on the logs of seeds 0–7): 10 samples leave excursions beyond
+0.02 up to 5 s after the fault, 20 or more none; the steady error (``twin.metrics.fdd_metrics``) is at
+most 0.0060 / 0.0064 / 0.0060 / 0.0032 / 0.0032 for 20 / 30 / 40 / 60 / 80 samples: the per-period
+γ̂ errors are correlated over seconds (the follower's motion), so shorter windows follow them."""
 RANGE_HOLD_S = 0.5
 """Detection off for this long [s] after γ̂ left the physical range: the filter's estimate carries the
 excursion for a few periods (ch3_exp3_cluttered, lab, seed 0: after −0.79 on a wheel reversing at
@@ -216,7 +230,8 @@ class FaultDetector:
 
     Detection is latched: a motor is reported once, at the sample that completes the run, and its
     time t [s] is kept in ``detection_times``, until ``rearm`` (an alarm the supervisor dismissed).
-    The persistence rejects single-sample spikes of γ̂.
+    The persistence rejects single-sample spikes of γ̂. A NaN sample carries no information: it
+    neither extends nor breaks the run (−inf breaks it).
     """
 
     def __init__(self, threshold: float = DETECTION_THRESHOLD,
@@ -229,13 +244,19 @@ class FaultDetector:
         self.detection_times: dict[int, float] = {}
 
     def update(self, gamma_hat: np.ndarray, t: float) -> list[int]:
-        """Feed γ̂ at time t [s]; return the indices of motors newly detected as faulty."""
-        above = np.asarray(gamma_hat, dtype=float) > self.threshold
-        self._run = np.where(above, (0 if self._run is None else self._run) + 1, 0)
+        """Feed γ̂ at time t [s] (NaN: no information, the run holds); return the indices of motors newly
+        detected as faulty."""
+        g = np.asarray(gamma_hat, dtype=float)
+        run = np.zeros(g.shape, dtype=int) if self._run is None else self._run
+        self._run = np.where(np.isnan(g), run, np.where(g > self.threshold, run + 1, 0))
         new = [i for i in np.flatnonzero(self._run >= self.persistence_steps) if i not in self.detection_times]
         for i in new:
             self.detection_times[int(i)] = t
         return [int(i) for i in new]
+
+    def run_length(self, i: int) -> int:
+        """Samples in motor i's current run above the threshold (0 before the first update)."""
+        return 0 if self._run is None else int(self._run[int(i)])
 
     def rearm(self, i: int) -> None:
         """Let motor i be detected again, from a fresh persistence run (its alarm was dismissed)."""
@@ -311,6 +332,45 @@ def wheel_load_torque(
     return np.array([r * force / 2.0 - r * yaw / (2.0 * h), r * force / 2.0 + r * yaw / (2.0 * h)])
 
 
+CASTER_SWIVEL_DAMPING_NM_S = 0.01
+"""c_s: viscous damping of the caster's swivel [N·m·s/rad] (models/qgv/README.md; assumption there: it damps
+shimmy)."""
+
+
+def caster_load_torque(
+    swivel_rad: float,
+    swivel_rate_rad_s: float,
+    damping_nm_s: float = CASTER_SWIVEL_DAMPING_NM_S,
+    axis_behind_q_m: float = CASTER_AXIS_BEHIND_Q_M,
+    trail_m: float = CASTER_TRAIL_M,
+    half_axle_m: float = HALF_AXLE_M,
+    wheel_radius_m: float = WHEEL_RADIUS_M,
+) -> np.ndarray:
+    """Load torque [N·m] on each wheel (left, right) from the caster swinging round its swivel.
+
+    The swivel (angle δ [rad] to the body's axis, 0 trailing straight behind, rate δ̇ [rad/s]) is
+    damped, c_s δ̇ [N·m]; the only force that can turn it is the floor's lateral force on the caster
+    wheel, a trail e behind the axis: F_n = −c_s δ̇ / e along n = (−sin δ, cos δ) (body axes; the
+    swivel's inertia, ≈ 2e-4 kg·m², is neglected). Applied at the contact c = (−d − e cos δ, −e sin δ)
+    (d: axis behind q), it loads the drive with
+
+        F = −c_s δ̇ sin δ / e   [N]   (forward),   T = −c_s δ̇ (d cos δ + e) / e   [N·m]   (yaw),
+
+    split between the wheels as in ``wheel_load_torque``. With the chatter of a slow lab follower
+    (ω ±0.5 rad/s period to period; ch4_exp2_degraded, F2 after the fault, MuJoCo's swivel joint: |δ|
+    95th percentile 56–60°, |δ̇| 99th percentile 4.2–4.4 rad/s, seeds 0–2) T reaches ±0.4 N·m, as much
+    as the whole scrub torque T_c. Measured on the physics twin (ch4_exp2_degraded, seeds 0–2, all
+    robots, truth currents, speeds and swivel angles, 50 ms periods): the yaw-load residual of
+    ``wheel_load_torque`` regresses on T with slope 0.98 (correlation 0.60), and subtracting T cuts its
+    std by 20 % (0.139 → 0.111 N·m; the rest is white from period to period).
+    """
+    f_n = -damping_nm_s * swivel_rate_rad_s / trail_m
+    force = f_n * math.sin(swivel_rad)
+    yaw = f_n * (axis_behind_q_m * math.cos(swivel_rad) + trail_m)
+    r, h = wheel_radius_m, half_axle_m
+    return np.array([r * force / 2.0 - r * yaw / (2.0 * h), r * force / 2.0 + r * yaw / (2.0 * h)])
+
+
 class DriveModel(NamedTuple):
     """Discrete drive model of ``robot_drive_model``: x(k+1) = A x + B u(k) + B_prev u(k−1) + G τ_load,
     y = C x, with u the motor volts [V] and τ_load the wheel loads [N·m] (left, right)."""
@@ -373,19 +433,42 @@ class DriveFaultMonitor:
     Each control period ``step(u, wheel_speed, t, pose)`` takes the terminal volts the ground station
     believes it commanded over the period that just ended (``DriverModel.voltage`` of its duty), the
     encoder speeds (wheel side, rad/s, mean over that period) and, optionally, the robot's own pose
-    estimate of the previous control instant, and returns (γ̂, newly detected wheels).
+    estimate of the previous control instant, and returns (the diagnosis γ̂, newly detected wheels).
 
     Model (beyond the thesis's eq. 4.6): the robot's inertia reflected to the motors, the period-mean
-    encoder speed, the radio latency ``input_delay_s`` between command and motor, and the wheel load of
-    ``wheel_load_torque`` (evaluated at the filter's own speed estimate at the start of the period, a
-    known input G τ_load). Qx, R, Qγ are the thesis's values (§4.3).
+    encoder speed, the radio latency ``input_delay_s`` between command and motor, and a known wheel load
+    G τ_load over the period: ``wheel_load_torque`` at the period's measured mean wheel speeds plus
+    ``caster_load_torque`` of the caster's swing over the period (``controllers.caster.CasterModel``
+    driven by the same odometry). Qx, R, Qγ are the thesis's values (§4.3).
 
-    Detection gates: motor i's γ̂ is passed to the ``FaultDetector`` only while all hold, otherwise its
-    persistence count is reset:
+    Why the load is evaluated over the period that was measured, not at the filter's speed estimate at
+    its start (until issue 5): a slow lab follower's yaw rate jumps by ~0.3 rad/s from one period to the
+    next (ω commands chattering under mocap noise), so the scrub torque T_c tanh(ω/ω_s), which saturates
+    at 0.2 rad/s, is often of the wrong sign at the start of the period; the encoders measure the
+    period's mean speeds to 7.7e-4 rad/s, so evaluating the load there adds no noise worth the name.
+    Measured on ch4_exp2_degraded (lab, seeds 0, 1, 2; F2's left motor at γ = 0.38, replaying the
+    filter on the runs' logs): over F2's driven periods (≥ 1.5 V) of the last 10 s, mean γ̂ 0.400 /
+    0.408 / 0.401 → 0.374 / 0.384 / 0.382 with both changes (caster term alone: 0.381 / 0.389 / 0.387;
+    measured speeds alone: 0.395 / 0.405 / 0.398), and the fraction of samples within 0.02 of the
+    truth from 15 s on 0.28 / 0.27 / 0.30 → 0.72 / 0.70 / 0.69. With the load of the physics twin
+    itself (truth currents and accelerations) and the truth volts the residual std of γ̂ is 0.010;
+    what remains here is mostly the 1 % radio loss: the driver then holds the last duty while the
+    filter believes the new one (up to 1 V for a period), a spike of γ̂ that decays over ~0.2 s.
+
+    Detection gates: motor i's γ̂ is passed to the ``FaultDetector`` only while all hold:
 
     * observability: |E_i| ≥ ``min_volts`` this and the previous period. γ enters only through
       B·diag(u)·γ, so a load-model error δτ moves γ̂ by δτ/(k|E|) (k = N K_c/R_a = 0.456 N·m/V at the
-      wheel): at 1.5 V the 0.1 N·m spread of the identified scrub torque stays below half the threshold;
+      wheel): at 1.5 V the 0.1 N·m spread of the identified scrub torque stays below half the threshold.
+      A period below it carries no information on γ: the persistence run *holds* (neither counts
+      nor breaks), unless the motor's command changed sign since the run's last observable sample or
+      is zero; then it breaks. A reversal passes through zero speed, where the scrub and the caster
+      reverse (see ``RANGE_HOLD_S``): held across one, a healthy motor's run in the fault-free lab
+      sweep reached 4 of the 5 samples (ch5_exp_pso, seed 2, F3's left motor). Until issue 5
+      every such period broke the run, so a slow motor chattering about the gate was detected late
+      (ch4_exp2_degraded, seeds 0, 1, 2: 0.90 / 1.60 / 0.25 s → 0.50 / 1.05 / 0.25 s, replayed;
+      fault-free lab sweep of ``tests/twin/test_fdd_loop.py``: longest run of a healthy motor 3 samples
+      either way);
     * start-up: at least ``startup_s`` since the first non-zero command (the caster swings round and
       the robots may start touching; neither is in the model);
     * no slip: odometry and the pose estimate agree within ``slip_m_s`` (forward and lateral speed of
@@ -398,6 +481,20 @@ class DriveFaultMonitor:
     * physical range: every γ̂ of the robot within (−``gamma_margin``, 1 + ``gamma_margin``); γ ∈ [0, 1]
       by definition (eq. 4.9), so an estimate far outside says the model does not hold this period;
       detection stays off for ``range_hold_s`` after it.
+
+    The gates other than observability break the run: the model does not hold there.
+
+    Diagnosis output. The filter's own γ̂ (eq. 4.18; ``gamma_tskf``) is what the detector sees; ``step``
+    returns the *diagnosis*: per motor, the median of the filter's γ̂ over its last
+    ``diagnosis_samples`` observable samples (all gates open), held while there are none, and restarted
+    at a detection from the samples of the run that completed it (a loss of effectiveness is a step,
+    eq. 4.9: the estimate after the change uses only data after it). Why: γ is constant after the
+    fault, while the per-period γ̂ carries (i) the model error of low-volt periods, where γ is barely
+    observable and γ̂ wanders (±0.1 on F2's left motor in ch4_exp2_degraded, driven ≥ 1.5 V only a
+    third of the time), (ii) the spikes of lost radio packets, (iii) white residuals of the contact
+    forces; the observable samples reject (i), the median (ii), the window averages (iii). The
+    supervisor's decision and the run's metrics use the diagnosis; detection is unchanged by it.
+    ``diagnosis_samples`` = 0 returns the filter's γ̂.
     """
 
     def __init__(self, motor: MotorModel, Ts: float, Qx: float = QX_DEFAULT, R: float = R_DEFAULT,
@@ -405,7 +502,9 @@ class DriveFaultMonitor:
                  detector: FaultDetector | None = None, input_delay_s: float = INPUT_DELAY_S,
                  startup_s: float = STARTUP_S, slip_m_s: float = SLIP_M_S, hold_s: float = SLIP_HOLD_S,
                  gamma_margin: float = GAMMA_MARGIN, caster_rad: float = CASTER_MISALIGNMENT_RAD,
-                 range_hold_s: float = RANGE_HOLD_S) -> None:
+                 range_hold_s: float = RANGE_HOLD_S, diagnosis_samples: int = DIAGNOSIS_SAMPLES) -> None:
+        if diagnosis_samples < 0:
+            raise ValueError("diagnosis_samples must be >= 0")
         self.gear, self.Ts = motor.gear_ratio, Ts
         self.model = m = robot_drive_model(motor, Ts, input_delay_s=input_delay_s)
         self.filter = TwoStageKalmanFilter(m.A, m.B, m.C, Qx * np.eye(6), R * np.eye(2), Qgamma * np.eye(2))
@@ -417,6 +516,15 @@ class DriveFaultMonitor:
         self.caster, self.caster_rad = CasterModel(Ts), caster_rad
         self.slip = 0.0
         """Odometry–estimate disagreement of the last step [m/s] (0 without a pose)."""
+        self.gamma_tskf = np.zeros(2)
+        """The two-stage filter's γ̂ of the last step (eq. 4.18), what the detector sees."""
+        self.observable = np.zeros(2, dtype=bool)
+        """Per motor: every detection gate was open in the last step."""
+        self.diagnosis_samples = diagnosis_samples
+        self._diagnosis = np.zeros(2)
+        self._window: list[deque[float]] = [deque(maxlen=max(diagnosis_samples, 1)) for _ in range(2)]
+        self._run: list[list[float]] = [[], []]  # filter γ̂ of each motor's current persistence run
+        self._run_sign = np.zeros(2)  # sign of the command at each motor's last observable sample
         self._u_prev = np.zeros(2)
         self._speed_prev = np.zeros(2)
         self._yaw_prev: float | None = None
@@ -426,28 +534,50 @@ class DriveFaultMonitor:
     def step(self, u: np.ndarray, wheel_speed: np.ndarray, t: float,
              pose: tuple[float, float, float] | None = None) -> tuple[np.ndarray, list[int]]:
         """One period: u [V] (left, right), wheel_speed [rad/s], t [s]; ``pose`` = (ẋ, ẏ [m/s], yaw [rad])
-        of q from the robot's own estimate at t − Ts. Returns (γ̂, indices of newly detected motors)."""
+        of q from the robot's own estimate at t − Ts. Returns (diagnosis γ̂, indices of newly detected
+        motors)."""
         u = np.asarray(u, dtype=float)
         wheel_speed = np.asarray(wheel_speed, dtype=float)
         m = self.model
-        load = wheel_load_torque(self.filter.x_hat[:2] / self.gear)
+        swivel = self.caster.swivel_rad
+        misaligned = self.caster.step(*(float(c) for c in body_velocity(*wheel_speed))) > self.caster_rad
+        swing = math.remainder(self.caster.swivel_rad - swivel, 2.0 * math.pi) / self.Ts  # δ̇ [rad/s]
+        load = wheel_load_torque(wheel_speed) + caster_load_torque(swivel + swing * self.Ts / 2.0, swing)
         known = m.B_prev @ self._u_prev + m.G @ load
         E = -(m.B @ np.diag(u) + m.B_prev @ np.diag(self._u_prev))  # eq. 4.13 with the delayed input
         _, gamma = self.filter.step(u, self.gear * wheel_speed, known, E)
+        self.gamma_tskf = gamma.copy()
         self.slip = self._slip(wheel_speed, pose)
-        misaligned = self.caster.step(*(float(c) for c in body_velocity(*wheel_speed))) > self.caster_rad
         if self.slip > self.slip_m_s or misaligned:
             self._t_unmodelled = t
         if self._t_moving is None and np.any(u != 0.0):
             self._t_moving = t
-        gate = (np.abs(u) >= self.min_volts) & (np.abs(self._u_prev) >= self.min_volts)
-        gate &= self._t_moving is not None and t - self._t_moving >= self.startup_s
-        gate &= t - self._t_unmodelled >= self.hold_s
+        driven = (np.abs(u) >= self.min_volts) & (np.abs(self._u_prev) >= self.min_volts)
+        valid = np.full(2, self._t_moving is not None and t - self._t_moving >= self.startup_s)
+        valid &= t - self._t_unmodelled >= self.hold_s
         if not np.all((gamma > -self.gamma_margin) & (gamma < 1.0 + self.gamma_margin)):
             self._t_out_of_range = t
-        gate &= t - self._t_out_of_range >= self.range_hold_s
+        valid &= t - self._t_out_of_range >= self.range_hold_s
+        self.observable = gate = driven & valid
+        sign = np.sign(u)
+        hold = valid & (sign != 0) & ((self._run_sign == 0) | (sign == self._run_sign))
+        self._run_sign = np.where(gate, sign, self._run_sign)
         self._u_prev = u
-        return gamma, self.detector.update(np.where(gate, gamma, -np.inf), t)
+        new = self.detector.update(np.where(gate, gamma, np.where(hold, np.nan, -np.inf)), t)
+        if self.diagnosis_samples == 0:
+            return gamma, new
+        for i in range(2):
+            if gate[i]:
+                self._run[i].append(float(gamma[i]))
+            n = self.detector.run_length(i)
+            self._run[i] = self._run[i][-n:] if n else []
+            if i in new:  # restart after the change, from the samples of the run that detected it
+                self._window[i] = deque(self._run[i], maxlen=self.diagnosis_samples)
+            elif gate[i]:
+                self._window[i].append(float(gamma[i]))
+            if self._window[i]:
+                self._diagnosis[i] = float(np.median(self._window[i]))
+        return self._diagnosis.copy(), new
 
     def _slip(self, wheel_speed: np.ndarray, pose: tuple[float, float, float] | None) -> float:
         """Largest disagreement [m/s] between wheel odometry (eqs. 2.5–2.6) and the pose estimate at t − Ts.

@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from controllers.fdd import GAMMA_MARGIN
 from twin.metrics import formation_errors, position_at
 from twin.plot_style import finish_map, finish_stack, plt, save
 from twin.reconfiguration_plots import make_reconfiguration_plots
@@ -60,9 +61,14 @@ def _fdd(out_dir: Path, rows: dict[str, tuple[dict, dict]], marks: list[tuple[fl
     fig, axes = plt.subplots(2, 1, figsize=(7.5, 5.5), sharex=True)
     for name, (control, motors) in rows.items():
         for ax, side in zip(axes, ("left", "right")):
-            line, = ax.plot(control["t"], control[f"gamma_hat_{side}"], lw=1.3, label=f"{name} γ̂")
+            line, = ax.plot(control["t"], control[f"gamma_hat_{side}"], lw=1.3, label=f"{name} γ̂ (diagnosis)")
+            if f"gamma_tskf_{side}" in control:
+                ax.plot(control["t"], control[f"gamma_tskf_{side}"], color=line.get_color(), lw=0.5, alpha=0.4,
+                        label=f"{name} γ̂ filter (eq. 4.18)")
             ax.plot(motors["t"], motors[f"gamma_true_{side}"], "--", color=line.get_color(), lw=1.0,
                     label=f"{name} γ true")
+    for ax in axes:  # γ ∈ [0, 1] (eq. 4.9); the filter's start-up excursions would squash the plot
+        ax.set_ylim(-GAMMA_MARGIN, 1.0 + GAMMA_MARGIN)
     _mark(axes, marks)
     return finish_stack(fig, axes, ("γ left motor", "γ right motor"), out_dir / "fdd.png")
 

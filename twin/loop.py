@@ -77,6 +77,8 @@ CONTROL_FIELDS: dict[str, Any] = {
     "alpha_right": math.nan,
     "gamma_hat_left": math.nan,
     "gamma_hat_right": math.nan,
+    "gamma_tskf_left": math.nan,
+    "gamma_tskf_right": math.nan,
 }
 
 

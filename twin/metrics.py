@@ -190,15 +190,23 @@ def compute_metrics(
 
 
 def fdd_metrics(run_dir: Path, robot_names: list[str], events: list[dict[str, Any]],
-                final_window_s: float = 2.0) -> dict[str, Any]:
+                final_window_s: float = 2.0, settle_tol: float = 0.02) -> dict[str, Any]:
     """Chapter-4 FDD metrics, for robots whose controller logged γ̂ (``fdd: true``); {} otherwise.
 
+    γ̂ is the logged ``gamma_hat_<side>``: the diagnosis output of ``controllers.fdd.DriveFaultMonitor``
+    (median of the filter's observable γ̂, eq. 4.18, over a window restarted at a detection).
     ``fault_detect_delay_s.<robot>``: first ``fault_detected`` on a wheel with an injected
     loss-of-effectiveness fault, minus that fault's injection time (None: injected, never detected).
     ``gamma_hat_final.<robot>_<side>``: mean γ̂ over the last ``final_window_s`` in which the motor was
     commanded at least the FDD's gate voltage (``_final_observable``); ``gamma_ss_error``: its distance
-    to the true γ at the end (motors.parquet). ``false_alarms``: detections on motors with no injected
-    fault of any kind.
+    to the true γ at the end (motors.parquet). ``gamma_settle_s.<robot>_<side>`` (motors with an
+    injected loss of effectiveness): time [s] from the injection after which γ̂ stays within
+    ``settle_tol`` of the true γ at every control period up to the motor's last driven one (the end of
+    the ``gamma_hat_final`` window; later the motor is parked or idle and γ unobservable, eq. 4.11);
+    None if it never does. §4.4.2's "estimates the real value within 2 sec" with the 0.02 of issue 5.
+    ``gamma_tskf_final``, ``gamma_tskf_ss_error``, ``gamma_tskf_settle_s``: the same for the two-stage
+    filter's own per-period γ̂ (logged ``gamma_tskf_<side>``, eq. 4.18), before the diagnosis window.
+    ``false_alarms``: detections on motors with no injected fault of any kind.
     """
     out: dict[str, Any] = {}
     injected = {(e["robot"], e["wheel"]): e for e in events if e["type"] == "fault_injected"}
@@ -217,22 +225,45 @@ def fdd_metrics(run_dir: Path, robot_names: list[str], events: list[dict[str, An
         delays = []
         for side in ("left", "right"):
             final = _final_observable(t, control, side, final_window_s)
-            g_final = float(np.mean(control[f"gamma_hat_{side}"][final]))
-            out[f"gamma_hat_final.{name}_{side}"] = g_final
-            if motors:
-                out[f"gamma_ss_error.{name}_{side}"] = abs(g_final - float(motors[f"gamma_true_{side}"][-1]))
             fault = injected.get((name, side))
+            settle_from = None
             if fault is None:
                 false_alarms += (name, side) in detected
             elif fault["kind"] == "loss_of_effectiveness" and float(fault["t"]) <= t[-1]:
                 d = detected.get((name, side))
                 delays.append(None if d is None else d - float(fault["t"]))
+                settle_from = float(fault["t"])
+            for column, key in (("gamma_hat", "gamma"), ("gamma_tskf", "gamma_tskf")):
+                series = control.get(f"{column}_{side}")
+                if series is None:
+                    continue
+                g_final = float(np.mean(series[final]))
+                out[f"{column}_final.{name}_{side}"] = g_final
+                if not motors:
+                    continue
+                g_true = float(motors[f"gamma_true_{side}"][-1])
+                out[f"{key}_ss_error.{name}_{side}"] = abs(g_final - g_true)
+                if settle_from is not None:
+                    out[f"{key}_settle_s.{name}_{side}"] = _settle_time(t, series, settle_from, float(t[final][-1]),
+                                                                       g_true, settle_tol)
         if delays:
             found = [d for d in delays if d is not None]
             out[f"fault_detect_delay_s.{name}"] = min(found) if found else None
     if any_fdd:
         out["false_alarms"] = false_alarms
     return out
+
+
+def _settle_time(t: np.ndarray, gamma_hat: np.ndarray, t_fault: float, t_end: float, gamma_true: float,
+                 tol: float) -> float | None:
+    """Time [s] after ``t_fault`` from which |γ̂ − γ_true| ≤ ``tol`` at every sample up to ``t_end`` [s]
+    (None: not even at ``t_end``)."""
+    keep = (t >= t_fault - 1e-9) & (t <= t_end + 1e-9)
+    tt, off = t[keep], np.abs(gamma_hat[keep] - gamma_true) > tol
+    if not len(tt) or off[-1]:
+        return None
+    last_off = np.flatnonzero(off)
+    return float((tt[last_off[-1] + 1] if len(last_off) else tt[0]) - t_fault)
 
 
 def _final_observable(t: np.ndarray, control: dict[str, np.ndarray], side: str, window_s: float) -> np.ndarray:

@@ -264,7 +264,9 @@ class TrackingAdapter:
         est = None if self._last is None else self._last.estimate
         pose = None if est is None else (est.vx, est.vy, est.yaw)
         gamma, new = self.fdd.step(self._driver.voltage(self._duty), encoder_speed, t, pose=pose)
-        fields = {"gamma_hat_left": float(gamma[0]), "gamma_hat_right": float(gamma[1])}
+        raw = self.fdd.gamma_tskf
+        fields = {"gamma_hat_left": float(gamma[0]), "gamma_hat_right": float(gamma[1]),
+                  "gamma_tskf_left": float(raw[0]), "gamma_tskf_right": float(raw[1])}
         events = [("fault_detected", {"wheel": ("left", "right")[i], "gamma_hat": float(gamma[i])}) for i in new]
         return fields, events
 

@@ -1,5 +1,5 @@
 """FDD (thesis §4.1): exact ZOH motor model, TSKF ≡ augmented KF, γ convergence, detection, and the
-robot-level monitor (load model, radio delay, gates)."""
+robot-level monitor (load model, caster load, radio delay, gates, persistence, diagnosis output)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,10 @@ import numpy as np
 import pytest
 from scipy.signal import cont2discrete
 
+from controllers.caster import CASTER_AXIS_BEHIND_Q_M, CASTER_TRAIL_M
 from controllers.fdd import (
+    CASTER_SWIVEL_DAMPING_NM_S,
+    DETECTION_PERSISTENCE_STEPS,
     DETECTION_THRESHOLD,
     INPUT_DELAY_S,
     QGV_COM_BEHIND_Q_M,
@@ -21,6 +24,7 @@ from controllers.fdd import (
     FaultDetector,
     TwoStageKalmanFilter,
     augmented_reference_filter,
+    caster_load_torque,
     discretise,
     motor_model,
     robot_drive_model,
@@ -145,6 +149,20 @@ def test_fault_detector_rearmed_motor_needs_a_fresh_run():
     assert reports == [[], [], [0]] and det.detection_times[0] == pytest.approx(0.25)
 
 
+def test_detector_run_holds_on_nan_and_breaks_on_minus_inf():
+    """NaN (no information) neither extends nor breaks a run; −inf (a gate that says the model fails)
+    and a sample at or below the threshold break it."""
+    det = FaultDetector(persistence_steps=3)
+    feed = [0.5, np.nan, np.nan, 0.5, 0.5]  # 3 samples above, 2 without information in between
+    reports = [det.update(np.array([g, g]), 0.05 * k) for k, g in enumerate(feed)]
+    assert reports[:4] == [[], [], [], []] and reports[4] == [0, 1]
+    assert det.detection_times == {0: pytest.approx(0.2), 1: pytest.approx(0.2)}
+    broken = FaultDetector(persistence_steps=3)
+    for k, g in enumerate([0.5, 0.5, -np.inf, 0.5, 0.5, 0.05, 0.5, 0.5]):
+        assert broken.update(np.array([g, 0.0]), 0.05 * k) == []
+    assert broken.run_length(0) == 2 and broken.run_length(1) == 0
+
+
 # ------------------------------------------------------------------------------- robot-level FDD
 def test_wheel_load_zero_on_straight_lines_and_opposes_turning():
     """No load driving straight (openloop_step: the no-load model holds); in a turn the scrub torque
@@ -162,6 +180,24 @@ def test_wheel_load_zero_on_straight_lines_and_opposes_turning():
     np.testing.assert_allclose(mirrored, spin[::-1])
 
 
+def test_caster_load_is_zero_without_swing_and_resists_the_turn_that_swings_it():
+    """A caster at rest on its swivel (δ̇ = 0, whatever δ) loads nothing. Trailing straight behind
+    (δ = 0), a swing δ̇ < 0 is what a left turn of the body does to it (the caster lags the body): the
+    yaw load c_s|δ̇|(d + e)/e opposes that turn (loads the right wheel, drives the left one), with no
+    forward part; swung sideways (δ = π/2) part of the force pulls back on both wheels alike."""
+    np.testing.assert_allclose(caster_load_torque(0.7, 0.0), 0.0, atol=0.0)
+    rate = -2.0  # rad/s
+    tau = caster_load_torque(0.0, rate)
+    yaw = (tau[1] - tau[0]) * HALF_AXLE_M / WHEEL_RADIUS_M  # yaw load [N·m] (positive opposes a left turn)
+    expected = CASTER_SWIVEL_DAMPING_NM_S * abs(rate) * (CASTER_AXIS_BEHIND_Q_M + CASTER_TRAIL_M) / CASTER_TRAIL_M
+    assert yaw == pytest.approx(expected) and tau[0] + tau[1] == pytest.approx(0.0, abs=1e-15)
+    side = caster_load_torque(np.pi / 2, rate)
+    force = (side[0] + side[1]) / WHEEL_RADIUS_M  # forward load [N]
+    assert force == pytest.approx(-CASTER_SWIVEL_DAMPING_NM_S * rate / CASTER_TRAIL_M)
+    assert (side[1] - side[0]) * HALF_AXLE_M / WHEEL_RADIUS_M == pytest.approx(
+        CASTER_SWIVEL_DAMPING_NM_S * abs(rate))  # the trail's arm only: d cos δ = 0
+
+
 def test_input_delay_splits_the_period_without_changing_a_held_input():
     """With the radio latency d, u(k−1) acts for d and u(k) for Ts − d: B + B_prev equals the
     undelayed B (a constant input gives the same response whatever the delay), B_prev = 0 at d = 0, and
@@ -177,15 +213,20 @@ def test_input_delay_splits_the_period_without_changing_a_held_input():
         robot_drive_model(motor, TS, input_delay_s=TS)
 
 
-def _drive_data(gamma_true: np.ndarray, k0: int, n: int, seed: int = 0):
-    """(t, u [V], wheel speed [rad/s]) from the monitor's own model (delay, load, period mean) with a
-    turning input (u_L ≠ u_R, so the load model is exercised) and γ stepping at k0."""
+def _turning_input(k: int) -> np.ndarray:
+    """A slowly varying turning input [V] (u_L ≠ u_R, so the load model is exercised) at period k."""
+    return np.array([5.0 + 1.5 * np.sin(0.4 * k * TS), 7.0 + 1.5 * np.cos(0.3 * k * TS)])
+
+
+def _drive_data(gamma_true: np.ndarray, k0: int, n: int, seed: int = 0, volts=_turning_input):
+    """(t, u [V], wheel speed [rad/s]) from the monitor's own model (delay, load, period mean) with the
+    input ``volts(k)`` (default ``_turning_input``) and γ stepping at k0."""
     motor = MotorModel()
     m = robot_drive_model(motor, TS, input_delay_s=INPUT_DELAY_S)
     rng = np.random.default_rng(seed)
     x, u_prev = np.zeros(6), np.zeros(2)
     for k in range(n):
-        u = np.array([5.0 + 1.5 * np.sin(0.4 * k * TS), 7.0 + 1.5 * np.cos(0.3 * k * TS)])
+        u = volts(k)
         g = gamma_true if k >= k0 else np.zeros(2)
         load = wheel_load_torque(x[:2] / motor.gear_ratio)
         x = m.A @ x + m.B @ ((1 - g) * u) + m.B_prev @ ((1 - g) * u_prev) + m.G @ load
@@ -211,6 +252,56 @@ def test_drive_monitor_estimates_and_isolates_a_fault(faulty):
     assert np.max(np.abs(est[k0 + 20:, faulty] - 0.35)) < 0.02
     assert np.mean(np.abs(est[k0 + 40:, faulty] - 0.35)) < 0.005
     assert np.max(np.abs(est[:, 1 - faulty])) < DETECTION_THRESHOLD
+
+
+def _left_volts_cycling(low: float):
+    """Left motor: 3 periods at 4 V, then 3 at ``low`` V, repeated (one observable period in three
+    at 4 V, none at ``low``: the gate needs this and the previous period ≥ 1.5 V); right at 5 V."""
+    return lambda k: np.array([4.0 if k % 6 < 3 else low, 5.0])
+
+
+@pytest.mark.parametrize(("low", "detected"), [(0.8, True), (-0.8, False)])
+def test_drive_monitor_persistence_holds_below_the_gate_but_not_through_a_reversal(low, detected):
+    """γ = 0.35 on the left motor, driven at 4 V for 3 periods out of 6 (2 of them observable). The
+    low-volt periods carry no information on γ: the run holds across them and the motor is detected
+    after 5 observable samples; when the low periods reverse the motor (−0.8 V), they break the run and
+    the motor is never detected (a reversal is where the scrub and the caster reverse)."""
+    mon = DriveFaultMonitor(MotorModel(), TS)
+    k0, found = 60, {}
+    for t, u, w in _drive_data(np.array([0.35, 0.0]), k0, 160, volts=_left_volts_cycling(low)):
+        for i in mon.step(u, w, t)[1]:
+            found[i] = t
+    if detected:
+        assert list(found) == [0] and found[0] - k0 * TS <= 6 * 3 * TS  # 5 observable = 3 cycles
+    else:
+        assert found == {}
+
+
+def test_drive_monitor_returns_the_median_of_observable_samples_restarted_at_detection():
+    """The diagnosis output: the median of the filter's γ̂ (``gamma_tskf``) over the last
+    ``diagnosis_samples`` observable samples, held while there are none, restarted at a detection from
+    the samples of the detecting run; ``diagnosis_samples=0`` returns the filter's γ̂ itself."""
+    n_diag = 12
+    mon = DriveFaultMonitor(MotorModel(), TS, diagnosis_samples=n_diag)
+    raw_mon = DriveFaultMonitor(MotorModel(), TS, diagnosis_samples=0)
+    k0, window, run, out = 60, [], [], []
+    for t, u, w in _drive_data(np.array([0.35, 0.0]), k0, 200, volts=_left_volts_cycling(0.8)):
+        g, new = mon.step(u, w, t)
+        g_raw, _ = raw_mon.step(u, w, t)
+        np.testing.assert_array_equal(g_raw, mon.gamma_tskf)
+        raw, obs = mon.gamma_tskf[0], mon.observable[0]
+        if obs:
+            run = run + [raw] if raw > DETECTION_THRESHOLD else []
+            window = (window + [raw])[-n_diag:]
+        if 0 in new:
+            assert len(run) == DETECTION_PERSISTENCE_STEPS
+            window = run[-n_diag:]
+        if window:
+            assert g[0] == pytest.approx(float(np.median(window)), abs=1e-12)
+        out.append(g[0])
+    # settled; 0.014 off here because the data's load is the model's at the period's start speed, with
+    # no caster, while the monitor evaluates it over the period (4 V ↔ 0.8 V steps: abrupt turns)
+    assert abs(out[-1] - 0.35) < 0.03 and np.ptp(out[-40:]) < 0.01
 
 
 def test_drive_monitor_gates_start_up_and_slip():

@@ -5,6 +5,8 @@ Bounds: the fault is detected on the faulty motor within 2 s and γ̂ at the dec
 the truth (lab sensors: 0.12, the encoder quantisation and radio loss are in the loop); the decision and
 assignment are the thesis's; no contact; after the reconfiguration the followers hold their new slots
 within 5 cm (field, ideal sensors: the controllers are exact on a straight line) or 8 cm / 10° (lab).
+The lab experiments' diagnosis (issue 5): γ̂ within 0.02 of the truth from 2 s after the fault on
+(§4.4: "within 2 sec"), steady error ≤ 0.005 (§4.3.2: 0.0065).
 """
 
 from __future__ import annotations
@@ -86,12 +88,19 @@ def test_sim1_faulty_leader_is_replaced_by_the_embedded_graph_reconfiguration(tm
 @pytest.mark.parametrize(("scenario", "gamma", "decision"), [("ch4_exp1_severe", 0.92, "reassign"),
                                                               ("ch4_exp2_degraded", 0.38, "recoordinate")])
 def test_lab_experiments(tmp_path: Path, scenario: str, gamma: float, decision: str) -> None:
-    """§4.4 with lab sensors and radio: F2's left motor; exp1 re-assigns F1 abreast (270°), exp2 slows down."""
+    """§4.4 with lab sensors and radio: F2's left motor; exp1 re-assigns F1 abreast (270°), exp2 slows down.
+
+    Diagnosis (``controllers.fdd.DriveFaultMonitor``'s output), measured in the loop: exp2 (γ = 0.38, the
+    slow inner follower) seeds 0–7 within 0.02 from 0.50 / 1.05 / 0.25 / 0.50 / 0.35 / 0.50 / 0.75 /
+    0.60 s after the fault, steady error ≤ 0.0032 (seed 0: 0.0004); exp1 (γ = 0.92) seeds 0–2 from
+    0.40 / 0.60 / 0.75 s, error ≤ 0.0023."""
     m, events = _run(tmp_path, scenario)
     t_fault = 12.0 if decision == "reassign" else 13.0
     d = _assert_diagnosed(events, "f2", "left", gamma, t_fault, 0.12)
     assert d["decision"] == decision
-    assert m["collisions"] == 0
+    assert m["collisions"] == 0 and m["false_alarms"] == 0
+    assert m["gamma_settle_s.f2_left"] is not None and m["gamma_settle_s.f2_left"] <= 2.0
+    assert m["gamma_ss_error.f2_left"] <= 0.005
     if decision == "reassign":
         (assignment,) = [e for e in events if e["type"] == "assignment"]
         assert assignment["slots"]["f1"]["angle_deg"] == pytest.approx(270.0)

@@ -40,13 +40,15 @@ def test_fault_free_run_has_no_false_alarm(write_scenario, tmp_path):
 def test_large_loss_of_effectiveness_detected_and_estimated(write_scenario, tmp_path):
     """γ = 0.85 on the right wheel at 15 s (the robot then loses its path: it pivots about that wheel).
 
-    Measured: detected after 0.25 s, γ̂ within 0.02 from 0.1 s after the fault, 0.8507 over the last
-    2 s (error 0.0007). The healthy left wheel is never flagged: the scrub of the pivot is in the load
-    model and its low-volt stretches are gated (before the load model it was flagged 4.65 s later).
+    Measured: detected after 0.25 s, the diagnosis γ̂ within 0.02 from then on, 0.8500 over the last
+    2 s (error 0.0000; the filter's own γ̂ before issue 5: 0.8507). The healthy left wheel is never
+    flagged: the scrub of the pivot is in the load model and its low-volt stretches are gated (before
+    the load model it was flagged 4.65 s later).
     """
     m, events, _ = _run(write_scenario, tmp_path, "fdd_loe85", _loe(0.85))
     assert 0.0 < m["fault_detect_delay_s.leader"] <= 0.5
     assert m["gamma_ss_error.leader_right"] <= 0.005
+    assert m["gamma_settle_s.leader_right"] is not None and m["gamma_settle_s.leader_right"] <= 0.5
     assert m["false_alarms"] == 0
     detections = [e for e in events if e["type"] == "fault_detected"]
     assert [(e["robot"], e["wheel"]) for e in detections] == [("leader", "right")]
@@ -56,10 +58,12 @@ def test_large_loss_of_effectiveness_detected_and_estimated(write_scenario, tmp_
 def test_small_loss_of_effectiveness_isolated(write_scenario, tmp_path):
     """γ = 0.15: the tracker compensates, the robot stays on its path and only the faulty wheel is flagged.
 
-    Measured: detected after 0.25 s, γ̂ 0.1461 over the last 2 s (error 0.0039), no false alarm."""
+    Measured: detected after 0.25 s, γ̂ 0.1482 over the last 2 s (error 0.0018; before issue 5's
+    load model and diagnosis output: 0.1461, error 0.0039), no false alarm."""
     m, events, _ = _run(write_scenario, tmp_path, "fdd_loe15", _loe(0.15))
     assert 0.0 < m["fault_detect_delay_s.leader"] <= 0.5
-    assert m["gamma_ss_error.leader_right"] <= 0.007
+    assert m["gamma_ss_error.leader_right"] <= 0.005
+    assert m["gamma_settle_s.leader_right"] is not None and m["gamma_settle_s.leader_right"] <= 0.5
     assert m["false_alarms"] == 0
     assert [e["wheel"] for e in events if e["type"] == "fault_detected"] == ["right"]
 
