@@ -328,6 +328,12 @@ def wheel_load_torque(
     v, om = body_velocity(w[0], w[1], half_axle_m, wheel_radius_m)
     force = mass_kg * com_behind_q_m * om**2
     yaw = -mass_kg * com_behind_q_m * v * om + turn_resistance_nm * np.tanh(om / turn_resistance_rate_rad_s)
+    return _on_wheels(force, yaw, half_axle_m, wheel_radius_m)
+
+
+def _on_wheels(force: float, yaw: float, half_axle_m: float, wheel_radius_m: float) -> np.ndarray:
+    """Load torque [N·m] on each wheel (left, right) of a forward force F [N] and a yaw torque T [N·m]
+    opposing the drive: r F/2 each, ∓ r T/(2h)."""
     r, h = wheel_radius_m, half_axle_m
     return np.array([r * force / 2.0 - r * yaw / (2.0 * h), r * force / 2.0 + r * yaw / (2.0 * h)])
 
@@ -367,8 +373,7 @@ def caster_load_torque(
     f_n = -damping_nm_s * swivel_rate_rad_s / trail_m
     force = f_n * math.sin(swivel_rad)
     yaw = f_n * (axis_behind_q_m * math.cos(swivel_rad) + trail_m)
-    r, h = wheel_radius_m, half_axle_m
-    return np.array([r * force / 2.0 - r * yaw / (2.0 * h), r * force / 2.0 + r * yaw / (2.0 * h)])
+    return _on_wheels(force, yaw, half_axle_m, wheel_radius_m)
 
 
 class DriveModel(NamedTuple):
