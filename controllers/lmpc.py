@@ -184,12 +184,10 @@ class LinearMPC:
         """
         fw = self._fw.dot(z_err).tolist()
         f, constant = fw[: len(self._lo)], sum(map(mul, z_err, fw[len(self._lo) :]))  # f (eq. 3.26), z_eᵀ W z_e
-        if u_lo is None or u_hi is None:
-            lo, hi = self._lo, self._hi
-        else:
-            if any(map(gt, u_lo, u_hi)):  # OSQP would reject the update and silently keep the old bounds
-                raise ValueError(f"u_lo {u_lo} exceeds u_hi {u_hi}")
-            lo, hi = list(map(float, u_lo)) * self._n_ctrl, list(map(float, u_hi)) * self._n_ctrl  # every move
+        lo = self._lo if u_lo is None else list(map(float, u_lo)) * self._n_ctrl  # the same bounds on every move
+        hi = self._hi if u_hi is None else list(map(float, u_hi)) * self._n_ctrl
+        if any(map(gt, lo, hi)):  # OSQP would reject the update and silently keep the old bounds
+            raise ValueError(f"u_lo {lo[: self._m]} exceeds u_hi {hi[: self._m]}")
         start = time.perf_counter()
         self._compiled.update_data_vec(q=f, l=lo, u=hi)  # direct calls: module docstring
         self._compiled.solve()

@@ -151,7 +151,7 @@ class TrajectoryTracker(CorrectedCommand):
         p = self.params
         est = self.estimator.estimate(t)
         p_r, dp_r, ddp_r = self.trajectory.eval(t)
-        (xr, yr), (dxr, dyr), (ax_r, ay_r) = p_r.tolist(), dp_r.tolist(), ddp_r.tolist()  # floats (``controllers.lmpc``)
+        (xr, yr), (dxr, dyr), (ax_r, ay_r) = p_r.tolist(), dp_r.tolist(), ddp_r.tolist()  # floats: ``lmpc``
         v_r, w_r, phi_r = feedforward((dxr, dyr), (ax_r, ay_r), p.reverse)
         phi = est.yaw
         if p.velocity_source == "estimate":

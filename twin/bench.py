@@ -154,7 +154,7 @@ def _replayed_step_us(record: _RecordingController, fresh: RobotController) -> l
 
 
 def _recorded_run(scn: Scenario, path: Path, out_root: Path) -> tuple[dict[str, Any], _RecordingController]:
-    """Run ``scn`` (its first robot's controller recorded): (the run's metrics, the recording)."""
+    """Run ``scn`` with every robot's controller recorded: (the run's metrics, the first robot's recording)."""
     records: list[_RecordingController] = []
 
     def record(_robot: RobotCfg, controller: RobotController) -> RobotController:

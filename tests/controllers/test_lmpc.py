@@ -69,6 +69,8 @@ def test_tight_bounds_are_respected_and_active():
     assert np.all(np.abs(sol.u) <= 0.05) and np.allclose(np.abs(sol.u), 0.05, atol=1e-6)
     shifted = mpc.solve(Z_ERR, u_lo=np.array([0.01, -0.2]), u_hi=np.array([0.3, -0.1]))
     assert 0.01 <= shifted.u[0] <= 0.3 and -0.2 <= shifted.u[1] <= -0.1
+    upper_only = make().solve(Z_ERR, u_hi=np.array([-1.0, -1.0]))  # u_lo stays the constructor's −10 m/s²
+    np.testing.assert_allclose(upper_only.u, [-1.0, -1.0], atol=1e-6)
 
 
 def test_terminal_weight_solves_the_discrete_riccati_equation():
