@@ -32,7 +32,7 @@ bench: $(STAMP)
 # then the gallery renders/index.html. A failed run still gets its video and card; make exits 1 after.
 videos: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/twin run $$($(BIN)/twin list | cut -d' ' -f1) --out renders --video; \
-	status=$$?; $(BIN)/python -m twin.gallery renders && exit $$status
+	status=$$?; $(BIN)/python -m twin.outputs.gallery renders && exit $$status
 
 clean:
 	rm -rf runs renders bench.json

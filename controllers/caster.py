@@ -1,11 +1,11 @@
 """Kinematic model of the QGV's passive rear swivel caster: is it aligned with its direction of travel?
 
-The FDD's motor model has no caster (``controllers.fdd.wheel_load_torque`` lumps the steady scrub). While
+The FDD's motor model has no caster (``controllers.fdd.drive_model.wheel_load_torque`` lumps the steady scrub). While
 the caster swings round, after the direction of travel of its swivel axis reverses (a spin reversed,
 driving backwards), it drags sideways on the floor: an unmodelled torque on the wheels that the filter
 reads as a change of effectiveness (measured on ``ch4_sim1_graph``: the promoted leader's spin reversal
 swung its caster by 160° over 0.5 s and its γ̂ rose to 0.12–0.28 on a healthy motor). The detector is
-therefore gated off while the caster is misaligned (``controllers.fdd.DriveFaultMonitor``).
+therefore gated off while the caster is misaligned (``controllers.fdd.monitor.DriveFaultMonitor``).
 
 Model. The swivel axis s lies ``d`` behind q on the body's axis; in body axes its velocity is
 u = (v, −d ω) (v, ω by eqs. 2.5–2.6 from the encoders), direction ψ = atan2(−d ω, v). The caster
@@ -34,10 +34,8 @@ from __future__ import annotations
 import math
 from collections import deque
 
-CASTER_AXIS_BEHIND_Q_M = 0.30
-"""d: swivel axis behind the axle midpoint q [m] (models/qgv/README.md, thesis §2.7.1)."""
-CASTER_TRAIL_M = 0.03
-"""e: swivel axis → caster axle [m] (models/qgv/README.md, assumption there)."""
+from controllers.qgv import CASTER_AXIS_BEHIND_Q_M, CASTER_TRAIL_M
+
 MIN_AXIS_SPEED_M_S = 1e-3
 """Below this swivel-axis speed [m/s] the direction ψ is undefined: only the body's turn moves δ."""
 

@@ -21,7 +21,7 @@ from typing import Literal
 
 import numpy as np
 
-from controllers.fdd import DETECTION_THRESHOLD
+from controllers.fdd.kalman import DETECTION_THRESHOLD
 from controllers.trajectory import Trajectory, TrajectorySample
 
 GAMMA_BAR = 0.65

@@ -46,7 +46,7 @@ from controllers.decision import (
     decide,
     recoordination_speed_factor,
 )
-from controllers.fdd import DETECTION_THRESHOLD
+from controllers.fdd.kalman import DETECTION_THRESHOLD
 from controllers.formation import FormationSlot, relative_position
 
 Method = Literal["graph", "hungarian"]

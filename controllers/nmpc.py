@@ -52,7 +52,8 @@ import numpy as np
 from controllers.command import CorrectedCommand, TrackerOutput
 from controllers.estimator import EstimatorParams
 from controllers.feedforward import feedforward
-from controllers.low_level import HALF_AXLE_M, WHEEL_RADIUS_M, InverseMotorMap
+from controllers.low_level import InverseMotorMap
+from controllers.qgv import HALF_AXLE_M, WHEEL_RADIUS_M
 from controllers.trajectory import Trajectory
 
 _ACCEPTED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")

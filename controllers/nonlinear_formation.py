@@ -51,7 +51,9 @@ import numpy as np
 from controllers.command import CorrectedCommand, TrackerOutput, clip
 from controllers.estimator import EstimatorParams
 from controllers.formation import FormationTrajectory
-from controllers.low_level import HALF_AXLE_M, WHEEL_RADIUS_M, InverseMotorMap
+from controllers.low_level import InverseMotorMap
+from controllers.qgv import HALF_AXLE_M, WHEEL_RADIUS_M
+from controllers.trajectory import Trajectory
 
 _MIN_SLOT_SPEED_M_S = 1e-6
 """Below this slot speed [m/s] the aim direction û is the leader's heading."""
@@ -92,6 +94,15 @@ class NonlinearFormationController(CorrectedCommand):
             raise ValueError("k1, k2 and lookahead_m must be positive")
         super().__init__(params, motor_map)
         self.formation = formation
+
+    @property
+    def trajectory(self) -> FormationTrajectory:
+        """The reference this law follows: its slot in the leader's frame."""
+        return self.formation
+
+    @trajectory.setter
+    def trajectory(self, value: Trajectory) -> None:
+        raise TypeError("the chapter-5 law follows its leader's broadcast: it cannot be given another reference")
 
     def start(self, t0: float, x: float, y: float, yaw: float) -> None:
         """Begin at time t0 [s] from the measured pose (position [m], yaw [rad]), robot at rest."""

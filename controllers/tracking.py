@@ -66,7 +66,8 @@ from controllers.estimator import EstimatedState, EstimatorParams
 from controllers.feedback_linearisation import DynamicCompensator, discrete_double_integrator
 from controllers.feedforward import feedforward
 from controllers.lmpc import LinearMPC
-from controllers.low_level import HALF_AXLE_M, WHEEL_RADIUS_M, InverseMotorMap
+from controllers.low_level import InverseMotorMap
+from controllers.qgv import HALF_AXLE_M, WHEEL_RADIUS_M
 from controllers.trajectory import Trajectory
 
 

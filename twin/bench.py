@@ -29,7 +29,7 @@ compare. Each figure is the median of ``repeats`` interleaved repetitions.
 - ``control_us_per_robot_step.n1|n5|n20``: the distributed LMPC's control wall time per robot and period
   for a leader and 0, 4, 19 followers (kinematic plant: the plant does not enter the control cost).
 - ``render_fps_<size>``, ``encode_fps_<size>``, ``render_encode_fps_<size>`` (640x480, 1280x720): video
-  frames per wall second drawn from that run's logs, encoded, and both together (``twin.render``; one
+  frames per wall second drawn from that run's logs, encoded, and both together (``twin.outputs.render``; one
   pass of 150 frames each, default video options).
 - ``pso_compute_s``, ``pso_iterations``, ``pso_T_s``, ``pso_dt_s``, ``pso_feasible``, ``pso_min_distance_m``,
   ``pyswarms_*``, ``pyswarms_seeded_*``, ``de_*``, ``pso_speedup_vs_pyswarms``,
@@ -50,13 +50,20 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from twin.loop import ControlStep, RobotController
-from twin.render import measure_fps
-from twin.robots import make_controller
-from twin.runlog import table_columns
+from controllers.station.contract import (
+    ControlStep,
+    LeaderBroadcast,
+    PoseSample,
+    RangeScan,
+    RobotStation,
+    StationCommand,
+)
+from twin.outputs.render import measure_fps
+from twin.outputs.runlog import table_columns
+from twin.physics.scene import build_scene, compile_model
 from twin.runner import run_scenario
 from twin.scenario import RobotCfg, Scenario, load_scenario
-from twin.scene import build_scene, compile_model
+from twin.stations import make_station
 
 
 def _bare_mj_step_s(scenario: str, run_dir: Path) -> float:
@@ -100,33 +107,37 @@ def _team(n: int, duration_s: float = 5.0) -> Scenario:
                                     "plant": "kinematic", "arena": "field", "robots": robots})
 
 
-class _RecordingController:
-    """A robot's controller with every call the loop makes kept, in order, with its arguments and, for
+class _RecordingStation:
+    """A robot's station with every call the loop makes kept, in order, with its arguments and, for
     ``step``, the duty it returned (``_replayed_step_us``).
 
     Arguments are kept by reference, not copied (a copy would be timed as part of the loop's step): the
     loop hands each call fresh objects, which the replay confirms by reproducing every duty exactly."""
 
-    def __init__(self, inner: RobotController) -> None:
+    def __init__(self, inner: RobotStation) -> None:
         self.inner = inner
         self.calls: list[tuple[str, tuple[Any, ...]]] = []
         self.duties: list[np.ndarray] = []
 
-    def on_measurement(self, sample: Any) -> None:
+    def on_measurement(self, sample: PoseSample) -> None:
         self.calls.append(("on_measurement", (sample,)))
         self.inner.on_measurement(sample)
 
-    def on_range(self, scan: np.ndarray) -> None:
+    def on_range(self, scan: RangeScan) -> None:
         self.calls.append(("on_range", (scan,)))
         self.inner.on_range(scan)
 
-    def on_team_message(self, payload: np.ndarray) -> None:
-        self.calls.append(("on_team_message", (payload,)))
-        self.inner.on_team_message(payload)
+    def on_team_message(self, message: LeaderBroadcast) -> None:
+        self.calls.append(("on_team_message", (message,)))
+        self.inner.on_team_message(message)
 
-    def broadcast(self, t: float) -> np.ndarray | None:
+    def broadcast(self, t: float) -> LeaderBroadcast | None:
         self.calls.append(("broadcast", (t,)))
         return self.inner.broadcast(t)
+
+    def command(self, order: StationCommand) -> None:
+        self.calls.append(("command", (order,)))
+        self.inner.command(order)
 
     def step(self, t: float, encoder_counts: np.ndarray, encoder_speed: np.ndarray) -> ControlStep:
         self.calls.append(("step", (t, encoder_counts, encoder_speed)))
@@ -135,7 +146,7 @@ class _RecordingController:
         return out
 
 
-def _replayed_step_us(record: _RecordingController, fresh: RobotController) -> list[float]:
+def _replayed_step_us(record: _RecordingStation, fresh: RobotStation) -> list[float]:
     """Wall time [µs] of each ``step`` of ``fresh`` (a new controller for the same robot) fed the recorded
     calls in their order, without the simulator in between. Raises RuntimeError unless every duty equals
     the run's: the replay is then the very computation the run made."""
@@ -153,15 +164,15 @@ def _replayed_step_us(record: _RecordingController, fresh: RobotController) -> l
     return step_us
 
 
-def _recorded_run(scn: Scenario, path: Path, out_root: Path) -> tuple[dict[str, Any], _RecordingController]:
-    """Run ``scn`` with every robot's controller recorded: (the run's metrics, the first robot's recording)."""
-    records: list[_RecordingController] = []
+def _recorded_run(scn: Scenario, path: Path, out_root: Path) -> tuple[dict[str, Any], _RecordingStation]:
+    """Run ``scn`` with every robot's station recorded: (the run's metrics, the first robot's recording)."""
+    records: list[_RecordingStation] = []
 
-    def record(_robot: RobotCfg, controller: RobotController) -> RobotController:
-        records.append(_RecordingController(controller))
+    def record(_robot: RobotCfg, station: RobotStation) -> RobotStation:
+        records.append(_RecordingStation(station))
         return records[-1]
 
-    return run_scenario(scn, path, out_root, controller_hook=record).metrics, records[0]
+    return run_scenario(scn, path, out_root, station_hook=record).metrics, records[0]
 
 
 def _controller_figures(tmp: Path, repeats: int) -> dict[str, Any]:
@@ -175,7 +186,7 @@ def _controller_figures(tmp: Path, repeats: int) -> dict[str, Any]:
     passes: dict[str, list[float]] = {"lmpc": [], "nmpc": []}
     for _ in range(repeats):
         for name, (s, _, record) in runs.items():
-            passes[name].append(float(np.median(_replayed_step_us(record, make_controller(s.robots[0], s, path)))))
+            passes[name].append(float(np.median(_replayed_step_us(record, make_station(s.robots[0], s, path)))))
     lmpc, nmpc = runs["lmpc"][1], runs["nmpc"][1]
     lmpc_step, nmpc_step = float(np.median(passes["lmpc"])), float(np.median(passes["nmpc"]))
     out: dict[str, Any] = {

@@ -72,7 +72,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         print(f"error: {e}", file=sys.stderr)
         return EXIT_INVALID
     from twin.runner import run_scenario  # heavy imports only once the input is valid
-    from twin.render import RenderError, gl_backend
+    from twin.outputs.render import RenderError, gl_backend
 
     if args.video:
         try:  # before anything is run: a missing OpenGL library is named now, not after the runs
@@ -115,8 +115,8 @@ def _progress(label: str, total_s: float):  # noqa: ANN202 - tqdm or None
 
 
 def _cmd_plot(run_dir: Path) -> int:
-    from twin.plots import make_plots
-    from twin.robots import trajectory_of
+    from twin.outputs.plots import make_plots
+    from twin.stations import trajectory_of
 
     try:
         scn, path = load_scenario(str(run_dir / "scenario.yaml"))
@@ -130,7 +130,7 @@ def _cmd_plot(run_dir: Path) -> int:
 
 
 def _cmd_render(args: argparse.Namespace) -> int:
-    from twin.render import RenderError, RenderInputError, RenderOptions, render_run
+    from twin.outputs.render import RenderError, RenderInputError, RenderOptions, render_run
 
     try:
         options = RenderOptions(camera=args.camera, size=args.size, fps=args.fps, codec=args.codec,

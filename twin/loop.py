@@ -16,11 +16,11 @@ Order within a tick (fixed, so every period sees consistent data):
 3. **control** (every control period): the frames exposed since the last control tick are decoded and
    logged (``truth``, ``motors``) and measured by the OptiTrack (noise, dropouts, latency); every
    sample whose arrival time (exposure + latency) has come reaches its robot's controller; then each
-   controller receives its leader's newest broadcast (team link: delay, loss) and its on-board range
+   station receives its leader's newest broadcast (team link: delay, loss) and its on-board range
    scan, reads its encoders and computes a PWM duty, which is sent over its radio link; a leader then
-   broadcasts its state to its followers (rows are processed in order, leader first); then the team's
-   FTCC supervisor, if any, sees every robot's step and may re-assign leaders, slots and references
-   for the next period (``twin.supervisor``). Batching
+   broadcasts its state to its followers (rows are processed in order, leader first); then the team
+   executive, if any, sees every robot's step and returns its rewiring (orders for the stations, who
+   listens to whom) for the next period (``controllers.station.team``), which the loop applies. Batching
    the 100 Hz work at the 20 Hz control ticks changes nothing a controller can see (it acts only at
    control ticks, with each sample's exposure time) and keeps Python off the 100 Hz path;
 4. **radio packets** that arrive at this tick reach the robot's motor driver, whose terminal volts go to
@@ -40,13 +40,15 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from twin.encoders import Encoders
-from twin.mocap import MocapSample, MotionCapture
-from twin.motor_driver import MotorDriver
-from twin.plant import PhysicsDiverged, Plant, decode_frames
-from twin.radio import RadioLink
-from twin.rangefinder import RangeFinder
-from twin.runlog import RunLog
+from controllers.station.contract import CONTROL_COLUMNS, ControlStep, LeaderBroadcast, RangeScan, RobotStation
+from controllers.station.team import Rewiring, TeamExecutive
+from twin.lab.encoders import Encoders
+from twin.lab.mocap import MotionCapture
+from twin.lab.motor_driver import MotorDriver
+from twin.lab.radio import RadioLink
+from twin.outputs.runlog import RunLog
+from twin.physics.plant import PhysicsDiverged, Plant, decode_frames
+from twin.physics.rangefinder import RangeFinder
 
 #: Columns of the tables logged at every motion-capture frame (one row per robot), in order.
 FRAME_COLUMNS: dict[str, list[str]] = {
@@ -55,69 +57,12 @@ FRAME_COLUMNS: dict[str, list[str]] = {
                "wheel_speed_left", "wheel_speed_right", "gamma_true_left", "gamma_true_right"],
 }
 
-#: Columns every controller adapter fills in ``control.parquet`` (NaN / "" where not applicable).
-CONTROL_FIELDS: dict[str, Any] = {
-    "v_cmd": math.nan,
-    "w_cmd": math.nan,
-    "x_ref": math.nan,
-    "y_ref": math.nan,
-    "yaw_ref": math.nan,
-    "x_est": math.nan,
-    "y_est": math.nan,
-    "vx_est": math.nan,
-    "vy_est": math.nan,
-    "xi": math.nan,
-    "mpc_cost": math.nan,
-    "mpc_status": "",
-    "v_c": math.nan,
-    "w_c": math.nan,
-    "d_left": math.nan,
-    "alpha_left": math.nan,
-    "d_right": math.nan,
-    "alpha_right": math.nan,
-    "gamma_hat_left": math.nan,
-    "gamma_hat_right": math.nan,
-    "gamma_tskf_left": math.nan,
-    "gamma_tskf_right": math.nan,
-}
-
-
-@dataclass
-class ControlStep:
-    """What a controller adapter returns for one control period."""
-
-    duty: np.ndarray
-    fields: dict[str, Any]
-    events: list[tuple[str, dict[str, Any]]] = field(default_factory=list)
-    solve_us: float | None = None  # wall time of the optimisation, kept out of the (deterministic) logs
-
-
-class Supervisor(Protocol):
-    """A team-level block after the robots' steps (``twin.supervisor``): may re-wire leaders and references."""
-
-    def after_control(self, t: float, steps: list[ControlStep]) -> list[tuple[str, str, dict[str, Any]]]:
-        """This period's steps in robot order → events (type, robot, fields) to log."""
-
-
-class RobotController(Protocol):
-    """The ground-station side of one robot: measurements in, PWM duty out. Never reads the simulator."""
-
-    def on_measurement(self, sample: MocapSample) -> None: ...
-    def on_range(self, scan: np.ndarray) -> None:
-        """The on-board scanner's closest [d_left, α_left, d_right, α_right] (m, rad), each period."""
-    def on_team_message(self, payload: np.ndarray) -> None:
-        """A broadcast of this robot's leader, as received over the team link."""
-    def broadcast(self, t: float) -> np.ndarray | None:
-        """What this robot tells its followers after its step at t (None: nothing to tell yet)."""
-    def step(self, t: float, encoder_counts: np.ndarray, encoder_speed: np.ndarray) -> ControlStep: ...
-
-
 @dataclass
 class RobotChain:
-    """One robot's lab chain: controller → radio → motor driver, and its wheel encoders."""
+    """One robot's lab chain: ground station → radio → motor driver, and its wheel encoders."""
 
     name: str
-    controller: RobotController
+    station: RobotStation
     radio: RadioLink
     driver: MotorDriver
     encoders: Encoders
@@ -148,17 +93,18 @@ class MultiRateLoop:
         duration_s: float,
         progress: Any = None,
         rangefinder: RangeFinder | None = None,
-        supervisor: Supervisor | None = None,
+        executive: TeamExecutive | None = None,
     ) -> None:
         self.plant, self.robots, self.mocap, self.log = plant, robots, mocap, log
         self.rangefinder = rangefinder
-        self.supervisor = supervisor
+        self.executive = executive
         self._rewire()
         self.dt = plant.dt
         self.n_ctrl = round(control_period_s / self.dt)
         self.n_mocap = round(mocap.period_s / self.dt)
         self.n_end = round(duration_s / self.dt)
         self.names = [r.name for r in robots]
+        self._index = {name: i for i, name in enumerate(self.names)}
         self.progress = progress
         self._arrivals: list[int] = []  # heap of ticks at which a radio packet arrives
         self._fault_ticks = sorted({round(t / self.dt) for r in robots for t in r.driver.fault_times()})
@@ -171,7 +117,7 @@ class MultiRateLoop:
         self._gamma = np.array([r.driver.gamma_true(0.0) for r in robots])  # switched at fault ticks
 
     def _rewire(self) -> None:
-        """Who broadcasts to whom, from each chain's ``leader`` (re-read after a supervisor's decision)."""
+        """Who broadcasts to whom, from each chain's ``leader`` (re-read after the executive's rewiring)."""
         self._followers = [[j for j, f in enumerate(self.robots) if f.leader == i] for i in range(len(self.robots))]
 
     # ------------------------------------------------------------------------------------ scheduling
@@ -272,7 +218,7 @@ class MultiRateLoop:
         if not samples:
             return
         for s in samples:
-            self.robots[s.robot].controller.on_measurement(s)
+            self.robots[s.robot].station.on_measurement(s)
         self.log.append("mocap", {
             "t": [s.t_arrival for s in samples], "t_capture": [s.t_capture for s in samples],
             "robot": [self.names[s.robot] for s in samples],
@@ -285,43 +231,55 @@ class MultiRateLoop:
         angles = self.plant.wheel_angles()
         scans = None if self.rangefinder is None else self.rangefinder.scan(self.plant.geometry_data())
         rows: dict[str, list[Any]] = {}
-        steps: list[ControlStep] = []
+        steps: dict[str, ControlStep] = {}
         for i, r in enumerate(self.robots):
             if r.team_link is not None and (msg := r.team_link.deliver(t)) is not None:
-                r.controller.on_team_message(msg)
+                r.station.on_team_message(LeaderBroadcast.from_array(msg))
             if scans is not None:
-                r.controller.on_range(scans[i])
+                r.station.on_range(RangeScan(*scans[i].tolist()))
             counts = r.encoders.read(t, angles[i])
             speed = r.encoders.speed(counts, t)
             start = wallclock.perf_counter()
-            out = r.controller.step(t, counts, speed)
+            out = r.station.step(t, counts, speed)
             self._step_us.append((wallclock.perf_counter() - start) * 1e6)
-            steps.append(out)
+            steps[r.name] = out
             arrival = r.radio.send(t, out.duty)
             self._schedule(arrival)
             if out.solve_us is not None:
                 self._solve_us.append(out.solve_us)
             for type_, fields in out.events:
                 self.log.event(t, type_, robot=r.name, **fields)
-            if self._followers[i] and (payload := r.controller.broadcast(t)) is not None:
+            if self._followers[i] and (message := r.station.broadcast(t)) is not None:
+                payload = message.as_array()
                 for j in self._followers[i]:
-                    self.robots[j].team_link.send(t, payload)  # type: ignore[union-attr]
+                    link = self.robots[j].team_link
+                    assert link is not None, "a follower has a team link"
+                    link.send(t, payload)
             row = {
                 "t": t, "robot": r.name, "duty_left": out.duty[0], "duty_right": out.duty[1],
                 "radio_lost": arrival is None,
                 "encoder_left": counts[0], "encoder_right": counts[1],
                 "encoder_speed_left": speed[0], "encoder_speed_right": speed[1],
-                **{k: out.fields.get(k, default) for k, default in CONTROL_FIELDS.items()},
+                **dict(zip(CONTROL_COLUMNS, out.fields)),
             }
             for k, v in row.items():
                 rows.setdefault(k, []).append(v)
         self.log.append("control", rows)
-        if self.supervisor is not None and (events := self.supervisor.after_control(t, steps)):
-            for type_, robot, fields in events:
-                self.log.event(t, type_, robot=robot, **fields)
-            self._rewire()
+        if self.executive is not None:
+            self._apply(t, self.executive.after_control(t, steps))
         if self.progress is not None:
             self.progress.update(self.n_ctrl * self.dt)
+
+    def _apply(self, t: float, rewiring: Rewiring) -> None:
+        """Log the executive's events, send its orders to the stations and re-wire the team links."""
+        for type_, robot, fields in rewiring.events:
+            self.log.event(t, type_, robot=robot, **fields)
+        for robot, order in rewiring.commands:
+            self.robots[self._index[robot]].station.command(order)
+        for robot, leader in rewiring.follows.items():
+            self.robots[self._index[robot]].leader = None if leader is None else self._index[leader]
+        if rewiring.follows:
+            self._rewire()
 
     def _deliver_radio(self, t: float) -> None:
         for i, r in enumerate(self.robots):

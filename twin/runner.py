@@ -21,25 +21,26 @@ from typing import Any
 import numpy as np
 import yaml
 
-from twin.encoders import EncoderParams, Encoders
-from twin.loop import FRAME_COLUMNS, MultiRateLoop, RobotChain, RobotController
-from twin.metrics import compute_metrics
-from twin.mocap import MotionCapture
-from twin.motor_driver import Fault, MotorDriver, MotorDriverParams
-from twin.plant import KinematicPlant, MujocoPlant, Plant
-from twin.plots import make_plots
-from twin.radio import RadioLink
-from twin.rangefinder import RangeFinder
-from twin.render import render_run
-from twin.rng import component_rng
-from twin.robots import make_controller, trajectory_of
-from twin.runlog import RunLog
+from controllers.station.contract import LEADER_BROADCAST_WIDTH, RobotStation
+from controllers.qgv import WHEELS
+from twin.lab.encoders import EncoderParams, Encoders
+from twin.lab.mocap import MotionCapture
+from twin.lab.motor_driver import Fault, MotorDriver, MotorDriverParams
+from twin.lab.radio import RadioLink
+from twin.lab.rng import component_rng
+from twin.loop import FRAME_COLUMNS, MultiRateLoop, RobotChain
+from twin.outputs.metrics import compute_metrics
+from twin.outputs.plots import make_plots
+from twin.outputs.render import render_run
+from twin.outputs.runlog import RunLog
+from twin.physics.plant import KinematicPlant, MujocoPlant, Plant
+from twin.physics.rangefinder import RangeFinder
+from twin.physics.scene import build_scene, compile_model, save_scene
 from twin.scenario import FormationCfg, RobotCfg, Scenario
-from twin.scene import build_scene, compile_model, save_scene
-from twin.supervisor import TeamSupervisor
+from twin.stations import make_executive, make_station, trajectory_of
 
-ControllerHook = Callable[[RobotCfg, RobotController], RobotController]
-"""``run_scenario``'s ``controller_hook``: (the robot's scenario entry, its controller) → the controller to run."""
+StationHook = Callable[[RobotCfg, RobotStation], RobotStation]
+"""``run_scenario``'s ``station_hook``: (the robot's scenario entry, its station) → the station to run."""
 
 
 @dataclass
@@ -63,7 +64,7 @@ def resolved_scenario(scn: Scenario) -> dict[str, Any]:
 
 def _faults(scn: Scenario, robot: str) -> list[Fault]:
     return [
-        Fault(wheel=("left", "right").index(f.wheel), t_start_s=f.t_s, kind=f.kind, gamma=f.gamma,
+        Fault(wheel=WHEELS.index(f.wheel), t_start_s=f.t_s, kind=f.kind, gamma=f.gamma,
               stuck_duty=f.stuck_duty, t_end_s=f.t_end_s)
         for f in scn.faults
         if f.robot == robot
@@ -87,11 +88,11 @@ def build_plant(scn: Scenario, run_dir: Path) -> Plant:
 
 
 def run_scenario(scn: Scenario, scenario_file: Path, out_root: Path, progress: Any = None,
-                 video: bool = False, controller_hook: ControllerHook | None = None) -> RunOutcome:
+                 video: bool = False, station_hook: StationHook | None = None) -> RunOutcome:
     """Run ``scn`` into ``out_root/<id>/`` and return its metrics; with ``video``, render ``video.mp4``
-    from the logs at the end (also of a failed run, up to its failure). ``controller_hook(robot, controller)``
-    returns the controller the loop uses for that robot (``twin bench`` wraps them to record their inputs)."""
-    hook = controller_hook or (lambda _robot, controller: controller)
+    from the logs at the end (also of a failed run, up to its failure). ``station_hook(robot, station)``
+    returns the station the loop uses for that robot (``twin bench`` wraps them to record their inputs)."""
+    hook = station_hook or (lambda _robot, station: station)
     run_dir = Path(out_root) / scn.id
     _prepare_dir(run_dir)
     (run_dir / "scenario.yaml").write_text(yaml.safe_dump(resolved_scenario(scn), sort_keys=False))
@@ -99,13 +100,13 @@ def run_scenario(scn: Scenario, scenario_file: Path, out_root: Path, progress: A
     chains = [
         RobotChain(
             name=r.name,
-            controller=hook(r, make_controller(r, scn, scenario_file)),
+            station=hook(r, make_station(r, scn, scenario_file)),
             radio=RadioLink(scn.radio_params(), component_rng(scn.seed, f"radio/{r.name}")),
             driver=MotorDriver(MotorDriverParams(), _faults(scn, r.name)),
             encoders=Encoders(EncoderParams()),
             leader=None if (lead := scn.leader_of(r.name)) is None else scn.robot_names.index(lead),
             team_link=None if lead is None else RadioLink(
-                scn.team_link_params(), component_rng(scn.seed, f"team/{r.name}"), initial_payload=np.zeros(9)),
+                scn.team_link_params(), component_rng(scn.seed, f"team/{r.name}"), initial_payload=np.zeros(LEADER_BROADCAST_WIDTH)),
         )
         for r in scn.robots
     ]
@@ -113,9 +114,9 @@ def run_scenario(scn: Scenario, scenario_file: Path, out_root: Path, progress: A
     rangefinder = RangeFinder(plant.model, scn.robot_names) if avoiding else None
     mocap = MotionCapture(scn.mocap_params(), len(chains), component_rng(scn.seed, "mocap"))
     log = RunLog(run_dir, scn.robot_names, FRAME_COLUMNS)
-    supervisor = TeamSupervisor(scn, chains) if scn.ftcc is not None else None
+    executive = make_executive(scn)
     loop = MultiRateLoop(plant, chains, mocap, log, scn.timing.control_period_s, scn.duration_s, progress,
-                         rangefinder, supervisor)
+                         rangefinder, executive)
     try:
         result = loop.run()
     finally:
@@ -137,8 +138,8 @@ def run_scenario(scn: Scenario, scenario_file: Path, out_root: Path, progress: A
     if result.solve_us:  # wall-clock timings live in metrics.json only, so the logs stay deterministic
         metrics["mpc_solve_us_median"] = float(np.median(result.solve_us))
         metrics["mpc_solve_us_p99"] = float(np.percentile(result.solve_us, 99))
-    if supervisor is not None:
-        metrics.update(supervisor.wall_metrics)
+    if executive is not None:
+        metrics.update(executive.wall_metrics)
     if result.step_us:
         metrics["control_step_us_median"] = float(np.median(result.step_us))  # per robot and period
     formations = {r.name: (r.controller.leader, r.controller.distance_m, math.radians(r.controller.angle_deg))

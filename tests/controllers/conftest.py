@@ -8,7 +8,8 @@ from collections.abc import Callable
 import numpy as np
 import pytest
 
-from controllers.low_level import DriverModel, InverseMotorMap, MotorModel, body_velocity
+from controllers.low_level import InverseMotorMap, body_velocity
+from controllers.qgv import DriverModel, MotorModel
 from controllers.tracking import TrackerOutput, TrackerParams, TrajectoryTracker
 from controllers.trajectory import Trajectory
 

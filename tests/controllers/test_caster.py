@@ -6,7 +6,8 @@ import math
 
 import pytest
 
-from controllers.caster import CASTER_AXIS_BEHIND_Q_M, CASTER_TRAIL_M, CasterModel
+from controllers.caster import CasterModel
+from controllers.qgv import CASTER_AXIS_BEHIND_Q_M, CASTER_TRAIL_M
 
 TS = 0.05
 

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from controllers.low_level import DriverModel, InverseMotorMap, MotorModel, body_velocity, wheel_speeds
+from controllers.low_level import InverseMotorMap, body_velocity, wheel_speeds
+from controllers.qgv import DriverModel, MotorModel
 
 MOTOR, DRIVER = MotorModel(), DriverModel()
 

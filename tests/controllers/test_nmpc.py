@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from controllers.low_level import DriverModel, InverseMotorMap, MotorModel, body_velocity
+from controllers.low_level import InverseMotorMap, body_velocity
+from controllers.qgv import DriverModel, MotorModel
 from controllers.nmpc import NMPCParams, NonlinearMPCTracker, _unicycle_arc
 from controllers.trajectory import Lissajous
 

@@ -7,7 +7,8 @@ import math
 import numpy as np
 
 from controllers.formation import FormationSlot, FormationTrajectory
-from controllers.low_level import DriverModel, InverseMotorMap, MotorModel, body_velocity
+from controllers.low_level import InverseMotorMap, body_velocity
+from controllers.qgv import DriverModel, MotorModel
 from controllers.nonlinear_formation import NonlinearFormationController, NonlinearFormationParams
 
 MOCAP_PERIOD_S = 0.01

@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from controllers.low_level import DriverModel, InverseMotorMap, MotorModel
+from controllers.low_level import InverseMotorMap
+from controllers.qgv import DriverModel, MotorModel
 from controllers.tracking import TrackerParams, TrajectoryTracker
 from controllers.trajectory import Lissajous, Polyline, Stationary
 

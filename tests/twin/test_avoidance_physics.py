@@ -1,5 +1,5 @@
 """Impedance obstacle avoidance (eqs. 3.41–3.43) on the MuJoCo plant: a QGV tracking a straight line
-meets a wall or a box, sensed by the simulated on-board scanner (``twin.rangefinder``).
+meets a wall or a box, sensed by the simulated on-board scanner (``twin.physics.rangefinder``).
 
 Distances are from the reference point q (the axle midpoint) to the obstacle's footprint
 (``min_obstacle_distance_m``). Tolerance on d_min = 0.5 m: 5 cm. The scan and the correction are
@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from twin.runlog import table_columns
+from twin.outputs.runlog import table_columns
 from twin.runner import run_scenario
 from twin.scenario import load_scenario
 

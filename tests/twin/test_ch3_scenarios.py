@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from twin.runlog import table_columns
+from twin.outputs.runlog import table_columns
 from twin.runner import run_scenario
 from twin.scenario import load_scenario
 

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from twin.runlog import read_events
+from twin.outputs.runlog import read_events
 from twin.runner import run_scenario
 from twin.scenario import load_scenario
 

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from twin.runlog import read_events, table_columns
+from twin.outputs.runlog import read_events, table_columns
 from twin.runner import run_scenario
 from twin.scenario import load_scenario, scenario_dict
 

@@ -15,9 +15,9 @@ import pyarrow.parquet as pq
 import pytest
 
 from twin.cli import EXIT_FAILED, main
-from twin.mocap import MocapParams
-from twin.plant import MujocoPlant
-from twin.runlog import read_events, table_columns
+from twin.lab.mocap import MocapParams
+from twin.physics.plant import MujocoPlant
+from twin.outputs.runlog import read_events, table_columns
 from twin.runner import run_scenario
 from twin.scenario import load_scenario
 

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from twin.runlog import table_columns
+from twin.outputs.runlog import table_columns
 from twin.runner import run_scenario
 from twin.scenario import load_scenario
 
@@ -50,22 +50,3 @@ def test_followers_read_only_the_broadcast(tmp_path: Path) -> None:
     truth = table_columns(run_dir, "truth", "f1")
     radius = np.hypot(truth["x"], truth["y"])[truth["t"] > 10]
     assert radius.mean() == pytest.approx(math.sqrt(1 + 0.25 - 2 * 0.5 * math.cos(math.radians(45))), abs=0.01)
-
-
-def test_a_follower_does_not_avoid_its_own_leader() -> None:
-    """ch3_exp3_cluttered's follower, 1 m behind-left of its leader (inside d_max): a scan hit on the
-    leader (0.3 m from its q) is dropped, one on an obstacle on the other side is kept."""
-    from twin.mocap import MocapSample
-    from twin.robots import make_controller
-
-    scn, path = load_scenario("ch3_exp3_cluttered")
-    follower = make_controller(scn.robots[1], scn, path)
-    follower.on_team_message(np.array([0.0, 1.0, 0.0, 0.0, 0.2, 0.0, 0.0, 0.0, 0.0]))  # leader at (1, 0)
-    follower.on_measurement(MocapSample(robot=1, t_capture=0.0, t_arrival=0.0, x=0.0, y=0.0, z=0.0, yaw=0.0,
-                                        valid=True, mean_error_m=0.0))
-    follower.step(0.0, np.zeros(2), np.zeros(2))
-    follower.on_range(np.array([0.72, math.radians(10.0), 0.8, math.radians(-60.0)]))  # left hit ≈ (0.71, 0.13)
-    fields = follower.step(0.05, np.zeros(2), np.zeros(2)).fields
-    assert math.isinf(fields["d_left"]) and math.isnan(fields["alpha_left"])
-    assert fields["d_right"] == 0.8 and fields["w_c"] == 0.0  # the filter's output lags one period
-    assert follower.avoidance.authority == pytest.approx((1.5 - 0.8) / 1.0)

@@ -1,0 +1,203 @@
+"""Per-robot fault detection and diagnosis on the ground station (thesis §4.1, Algorithm 4.1 lines 2–3).
+
+:class:`DriveFaultMonitor` runs a fault filter (the thesis's two-stage filter, or the augmented-state one,
+``controllers.fdd.kalman``) on the robot's drive model (``controllers.fdd.drive_model``), gates what the
+:class:`~controllers.fdd.kalman.FaultDetector` sees where the model does not hold, and turns the filter's
+per-period γ̂ into a diagnosis. Every threshold and window is a field of :class:`MonitorParams`; why each
+has its value is in ``docs/decisions.md`` ("fault diagnosis").
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from controllers.caster import CasterModel
+from controllers.fdd.drive_model import caster_load_torque, robot_drive_model, wheel_load_torque
+from controllers.fdd.kalman import (
+    DETECTION_PERSISTENCE_STEPS,
+    DETECTION_THRESHOLD,
+    AugmentedStateFilter,
+    FaultDetector,
+    FaultEstimator,
+    TwoStageKalmanFilter,
+)
+from controllers.low_level import body_velocity
+from controllers.qgv import HALF_AXLE_M, MotorModel
+
+FaultFilter = Literal["tskf", "askf"]
+
+
+@dataclass(frozen=True)
+class MonitorParams:
+    """Settings of :class:`DriveFaultMonitor` (docs/decisions.md, "fault diagnosis", for each value)."""
+
+    Qx: float = 0.01
+    """Process noise of the drive states, Q^x = Qx·I (thesis §4.3)."""
+    R: float = 0.01
+    """Measurement noise, R = R·I (thesis §4.3)."""
+    Qgamma: float = 0.001
+    """Random walk of γ, Q^γ = Qγ·I (thesis §4.3)."""
+    filter: FaultFilter = "tskf"
+    """``tskf``: the optimal two-stage filter (eqs. 4.16–4.33); ``askf``: the augmented-state filter."""
+    threshold: float = DETECTION_THRESHOLD
+    """γ̂ above which a motor counts as faulty."""
+    persistence_steps: int = DETECTION_PERSISTENCE_STEPS
+    """Consecutive observable samples above the threshold before a detection."""
+    min_volts: float = 1.5
+    """Observability gate [V]: |E| at least this, this period and the previous one."""
+    input_delay_s: float = 0.02
+    """Command → motor latency [s] the drive model assumes (the lab radio's delay)."""
+    startup_s: float = 1.0
+    """Detection off for this long [s] after the robot's first non-zero command."""
+    slip_m_s: float = 0.2
+    """Odometry–pose disagreement [m/s] taken as slip or contact."""
+    slip_hold_s: float = 1.0
+    """Detection off for this long [s] after slip or a misaligned caster."""
+    caster_rad: float = math.pi / 2
+    """Caster gate [rad]: misalignment of ``controllers.caster.CasterModel`` above which it swings round."""
+    gamma_margin: float = 0.3
+    """Physical-range gate: γ̂ outside (−margin, 1 + margin) on any motor means the model does not hold."""
+    range_hold_s: float = 0.5
+    """Detection off for this long [s] after γ̂ left the physical range."""
+    diagnosis_samples: int = 60
+    """Observable samples whose median γ̂ is the diagnosis (0: the filter's own γ̂)."""
+
+    def __post_init__(self) -> None:
+        if self.diagnosis_samples < 0:
+            raise ValueError("diagnosis_samples must be >= 0")
+        if self.filter not in ("tskf", "askf"):
+            raise ValueError(f"filter must be 'tskf' or 'askf', got {self.filter!r}")
+
+
+class DriveFaultMonitor:
+    """The robot-level FDD: a fault filter on ``robot_drive_model``, detection gates and a diagnosis.
+
+    Each control period ``step(u, wheel_speed, t, pose)`` takes the terminal volts the ground station
+    believes it commanded over the period that just ended (``DriverModel.voltage`` of its duty), the
+    encoder speeds (wheel side [rad/s], mean over that period) and, optionally, the robot's own pose
+    estimate of the previous control instant, and returns (the diagnosis γ̂, newly detected wheels).
+
+    Model: ``robot_drive_model`` with the input delay, and a known wheel load over the period:
+    ``wheel_load_torque`` at the period's measured mean wheel speeds plus ``caster_load_torque`` of the
+    caster's swing over the period (``controllers.caster.CasterModel`` driven by the same odometry).
+
+    Detection gates: motor i's γ̂ reaches the detector only while all hold:
+
+    * observability: |E_i| ≥ ``min_volts`` this and the previous period (γ enters only through
+      B·diag(u)·γ). A period below it carries no information on γ: the persistence run *holds*, unless
+      the motor's command changed sign since the run's last observable sample or is zero; then it breaks;
+    * start-up: at least ``startup_s`` since the first non-zero command;
+    * no slip: odometry and the pose estimate agree within ``slip_m_s`` (forward and lateral speed of q,
+      h × yaw rate); after a disagreement detection stays off for ``slip_hold_s``;
+    * caster aligned: within ``caster_rad`` of its direction of travel; after a misalignment detection
+      stays off for ``slip_hold_s``;
+    * physical range: every γ̂ of the robot within (−``gamma_margin``, 1 + ``gamma_margin``) (γ ∈ [0, 1] by
+      eq. 4.9); detection stays off for ``range_hold_s`` after an excursion.
+
+    The gates other than observability break the run: the model does not hold there.
+
+    Diagnosis output: per motor, the median of the filter's γ̂ over its last ``diagnosis_samples``
+    observable samples, held while there are none, and restarted at a detection from the samples of the
+    run that completed it (a loss of effectiveness is a step, eq. 4.9). ``gamma_filter`` is the filter's
+    own γ̂ of the last step (eq. 4.18 for the two-stage filter), what the detector sees.
+    """
+
+    def __init__(self, motor: MotorModel, Ts: float, params: MonitorParams = MonitorParams(),
+                 detector: FaultDetector | None = None) -> None:
+        p = self.params = params
+        self.gear, self.Ts = motor.gear_ratio, Ts
+        self.model = m = robot_drive_model(motor, Ts, input_delay_s=p.input_delay_s)
+        cls = TwoStageKalmanFilter if p.filter == "tskf" else AugmentedStateFilter
+        self.filter: FaultEstimator = cls(m.A, m.B, m.C, p.Qx * np.eye(6), p.R * np.eye(2), p.Qgamma * np.eye(2))
+        self.detector = detector or FaultDetector(p.threshold, p.persistence_steps)
+        self.caster = CasterModel(Ts)
+        self.slip = 0.0
+        """Odometry–estimate disagreement of the last step [m/s] (0 without a pose)."""
+        self.gamma_filter = np.zeros(2)
+        """The filter's γ̂ of the last step, what the detector sees."""
+        self.observable = np.zeros(2, dtype=bool)
+        """Per motor: every detection gate was open in the last step."""
+        self._t_out_of_range = -np.inf
+        self._diagnosis = np.zeros(2)
+        self._window: list[deque[float]] = [deque(maxlen=max(p.diagnosis_samples, 1)) for _ in range(2)]
+        self._run: list[list[float]] = [[], []]  # filter γ̂ of each motor's current persistence run
+        self._run_sign = np.zeros(2)  # sign of the command at each motor's last observable sample
+        self._u_prev = np.zeros(2)
+        self._speed_prev = np.zeros(2)
+        self._yaw_prev: float | None = None
+        self._t_moving: float | None = None
+        self._t_unmodelled = -np.inf  # last slip or caster misalignment [s]
+
+    def step(self, u: np.ndarray, wheel_speed: np.ndarray, t: float,
+             pose: tuple[float, float, float] | None = None) -> tuple[np.ndarray, list[int]]:
+        """One period: u [V] (left, right), wheel_speed [rad/s], t [s]; ``pose`` = (ẋ, ẏ [m/s], yaw [rad])
+        of q from the robot's own estimate at t − Ts. Returns (diagnosis γ̂, indices of newly detected
+        motors)."""
+        p = self.params
+        u = np.asarray(u, dtype=float)
+        wheel_speed = np.asarray(wheel_speed, dtype=float)
+        m = self.model
+        swivel = self.caster.swivel_rad
+        misaligned = self.caster.step(*(float(c) for c in body_velocity(*wheel_speed))) > p.caster_rad
+        swing = math.remainder(self.caster.swivel_rad - swivel, 2.0 * math.pi) / self.Ts  # δ̇ [rad/s]
+        load = wheel_load_torque(wheel_speed) + caster_load_torque(swivel + swing * self.Ts / 2.0, swing)
+        known = m.B_prev @ self._u_prev + m.G @ load
+        E = -(m.B @ np.diag(u) + m.B_prev @ np.diag(self._u_prev))  # eq. 4.13 with the delayed input
+        _, gamma = self.filter.step(u, self.gear * wheel_speed, known, E)
+        self.gamma_filter = gamma.copy()
+        self.slip = self._slip(wheel_speed, pose)
+        if self.slip > p.slip_m_s or misaligned:
+            self._t_unmodelled = t
+        if self._t_moving is None and np.any(u != 0.0):
+            self._t_moving = t
+        driven = (np.abs(u) >= p.min_volts) & (np.abs(self._u_prev) >= p.min_volts)
+        valid = np.full(2, self._t_moving is not None and t - self._t_moving >= p.startup_s)
+        valid &= t - self._t_unmodelled >= p.slip_hold_s
+        if not np.all((gamma > -p.gamma_margin) & (gamma < 1.0 + p.gamma_margin)):
+            self._t_out_of_range = t
+        valid &= t - self._t_out_of_range >= p.range_hold_s
+        self.observable = gate = driven & valid
+        sign = np.sign(u)
+        hold = valid & (sign != 0) & ((self._run_sign == 0) | (sign == self._run_sign))
+        self._run_sign = np.where(gate, sign, self._run_sign)
+        self._u_prev = u
+        new = self.detector.update(np.where(gate, gamma, np.where(hold, np.nan, -np.inf)), t)
+        if p.diagnosis_samples == 0:
+            return gamma, new
+        for i in range(2):
+            if gate[i]:
+                self._run[i].append(float(gamma[i]))
+            n = self.detector.run_length(i)
+            self._run[i] = self._run[i][-n:] if n else []
+            if i in new:  # restart after the change, from the samples of the run that detected it
+                self._window[i] = deque(self._run[i], maxlen=p.diagnosis_samples)
+            elif gate[i]:
+                self._window[i].append(float(gamma[i]))
+            if self._window[i]:
+                self._diagnosis[i] = float(np.median(self._window[i]))
+        return self._diagnosis.copy(), new
+
+    def _slip(self, wheel_speed: np.ndarray, pose: tuple[float, float, float] | None) -> float:
+        """Largest disagreement [m/s] between wheel odometry (eqs. 2.5–2.6) and the pose estimate at t − Ts.
+
+        The estimate's velocity at t − Ts is compared with the mean of the two encoder periods around
+        that instant, its yaw rate (yaw difference of two estimates) with the odometry of the period
+        between them, scaled by h; the lateral velocity of q is zero for rolling wheels.
+        """
+        odo_prev, self._speed_prev = self._speed_prev, wheel_speed
+        if pose is None:
+            return 0.0
+        vx, vy, yaw = pose
+        yaw_prev, self._yaw_prev = self._yaw_prev, yaw
+        v_odo, _ = body_velocity(*((odo_prev + wheel_speed) / 2.0))
+        c, s = np.cos(yaw), np.sin(yaw)
+        slip = max(abs(vx * c + vy * s - v_odo), abs(-vx * s + vy * c))
+        if yaw_prev is not None:
+            w_est = float(np.angle(np.exp(1j * (yaw - yaw_prev)))) / self.Ts
+            slip = max(slip, HALF_AXLE_M * abs(w_est - float(body_velocity(*odo_prev)[1])))
+        return float(slip)

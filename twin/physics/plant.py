@@ -1,0 +1,359 @@
+"""The two plants behind one interface: the MuJoCo physics twin and the ideal kinematic unicycle.
+
+Both take per-wheel terminal voltages (what the motor driver outputs), advance a whole number of physics
+steps, and expose named read-outs of each robot's reference point q (the midpoint of the driven axle):
+pose ``(x, y, z, yaw)``, world velocity ``(vx, vy, wz)``, wheel angles and speeds, motor currents.
+
+- :class:`MujocoPlant` steps ``mj_step(model, data, nstep)``: the DC motors are MuJoCo ``<dcmotor>``
+  actuators (eqs. 4.1–4.6 in the model), the wheels touch the floor through MuJoCo contacts (slip, caster
+  drag). Auto-reset is disabled at compile time; any MuJoCo warning after a chunk of steps raises
+  :class:`PhysicsDiverged` (the run ends with a ``run_failed`` event and keeps its logs).
+- :class:`KinematicPlant` is what the thesis simulated: the unicycle of eq. 2.4 driven through eqs. 2.5–2.6
+  by wheels that reach the steady-state DC-motor speed of their voltage instantly,
+  ω = K·V / (R·b + K²) / G (eqs. 4.3–4.4 at rest, referred through the gear G). Motor constants, wheel
+  radius and axle come from the same compiled model as the physics plant, so the two cannot disagree.
+  Integration is exact (constant inputs between events): arcs, not Euler steps.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
+
+import mujoco
+import numpy as np
+
+from controllers.qgv import WHEELS
+
+from twin.scenario import ObstacleCfg
+from twin.physics.scene import OBSTACLE_PREFIX
+
+
+#: Layout of a plant's raw frame, one row per robot: what the loop copies at every motion-capture
+#: exposure (a few µs, no derived quantities) and decodes in batches with :func:`decode_frames`.
+FRAME_LAYOUT = {
+    "pos": slice(0, 3),  # x, y, z of q, world [m]
+    "quat": slice(3, 7),  # orientation (w, x, y, z)
+    "wheel_angle": slice(7, 9),  # left, right [rad]
+    "lin_vel": slice(9, 12),  # world velocity of q [m/s]
+    "ang_vel": slice(12, 15),  # body-frame angular velocity [rad/s]
+    "wheel_speed": slice(15, 17),  # left, right [rad/s]
+    "current": slice(17, 19),  # armature current, left, right [A]
+    "volts": slice(19, 21),  # terminal voltage applied, left, right [V]
+}
+FRAME_WIDTH = 21
+
+
+def decode_frames(frames: np.ndarray) -> dict[str, np.ndarray]:
+    """Named quantities of raw frames (..., N, FRAME_WIDTH): poses, yaw, velocities, wheels, motors."""
+    f = {k: frames[..., sl] for k, sl in FRAME_LAYOUT.items()}
+    w, x, y, z = (f["quat"][..., i] for i in range(4))
+    wx, wy, wz = (f["ang_vel"][..., i] for i in range(3))
+    yaw = np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    vx, vy = f["lin_vel"][..., 0], f["lin_vel"][..., 1]
+    return {
+        "x": f["pos"][..., 0], "y": f["pos"][..., 1], "z": f["pos"][..., 2], "yaw": yaw,
+        "vx": vx, "vy": vy, "v": vx * np.cos(yaw) + vy * np.sin(yaw),
+        # world yaw rate: row 3 of R(q) times the body-frame angular velocity
+        "wz": 2 * (x * z - w * y) * wx + 2 * (y * z + w * x) * wy + (1 - 2 * (x * x + y * y)) * wz,
+        "wheel_angle_left": f["wheel_angle"][..., 0], "wheel_angle_right": f["wheel_angle"][..., 1],
+        "wheel_speed_left": f["wheel_speed"][..., 0], "wheel_speed_right": f["wheel_speed"][..., 1],
+        "current_left": f["current"][..., 0], "current_right": f["current"][..., 1],
+        "volts_left": f["volts"][..., 0], "volts_right": f["volts"][..., 1],
+    }
+
+
+class _FrameReadouts:
+    """Named read-outs shared by both plants, all derived from :meth:`frame`."""
+
+    def frame(self) -> np.ndarray:  # pragma: no cover - implemented by each plant
+        raise NotImplementedError
+
+    def poses(self) -> np.ndarray:
+        """(N, 4): x, y, z [m], yaw [rad] of each robot's q."""
+        d = decode_frames(self.frame())
+        return np.column_stack([d["x"], d["y"], d["z"], d["yaw"]])
+
+    def velocities(self) -> np.ndarray:
+        """(N, 3): world vx, vy [m/s] of q and yaw rate wz [rad/s]."""
+        d = decode_frames(self.frame())
+        return np.column_stack([d["vx"], d["vy"], d["wz"]])
+
+    def wheel_angles(self) -> np.ndarray:
+        return self.frame()[:, FRAME_LAYOUT["wheel_angle"]]
+
+    def wheel_speeds(self) -> np.ndarray:
+        return self.frame()[:, FRAME_LAYOUT["wheel_speed"]]
+
+
+class PhysicsDiverged(RuntimeError):
+    """MuJoCo reported a warning (bad qacc, contact overflow, ...) during a chunk of steps."""
+
+
+class Plant(Protocol):
+    """What the multi-rate loop needs from a plant."""
+
+    model: mujoco.MjModel
+    dt: float
+    n_robots: int
+    time: float
+
+    def set_volts(self, robot: int, volts: np.ndarray) -> None: ...
+    def advance(self, nstep: int) -> None: ...
+    def frame(self) -> np.ndarray: ...
+    def scene_state(self) -> np.ndarray | None: ...
+    def geometry_data(self) -> mujoco.MjData: ...
+    def poses(self) -> np.ndarray: ...
+    def wheel_angles(self) -> np.ndarray: ...
+    def new_contacts(self) -> list[tuple[str, str]]: ...
+
+
+@dataclass(frozen=True)
+class DriveGeometry:
+    """Wheel radius and half axle h (eq. 2.5), and the dcmotor constants, read from a compiled model."""
+
+    wheel_radius_m: float
+    half_axle_m: float
+    resistance_ohm: float
+    motor_const: float
+    motor_damping_nms: float
+    gear: float
+
+    @classmethod
+    def from_model(cls, model: mujoco.MjModel, robot: str) -> "DriveGeometry":
+        left = model.body(f"{robot}/left_wheel")
+        right = model.body(f"{robot}/right_wheel")
+        act = model.actuator(f"{robot}/left_motor")
+        return cls(
+            wheel_radius_m=float(model.geom(f"{robot}/left_wheel_geom").size[0]),
+            half_axle_m=float(abs(left.pos[1] - right.pos[1]) / 2),
+            resistance_ohm=float(act.gainprm[0]),
+            motor_const=float(act.gainprm[1]),
+            motor_damping_nms=float(model.actuator_damping[act.id]),
+            gear=float(act.gear[0]),
+        )
+
+    def steady_wheel_speed(self, volts: np.ndarray) -> np.ndarray:
+        """Unloaded steady-state wheel speed (rad/s) of eqs. 4.3–4.4: K·V / (R·b + K²) / G."""
+        k, r, b = self.motor_const, self.resistance_ohm, self.motor_damping_nms
+        return k * np.asarray(volts) / (r * b + k * k) / self.gear
+
+    def steady_current(self, volts: np.ndarray) -> np.ndarray:
+        """Unloaded steady-state armature current (A): i = b·ω_m / K."""
+        return self.motor_damping_nms * self.steady_wheel_speed(volts) * self.gear / self.motor_const
+
+
+def _moving_obstacles(model: mujoco.MjModel, obstacles: list[ObstacleCfg]) -> list[tuple[int, np.ndarray, np.ndarray]]:
+    """(mocap id, p0, velocity) of each moving obstacle: p(t) = p0 + velocity·t."""
+    return [
+        (model.body(f"{OBSTACLE_PREFIX}{o.name}").mocapid[0], np.array(o.center_m), np.array(o.velocity_m_s))
+        for o in obstacles
+        if o.moving
+    ]
+
+
+def _place_obstacles(data: mujoco.MjData, moving: list[tuple[int, np.ndarray, np.ndarray]], t: float) -> None:
+    for mocap_id, p0, vel in moving:
+        data.mocap_pos[mocap_id, :2] = p0 + vel * t
+
+
+class MujocoPlant(_FrameReadouts):
+    """The physics twin: stepping, named read-outs, moving obstacles, contact episodes."""
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        robot_names: list[str],
+        obstacles: list[ObstacleCfg] = (),  # type: ignore[assignment]
+    ) -> None:
+        self.model = model
+        self.data = mujoco.MjData(model)
+        self.dt = float(model.opt.timestep)
+        self.robot_names = list(robot_names)
+        self.n_robots = len(robot_names)
+        root = [model.joint(f"{n}/root") for n in robot_names]
+        qpos_root = np.array([j.qposadr[0] for j in root])[:, None]
+        dof_root = np.array([j.dofadr[0] for j in root])[:, None]
+        qpos_wheel = np.array([[model.joint(f"{n}/{w}_wheel").qposadr[0] for w in WHEELS] for n in robot_names])
+        dof_wheel = np.array([[model.joint(f"{n}/{w}_wheel").dofadr[0] for w in WHEELS] for n in robot_names])
+        self._act = np.array([[model.actuator(f"{n}/{w}_motor").id for w in WHEELS] for n in robot_names])
+        act_state = np.array([[model.actuator_actadr[a] for a in row] for row in self._act])
+        # frame = [qpos: pos, quat, wheel angles | qvel: linear (world), angular (body), wheels | act | ctrl]
+        self._i_qpos = np.hstack([qpos_root + np.arange(7), qpos_wheel])
+        self._i_qvel = np.hstack([dof_root + np.arange(6), dof_wheel])
+        self._moving = _moving_obstacles(model, obstacles)
+        self._act_state = act_state
+        self._frame = np.empty((self.n_robots, FRAME_WIDTH))
+        self._entity = self._geom_entities(model, robot_names)
+        names = sorted({e for e in self._entity if e is not None})
+        self._entity_names = np.array(names, dtype=object)
+        self._entity_id = np.array([-1 if e is None else names.index(e) for e in self._entity])
+        self._touching: set[tuple[str, str]] = set()
+        self._warnings = 0
+        mujoco.mj_forward(model, self.data)
+
+    @staticmethod
+    def _geom_entities(model: mujoco.MjModel, robot_names: list[str]) -> list[str | None]:
+        """Which entity (robot name, obstacle name, ``wall``) each geom belongs to; None for the floor."""
+        out: list[str | None] = []
+        for g in range(model.ngeom):
+            name = model.geom(g).name
+            body = model.body(model.geom_bodyid[g]).name
+            owner = next((r for r in robot_names if body.startswith(f"{r}/")), None)
+            if owner is not None:
+                out.append(owner)
+            elif name.startswith(OBSTACLE_PREFIX):
+                out.append(name)
+            elif name == "floor" or model.geom_type[g] == mujoco.mjtGeom.mjGEOM_PLANE:
+                out.append(None)
+            else:
+                out.append("wall")
+        return out
+
+    @property
+    def time(self) -> float:
+        return float(self.data.time)
+
+    def set_volts(self, robot: int, volts: np.ndarray) -> None:
+        self.data.ctrl[self._act[robot]] = volts
+
+    def advance(self, nstep: int) -> None:
+        _place_obstacles(self.data, self._moving, self.data.time + 0.5 * nstep * self.dt)
+        mujoco.mj_step(self.model, self.data, nstep=nstep)
+        n = int(self.data.warning.number.sum())
+        if n != self._warnings:
+            self._warnings = n
+            raise PhysicsDiverged(self.warning_summary())
+
+    def warning_summary(self) -> str:
+        parts = [
+            f"{name}×{self.data.warning[int(value)].number}"
+            for name, value in mujoco.mjtWarning.__members__.items()
+            if name != "mjNWARNING" and self.data.warning[int(value)].number
+        ]
+        return f"MuJoCo warning at t = {self.time:.3f} s: " + ", ".join(parts)
+
+    @property
+    def warnings(self) -> int:
+        return self._warnings
+
+    def geometry_data(self) -> mujoco.MjData:
+        """The MjData whose kinematics the on-board range rays are cast in."""
+        return self.data
+
+    def scene_state(self) -> np.ndarray:
+        """The whole scene's configuration for rendering: ``[qpos, mocap_pos (flattened)]``."""
+        return np.concatenate([self.data.qpos, self.data.mocap_pos.reshape(-1)])
+
+    def frame(self) -> np.ndarray:
+        """Raw per-robot state (N, FRAME_WIDTH), see :data:`FRAME_LAYOUT` (a fresh array)."""
+        f, d = self._frame, self.data
+        f[:, 0:9] = d.qpos[self._i_qpos]
+        f[:, 9:17] = d.qvel[self._i_qvel]
+        f[:, 17:19] = d.act[self._act_state]
+        f[:, 19:21] = d.ctrl[self._act]
+        return f.copy()
+
+    def new_contacts(self) -> list[tuple[str, str]]:
+        """Contact episodes that started since the last call: pairs of entities now touching.
+
+        Entities are robot names, ``obstacle/<name>`` and ``wall``; floor contacts are not collisions. Each
+        episode is reported once, when it begins.
+        """
+        ids = self._entity_id[self.data.contact.geom[: self.data.ncon]]  # (ncon, 2), -1 = floor
+        ids = ids[(ids >= 0).all(axis=1) & (ids[:, 0] != ids[:, 1])]
+        if not len(ids) and not self._touching:
+            return []
+        names = self._entity_names[np.sort(ids, axis=1)]
+        now = {(str(a), str(b)) for a, b in names}
+        started = sorted(now - self._touching)
+        self._touching = now
+        return started
+
+
+class KinematicPlant(_FrameReadouts):
+    """The ideal unicycle of eq. 2.4 with instantaneous steady-state motors (what the thesis simulated)."""
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        robot_names: list[str],
+        start_poses: np.ndarray,
+        obstacles: list[ObstacleCfg] = (),  # type: ignore[assignment]
+    ) -> None:
+        self.model = model
+        self._data = mujoco.MjData(model)  # posed on demand, for range rays only (no dynamics)
+        self._moving = _moving_obstacles(model, obstacles)
+        self._qpos_root = np.array([model.joint(f"{n}/root").qposadr[0] for n in robot_names])
+        self.dt = float(model.opt.timestep)
+        self.robot_names = list(robot_names)
+        self.n_robots = len(robot_names)
+        self.geometry = [DriveGeometry.from_model(model, n) for n in robot_names]
+        self._pose = np.array(start_poses, dtype=float).reshape(self.n_robots, 3)  # x, y, yaw
+        self._z = np.array([float(model.body(f"{n}/base").pos[2]) for n in robot_names])
+        self._volts = np.zeros((self.n_robots, 2))
+        self._wheel_angle = np.zeros((self.n_robots, 2))
+        self._steps = 0
+        self.warnings = 0
+
+    @property
+    def time(self) -> float:
+        return self._steps * self.dt
+
+    def set_volts(self, robot: int, volts: np.ndarray) -> None:
+        self._volts[robot] = volts
+
+    def _wheel_speeds(self) -> np.ndarray:
+        return np.array([g.steady_wheel_speed(v) for g, v in zip(self.geometry, self._volts)])
+
+    def _body_rates(self) -> tuple[np.ndarray, np.ndarray]:
+        ws = self._wheel_speeds()
+        r = np.array([g.wheel_radius_m for g in self.geometry])
+        h = np.array([g.half_axle_m for g in self.geometry])
+        v = r * (ws[:, 0] + ws[:, 1]) / 2  # eqs. 2.5–2.6 inverted
+        w = r * (ws[:, 1] - ws[:, 0]) / (2 * h)
+        return v, w
+
+    def advance(self, nstep: int) -> None:
+        """Exact integration of eq. 2.4 over nstep·dt with constant (v, ω)."""
+        tau = nstep * self.dt
+        v, w = self._body_rates()
+        x, y, th = self._pose.T
+        small = np.abs(w * tau) < 1e-9
+        w_safe = np.where(small, 1.0, w)
+        th1 = th + w * tau
+        dx = np.where(small, v * tau * np.cos(th + w * tau / 2), v / w_safe * (np.sin(th1) - np.sin(th)))
+        dy = np.where(small, v * tau * np.sin(th + w * tau / 2), -v / w_safe * (np.cos(th1) - np.cos(th)))
+        self._pose = np.column_stack([x + dx, y + dy, np.angle(np.exp(1j * th1))])
+        self._wheel_angle += self._wheel_speeds() * tau
+        self._steps += nstep
+
+    def scene_state(self) -> None:
+        """No MuJoCo state: a renderer poses the robots from ``truth.parquet`` instead."""
+        return None
+
+    def geometry_data(self) -> mujoco.MjData:
+        """An MjData with the robots and moving obstacles where the unicycles are (``mj_kinematics``)."""
+        d = self._data
+        x, y, yaw = self._pose.T
+        for i, adr in enumerate(self._qpos_root):
+            d.qpos[adr : adr + 7] = (x[i], y[i], self._z[i], np.cos(yaw[i] / 2), 0.0, 0.0, np.sin(yaw[i] / 2))
+        _place_obstacles(d, self._moving, self.time)
+        mujoco.mj_kinematics(self.model, d)
+        return d
+
+    def frame(self) -> np.ndarray:
+        v, w = self._body_rates()
+        th = self._pose[:, 2]
+        n = self.n_robots
+        zeros = np.zeros(n)
+        quat = np.column_stack([np.cos(th / 2), zeros, zeros, np.sin(th / 2)])
+        lin = np.column_stack([v * np.cos(th), v * np.sin(th), zeros])
+        ang = np.column_stack([zeros, zeros, w])
+        currents = np.array([g.steady_current(vv) for g, vv in zip(self.geometry, self._volts)])
+        return np.hstack([self._pose[:, :2], self._z[:, None], quat, self._wheel_angle, lin, ang,
+                          self._wheel_speeds(), currents, self._volts])
+
+    def new_contacts(self) -> list[tuple[str, str]]:
+        """The kinematic plant has no contact model: robots pass through obstacles (as in the thesis)."""
+        return []

@@ -1,0 +1,110 @@
+"""Scene composition with MjSpec: an arena, N QGV robots attached with name prefixes, box obstacles.
+
+Robot ``name`` is attached from ``models/qgv/qgv.xml`` with prefix ``"<name>/"`` (so its left wheel joint is
+``leader/left_wheel``) on a frame at its initial pose. Obstacles are 1 × 1 m boxes by default: static ones
+are world geoms, moving ones are mocap bodies whose pose the plant sets (``p(t) = center + velocity·t``).
+The compiled scene is saved as ``scene.xml`` in the run directory, with absolute mesh paths so that anyone
+can open it in MuJoCo.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from twin.scenario import ObstacleCfg, Scenario
+
+MODELS_DIR = Path(__file__).resolve().parents[2] / "models"
+ROBOT_FILE = MODELS_DIR / "qgv" / "qgv.xml"
+ARENA_FILES = {"lab": MODELS_DIR / "arenas" / "lab.xml", "field": MODELS_DIR / "arenas" / "field.xml"}
+OBSTACLE_PREFIX = "obstacle/"
+
+
+@dataclass(frozen=True)
+class RobotPlacement:
+    """A robot to attach: its name (the prefix) and initial pose of its reference point."""
+
+    name: str
+    x_m: float
+    y_m: float
+    yaw_rad: float
+
+
+def yaw_quat(yaw: float) -> np.ndarray:
+    """Unit quaternion (w, x, y, z) of a rotation by ``yaw`` about the world z axis."""
+    return np.array([math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)])
+
+
+def _robot_spec(tyre_floor_friction: float | None = None) -> mujoco.MjSpec:
+    """A fresh robot spec (one per attachment) with absolute mesh paths, so a saved scene reloads."""
+    spec = mujoco.MjSpec.from_file(str(ROBOT_FILE))
+    mesh_dir = (ROBOT_FILE.parent / spec.meshdir).resolve()
+    for mesh in spec.meshes:
+        mesh.file = str(mesh_dir / mesh.file)
+    if tyre_floor_friction is not None:  # the tyres have contact priority: their friction is the contact's
+        for wheel in ("left_wheel_geom", "right_wheel_geom"):
+            spec.geom(wheel).friction[0] = tyre_floor_friction
+    return spec
+
+
+def build_spec(
+    arena: str,
+    robots: list[RobotPlacement],
+    obstacles: list[ObstacleCfg] = (),  # type: ignore[assignment]
+    physics_dt_s: float = 0.001,
+    tyre_floor_friction: float | None = None,
+) -> mujoco.MjSpec:
+    """Compose the scene: arena + robots (prefix ``name/``) + obstacles (prefix ``obstacle/``).
+
+    ``tyre_floor_friction`` overrides the drive tyres' sliding friction coefficient (the robot's contact
+    geoms have priority over the floor, so their coefficient is the contact's).
+    """
+    spec = mujoco.MjSpec.from_file(str(ARENA_FILES[arena]))
+    spec.option.timestep = physics_dt_s
+    for r in robots:
+        frame = spec.worldbody.add_frame(pos=[r.x_m, r.y_m, 0.0], quat=yaw_quat(r.yaw_rad))
+        spec.attach(_robot_spec(tyre_floor_friction), frame=frame, prefix=f"{r.name}/")
+    for o in obstacles:
+        _add_obstacle(spec, o)
+    return spec
+
+
+def _add_obstacle(spec: mujoco.MjSpec, o: ObstacleCfg) -> None:
+    half = [o.size_m[0] / 2, o.size_m[1] / 2, o.height_m / 2]
+    name = f"{OBSTACLE_PREFIX}{o.name}"
+    parent = spec.worldbody
+    pos = [o.center_m[0], o.center_m[1], o.height_m / 2]
+    if o.moving:
+        parent = spec.worldbody.add_body(name=name, pos=pos, mocap=True)
+        pos = [0.0, 0.0, 0.0]
+    parent.add_geom(
+        name=name,
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=half,
+        pos=pos,
+        rgba=[0.75, 0.35, 0.2, 1.0],
+        friction=[0.6, 0.005, 0.0001],
+    )
+
+
+def build_scene(scn: Scenario) -> mujoco.MjSpec:
+    """The scene of a validated scenario."""
+    placements = [
+        RobotPlacement(r.name, r.start.x_m, r.start.y_m, r.start.heading_rad) for r in scn.robots
+    ]
+    return build_spec(scn.arena, placements, scn.obstacles, scn.timing.physics_dt_s, scn.tyre_floor_friction)
+
+
+def compile_model(spec: mujoco.MjSpec) -> mujoco.MjModel:
+    """Compile and configure for instability *detection*: MuJoCo's silent auto-reset is disabled."""
+    model = spec.compile()
+    model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_AUTORESET)
+    return model
+
+
+def save_scene(spec: mujoco.MjSpec, path: Path) -> None:
+    path.write_text(spec.to_xml())

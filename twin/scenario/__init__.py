@@ -1,0 +1,51 @@
+"""Scenario files: the YAML schema (``robots``: what each robot is; ``schema``: the experiment) and loading
+(``files``). A scenario is one experiment of the thesis (ids in ``docs/scenarios.md``) or a validation
+run. Imports pydantic, yaml, ``controllers`` and ``twin.lab`` (sensor profiles); never mujoco.
+
+The public names are re-exported here: ``from twin.scenario import Scenario, load_scenario``.
+"""
+
+from twin.scenario.files import (
+    SCENARIO_DIR,
+    ScenarioError,
+    list_scenarios,
+    load_scenario,
+    resolve_relative,
+    scenario_dict,
+    scenario_path,
+)
+from twin.scenario.robots import (
+    ChirpCfg,
+    CircleCfg,
+    ControllerCfg,
+    DutyStepCfg,
+    FaultCfg,
+    FormationCfg,
+    LissajousCfg,
+    ObstacleCfg,
+    OpenLoopCfg,
+    PolylineCfg,
+    Pose,
+    ReplayCfg,
+    RobotCfg,
+    TrackingCfg,
+    TrajectoryCfg,
+)
+from twin.scenario.schema import (
+    FTCCCfg,
+    MetricsCfg,
+    MocapOverrides,
+    RadioOverrides,
+    Scenario,
+    TimingCfg,
+    VirtualFaultCfg,
+    ensure_multiple,
+)
+
+__all__ = [
+    "SCENARIO_DIR", "ChirpCfg", "CircleCfg", "ControllerCfg", "DutyStepCfg", "FTCCCfg", "FaultCfg", "FormationCfg",
+    "LissajousCfg", "MetricsCfg", "MocapOverrides", "ObstacleCfg", "OpenLoopCfg", "PolylineCfg", "Pose",
+    "RadioOverrides", "ReplayCfg", "RobotCfg", "Scenario", "ScenarioError", "TimingCfg", "TrackingCfg",
+    "TrajectoryCfg", "VirtualFaultCfg", "ensure_multiple", "list_scenarios", "load_scenario", "resolve_relative",
+    "scenario_dict", "scenario_path",
+]

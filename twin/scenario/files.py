@@ -1,0 +1,118 @@
+"""Scenario files: loading by id or path, ``base:`` resolution, and the error messages of invalid input.
+
+Files live in ``scenarios/<id>.yaml``. Validation is strict: unknown keys, wrong types, out-of-range values
+and timing that is not an integer multiple of the physics step are refused with a :class:`ScenarioError`
+whose message names the file, the field and the offending value. The CLI turns that into exit code 2
+before anything is written.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydantic import ValidationError
+
+from twin.scenario.robots import ReplayCfg
+from twin.scenario.schema import Scenario
+
+SCENARIO_DIR = Path(__file__).resolve().parents[2] / "scenarios"
+
+
+class ScenarioError(ValueError):
+    """Invalid scenario input. The message names the file, the field and the value."""
+
+
+
+# --------------------------------------------------------------------------------------------- loading
+def scenario_path(ref: str) -> Path:
+    """Resolve a scenario id (``scenarios/<id>.yaml``) or a path to a YAML file."""
+    p = Path(ref)
+    if p.suffix in (".yaml", ".yml") or p.exists():
+        return p
+    candidate = SCENARIO_DIR / f"{ref}.yaml"
+    if not candidate.exists():
+        known = ", ".join(sorted(q.stem for q in SCENARIO_DIR.glob("*.yaml")))
+        raise ScenarioError(f"{ref}: no such scenario id or file (known ids: {known})")
+    return candidate
+
+
+def _format_validation_error(path: Path, err: ValidationError) -> str:
+    lines = []
+    for e in err.errors():
+        loc = ".".join(str(x) for x in e["loc"] if not (isinstance(x, str) and x in _UNION_TAGS))
+        value = e.get("input")
+        field = loc or "(top level)"
+        lines.append(f"{path}: {field}: value {value!r}: {e['msg']}")
+    return "\n".join(lines)
+
+
+_UNION_TAGS = {"lissajous", "circle", "polyline", "trajectory_tracking", "formation", "openloop", "replay"}
+
+
+def load_scenario(ref: str, overrides: dict[str, Any] | None = None) -> tuple[Scenario, Path]:
+    """Load and validate a scenario by id or path, applying top-level ``overrides`` (CLI flags).
+
+    Raises :class:`ScenarioError` naming the file, the field and the value on any invalid input.
+    """
+    path = scenario_path(ref)
+    raw = _read_raw(path, ())
+    raw = {**raw, **{k: v for k, v in (overrides or {}).items() if v is not None}}
+    try:
+        scn = Scenario.model_validate(raw)
+    except ValidationError as e:
+        raise ScenarioError(_format_validation_error(path, e)) from None
+    _check_files(scn, path)
+    return scn, path
+
+
+def scenario_dict(ref: str) -> dict[str, Any]:
+    """The scenario's keys as written, ``base:`` resolved, not validated (to derive variants from)."""
+    return _read_raw(scenario_path(ref), ())
+
+
+def _read_raw(path: Path, chain: tuple[Path, ...]) -> dict[str, Any]:
+    """The file's top-level keys; with ``base: <id or path>``, the base scenario's keys updated by this
+    file's (top level only: a ``robots`` or ``faults`` given here replaces the base's whole list)."""
+    try:
+        raw = yaml.safe_load(path.read_text())
+    except FileNotFoundError:
+        raise ScenarioError(f"{path}: file not found") from None
+    except yaml.YAMLError as e:
+        raise ScenarioError(f"{path}: not valid YAML: {e}") from None
+    if not isinstance(raw, dict):
+        raise ScenarioError(f"{path}: (top level): value {raw!r}: expected a mapping of keys")
+    if "base" not in raw:
+        return raw
+    base = raw.pop("base")
+    base_path = scenario_path(str(base)) if not Path(str(base)).suffix else resolve_relative(str(base), path)
+    if base_path.resolve() in {p.resolve() for p in (*chain, path)}:
+        raise ScenarioError(f"{path}: base: value {base!r}: the bases form a cycle")
+    return {**_read_raw(base_path, (*chain, path)), **raw}
+
+
+def _check_files(scn: Scenario, path: Path) -> None:
+    for i, robot in enumerate(scn.robots):
+        c = robot.controller
+        if isinstance(c, ReplayCfg):
+            src = resolve_relative(c.source, path)
+            if not src.exists():
+                raise ScenarioError(
+                    f"{path}: robots.{i}.controller.source: value {c.source!r}: no such file or directory"
+                )
+
+
+def resolve_relative(ref: str, scenario_file: Path) -> Path:
+    p = Path(ref)
+    return p if p.is_absolute() or p.exists() else (scenario_file.parent / p)
+
+
+def list_scenarios() -> list[tuple[str, str]]:
+    """(id, one-line description) of every scenario in ``scenarios/``."""
+    out = []
+    for p in sorted(SCENARIO_DIR.glob("*.yaml")):
+        raw = _read_raw(p, ())
+        out.append((p.stem, str(raw.get("description", "")).strip().splitlines()[0] if raw else ""))
+    return out
+

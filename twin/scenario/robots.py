@@ -1,0 +1,218 @@
+"""Scenario schema, part 1: what each robot is. Poses, reference trajectories, controllers, faults and
+obstacles (validated by pydantic, ``extra="forbid"``; SI units, radians unless the key says ``_deg``)."""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Literal, Union
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+Duty = Annotated[float, Field(ge=-1.0, le=1.0)]
+Vec2 = tuple[float, float]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+
+# --------------------------------------------------------------------------------------------- poses
+class Pose(_Strict):
+    """Initial pose of the robot's reference point q (midpoint of the driven axle)."""
+
+    x_m: float
+    y_m: float
+    heading_deg: float = 0.0
+
+    @property
+    def heading_rad(self) -> float:
+        return math.radians(self.heading_deg)
+
+
+# ---------------------------------------------------------------------------------------- trajectories
+class LissajousCfg(_Strict):
+    """The thesis's ∞ path, eqs. 3.44–3.45 (misprint fixed): x = cx + ax sin(2πt/T), y = cy + ay sin(4πt/T)."""
+
+    type: Literal["lissajous"]
+    center_m: Vec2 = (0.0, 0.0)
+    amplitude_m: Vec2
+    period_s: float = Field(gt=0)
+
+
+class CircleCfg(_Strict):
+    """Circle of eqs. 3.46–3.47: x = cx + R cos(ωt + θ0), y = cy + R sin(ωt + θ0)."""
+
+    type: Literal["circle"]
+    center_m: Vec2 = (0.0, 0.0)
+    radius_m: float = Field(gt=0)
+    angular_rate_rad_s: float
+    phase_rad: float = 0.0
+
+    @field_validator("angular_rate_rad_s")
+    @classmethod
+    def _nonzero(cls, v: float) -> float:
+        if v == 0.0:
+            raise ValueError("must be non-zero (v_r = R·ω would vanish, Remark 3.2)")
+        return v
+
+
+class PolylineCfg(_Strict):
+    """Path through corners at constant speed with circular corner blends (the lab's square)."""
+
+    type: Literal["polyline"]
+    corners_m: list[Vec2] = Field(min_length=2)
+    speed_m_s: float = Field(gt=0)
+    blend_radius_m: float = Field(default=0.1, gt=0)
+    closed: bool = True
+
+
+TrajectoryCfg = Annotated[Union[LissajousCfg, CircleCfg, PolylineCfg], Field(discriminator="type")]
+
+
+# ----------------------------------------------------------------------------------------- controllers
+class _TrackerCfg(_Strict):
+    """Settings of the chapter-3 tracker shared by every closed-loop controller: feedforward (3.18–3.20),
+    FL (3.5–3.14), LMPC (3.21–3.27), and the optional impedance obstacle avoidance (3.41–3.43)."""
+
+    reverse: bool = False
+    horizon_pred: int = Field(default=5, ge=1, le=100)
+    horizon_ctrl: int = Field(default=2, ge=1, le=100)
+    # Eq. 3.27's DARE terminal weight is on by default: with eq. 3.22 alone and p = 5, c = 2, Ts = 0.05 s
+    # the position error decays with a 5.7 s time constant (0.81 s with it); see controllers/lmpc.py.
+    terminal_cost: bool = True
+    q_diag: tuple[float, float, float, float] = (1.0, 1.0, 0.8, 0.8)
+    r_diag: tuple[float, float] = (0.1, 0.1)
+    accel_max_m_s2: float = Field(default=1.5, gt=0)
+    v_max_m_s: float = Field(default=0.5, gt=0)
+    w_max_rad_s: float = Field(default=2.0, gt=0)
+    velocity_source: Literal["estimate", "compensator"] = "estimate"
+    discretisation: Literal["zoh", "euler"] = "zoh"
+    xi_min_m_s: float = Field(default=0.05, gt=0)
+    # impedance obstacle avoidance with the on-board range scanner (Table 3.1 parameters)
+    avoidance: bool = False
+    # "linear": FL + LMPC (the thesis); "nonlinear": the CasADi/IPOPT NMPC peer of twin bench (casadi needed)
+    mpc: Literal["linear", "nonlinear"] = "linear"
+    # chapter-4 fault detection and diagnosis on the ground station (controllers.fdd.monitor): γ̂ per wheel
+    # in control.parquet, fault_detected events. Off by default. fdd_filter: the diagnosis filter, the
+    # thesis's two-stage filter (tskf, eqs. 4.16–4.33) or the augmented-state one (askf, filterpy)
+    fdd: bool = False
+    fdd_filter: Literal["tskf", "askf"] = "tskf"
+
+    @model_validator(mode="after")
+    def _horizons(self) -> "_TrackerCfg":
+        if self.horizon_ctrl > self.horizon_pred:
+            raise ValueError(
+                f"horizon_ctrl ({self.horizon_ctrl}) must not exceed horizon_pred ({self.horizon_pred})"
+            )
+        if min(self.q_diag) < 0 or min(self.r_diag) <= 0:
+            raise ValueError(f"q_diag must be ≥ 0 and r_diag > 0, got {self.q_diag}, {self.r_diag}")
+        return self
+
+
+class TrackingCfg(_TrackerCfg):
+    """A robot tracking its own reference trajectory (the single robot, or a formation's leader)."""
+
+    type: Literal["trajectory_tracking"]
+    trajectory: TrajectoryCfg
+
+
+class FormationCfg(_TrackerCfg):
+    """A follower keeping the slot (l_d, φ_d) in its leader's frame (eqs. 3.32–3.40), from the leader's
+    state as received over the team link. φ_d counter-clockwise from the leader's heading: 180° behind,
+    135° behind-left, 225° behind-right, 270° abreast on the right."""
+
+    type: Literal["formation"]
+    leader: str = "leader"
+    distance_m: float = Field(gt=0)
+    angle_deg: float
+    # "lmpc": FL + LMPC tracking the slot's reference (chapter 3, the default); "nonlinear": the
+    # chapter-5 leader–follower law (eqs. 5.1–5.27, ``controllers.nonlinear_formation``) with gains
+    # k1, k2 [1/s] and look-ahead d [m]; the tracker settings above other than the limits and
+    # avoidance do not apply to it
+    law: Literal["lmpc", "nonlinear"] = "lmpc"
+    k1_per_s: float = Field(default=1.0, gt=0)
+    k2_per_s: float = Field(default=1.0, gt=0)
+    lookahead_m: float = Field(default=0.2, gt=0)
+
+
+class DutyStepCfg(_Strict):
+    """From ``t_s`` on, the program commands this (left, right) PWM duty."""
+
+    t_s: float = Field(ge=0)
+    duty: tuple[Duty, Duty]
+
+
+class ChirpCfg(_Strict):
+    """Linear chirp of duty on one or both wheels, added to the step program while active."""
+
+    wheel: Literal["left", "right", "both"]
+    t_start_s: float = Field(ge=0)
+    t_end_s: float = Field(gt=0)
+    f0_hz: float = Field(ge=0)
+    f1_hz: float = Field(ge=0)
+    amplitude: float = Field(gt=0, le=1)
+
+    @model_validator(mode="after")
+    def _order(self) -> "ChirpCfg":
+        if self.t_end_s <= self.t_start_s:
+            raise ValueError(f"t_end_s ({self.t_end_s}) must be after t_start_s ({self.t_start_s})")
+        return self
+
+
+class OpenLoopCfg(_Strict):
+    """Open-loop PWM program (steps and chirps), played at the control rate through the radio."""
+
+    type: Literal["openloop"]
+    steps: list[DutyStepCfg] = Field(default_factory=list)
+    chirps: list[ChirpCfg] = Field(default_factory=list)
+
+
+class ReplayCfg(_Strict):
+    """Replays per-wheel PWM from a CSV (columns t, duty_left, duty_right) or a run directory.
+
+    A run directory's ``control.parquet`` is read for the robot named ``robot`` (default: this robot's
+    own name). Relative paths are resolved against the scenario file's folder.
+    """
+
+    type: Literal["replay"]
+    source: str
+    robot: str | None = None
+
+
+ControllerCfg = Annotated[Union[TrackingCfg, FormationCfg, OpenLoopCfg, ReplayCfg], Field(discriminator="type")]
+
+
+# ---------------------------------------------------------------------------------------------- robots
+class RobotCfg(_Strict):
+    name: str = Field(pattern=r"^[a-z][a-z0-9_]*$")
+    start: Pose
+    controller: ControllerCfg
+
+
+class FaultCfg(_Strict):
+    """Actuator fault on one wheel's motor driver (eq. 4.9 for loss of effectiveness)."""
+
+    robot: str
+    wheel: Literal["left", "right"]
+    t_s: float = Field(ge=0)
+    kind: Literal["loss_of_effectiveness", "stuck", "outage"]
+    gamma: float = Field(default=0.0, ge=0, le=1)
+    stuck_duty: Duty = 0.0
+    t_end_s: float | None = None
+
+
+class ObstacleCfg(_Strict):
+    """Box obstacle, 1 × 1 m by default; static, or moving as p(t) = center + velocity·t."""
+
+    name: str = Field(pattern=r"^[a-z][a-z0-9_]*$")
+    center_m: Vec2
+    size_m: Vec2 = (1.0, 1.0)
+    height_m: float = Field(default=0.5, gt=0)
+    velocity_m_s: Vec2 = (0.0, 0.0)
+
+    @property
+    def moving(self) -> bool:
+        return self.velocity_m_s != (0.0, 0.0)
+
+

@@ -1,0 +1,229 @@
+"""Scenario schema, part 2: the experiment. Sensor and link profiles, the FTCC block, timing, metrics
+windows and the :class:`Scenario` itself with its cross-field checks."""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Literal
+
+from pydantic import Field, model_validator
+
+from controllers.assignment import FORMATION_LIBRARY, formation_slots
+from twin.lab.mocap import PROFILES as MOCAP_PROFILES
+from twin.lab.mocap import MocapParams
+from twin.lab.radio import PROFILES as RADIO_PROFILES
+from twin.lab.radio import RadioParams
+from twin.scenario.robots import (
+    FaultCfg,
+    FormationCfg,
+    ObstacleCfg,
+    RobotCfg,
+    TrackingCfg,
+    Vec2,
+    _Strict,
+)
+
+
+# ---------------------------------------------------------------------------------- sensors and links
+class MocapOverrides(_Strict):
+    """Fields that override the selected OptiTrack profile (see ``twin.lab.mocap.MocapParams``)."""
+
+    rate_hz: float | None = Field(default=None, gt=0)
+    latency_s: float | None = Field(default=None, ge=0)
+    pos_noise_std_m: float | None = Field(default=None, ge=0)
+    yaw_noise_std_rad: float | None = Field(default=None, ge=0)
+    dropout_enter_prob: float | None = Field(default=None, ge=0, le=1)
+    dropout_exit_prob: float | None = Field(default=None, gt=0, le=1)
+
+
+class RadioOverrides(_Strict):
+    """Fields that override the selected radio profile (see ``twin.lab.radio.RadioParams``)."""
+
+    delay_s: float | None = Field(default=None, ge=0)
+    loss_prob: float | None = Field(default=None, ge=0, lt=1)
+    p_good_to_bad: float | None = Field(default=None, ge=0, le=1)
+    p_bad_to_good: float | None = Field(default=None, gt=0, le=1)
+
+
+class VirtualFaultCfg(_Strict):
+    """A team member that exists only on paper (thesis §5.4: three real robots "plus a virtual faulty
+    one"): it holds ``slot_m`` [m] (leader frame) in the formation until ``t_s`` [s], when a severe fault
+    of γ = ``gamma`` on its ``wheel`` is reported to the supervisor as if its own FDD had diagnosed it;
+    it is then out of the formation, stopped at ``parked_at_m`` [m] (world frame), a fixed obstacle for
+    the chapter-5 planner. No body, no logs: it appears in ``events.jsonl`` only."""
+
+    robot: str = Field(pattern=r"^[a-z][a-z0-9_]*$")
+    slot_m: Vec2
+    t_s: float = Field(ge=0)
+    wheel: Literal["left", "right"] = "right"
+    gamma: float = Field(default=0.9, gt=0, le=1)
+    parked_at_m: Vec2
+
+
+class FTCCCfg(_Strict):
+    """The chapter-4 FTCC supervisor (``controllers.ftcc``, Algorithm 4.1): decision on the first detection
+    of each robot's FDD (``fdd: true`` on the trackers), then re-assignment or re-coordination.
+
+    ``hungarian`` needs the new formation: ``new_slots_m`` (leader frame [m], named S1, S2, … in order)
+    or a ``new_shape`` of Fig. 4.6's library (``controllers.assignment.FORMATION_LIBRARY``) with
+    ``new_spacing_m``. The leaving robot drives ``park_distance_m`` at ``park_speed_m_s`` 45° off its
+    heading away from the team, then stops (``park_distance_m: 0`` stops it where it is)."""
+
+    method: Literal["graph", "hungarian"] = "hungarian"
+    new_slots_m: list[Vec2] = Field(default_factory=list)
+    new_shape: str | None = None
+    new_spacing_m: float = Field(default=1.0, gt=0)
+    recoordination: Literal["time_scaling", "state_scaling"] = "time_scaling"
+    diagnosis_window_s: float = Field(default=0.5, ge=0)
+    park_distance_m: float = Field(default=1.0, ge=0)
+    park_speed_m_s: float = Field(default=0.1, gt=0)
+    done_tolerance_m: float = Field(default=0.1, gt=0)
+    # how the healthy followers reach their new slots: "formation" (the formation controller drives them
+    # there) or "pso" (chapter 5: the team stops, CPTD + PSO plans minimum-time paths, the followers track
+    # them, then the formation controller takes over and the leader resumes)
+    reconfiguration: Literal["formation", "pso"] = "formation"
+    pso_intervals: int = Field(default=2, ge=1, le=10)
+    pso_safety_distance_m: float = Field(default=0.5, gt=0)
+    pso_settle_s: float = Field(default=4.0, ge=0)
+    virtual_fault: VirtualFaultCfg | None = None
+
+
+class TimingCfg(_Strict):
+    physics_dt_s: float = Field(default=0.001, gt=0, le=0.01)
+    control_period_s: float = Field(default=0.05, gt=0)
+
+
+class MetricsCfg(_Strict):
+    tracking_from_s: float = Field(default=5.0, ge=0)
+    # formation errors are RMS over t ≥ formation_from_s (the settled part of the run)
+    formation_from_s: float = Field(default=10.0, ge=0)
+    # with a fault: formation errors "before" end at the first injected fault; "after" errors (against the
+    # slots in force after the FTCC decision) are RMS over t ≥ decision + after_decision_s
+    after_decision_s: float = Field(default=15.0, ge=0)
+
+
+# -------------------------------------------------------------------------------------------- scenario
+class Scenario(_Strict):
+    id: str = Field(pattern=r"^[a-z0-9_]+$")
+    description: str
+    thesis_section: str | None = None
+    duration_s: float = Field(gt=0, le=3600)
+    seed: int = Field(default=0, ge=0)
+    plant: Literal["mujoco", "kinematic"] = "mujoco"
+    sensors: Literal["ideal", "lab"] = "ideal"
+    arena: Literal["lab", "field"] = "lab"
+    # sliding friction of the drive tyres on the floor (model default 0.9, models/qgv/README.md)
+    tyre_floor_friction: float | None = Field(default=None, gt=0, le=3)
+    timing: TimingCfg = TimingCfg()
+    mocap: MocapOverrides = MocapOverrides()
+    radio: RadioOverrides = RadioOverrides()
+    # the leader's state broadcast to its followers (defaults: the same profile as the command radio)
+    team_link: RadioOverrides = RadioOverrides()
+    robots: list[RobotCfg] = Field(min_length=1)
+    faults: list[FaultCfg] = Field(default_factory=list)
+    obstacles: list[ObstacleCfg] = Field(default_factory=list)
+    ftcc: FTCCCfg | None = None
+    metrics: MetricsCfg = MetricsCfg()
+    notes: str | None = None
+
+    @model_validator(mode="after")
+    def _consistency(self) -> "Scenario":
+        names = [r.name for r in self.robots]
+        if len(set(names)) != len(names):
+            raise ValueError(f"robot names must be unique, got {names}")
+        for i, f in enumerate(self.faults):
+            if f.robot not in names:
+                raise ValueError(f"faults.{i}.robot: unknown robot {f.robot!r} (robots: {names})")
+        for i, r in enumerate(self.robots):
+            c = r.controller
+            if isinstance(c, FormationCfg) and (c.leader not in names or c.leader == r.name):
+                raise ValueError(f"robots.{i}.controller.leader: {c.leader!r} is not another robot of {names}")
+        if self.ftcc is not None:
+            self._check_ftcc(self.ftcc, names)
+        obstacle_names = [o.name for o in self.obstacles]
+        if len(set(obstacle_names)) != len(obstacle_names):
+            raise ValueError(f"obstacle names must be unique, got {obstacle_names}")
+        dt = self.timing.physics_dt_s
+        mocap, radio = self.mocap_params(), self.radio_params()  # the profile with the overrides applied
+        checks = {
+            "timing.control_period_s": self.timing.control_period_s,
+            "mocap.latency_s": mocap.latency_s,
+            "radio.delay_s": radio.delay_s,
+            "team_link.delay_s": self.team_link_params().delay_s,
+            "mocap.rate_hz (as a period)": 1.0 / mocap.rate_hz,
+        }
+        for key, value in checks.items():
+            ensure_multiple(value, dt, key)
+        return self
+
+    def _check_ftcc(self, ftcc: FTCCCfg, names: list[str]) -> None:
+        """A star formation led by robots[0] (Algorithm 4.1), and a new formation for one robot fewer."""
+        followers = names[1:]
+        if (v := ftcc.virtual_fault) is not None:
+            if v.robot in names:
+                raise ValueError(f"ftcc.virtual_fault.robot: {v.robot!r} is a real robot (robots: {names})")
+            if ftcc.method != "hungarian":
+                raise ValueError("ftcc.virtual_fault: needs method hungarian (the graph reconfigurations "
+                                 "place every follower by its label)")
+            followers = followers + [v.robot]
+        if not isinstance(self.robots[0].controller, TrackingCfg):
+            raise ValueError(f"ftcc: robots.0 ({names[0]!r}) must be a trajectory_tracking leader")
+        for i, r in enumerate(self.robots[1:], start=1):
+            if not isinstance(r.controller, FormationCfg) or r.controller.leader != names[0]:
+                raise ValueError(f"ftcc: robots.{i} ({r.name!r}) must be a formation follower of {names[0]!r}")
+            if r.controller.law != "lmpc":
+                raise ValueError(f"ftcc: robots.{i}.controller.law: {r.controller.law!r}: the FTCC supervisor "
+                                 "re-targets followers (promotion, parking, planned paths), which only the "
+                                 "trajectory-tracking law 'lmpc' can follow")
+        if ftcc.method == "hungarian":
+            if ftcc.new_shape is not None:
+                shapes = FORMATION_LIBRARY.get(len(followers), {})
+                if ftcc.new_shape not in shapes:
+                    raise ValueError(f"ftcc.new_shape: {ftcc.new_shape!r} is not a {len(followers)}-robot shape "
+                                     f"of the library ({sorted(shapes)})")
+            elif len(ftcc.new_slots_m) != len(followers) - 1:
+                raise ValueError(f"ftcc.new_slots_m: {len(ftcc.new_slots_m)} slots given; after one fault "
+                                 f"{len(followers) - 1} followers need a slot (or give ftcc.new_shape)")
+
+    def ftcc_slots(self) -> tuple[tuple[float, float], ...]:
+        """The new formation's follower slots [m] in the leader's frame (``ftcc.new_slots_m`` or the shape)."""
+        f = self.ftcc
+        if f is None or f.method != "hungarian":
+            return ()
+        if f.new_shape is not None:  # the team after the fault: one robot fewer (the virtual one, if any)
+            n_after = len(self.robots) - (f.virtual_fault is None)
+            return tuple(map(tuple, formation_slots(n_after, f.new_shape, f.new_spacing_m)))
+        return tuple(f.new_slots_m)
+
+    def mocap_params(self) -> MocapParams:
+        """The OptiTrack profile named by ``sensors`` with the ``mocap`` overrides applied."""
+        return dataclasses.replace(MOCAP_PROFILES[self.sensors], **self.mocap.model_dump(exclude_none=True))
+
+    def radio_params(self) -> RadioParams:
+        """The radio profile that goes with ``sensors``, with the ``radio`` overrides applied."""
+        return dataclasses.replace(RADIO_PROFILES[self.sensors], **self.radio.model_dump(exclude_none=True))
+
+    def team_link_params(self) -> RadioParams:
+        """The leader → follower broadcast link: the same profile, with the ``team_link`` overrides."""
+        return dataclasses.replace(RADIO_PROFILES[self.sensors], **self.team_link.model_dump(exclude_none=True))
+
+    def leader_of(self, robot: str) -> str | None:
+        """The robot whose broadcast ``robot`` follows, or None."""
+        c = next(r.controller for r in self.robots if r.name == robot)
+        return c.leader if isinstance(c, FormationCfg) else None
+
+    @property
+    def robot_names(self) -> list[str]:
+        return [r.name for r in self.robots]
+
+
+def ensure_multiple(value: float, dt: float, key: str) -> int:
+    """Return ``value / dt`` as an integer, or raise if it is not one (the loop runs on a tick grid)."""
+    n = round(value / dt)
+    if abs(n * dt - value) > 1e-9 * max(1.0, abs(value)):
+        raise ValueError(
+            f"{key} = {value} s is not an integer multiple of the physics step {dt} s"
+        )
+    return n
+
+
