@@ -21,7 +21,11 @@ $(STAMP): pyproject.toml | $(BIN)/python
 demo: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/twin run ch3_sim1_infinity ch3_exp1_infinity --out runs
 
+# Lint, format and type checks first (seconds), then the suite on every core.
 test: $(STAMP)
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+	$(BIN)/mypy
 	MPLBACKEND=Agg $(BIN)/python -m pytest -q -n auto
 
 bench: $(STAMP)

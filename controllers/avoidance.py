@@ -154,7 +154,7 @@ class ImpedanceAvoidance:
 
     def forces(self, d_left: float, d_right: float) -> tuple[float, float]:
         """(F_L, F_R) of eq. 3.41 for the closest left and right distances [m] (inf: nothing seen)."""
-        return repulsive_force(d_left, self.params), repulsive_force(d_right, self.params)
+        return float(repulsive_force(d_left, self.params)), float(repulsive_force(d_right, self.params))
 
     def step(self, d_left: float, alpha_left: float, d_right: float, alpha_right: float) -> tuple[float, float]:
         """(v_c [m/s], ω_c [rad/s]) for the closest left and right obstacles: distance [m] from q, angle

@@ -43,9 +43,15 @@ MIN_AXIS_SPEED_M_S = 1e-3
 class CasterModel:
     """δ of the module docstring, advanced one control period at a time from odometry (v, ω)."""
 
-    def __init__(self, period_s: float, axis_behind_q_m: float = CASTER_AXIS_BEHIND_Q_M,
-                 trail_m: float = CASTER_TRAIL_M, substeps: int = 10, window: int = 5,
-                 swivel_rad: float = 0.0) -> None:
+    def __init__(
+        self,
+        period_s: float,
+        axis_behind_q_m: float = CASTER_AXIS_BEHIND_Q_M,
+        trail_m: float = CASTER_TRAIL_M,
+        substeps: int = 10,
+        window: int = 5,
+        swivel_rad: float = 0.0,
+    ) -> None:
         if trail_m <= 0.0 or substeps < 1 or window < 1:
             raise ValueError("trail_m must be > 0, substeps and window >= 1")
         self.d, self.e = axis_behind_q_m, trail_m

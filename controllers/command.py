@@ -102,14 +102,46 @@ class CorrectedCommand:
         v_c, w_c = self._correction
         return v != v_own + v_c or w != self._own_share * w_own + w_c
 
-    def _output(self, v: float, w: float, *, saturated: bool, accel_cmd: np.ndarray, xi: float,
-                ref_position: np.ndarray, ref_velocity: np.ndarray, ref_heading: float, v_ref: float, w_ref: float,
-                estimate: EstimatedState, mpc_cost: float = 0.0, mpc_status: str = "none",
-                solve_time_s: float | None = None, fallback: bool = False) -> TrackerOutput:
+    def _output(
+        self,
+        v: float,
+        w: float,
+        *,
+        saturated: bool,
+        accel_cmd: np.ndarray,
+        xi: float,
+        ref_position: np.ndarray,
+        ref_velocity: np.ndarray,
+        ref_heading: float,
+        v_ref: float,
+        w_ref: float,
+        estimate: EstimatedState,
+        mpc_cost: float = 0.0,
+        mpc_status: str = "none",
+        solve_time_s: float | None = None,
+        fallback: bool = False,
+    ) -> TrackerOutput:
         """The period's output for the command (v [m/s], ω [rad/s]): wheel speeds (eqs. 2.5–2.6) [rad/s],
         the PWM duty that should give them, and the controller's own fields (``TrackerOutput``)."""
         speeds = wheel_speeds(v, w, self.params.half_axle_m, self.params.wheel_radius_m)
         w_left, w_right = speeds.tolist()
         duty = np.array([self.motor_map.wheel_duty(w_left), self.motor_map.wheel_duty(w_right)])
-        return TrackerOutput(duty, speeds, v, w, saturated, accel_cmd, xi, ref_position, ref_velocity, ref_heading,
-                             v_ref, w_ref, estimate, mpc_cost, mpc_status, solve_time_s, fallback)
+        return TrackerOutput(
+            duty,
+            speeds,
+            v,
+            w,
+            saturated,
+            accel_cmd,
+            xi,
+            ref_position,
+            ref_velocity,
+            ref_heading,
+            v_ref,
+            w_ref,
+            estimate,
+            mpc_cost,
+            mpc_status,
+            solve_time_s,
+            fallback,
+        )

@@ -26,6 +26,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 N_INPUTS = 2
 """m of eq. 5.41: the inputs (v, ω) per robot and interval."""
@@ -36,7 +37,7 @@ W_BOUNDS_RAD_S = (-0.5, 0.5)
 """ω bounds of eq. 5.35 / Table 5.1 [rad/s]."""
 
 
-def integrate(pose0: np.ndarray, v: np.ndarray, w: np.ndarray, dt: np.ndarray | float) -> np.ndarray:
+def integrate(pose0: ArrayLike, v: ArrayLike, w: ArrayLike, dt: ArrayLike) -> np.ndarray:
     """Poses at the interval ends under piecewise-constant inputs, exact (eq. 2.4, module docstring).
 
     pose0 (..., 3): initial (x [m], y [m], φ [rad]); v (..., n) [m/s], w (..., n) [rad/s]: the inputs
@@ -91,7 +92,7 @@ class PiecewiseArcs:
         if t < self.t0 or t >= self.end_s:
             return self._starts[0 if t < self.t0 else -1, :2].copy(), np.zeros(2), np.zeros(2)
         k = min(int((t - self.t0) / self.dt_s), len(self.v) - 1)
-        x, y, phi = integrate(self._starts[k], self.v[k:k + 1], self.w[k:k + 1], t - self.t0 - k * self.dt_s)[-1]
+        x, y, phi = integrate(self._starts[k], self.v[k : k + 1], self.w[k : k + 1], t - self.t0 - k * self.dt_s)[-1]
         heading = np.array([np.cos(phi), np.sin(phi)])
         return np.array([x, y]), self.v[k] * heading, self.v[k] * self.w[k] * np.array([-heading[1], heading[0]])
 
@@ -175,8 +176,14 @@ def design_bounds(
     Δt ∈ [0.05, 10] s. Assumption: 0.05 s is one control period (Table 3.1), and 10 s per interval
     is far above the thesis's 2.75 s (§5.3).
     """
-    lo = pack(np.full((n_robots, n_intervals), v_bounds_m_s[0]), np.full((n_robots, n_intervals), w_bounds_rad_s[0]),
-              dt_bounds_s[0])
-    hi = pack(np.full((n_robots, n_intervals), v_bounds_m_s[1]), np.full((n_robots, n_intervals), w_bounds_rad_s[1]),
-              dt_bounds_s[1])
+    lo = pack(
+        np.full((n_robots, n_intervals), v_bounds_m_s[0]),
+        np.full((n_robots, n_intervals), w_bounds_rad_s[0]),
+        dt_bounds_s[0],
+    )
+    hi = pack(
+        np.full((n_robots, n_intervals), v_bounds_m_s[1]),
+        np.full((n_robots, n_intervals), w_bounds_rad_s[1]),
+        dt_bounds_s[1],
+    )
     return lo, hi

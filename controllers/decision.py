@@ -97,7 +97,9 @@ class StateScaledTrajectory(_Recoordinated):
 Recoordination = Literal["time_scaling", "state_scaling"]
 
 
-def recoordinated(base: Trajectory, t_switch: float, gamma: float, variant: Recoordination = "time_scaling") -> Trajectory:
+def recoordinated(
+    base: Trajectory, t_switch: float, gamma: float, variant: Recoordination = "time_scaling"
+) -> Trajectory:
     """The leader's re-coordinated reference for a loss of effectiveness γ from t_switch [s] (§4.2.3)."""
     factor = recoordination_speed_factor(gamma)
     cls = TimeScaledTrajectory if variant == "time_scaling" else StateScaledTrajectory

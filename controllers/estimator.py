@@ -37,6 +37,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import NamedTuple
 
+import numpy as np
+
 from controllers.feedforward import wrap_angle
 
 
@@ -95,7 +97,7 @@ class PoseEstimator:
         self._yaw = float(yaw)
         self._inputs = []
 
-    def set_acceleration(self, t: float, accel: Sequence[float]) -> None:
+    def set_acceleration(self, t: float, accel: Sequence[float] | np.ndarray) -> None:
         """Known input: the acceleration (ẍ, ÿ) [m/s²] is ``accel`` from time t [s] on."""
         kept = [seg for seg in self._inputs if seg[0] < t]
         self._inputs = kept + [(float(t), float(accel[0]), float(accel[1]))]

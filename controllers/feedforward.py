@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
+import numpy as np
+
 _MIN_SPEED_SQ = 1e-18
 """Below this squared reference speed [m²/s²] ω_r is set to 0: eq. 3.19 is 0/0 at rest (Remark 3.2)."""
 
@@ -14,7 +16,9 @@ def wrap_angle(angle: float) -> float:
     return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
-def feedforward(dp: Sequence[float], ddp: Sequence[float], reverse: bool = False) -> tuple[float, float, float]:
+def feedforward(
+    dp: Sequence[float] | np.ndarray, ddp: Sequence[float] | np.ndarray, reverse: bool = False
+) -> tuple[float, float, float]:
     """Reference velocities and heading (v_r [m/s], ω_r [rad/s], φ_r [rad]) of a trajectory.
 
     dp, ddp: reference velocity (ẋ_r, ẏ_r) [m/s] and acceleration (ẍ_r, ÿ_r) [m/s²].

@@ -29,6 +29,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from controllers.trajectory import TrajectorySample
 
@@ -68,7 +69,7 @@ class FormationSlot:
         return self.distance_m * cmath.exp(1j * (leader_yaw + self.angle_rad))
 
 
-def relative_position(leader_pos: np.ndarray, leader_yaw: float, follower_pos: np.ndarray) -> np.ndarray:
+def relative_position(leader_pos: ArrayLike, leader_yaw: float, follower_pos: ArrayLike) -> np.ndarray:
     """(l_dx, l_dy) [m] of eqs. 3.32–3.33: the follower's position in the leader's frame.
 
     leader_pos, follower_pos (2,) [m]; leader_yaw φ_l [rad]. Its polar form (norm, atan2) is the
@@ -80,8 +81,8 @@ def relative_position(leader_pos: np.ndarray, leader_yaw: float, follower_pos: n
 
 
 def follower_reference(
-    leader_pos: np.ndarray,
-    leader_vel: np.ndarray,
+    leader_pos: ArrayLike,
+    leader_vel: ArrayLike,
     leader_yaw: float,
     leader_yaw_rate: float,
     slot: FormationSlot,

@@ -154,8 +154,11 @@ class FTCCSupervisor:
                 plans.append(self._reassign(t, robot, WHEELS[wheel], gamma, poses))
             else:
                 self.speed_factor = min(self.speed_factor, recoordination_speed_factor(gamma))
-                plans.append(TeamPlan(t, robot, WHEELS[wheel], gamma, "recoordinate", self.leader,
-                                      speed_factor=self.speed_factor))
+                plans.append(
+                    TeamPlan(
+                        t, robot, WHEELS[wheel], gamma, "recoordinate", self.leader, speed_factor=self.speed_factor
+                    )
+                )
         return plans
 
     # ------------------------------------------------------------------------------ re-assignment
@@ -163,8 +166,9 @@ class FTCCSupervisor:
         """The current team in label order, leader first (Remark 4.2)."""
         return [self.leader] + [n for n in self.names if n in self.slots]
 
-    def _reassign(self, t: float, faulty: str, wheel: str, gamma: float,
-                  poses: Mapping[str, tuple[float, float, float]]) -> TeamPlan:
+    def _reassign(
+        self, t: float, faulty: str, wheel: str, gamma: float, poses: Mapping[str, tuple[float, float, float]]
+    ) -> TeamPlan:
         team = self._team()
         followers = team[1:]
         G = adjacency([(self.leader, f) for f in followers], self.names)
@@ -172,8 +176,18 @@ class FTCCSupervisor:
             rec = embedded_reconfigurations(team, self.slots)[faulty]
             owner = {s: f for f, s in self.slots.items()}  # slots are distinct in a formation
             labels = {f: owner.get(s, f) for f, s in rec.slots.items()}
-            plan = TeamPlan(t, faulty, wheel, gamma, "reassign", rec.leader, dict(rec.slots), labels,
-                            G=G, H=adjacency([(rec.leader, f) for f in rec.slots], self.names))
+            plan = TeamPlan(
+                t,
+                faulty,
+                wheel,
+                gamma,
+                "reassign",
+                rec.leader,
+                dict(rec.slots),
+                labels,
+                G=G,
+                H=adjacency([(rec.leader, f) for f in rec.slots], self.names),
+            )
         else:
             new_leader = followers[0] if faulty == self.leader else self.leader
             healthy = [f for f in followers if f not in (faulty, new_leader)]
@@ -184,9 +198,20 @@ class FTCCSupervisor:
             index = assign_slots(rel, slots_xy)
             slots = {f: FormationSlot.from_offset(slots_xy[k]) for f, k in zip(healthy, index) if k >= 0}
             labels = {f: f"S{k + 1}" for f, k in zip(healthy, index) if k >= 0}
-            plan = TeamPlan(t, faulty, wheel, gamma, "reassign", new_leader, slots, labels, G=G,
-                            H=adjacency([(new_leader, f) for f in slots], self.names), cost=cost,
-                            cost_rows=tuple(healthy))
+            plan = TeamPlan(
+                t,
+                faulty,
+                wheel,
+                gamma,
+                "reassign",
+                new_leader,
+                slots,
+                labels,
+                G=G,
+                H=adjacency([(new_leader, f) for f in slots], self.names),
+                cost=cost,
+                cost_rows=tuple(healthy),
+            )
         self.out.append(faulty)
         self.leader, self.slots = plan.leader, dict(plan.slots)
         return plan
@@ -228,4 +253,3 @@ def parking_goal(pose: tuple[float, float, float], team_xy: np.ndarray, distance
     centroid = np.mean(np.asarray(team_xy, dtype=float).reshape(-1, 2), axis=0) - (x, y)
     side = -1.0 if float(centroid @ left) > 1e-9 else 1.0
     return np.array([x, y]) + distance_m * (heading + side * left) / math.sqrt(2.0)
-

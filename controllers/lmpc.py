@@ -175,8 +175,9 @@ class LinearMPC:
         """f(k) of eq. 3.26 for the error z_e = z − z_ref, shape (m·N_c,)."""
         return self._f_gain @ np.asarray(z_err, dtype=float)
 
-    def solve(self, z_err: Sequence[float], u_lo: Sequence[float] | None = None,
-              u_hi: Sequence[float] | None = None) -> MPCSolution:
+    def solve(
+        self, z_err: Sequence[float], u_lo: Sequence[float] | None = None, u_hi: Sequence[float] | None = None
+    ) -> MPCSolution:
         """Optimal first move δu(k|k) for the error z_e = z − z_ref (4,) [m, m/s].
 
         u_lo, u_hi (m,): bounds on every move for this step [m/s²] (e.g. u_min − ü_ref); the

@@ -7,12 +7,19 @@ gearbox, fed by a driver with a neutral band (``controllers.qgv``). Wheel order 
 
 from __future__ import annotations
 
+from typing import TypeVar
+
 import numpy as np
 
 from controllers.qgv import HALF_AXLE_M, WHEEL_RADIUS_M, DriverModel, MotorModel
 
-def wheel_speeds(v: float, w: float, half_axle_m: float = HALF_AXLE_M,
-                 wheel_radius_m: float = WHEEL_RADIUS_M) -> np.ndarray:
+Speed = TypeVar("Speed", float, np.ndarray)
+"""A wheel speed or body velocity: one number, or an array of them (same unit)."""
+
+
+def wheel_speeds(
+    v: float, w: float, half_axle_m: float = HALF_AXLE_M, wheel_radius_m: float = WHEEL_RADIUS_M
+) -> np.ndarray:
     """Wheel angular velocities (ω_L, ω_R) [rad/s] for body velocities v [m/s], ω [rad/s], shape (2,).
 
     v_R = v + hω, v_L = v − hω (eq. 2.5), ω_{R,L} = v_{R,L}/r (eq. 2.6). Scalar arithmetic: it runs
@@ -23,11 +30,11 @@ def wheel_speeds(v: float, w: float, half_axle_m: float = HALF_AXLE_M,
 
 
 def body_velocity(
-    w_left: float | np.ndarray,
-    w_right: float | np.ndarray,
+    w_left: Speed,
+    w_right: Speed,
     half_axle_m: float = HALF_AXLE_M,
     wheel_radius_m: float = WHEEL_RADIUS_M,
-) -> tuple[float | np.ndarray, float | np.ndarray]:
+) -> tuple[Speed, Speed]:
     """Inverse of ``wheel_speeds``: (v [m/s], ω [rad/s]) from wheel speeds [rad/s]."""
     v = wheel_radius_m * (w_right + w_left) / 2.0
     w = wheel_radius_m * (w_right - w_left) / (2.0 * half_axle_m)
@@ -70,8 +77,9 @@ class InverseMotorMap:
         return np.array([self.wheel_duty(w) for w in wheel_speed_rad_s])
 
 
-def check_speed_limits(v_max_m_s: float, w_max_rad_s: float, half_axle_m: float, wheel_radius_m: float,
-                       motor_map: InverseMotorMap) -> None:
+def check_speed_limits(
+    v_max_m_s: float, w_max_rad_s: float, half_axle_m: float, wheel_radius_m: float, motor_map: InverseMotorMap
+) -> None:
     """Raise ValueError unless the outer wheel can reach v_max + h·ω_max at full duty (eqs. 2.5–2.6)."""
     wheel_limit = wheel_radius_m * motor_map.max_wheel_speed_rad_s
     if v_max_m_s + half_axle_m * w_max_rad_s > wheel_limit:

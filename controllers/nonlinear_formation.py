@@ -88,8 +88,9 @@ class NonlinearFormationParams:
 class NonlinearFormationController(CorrectedCommand):
     """A follower's §5.1 controller, with the I/O of ``controllers.tracking.TrajectoryTracker``."""
 
-    def __init__(self, formation: FormationTrajectory, params: NonlinearFormationParams,
-                 motor_map: InverseMotorMap) -> None:
+    def __init__(
+        self, formation: FormationTrajectory, params: NonlinearFormationParams, motor_map: InverseMotorMap
+    ) -> None:
         if params.k1 <= 0.0 or params.k2 <= 0.0 or params.lookahead_m <= 0.0:
             raise ValueError("k1, k2 and lookahead_m must be positive")
         super().__init__(params, motor_map)
@@ -108,8 +109,9 @@ class NonlinearFormationController(CorrectedCommand):
         """Begin at time t0 [s] from the measured pose (position [m], yaw [rad]), robot at rest."""
         self.estimator.reset(t0, x, y, yaw)
 
-    def control_law(self, follower_pose: tuple[float, float, float], leader_pose: tuple[float, float, float],
-                    v_l: float, w_l: float) -> tuple[float, float, np.ndarray]:
+    def control_law(
+        self, follower_pose: tuple[float, float, float], leader_pose: tuple[float, float, float], v_l: float, w_l: float
+    ) -> tuple[float, float, np.ndarray]:
         """Unsaturated (v_f [m/s], ω_f [rad/s]) of eqs. 5.26–5.27 and the aim point l* [m] (leader frame).
 
         follower_pose, leader_pose: (x [m], y [m], φ [rad]) of the axle midpoints; v_l [m/s] and
@@ -148,8 +150,9 @@ class NonlinearFormationController(CorrectedCommand):
             phi_l = leader.yaw_rad
             v_l = (leader.velocity_m_s * complex(math.cos(phi_l), -math.sin(phi_l))).real
             w_l = leader.yaw_rate_rad_s
-            v_f, w_f, _ = self.control_law((est.x, est.y, est.yaw), (leader.position_m.real, leader.position_m.imag,
-                                                                     phi_l), v_l, w_l)
+            v_f, w_f, _ = self.control_law(
+                (est.x, est.y, est.yaw), (leader.position_m.real, leader.position_m.imag, phi_l), v_l, w_l
+            )
             ref_pos, ref_vel, _ = self.formation.eval(t)
             ref_heading = math.atan2(ref_vel[1], ref_vel[0]) if np.hypot(*ref_vel) > _MIN_SLOT_SPEED_M_S else phi_l
             v_ref, w_ref = float(np.hypot(*ref_vel)), w_l

@@ -48,7 +48,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from controllers.assignment import assign_slots
 from controllers.cptd import design_bounds, integrate, sample_along, time_scaled, unpack
 from controllers.pso import BatchedCost, PSOParams, PSOResult, minimise
 
@@ -111,8 +110,12 @@ class _Objective:
         work = self._work.get(p)
         if work is None:
             k = self.n * self.s + 1
-            work = {"x": np.empty((self.m, k, p)), "y": np.empty((self.m, k, p)),
-                    "rx": np.empty((self.q, k, p)), "ry": np.empty((self.q, k, p))}
+            work = {
+                "x": np.empty((self.m, k, p)),
+                "y": np.empty((self.m, k, p)),
+                "rx": np.empty((self.q, k, p)),
+                "ry": np.empty((self.q, k, p)),
+            }
             for name in ("ux", "uy", "t1", "t2", "t3"):
                 work[name] = np.empty((self.q, k - 1, p))
             work["x"][:, 0], work["y"][:, 0] = self.pose0[:, 0:1], self.pose0[:, 1:2]
@@ -158,8 +161,9 @@ class _Objective:
             total += w8.collision_s_per_m * self._intrusion(work, px, py, v * np.abs(w), delta)
         return total
 
-    def _intrusion(self, work: dict[str, np.ndarray], px: np.ndarray, py: np.ndarray, acc: np.ndarray,
-                   delta: np.ndarray) -> np.ndarray:
+    def _intrusion(
+        self, work: dict[str, np.ndarray], px: np.ndarray, py: np.ndarray, acc: np.ndarray, delta: np.ndarray
+    ) -> np.ndarray:
         """Σ over pairs and obstacles of max(0, D − d̲) (P,) [m] (module docstring).
 
         px, py (m, K, P): sampled positions; acc (m, n, P): v·|ω| [m/s²]; delta (P,): sub-step [s].
@@ -250,8 +254,7 @@ def arc_particles(
     length = dist * np.where(alpha == 0.0, 1.0, alpha / np.where(alpha == 0.0, 1.0, np.sin(alpha)))
     v_max = float(upper[:-1:2].min())
     w_max = min(float(upper[1:-1:2].min()), -float(lower[1:-1:2].max()))
-    total = max(float(length.max()) / v_max, 2.0 * float(np.abs(alpha).max()) / w_max,
-                n_intervals * float(lower[-1]))
+    total = max(float(length.max()) / v_max, 2.0 * float(np.abs(alpha).max()) / w_max, n_intervals * float(lower[-1]))
     sigma = np.repeat(np.stack([length / total, 2.0 * alpha / total], -1)[:, None], n_intervals, 1)
     return np.concatenate([sigma.reshape(-1), [total / n_intervals]])[None]
 
@@ -335,16 +338,25 @@ def plan(
             best = res
             break
     assert best is not None
-    v, w, dt = unpack(time_scaled(best.x, lower, upper), m, n_intervals)
-    dt = float(dt)
+    v, w, dt_scaled = unpack(time_scaled(best.x, lower, upper), m, n_intervals)
+    dt = float(dt_scaled)
     poses = integrate(pose0, v, w, np.full(m, dt))
     steps = max(1, math.ceil(dt / TRAJECTORY_PERIOD_S))
     xy = sample_along(pose0, v, w, np.full(m, dt), steps)  # (m, K, 2)
     yaw = pose0[:, 2:3] + np.concatenate([np.zeros((m, 1)), np.cumsum(np.repeat(w * (dt / steps), steps, 1), 1)], 1)
     t = np.arange(n_intervals * steps + 1) * (dt / steps)
     obst = np.zeros((0, 2)) if obstacles is None else np.asarray(obstacles, dtype=float).reshape(-1, 2)
-    return ReconfigurationPlan(v, w, dt, poses, t, np.concatenate([xy, yaw[..., None]], -1),
-                               _min_distance(xy, obst), _is_feasible(best, lower, upper, m, n_intervals), best)
+    return ReconfigurationPlan(
+        v,
+        w,
+        dt,
+        poses,
+        t,
+        np.concatenate([xy, yaw[..., None]], -1),
+        _min_distance(xy, obst),
+        _is_feasible(best, lower, upper, m, n_intervals),
+        best,
+    )
 
 
 def _min_distance(xy: np.ndarray, obstacles: np.ndarray) -> float:
@@ -360,69 +372,3 @@ def _is_feasible(res: PSOResult, lower: np.ndarray, upper: np.ndarray, m: int, n
     """Zero penalty: the cost equals n·Δt of the time-scaled design (to rounding)."""
     dt = float(unpack(time_scaled(res.x, lower, upper), m, n_intervals)[2])
     return bool(res.cost <= n_intervals * dt * (1 + 1e-12))
-
-
-CH5_SIM_N_INTERVALS = 2
-"""n for the ch5_sim problem (the thesis gives none; its Δt ≈ 2.75 s suggests n = 4). Measured with
-``plan`` and the default parameters, seeds 0–9, one core (median / max compute, feasible, median T):
-n = 1: infeasible (T ≤ 10 s by Δt ≤ 10 s, the arc needs 11.59 s); n = 2: 0.15 / 0.30 s, 10/10,
-11.50 s; n = 3: 0.14 / 0.26 s, 10/10, 11.51 s; n = 4: 0.22 / 0.59 s, 10/10, 11.51 s; n = 6:
-0.39 / 0.77 s, 10/10, 11.52 s. More intervals buy no shorter T from this swarm and cost time,
-so n = 2 (17 design variables), which still lets each robot bend its path once."""
-
-
-def ch5_sim_problem(
-    n_intervals: int = CH5_SIM_N_INTERVALS,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, int, float]:
-    """The thesis's ch5_sim reconfiguration (§5.3): ``(pose0, targets, obstacles, n_intervals, D)``.
-
-    Four robots, all heading +x (φ = 0): the leader at the origin and the healthy followers F1
-    (−2, −2), F3 (−4, −4), F4 (−4, 4). After F2's severe fault the followers take the diamond
-    slots {(−2, −2), (−4, 0), (−2, 2)} in the leader's frame (``assignment.assign_slots`` on the
-    followers' formation positions: F1 → (−2, −2), F3 → (−4, 0), F4 → (−2, 2)) while the leader
-    drives 3 m ahead, so the world targets are those slots shifted by (3, 0): leader (3, 0),
-    F1 (1, −2), F3 (−1, 0), F4 (1, 2). The faulty F2 stays at (−2, 2) as a fixed obstacle.
-    D = 0.5 m (Table 5.1). Straight-line lower bound on T: max_i ‖s_i − p_i‖ / v_max = √29 / 0.5
-    ≈ 10.77 s (F4).
-    """
-    leader_shift = np.array([3.0, 0.0])
-    followers = np.array([[-2.0, -2.0], [-4.0, -4.0], [-4.0, 4.0]])  # F1, F3, F4
-    diamond = np.array([[-2.0, -2.0], [-4.0, 0.0], [-2.0, 2.0]])  # leader frame (heading +x)
-    slots = diamond[assign_slots(followers, diamond)]
-    starts = np.vstack([[0.0, 0.0], followers])
-    pose0 = np.column_stack([starts, np.zeros(len(starts))])
-    targets = np.vstack([leader_shift, slots + leader_shift])
-    obstacles = np.array([[-2.0, 2.0]])  # F2, stopped
-    return pose0, targets, obstacles, int(n_intervals), 0.5
-
-
-CH5_EXP_N_INTERVALS = 2
-"""n for the ch5_exp problem, as for ch5_sim (``CH5_SIM_N_INTERVALS``): T ≈ 5 s gives Δt ≈ 2.5 s
-against the thesis's "almost 2 s" (§5.4)."""
-
-
-def ch5_exp_problem(
-    n_intervals: int = CH5_EXP_N_INTERVALS,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, int, float]:
-    """The thesis's lab reconfiguration (§5.4): ``(pose0, targets, obstacles, n_intervals, D)``.
-
-    Three real robots (leader, F2, F3) and a virtual F1. The thesis gives only the new slots,
-    S1 [0.65, −0.65] and S2 [−0.65, −0.65] in the leader's frame, and the assignment (F2 keeps its
-    place, F3 moves to S1, each robot travels at most ≈ 2 m). Assumptions, chosen to reproduce that:
-    the leader at the lab origin heading +x (leader frame = lab frame at the start), the four-robot
-    formation before the fault F1 [0.65, −0.65] (= S1), F2 [−0.65, −0.65] (= S2), F3 [−0.65, 0.65],
-    all heading +x; F1's severe fault drove it out of the formation to (1.5, −1.5), where it stopped
-    (a fixed obstacle, as F2 in §5.3). ``assignment.assign_slots`` of F2, F3 to {S1, S2} gives
-    F2 → S2 (cost 0), F3 → S1 (1.84 m). During the reconfiguration the leader drives 0.5 m ahead
-    (the lab allows little more), so the targets are the slots shifted by (0.5, 0): leader (0.5, 0),
-    F2 (−0.15, −0.65), F3 (1.15, −0.65). F3's straight route crosses the leader's, so the collision
-    constraint is active. D = 0.5 m (Table 5.1). Lower bound on T: ‖(1.8, −1.3)‖/v_max ≈ 4.44 s.
-    """
-    leader_shift = np.array([0.5, 0.0])
-    followers = np.array([[-0.65, -0.65], [-0.65, 0.65]])  # F2, F3 (leader frame)
-    slots = np.array([[0.65, -0.65], [-0.65, -0.65]])  # S1, S2
-    starts = np.vstack([[0.0, 0.0], followers])
-    pose0 = np.column_stack([starts, np.zeros(len(starts))])
-    targets = np.vstack([leader_shift, slots[assign_slots(followers, slots)] + leader_shift])
-    obstacles = np.array([[1.5, -1.5]])  # virtual F1, stopped
-    return pose0, targets, obstacles, int(n_intervals), 0.5

@@ -203,12 +203,24 @@ class TrajectoryTracker(CorrectedCommand):
             estimate=est,
         )
 
-    def _hold(self, t: float, est: EstimatedState, p_r: np.ndarray, dp_r: np.ndarray, phi_r: float, v_r: float,
-              w_r: float) -> TrackerOutput:
+    def _hold(
+        self, t: float, est: EstimatedState, p_r: np.ndarray, dp_r: np.ndarray, phi_r: float, v_r: float, w_r: float
+    ) -> TrackerOutput:
         """Hold still at a reference at rest (module docstring, "Holding")."""
         v, w = self._corrected(0.0, 0.0)
         self.compensator.reset(0.0)
         self.estimator.set_acceleration(t, (0.0, 0.0))
-        return self._output(v, w, saturated=False, accel_cmd=np.zeros(2), xi=0.0, ref_position=p_r,
-                            ref_velocity=dp_r, ref_heading=phi_r, v_ref=v_r, w_ref=w_r, estimate=est,
-                            mpc_status="holding")
+        return self._output(
+            v,
+            w,
+            saturated=False,
+            accel_cmd=np.zeros(2),
+            xi=0.0,
+            ref_position=p_r,
+            ref_velocity=dp_r,
+            ref_heading=phi_r,
+            v_ref=v_r,
+            w_ref=w_r,
+            estimate=est,
+            mpc_status="holding",
+        )

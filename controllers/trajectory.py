@@ -51,8 +51,11 @@ class Lissajous:
         wy = 2.0 * wx
         (cx, cy), (ax, ay) = self.center_m, self.amplitude_m
         sx, cos_x, sy, cos_y = math.sin(wx * t), math.cos(wx * t), math.sin(wy * t), math.cos(wy * t)
-        return (np.array([cx + ax * sx, cy + ay * sy]), np.array([ax * wx * cos_x, ay * wy * cos_y]),
-                np.array([-ax * wx * wx * sx, -ay * wy * wy * sy]))
+        return (
+            np.array([cx + ax * sx, cy + ay * sy]),
+            np.array([ax * wx * cos_x, ay * wy * cos_y]),
+            np.array([-ax * wx * wx * sx, -ay * wy * wy * sy]),
+        )
 
 
 @dataclass(frozen=True)
@@ -71,8 +74,11 @@ class Circle:
         w, r = self.angular_rate_rad_s, self.radius_m
         theta = w * t + self.phase_rad
         c, s = math.cos(theta), math.sin(theta)
-        return (np.array([self.center_m[0] + r * c, self.center_m[1] + r * s]), np.array([-r * w * s, r * w * c]),
-                np.array([-r * w * w * c, -r * w * w * s]))
+        return (
+            np.array([self.center_m[0] + r * c, self.center_m[1] + r * s]),
+            np.array([-r * w * s, r * w * c]),
+            np.array([-r * w * w * c, -r * w * w * s]),
+        )
 
 
 @dataclass(frozen=True)

@@ -36,8 +36,7 @@ def _is_timing(key: str) -> bool:
 def _twin(tree: Path, *args: str) -> subprocess.CompletedProcess[str]:
     """``python -m twin.cli ARGS`` with the tree's own packages first on the path."""
     env = {**os.environ, "PYTHONPATH": str(tree), "MPLBACKEND": "Agg"}
-    return subprocess.run([sys.executable, "-m", "twin.cli", *args], cwd=tree, env=env, capture_output=True,
-                          text=True)
+    return subprocess.run([sys.executable, "-m", "twin.cli", *args], cwd=tree, env=env, capture_output=True, text=True)
 
 
 def snapshot(tree: Path, jobs: int, seed: int | None) -> dict[str, Any]:
@@ -103,8 +102,11 @@ def main() -> int:
     else:
         with tempfile.TemporaryDirectory() as tmp:
             tree = Path(tmp) / "before"
-            subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(tree), args.ref], check=True,
-                           capture_output=True)
+            subprocess.run(
+                ["git", "-C", str(ROOT), "worktree", "add", "--detach", str(tree), args.ref],
+                check=True,
+                capture_output=True,
+            )
             try:
                 before = snapshot(tree, args.jobs, None)
             finally:

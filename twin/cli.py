@@ -23,8 +23,14 @@ from twin.scenario import ScenarioError, list_scenarios, load_scenario
 
 EXIT_OK, EXIT_FAILED, EXIT_INVALID = 0, 1, 2
 
-_SUMMARY_KEYS = ("tracking_rmse_m", "max_tracking_error_m", "real_time_factor", "collisions",
-                 "mocap_dropouts", "solver_fallbacks")
+_SUMMARY_KEYS = (
+    "tracking_rmse_m",
+    "max_tracking_error_m",
+    "real_time_factor",
+    "collisions",
+    "mocap_dropouts",
+    "solver_fallbacks",
+)
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -38,14 +44,21 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--plant", choices=("mujoco", "kinematic"))
     run.add_argument("--sensors", choices=("ideal", "lab"))
     run.add_argument("--duration", type=float, dest="duration_s", metavar="S")
-    run.add_argument("--video", action=argparse.BooleanOptionalAction, default=False,
-                     help="render RUN_DIR/video.mp4 from the logs at the end (default: no)")
+    run.add_argument(
+        "--video",
+        action=argparse.BooleanOptionalAction,
+        default=False,
+        help="render RUN_DIR/video.mp4 from the logs at the end (default: no)",
+    )
     plot = sub.add_parser("plot", help="redraw the plots of a run directory from its logs")
     plot.add_argument("run_dir", type=Path)
     render = sub.add_parser("render", help="render RUN_DIR/video.mp4 from a (finished or killed) run's logs")
     render.add_argument("run_dir", type=Path)
-    render.add_argument("--camera", default="team",
-                        help="team (default), top, chase, chase:ROBOT, or a camera of scene.xml (e.g. overview)")
+    render.add_argument(
+        "--camera",
+        default="team",
+        help="team (default), top, chase, chase:ROBOT, or a camera of scene.xml (e.g. overview)",
+    )
     render.add_argument("--size", default="1280x720", help="640x480, 1280x720 (default) or 1920x1080")
     render.add_argument("--fps", type=int, default=30, help="frames per simulated second (default 30)")
     render.add_argument("--codec", default="h264", help="h264 (default) or vp9")
@@ -71,8 +84,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     except ScenarioError as e:
         print(f"error: {e}", file=sys.stderr)
         return EXIT_INVALID
-    from twin.runner import run_scenario  # heavy imports only once the input is valid
     from twin.outputs.render import RenderError, gl_backend
+    from twin.runner import run_scenario  # heavy imports only once the input is valid
 
     if args.video:
         try:  # before anything is run: a missing OpenGL library is named now, not after the runs
@@ -110,8 +123,13 @@ def _progress(label: str, total_s: float):  # noqa: ANN202 - tqdm or None
         return None
     from tqdm import tqdm
 
-    return tqdm(total=total_s, desc=label, unit="sim s", leave=False,
-                bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.0f} sim s [{elapsed}<{remaining}]")
+    return tqdm(
+        total=total_s,
+        desc=label,
+        unit="sim s",
+        leave=False,
+        bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.0f} sim s [{elapsed}<{remaining}]",
+    )
 
 
 def _cmd_plot(run_dir: Path) -> int:
@@ -133,8 +151,9 @@ def _cmd_render(args: argparse.Namespace) -> int:
     from twin.outputs.render import RenderError, RenderInputError, RenderOptions, render_run
 
     try:
-        options = RenderOptions(camera=args.camera, size=args.size, fps=args.fps, codec=args.codec,
-                                quality=args.quality)
+        options = RenderOptions(
+            camera=args.camera, size=args.size, fps=args.fps, codec=args.codec, quality=args.quality
+        )
         result = render_run(args.run_dir, options, args.out)
     except RenderInputError as e:
         print(f"error: {e}", file=sys.stderr)
@@ -142,8 +161,10 @@ def _cmd_render(args: argparse.Namespace) -> int:
     except RenderError as e:
         print(f"error: {e}", file=sys.stderr)
         return EXIT_FAILED
-    print(f"{result.path}: {result.frames} frames in {result.wall_s:.1f} s ({result.fps:.0f} frames/s, "
-          f"MUJOCO_GL={result.backend})")
+    print(
+        f"{result.path}: {result.frames} frames in {result.wall_s:.1f} s ({result.fps:.0f} frames/s, "
+        f"MUJOCO_GL={result.backend})"
+    )
     return EXIT_OK
 
 

@@ -33,10 +33,9 @@ At the end of the run (or when the physics diverges) the frames still in the buf
 from __future__ import annotations
 
 import heapq
-import math
 import time as wallclock
-from dataclasses import dataclass, field
-from typing import Any, Protocol
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -53,9 +52,20 @@ from twin.physics.rangefinder import RangeFinder
 #: Columns of the tables logged at every motion-capture frame (one row per robot), in order.
 FRAME_COLUMNS: dict[str, list[str]] = {
     "truth": ["x", "y", "z", "yaw", "vx", "vy", "v", "wz", "wheel_speed_left", "wheel_speed_right"],
-    "motors": ["duty_left", "duty_right", "volts_left", "volts_right", "current_left", "current_right",
-               "wheel_speed_left", "wheel_speed_right", "gamma_true_left", "gamma_true_right"],
+    "motors": [
+        "duty_left",
+        "duty_right",
+        "volts_left",
+        "volts_right",
+        "current_left",
+        "current_right",
+        "wheel_speed_left",
+        "wheel_speed_right",
+        "gamma_true_left",
+        "gamma_true_right",
+    ],
 }
+
 
 @dataclass
 class RobotChain:
@@ -175,8 +185,13 @@ class MultiRateLoop:
         for i, r in enumerate(self.robots):
             for f in r.driver.activations(t_prev, t):
                 self.log.event(
-                    t, "fault_injected", robot=r.name, wheel=("left", "right")[f.wheel], kind=f.kind,
-                    gamma=f.gamma, stuck_duty=f.stuck_duty,
+                    t,
+                    "fault_injected",
+                    robot=r.name,
+                    wheel=("left", "right")[f.wheel],
+                    kind=f.kind,
+                    gamma=f.gamma,
+                    stuck_duty=f.stuck_duty,
                 )
             self.plant.set_volts(i, r.driver.volts(self._held[i], t))
             self._gamma[i] = r.driver.gamma_true(t)
@@ -219,13 +234,20 @@ class MultiRateLoop:
             return
         for s in samples:
             self.robots[s.robot].station.on_measurement(s)
-        self.log.append("mocap", {
-            "t": [s.t_arrival for s in samples], "t_capture": [s.t_capture for s in samples],
-            "robot": [self.names[s.robot] for s in samples],
-            "x": [s.x for s in samples], "y": [s.y for s in samples], "z": [s.z for s in samples],
-            "yaw": [s.yaw for s in samples], "valid": [s.valid for s in samples],
-            "mean_error_m": [s.mean_error_m for s in samples],
-        })
+        self.log.append(
+            "mocap",
+            {
+                "t": [s.t_arrival for s in samples],
+                "t_capture": [s.t_capture for s in samples],
+                "robot": [self.names[s.robot] for s in samples],
+                "x": [s.x for s in samples],
+                "y": [s.y for s in samples],
+                "z": [s.z for s in samples],
+                "yaw": [s.yaw for s in samples],
+                "valid": [s.valid for s in samples],
+                "mean_error_m": [s.mean_error_m for s in samples],
+            },
+        )
 
     def _control(self, t: float) -> None:
         angles = self.plant.wheel_angles()
@@ -256,10 +278,15 @@ class MultiRateLoop:
                     assert link is not None, "a follower has a team link"
                     link.send(t, payload)
             row = {
-                "t": t, "robot": r.name, "duty_left": out.duty[0], "duty_right": out.duty[1],
+                "t": t,
+                "robot": r.name,
+                "duty_left": out.duty[0],
+                "duty_right": out.duty[1],
                 "radio_lost": arrival is None,
-                "encoder_left": counts[0], "encoder_right": counts[1],
-                "encoder_speed_left": speed[0], "encoder_speed_right": speed[1],
+                "encoder_left": counts[0],
+                "encoder_right": counts[1],
+                "encoder_speed_left": speed[0],
+                "encoder_speed_right": speed[1],
                 **dict(zip(CONTROL_COLUMNS, out.fields)),
             }
             for k, v in row.items():

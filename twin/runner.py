@@ -21,8 +21,8 @@ from typing import Any
 import numpy as np
 import yaml
 
-from controllers.station.contract import LEADER_BROADCAST_WIDTH, RobotStation
 from controllers.qgv import WHEELS
+from controllers.station.contract import LEADER_BROADCAST_WIDTH, RobotStation
 from twin.lab.encoders import EncoderParams, Encoders
 from twin.lab.mocap import MotionCapture
 from twin.lab.motor_driver import Fault, MotorDriver, MotorDriverParams
@@ -64,8 +64,14 @@ def resolved_scenario(scn: Scenario) -> dict[str, Any]:
 
 def _faults(scn: Scenario, robot: str) -> list[Fault]:
     return [
-        Fault(wheel=WHEELS.index(f.wheel), t_start_s=f.t_s, kind=f.kind, gamma=f.gamma,
-              stuck_duty=f.stuck_duty, t_end_s=f.t_end_s)
+        Fault(
+            wheel=WHEELS.index(f.wheel),
+            t_start_s=f.t_s,
+            kind=f.kind,
+            gamma=f.gamma,
+            stuck_duty=f.stuck_duty,
+            t_end_s=f.t_end_s,
+        )
         for f in scn.faults
         if f.robot == robot
     ]
@@ -87,8 +93,14 @@ def build_plant(scn: Scenario, run_dir: Path) -> Plant:
     return MujocoPlant(model, scn.robot_names, scn.obstacles)
 
 
-def run_scenario(scn: Scenario, scenario_file: Path, out_root: Path, progress: Any = None,
-                 video: bool = False, station_hook: StationHook | None = None) -> RunOutcome:
+def run_scenario(
+    scn: Scenario,
+    scenario_file: Path,
+    out_root: Path,
+    progress: Any = None,
+    video: bool = False,
+    station_hook: StationHook | None = None,
+) -> RunOutcome:
     """Run ``scn`` into ``out_root/<id>/`` and return its metrics; with ``video``, render ``video.mp4``
     from the logs at the end (also of a failed run, up to its failure). ``station_hook(robot, station)``
     returns the station the loop uses for that robot (``twin bench`` wraps them to record their inputs)."""
@@ -105,8 +117,13 @@ def run_scenario(scn: Scenario, scenario_file: Path, out_root: Path, progress: A
             driver=MotorDriver(MotorDriverParams(), _faults(scn, r.name)),
             encoders=Encoders(EncoderParams()),
             leader=None if (lead := scn.leader_of(r.name)) is None else scn.robot_names.index(lead),
-            team_link=None if lead is None else RadioLink(
-                scn.team_link_params(), component_rng(scn.seed, f"team/{r.name}"), initial_payload=np.zeros(LEADER_BROADCAST_WIDTH)),
+            team_link=None
+            if lead is None
+            else RadioLink(
+                scn.team_link_params(),
+                component_rng(scn.seed, f"team/{r.name}"),
+                initial_payload=np.zeros(LEADER_BROADCAST_WIDTH),
+            ),
         )
         for r in scn.robots
     ]
@@ -115,8 +132,9 @@ def run_scenario(scn: Scenario, scenario_file: Path, out_root: Path, progress: A
     mocap = MotionCapture(scn.mocap_params(), len(chains), component_rng(scn.seed, "mocap"))
     log = RunLog(run_dir, scn.robot_names, FRAME_COLUMNS)
     executive = make_executive(scn)
-    loop = MultiRateLoop(plant, chains, mocap, log, scn.timing.control_period_s, scn.duration_s, progress,
-                         rangefinder, executive)
+    loop = MultiRateLoop(
+        plant, chains, mocap, log, scn.timing.control_period_s, scn.duration_s, progress, rangefinder, executive
+    )
     try:
         result = loop.run()
     finally:
@@ -142,11 +160,23 @@ def run_scenario(scn: Scenario, scenario_file: Path, out_root: Path, progress: A
         metrics.update(executive.wall_metrics)
     if result.step_us:
         metrics["control_step_us_median"] = float(np.median(result.step_us))  # per robot and period
-    formations = {r.name: (r.controller.leader, r.controller.distance_m, math.radians(r.controller.angle_deg))
-                  for r in scn.robots if isinstance(r.controller, FormationCfg)}
-    metrics.update(compute_metrics(run_dir, scn.robot_names, trajectories, scn.metrics.tracking_from_s,
-                                   formations, scn.metrics.formation_from_s, scn.obstacles,
-                                   scn.metrics.after_decision_s))
+    formations = {
+        r.name: (r.controller.leader, r.controller.distance_m, math.radians(r.controller.angle_deg))
+        for r in scn.robots
+        if isinstance(r.controller, FormationCfg)
+    }
+    metrics.update(
+        compute_metrics(
+            run_dir,
+            scn.robot_names,
+            trajectories,
+            scn.metrics.tracking_from_s,
+            formations,
+            scn.metrics.formation_from_s,
+            scn.obstacles,
+            scn.metrics.after_decision_s,
+        )
+    )
     (run_dir / "metrics.json").write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
     make_plots(run_dir, scn, trajectories)
     if video:

@@ -47,11 +47,19 @@ def make_trajectory(cfg: TrajectoryCfg) -> Trajectory:
     if isinstance(cfg, LissajousCfg):
         return Lissajous(center_m=cfg.center_m, amplitude_m=cfg.amplitude_m, period_s=cfg.period_s)
     if isinstance(cfg, CircleCfg):
-        return Circle(center_m=cfg.center_m, radius_m=cfg.radius_m,
-                      angular_rate_rad_s=cfg.angular_rate_rad_s, phase_rad=cfg.phase_rad)
+        return Circle(
+            center_m=cfg.center_m,
+            radius_m=cfg.radius_m,
+            angular_rate_rad_s=cfg.angular_rate_rad_s,
+            phase_rad=cfg.phase_rad,
+        )
     assert isinstance(cfg, PolylineCfg)
-    return Polyline(corners_m=np.array(cfg.corners_m, dtype=float), speed_m_s=cfg.speed_m_s,
-                    blend_radius_m=cfg.blend_radius_m, closed=cfg.closed)
+    return Polyline(
+        corners_m=np.array(cfg.corners_m, dtype=float),
+        speed_m_s=cfg.speed_m_s,
+        blend_radius_m=cfg.blend_radius_m,
+        closed=cfg.closed,
+    )
 
 
 def trajectory_of(cfg: ControllerCfg) -> Trajectory | None:
@@ -65,19 +73,33 @@ def _tracker(cfg: TrackingCfg | FormationCfg, scn: Scenario, trajectory: Traject
     motor_map = InverseMotorMap(MotorModel(), DriverModel())
     if isinstance(cfg, FormationCfg) and cfg.law == "nonlinear":
         assert isinstance(trajectory, FormationTrajectory)
-        law = NonlinearFormationParams(k1=cfg.k1_per_s, k2=cfg.k2_per_s, lookahead_m=cfg.lookahead_m,
-                                       Ts_s=scn.timing.control_period_s, v_max_m_s=cfg.v_max_m_s,
-                                       w_max_rad_s=cfg.w_max_rad_s)
+        law = NonlinearFormationParams(
+            k1=cfg.k1_per_s,
+            k2=cfg.k2_per_s,
+            lookahead_m=cfg.lookahead_m,
+            Ts_s=scn.timing.control_period_s,
+            v_max_m_s=cfg.v_max_m_s,
+            w_max_rad_s=cfg.w_max_rad_s,
+        )
         return NonlinearFormationController(trajectory, law, motor_map)
     if cfg.mpc == "nonlinear":
-        nmpc = NMPCParams(Ts_s=scn.timing.control_period_s, v_max_m_s=cfg.v_max_m_s, w_max_rad_s=cfg.w_max_rad_s,
-                          reverse=cfg.reverse)
+        nmpc = NMPCParams(
+            Ts_s=scn.timing.control_period_s, v_max_m_s=cfg.v_max_m_s, w_max_rad_s=cfg.w_max_rad_s, reverse=cfg.reverse
+        )
         return NonlinearMPCTracker(trajectory, nmpc, motor_map)
     params = TrackerParams(
-        Ts_s=scn.timing.control_period_s, Q_diag=cfg.q_diag, R_diag=cfg.r_diag,
-        horizon_pred=cfg.horizon_pred, horizon_ctrl=cfg.horizon_ctrl, accel_max_m_s2=cfg.accel_max_m_s2,
-        v_max_m_s=cfg.v_max_m_s, w_max_rad_s=cfg.w_max_rad_s, terminal_cost=cfg.terminal_cost,
-        reverse=cfg.reverse, velocity_source=cfg.velocity_source, xi_min_m_s=cfg.xi_min_m_s,
+        Ts_s=scn.timing.control_period_s,
+        Q_diag=cfg.q_diag,
+        R_diag=cfg.r_diag,
+        horizon_pred=cfg.horizon_pred,
+        horizon_ctrl=cfg.horizon_ctrl,
+        accel_max_m_s2=cfg.accel_max_m_s2,
+        v_max_m_s=cfg.v_max_m_s,
+        w_max_rad_s=cfg.w_max_rad_s,
+        terminal_cost=cfg.terminal_cost,
+        reverse=cfg.reverse,
+        velocity_source=cfg.velocity_source,
+        xi_min_m_s=cfg.xi_min_m_s,
         discretisation=cfg.discretisation,
     )
     return TrajectoryTracker(trajectory, params, motor_map)
@@ -87,7 +109,7 @@ def _program(cfg: OpenLoopCfg) -> DutyProgram:
     steps = sorted(cfg.steps, key=lambda s: s.t_s)
     return DutyProgram(
         step_times_s=tuple(s.t_s for s in steps),
-        step_duties=tuple(tuple(s.duty) for s in steps),
+        step_duties=tuple(s.duty for s in steps),
         chirps=tuple(Chirp(c.wheel, c.t_start_s, c.t_end_s, c.f0_hz, c.f1_hz, c.amplitude) for c in cfg.chirps),
     )
 
@@ -98,16 +120,22 @@ def load_replay(cfg: ReplayCfg, robot: str, scenario_file: Path) -> DutyReplay:
     if src.is_dir():
         cols = table_columns(src, "control", cfg.robot or robot)
         if not cols or not len(cols["t"]):
-            raise ScenarioError(f"{scenario_file}: controller.source: value {cfg.source!r}: "
-                                f"no control rows for robot {cfg.robot or robot!r}")
+            raise ScenarioError(
+                f"{scenario_file}: controller.source: value {cfg.source!r}: "
+                f"no control rows for robot {cfg.robot or robot!r}"
+            )
         return DutyReplay(cols["t"], np.column_stack([cols["duty_left"], cols["duty_right"]]))
     try:
         data = np.genfromtxt(src, delimiter=",", names=True)
-        return DutyReplay(np.atleast_1d(data["t"]),
-                          np.column_stack([np.atleast_1d(data["duty_left"]), np.atleast_1d(data["duty_right"])]))
+        return DutyReplay(
+            np.atleast_1d(data["t"]),
+            np.column_stack([np.atleast_1d(data["duty_left"]), np.atleast_1d(data["duty_right"])]),
+        )
     except (ValueError, KeyError) as e:
-        raise ScenarioError(f"{scenario_file}: controller.source: value {cfg.source!r}: "
-                            f"expected CSV columns t, duty_left, duty_right ({e})") from None
+        raise ScenarioError(
+            f"{scenario_file}: controller.source: value {cfg.source!r}: "
+            f"expected CSV columns t, duty_left, duty_right ({e})"
+        ) from None
 
 
 def make_station(robot: RobotCfg, scn: Scenario, scenario_file: Path) -> TrackingStation | DutyStation:
@@ -115,11 +143,13 @@ def make_station(robot: RobotCfg, scn: Scenario, scenario_file: Path) -> Trackin
     c = robot.controller
     Ts = scn.timing.control_period_s
     if isinstance(c, (TrackingCfg, FormationCfg)):
-        formation = None
+        formation: FormationTrajectory | None = None
+        trajectory: Trajectory
         if isinstance(c, FormationCfg):
             slot = FormationSlot.from_degrees(c.distance_m, c.angle_deg)
-            formation = FormationTrajectory(slot, (robot.start.x_m, robot.start.y_m))
-        trajectory = formation if formation is not None else make_trajectory(c.trajectory)  # type: ignore[union-attr]
+            trajectory = formation = FormationTrajectory(slot, (robot.start.x_m, robot.start.y_m))
+        else:
+            trajectory = make_trajectory(c.trajectory)
         avoidance = ImpedanceAvoidance(Ts=Ts) if c.avoidance else None
         fdd = DriveFaultMonitor(MotorModel(), Ts, MonitorParams(filter=c.fdd_filter)) if c.fdd else None
         return TrackingStation(_tracker(c, scn, trajectory), Ts, avoidance, formation, fdd)
@@ -135,15 +165,25 @@ def make_executive(scn: Scenario) -> TeamExecutive | None:
         return None
     leader = scn.robots[0].controller
     assert isinstance(leader, TrackingCfg), "the scenario schema requires a trajectory-tracking leader"
-    slots = {r.name: FormationSlot.from_degrees(r.controller.distance_m, r.controller.angle_deg)
-             for r in scn.robots if isinstance(r.controller, FormationCfg)}
+    slots = {
+        r.name: FormationSlot.from_degrees(r.controller.distance_m, r.controller.angle_deg)
+        for r in scn.robots
+        if isinstance(r.controller, FormationCfg)
+    }
     v = cfg.virtual_fault
     params = ExecutiveParams(
-        ftcc=FTCCParams(method=cfg.method, new_slots_m=scn.ftcc_slots(), recoordination=cfg.recoordination,
-                        diagnosis_window_s=cfg.diagnosis_window_s),
-        park_distance_m=cfg.park_distance_m, park_speed_m_s=cfg.park_speed_m_s,
-        done_tolerance_m=cfg.done_tolerance_m, reconfiguration=cfg.reconfiguration,
-        planning=PlanningParams(cfg.pso_intervals, cfg.pso_safety_distance_m, scn.seed), settle_s=cfg.pso_settle_s,
+        ftcc=FTCCParams(
+            method=cfg.method,
+            new_slots_m=scn.ftcc_slots(),
+            recoordination=cfg.recoordination,
+            diagnosis_window_s=cfg.diagnosis_window_s,
+        ),
+        park_distance_m=cfg.park_distance_m,
+        park_speed_m_s=cfg.park_speed_m_s,
+        done_tolerance_m=cfg.done_tolerance_m,
+        reconfiguration=cfg.reconfiguration,
+        planning=PlanningParams(cfg.pso_intervals, cfg.pso_safety_distance_m, scn.seed),
+        settle_s=cfg.pso_settle_s,
         virtual_fault=None if v is None else VirtualFault(v.robot, v.slot_m, v.t_s, v.wheel, v.gamma, v.parked_at_m),
     )
     return TeamExecutive(scn.robot_names, slots, make_trajectory(leader.trajectory), params)

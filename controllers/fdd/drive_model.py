@@ -179,7 +179,10 @@ def robot_drive_model(
     scale = np.diag([1.0, 1.0, 1.0, 1.0, 1.0 / Ts, 1.0 / Ts])  # z(k+1)/Ts = ω̄; z(k) = 0 each period
     A = scale @ phi
     A[:, 4:] = 0.0
-    return DriveModel(A=A, B=scale @ gam_late[:, :2], B_prev=scale @ phi_late @ gam_early[:, :2],
-                      C=np.hstack([np.zeros((2, 4)), I2]), G=scale @ gam[:, 2:])
-
-
+    return DriveModel(
+        A=A,
+        B=scale @ gam_late[:, :2],
+        B_prev=scale @ phi_late @ gam_early[:, :2],
+        C=np.hstack([np.zeros((2, 4)), I2]),
+        G=scale @ gam[:, 2:],
+    )

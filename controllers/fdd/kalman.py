@@ -37,6 +37,7 @@ DETECTION_PERSISTENCE_STEPS = 5
 """Consecutive samples above the threshold before a detection (assumption: 0.25 s at Ts = 0.05 s; in
 ``DriveFaultMonitor`` consecutive *observable* samples, see ``DriveFaultMonitor.step``)."""
 
+
 def motor_model(
     motor: MotorModel, n_motors: int = 2, load_inertia_kg_m2: float = 0.0
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -119,8 +120,9 @@ class TwoStageKalmanFilter:
         """Covariance of x̂, P̃x + V Pγ Vᵀ (eq. 4.33)."""
         return self.Px_tilde + self.V @ self.Pgamma @ self.V.T
 
-    def step(self, u: np.ndarray, y: np.ndarray, known: np.ndarray | None = None,
-             E: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    def step(
+        self, u: np.ndarray, y: np.ndarray, known: np.ndarray | None = None, E: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
         """One filter cycle: u the commanded voltages [V] held over [k, k+1], y the speeds [rad/s] at k+1.
 
         Optional, for a model with more inputs than u: ``known`` (state units) a known additive term of
@@ -160,8 +162,9 @@ class TwoStageKalmanFilter:
 class FaultEstimator(Protocol):
     """What the robot-level monitor needs of a filter of (x, γ) (eqs. 4.11–4.15)."""
 
-    def step(self, u: np.ndarray, y: np.ndarray, known: np.ndarray | None = None,
-             E: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]: ...
+    def step(
+        self, u: np.ndarray, y: np.ndarray, known: np.ndarray | None = None, E: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]: ...
 
 
 class AugmentedStateFilter:
@@ -174,8 +177,17 @@ class AugmentedStateFilter:
     with an (n+m)² covariance instead of the two-stage filter's n- and m-state ones.
     """
 
-    def __init__(self, A: np.ndarray, B: np.ndarray, C: np.ndarray, Qx: np.ndarray, R: np.ndarray,
-                 Qgamma: np.ndarray, Px0: np.ndarray | None = None, Pgamma0: np.ndarray | None = None) -> None:
+    def __init__(
+        self,
+        A: np.ndarray,
+        B: np.ndarray,
+        C: np.ndarray,
+        Qx: np.ndarray,
+        R: np.ndarray,
+        Qgamma: np.ndarray,
+        Px0: np.ndarray | None = None,
+        Pgamma0: np.ndarray | None = None,
+    ) -> None:
         self.A, self.B = np.asarray(A, dtype=float), np.asarray(B, dtype=float)
         n, m = self.B.shape
         self.n = n
@@ -196,10 +208,11 @@ class AugmentedStateFilter:
     @property
     def gamma(self) -> np.ndarray:
         """γ̂ per motor."""
-        return self.kf.x[self.n:].copy()
+        return self.kf.x[self.n :].copy()
 
-    def step(self, u: np.ndarray, y: np.ndarray, known: np.ndarray | None = None,
-             E: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    def step(
+        self, u: np.ndarray, y: np.ndarray, known: np.ndarray | None = None, E: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
         """One cycle, as :meth:`TwoStageKalmanFilter.step`: returns (x̂(k+1|k+1), γ̂(k+1|k+1))."""
         u = np.asarray(u, dtype=float)
         n, m = self.B.shape
@@ -210,6 +223,7 @@ class AugmentedStateFilter:
         self.kf.update(np.asarray(y, dtype=float))
         return self.x_hat, self.gamma
 
+
 class FaultDetector:
     """Flags motor i when γ̂_i > threshold for ``persistence_steps`` consecutive samples.
 
@@ -219,8 +233,9 @@ class FaultDetector:
     neither extends nor breaks the run (−inf breaks it).
     """
 
-    def __init__(self, threshold: float = DETECTION_THRESHOLD,
-                 persistence_steps: int = DETECTION_PERSISTENCE_STEPS) -> None:
+    def __init__(
+        self, threshold: float = DETECTION_THRESHOLD, persistence_steps: int = DETECTION_PERSISTENCE_STEPS
+    ) -> None:
         if persistence_steps < 1:
             raise ValueError("persistence_steps must be at least 1")
         self.threshold = threshold
@@ -248,5 +263,3 @@ class FaultDetector:
         self.detection_times.pop(int(i), None)
         if self._run is not None:
             self._run[int(i)] = 0
-
-

@@ -107,8 +107,13 @@ class DriveFaultMonitor:
     own γ̂ of the last step (eq. 4.18 for the two-stage filter), what the detector sees.
     """
 
-    def __init__(self, motor: MotorModel, Ts: float, params: MonitorParams = MonitorParams(),
-                 detector: FaultDetector | None = None) -> None:
+    def __init__(
+        self,
+        motor: MotorModel,
+        Ts: float,
+        params: MonitorParams = MonitorParams(),
+        detector: FaultDetector | None = None,
+    ) -> None:
         p = self.params = params
         self.gear, self.Ts = motor.gear_ratio, Ts
         self.model = m = robot_drive_model(motor, Ts, input_delay_s=p.input_delay_s)
@@ -133,8 +138,9 @@ class DriveFaultMonitor:
         self._t_moving: float | None = None
         self._t_unmodelled = -np.inf  # last slip or caster misalignment [s]
 
-    def step(self, u: np.ndarray, wheel_speed: np.ndarray, t: float,
-             pose: tuple[float, float, float] | None = None) -> tuple[np.ndarray, list[int]]:
+    def step(
+        self, u: np.ndarray, wheel_speed: np.ndarray, t: float, pose: tuple[float, float, float] | None = None
+    ) -> tuple[np.ndarray, list[int]]:
         """One period: u [V] (left, right), wheel_speed [rad/s], t [s]; ``pose`` = (ẋ, ẏ [m/s], yaw [rad])
         of q from the robot's own estimate at t − Ts. Returns (diagnosis γ̂, indices of newly detected
         motors)."""

@@ -83,26 +83,45 @@ class PlannedReconfiguration:
         targets = np.array([follower_reference((lx, ly), (0.0, 0.0), lyaw, 0.0, plan.slots[f])[0] for f in followers])
         fixed = np.array([(lx, ly)] + [poses[n][:2] for n in fixed_robots])
         start = time.perf_counter()
-        rec = reconfiguration_plan(pose0, targets, p.intervals, p.safety_distance_m,
-                                   pso_params=PSOParams(seed=p.seed), obstacles=fixed)
+        rec = reconfiguration_plan(
+            pose0, targets, p.intervals, p.safety_distance_m, pso_params=PSOParams(seed=p.seed), obstacles=fixed
+        )
         self.compute_s = time.perf_counter() - start
-        self.paths = {f: PiecewiseArcs(tuple(pose0[i]), tuple(rec.v[i]), tuple(rec.w[i]), rec.dt_s, t)
-                      for i, f in enumerate(followers)}
+        self.paths = {
+            f: PiecewiseArcs(tuple(pose0[i]), tuple(rec.v[i]), tuple(rec.w[i]), rec.dt_s, t)
+            for i, f in enumerate(followers)
+        }
         self.t_end = t + rec.duration_s
-        event = ("reconfiguration", plan.leader, {
-            "method": "cptd_pso", "followers": followers, "start_poses": pose0.tolist(),
-            "targets_m": targets.tolist(), "obstacles_m": fixed.tolist(),
-            "obstacle_robots": [plan.leader, *fixed_robots], "pso_iterations": rec.pso.iterations,
-            "pso_dt_s": rec.dt_s, "pso_T_s": rec.duration_s, "pso_feasible": rec.feasible,
-            "pso_cost_s": rec.pso.cost, "pso_min_distance_m": rec.min_distance_m,
-            "pso_history_s": rec.pso.history.tolist(), "v_m_s": rec.v.tolist(), "w_rad_s": rec.w.tolist(),
-        })
+        event = (
+            "reconfiguration",
+            plan.leader,
+            {
+                "method": "cptd_pso",
+                "followers": followers,
+                "start_poses": pose0.tolist(),
+                "targets_m": targets.tolist(),
+                "obstacles_m": fixed.tolist(),
+                "obstacle_robots": [plan.leader, *fixed_robots],
+                "pso_iterations": rec.pso.iterations,
+                "pso_dt_s": rec.dt_s,
+                "pso_T_s": rec.duration_s,
+                "pso_feasible": rec.feasible,
+                "pso_cost_s": rec.pso.cost,
+                "pso_min_distance_m": rec.min_distance_m,
+                "pso_history_s": rec.pso.history.tolist(),
+                "v_m_s": rec.v.tolist(),
+                "w_rad_s": rec.w.tolist(),
+            },
+        )
         return StageReport([event], [(f, FollowPlan(path)) for f, path in self.paths.items()])
 
     def _finish(self, t: float, poses: dict[str, Pose]) -> StageReport:
         assert self.paths is not None
         plan = self.plan
         errors = {f: float(np.hypot(*(np.array(poses[f][:2]) - path.eval(t)[0]))) for f, path in self.paths.items()}
-        event = ("reconfiguration_done", plan.leader, {"duration_s": t - plan.t, "executed_error_m": errors,
-                                                      "max_error_m": max(errors.values())})
+        event = (
+            "reconfiguration_done",
+            plan.leader,
+            {"duration_s": t - plan.t, "executed_error_m": errors, "max_error_m": max(errors.values())},
+        )
         return StageReport([event], [(f, Rejoin(slot)) for f, slot in plan.slots.items()], finished=True)

@@ -83,9 +83,15 @@ class TrackingStation:
     commanded (docs/decisions.md, "leader broadcast").
     """
 
-    def __init__(self, tracker: Tracker, Ts_s: float, avoidance: ImpedanceAvoidance | None = None,
-                 formation: FormationTrajectory | None = None, fdd: DriveFaultMonitor | None = None,
-                 driver: DriverModel | None = None) -> None:
+    def __init__(
+        self,
+        tracker: Tracker,
+        Ts_s: float,
+        avoidance: ImpedanceAvoidance | None = None,
+        formation: FormationTrajectory | None = None,
+        fdd: DriveFaultMonitor | None = None,
+        driver: DriverModel | None = None,
+    ) -> None:
         self.tracker = tracker
         self.avoidance = avoidance
         self.formation = formation
@@ -139,8 +145,9 @@ class TrackingStation:
         if out is None:
             return None
         e = out.estimate
-        return LeaderBroadcast(t, e.x, e.y, e.yaw, e.vx, e.vy, self._yaw_rate, float(out.accel_cmd[0]),
-                               float(out.accel_cmd[1]))
+        return LeaderBroadcast(
+            t, e.x, e.y, e.yaw, e.vx, e.vy, self._yaw_rate, float(out.accel_cmd[0]), float(out.accel_cmd[1])
+        )
 
     # --------------------------------------------------------------------------------------- step
     def step(self, t: float, encoder_counts: np.ndarray, encoder_speed: np.ndarray) -> ControlStep:
@@ -150,18 +157,31 @@ class TrackingStation:
         idle = "waiting_for_mocap" if not self.started else "parked" if self._is_parked(t) else None
         if idle is not None:
             self._duty = np.zeros(2)
-            return ControlStep(self._duty, ControlFields(mpc_status=idle, **fdd_fields), fdd_events,
-                               estimate=self._estimate())
+            return ControlStep(
+                self._duty, ControlFields(mpc_status=idle, **fdd_fields), fdd_events, estimate=self._estimate()
+            )
         out = self._last = self.tracker.step(t)
         self._duty = out.duty if self._accommodation is None else np.clip(out.duty * self._accommodation, -1.0, 1.0)
         est = out.estimate
         fields = ControlFields(
-            v_cmd=out.v_cmd, w_cmd=out.w_cmd,
-            x_ref=out.ref_position[0], y_ref=out.ref_position[1], yaw_ref=out.ref_heading,
-            x_est=est.x, y_est=est.y, vx_est=est.vx, vy_est=est.vy,
-            xi=out.xi, mpc_cost=out.mpc_cost, mpc_status=out.mpc_status,
-            v_c=self._correction[0], w_c=self._correction[1],
-            d_left=self._scan[0], alpha_left=self._scan[1], d_right=self._scan[2], alpha_right=self._scan[3],
+            v_cmd=out.v_cmd,
+            w_cmd=out.w_cmd,
+            x_ref=out.ref_position[0],
+            y_ref=out.ref_position[1],
+            yaw_ref=out.ref_heading,
+            x_est=est.x,
+            y_est=est.y,
+            vx_est=est.vx,
+            vy_est=est.vy,
+            xi=out.xi,
+            mpc_cost=out.mpc_cost,
+            mpc_status=out.mpc_status,
+            v_c=self._correction[0],
+            w_c=self._correction[1],
+            d_left=self._scan[0],
+            alpha_left=self._scan[1],
+            d_right=self._scan[2],
+            alpha_right=self._scan[3],
             **fdd_fields,
         )
         events: list[Event] = [("solver_fallback", {"status": out.mpc_status})] if out.fallback else []
@@ -187,8 +207,12 @@ class TrackingStation:
         pose = None if est is None else (est.vx, est.vy, est.yaw)
         gamma, new = self.fdd.step(self._driver.voltage(self._duty), encoder_speed, t, pose=pose)
         raw = self.fdd.gamma_filter
-        fields = {"gamma_hat_left": float(gamma[0]), "gamma_hat_right": float(gamma[1]),
-                  "gamma_tskf_left": float(raw[0]), "gamma_tskf_right": float(raw[1])}
+        fields = {
+            "gamma_hat_left": float(gamma[0]),
+            "gamma_hat_right": float(gamma[1]),
+            "gamma_tskf_left": float(raw[0]),
+            "gamma_tskf_right": float(raw[1]),
+        }
         events: list[Event] = [("fault_detected", {"wheel": WHEELS[i], "gamma_hat": float(gamma[i])}) for i in new]
         return fields, events
 

@@ -106,8 +106,9 @@ class TeamExecutive:
     names: the robots with a station, leader first; slots: every follower's slot in the leader's frame;
     mission: the reference the leader tracks."""
 
-    def __init__(self, names: list[str], slots: Mapping[str, FormationSlot], mission: Trajectory,
-                 params: ExecutiveParams) -> None:
+    def __init__(
+        self, names: list[str], slots: Mapping[str, FormationSlot], mission: Trajectory, params: ExecutiveParams
+    ) -> None:
         self.params = params
         self.names = list(names)
         self._mission = mission
@@ -162,29 +163,55 @@ class TeamExecutive:
         if not first:
             return []
         self._virtual_reported = True
-        return [("fault_injected", v.robot, {"wheel": v.wheel, "kind": "loss_of_effectiveness", "gamma": v.gamma,
-                                             "virtual": True, "parked_at_m": list(v.parked_at_m)})]
+        return [
+            (
+                "fault_injected",
+                v.robot,
+                {
+                    "wheel": v.wheel,
+                    "kind": "loss_of_effectiveness",
+                    "gamma": v.gamma,
+                    "virtual": True,
+                    "parked_at_m": list(v.parked_at_m),
+                },
+            )
+        ]
 
     # ------------------------------------------------------------------------------------ plans
     def _track(self, out: Rewiring, robot: str, mission: Trajectory) -> None:
         self._mission = mission
         out.commands.append((robot, Track(mission)))
 
-    def _apply(self, plan: TeamPlan, t: float, poses: dict[str, Pose], steps: Mapping[str, ControlStep],
-               out: Rewiring) -> None:
-        decision = {"wheel": plan.wheel, "gamma_hat": plan.gamma_hat, "decision": plan.decision,
-                    "leader_after": plan.leader}
+    def _apply(
+        self, plan: TeamPlan, t: float, poses: dict[str, Pose], steps: Mapping[str, ControlStep], out: Rewiring
+    ) -> None:
+        decision = {
+            "wheel": plan.wheel,
+            "gamma_hat": plan.gamma_hat,
+            "decision": plan.decision,
+            "leader_after": plan.leader,
+        }
         if plan.decision == "none":  # dismissed: the robot's detector may fire on that motor again
             if plan.faulty in self.names:
                 out.commands.append((plan.faulty, RearmDiagnosis(WHEELS.index(plan.wheel))))
             out.events.append(("decision", plan.faulty, decision))
             return
         if plan.decision == "recoordinate":
-            self._track(out, plan.leader, recoordinated(self._mission, t, 1.0 - plan.speed_factor / self._speed_factor,
-                                                        self.params.ftcc.recoordination))
+            self._track(
+                out,
+                plan.leader,
+                recoordinated(
+                    self._mission, t, 1.0 - plan.speed_factor / self._speed_factor, self.params.ftcc.recoordination
+                ),
+            )
             self._speed_factor = plan.speed_factor
-            out.events.append(("decision", plan.faulty, {**decision, "speed_factor": plan.speed_factor,
-                                                         "variant": self.params.ftcc.recoordination}))
+            out.events.append(
+                (
+                    "decision",
+                    plan.faulty,
+                    {**decision, "speed_factor": plan.speed_factor, "variant": self.params.ftcc.recoordination},
+                )
+            )
             return
         if plan.leader != self._leader:  # a follower takes over the mission (§4.3.1)
             f = steps[plan.leader].fields  # its reference this period: its slot in the old formation
@@ -203,15 +230,21 @@ class TeamExecutive:
             out.commands.extend((name, KeepSlot(slot)) for name, slot in plan.slots.items())
             self._pending_done = t
         assignment = {
-            "method": self.params.ftcc.method, "leader": plan.leader, "labels": plan.slot_labels,
-            "slots": {n: {"distance_m": s.distance_m, "angle_deg": math.degrees(s.angle_rad)} for n, s in plan.slots.items()},
+            "method": self.params.ftcc.method,
+            "leader": plan.leader,
+            "labels": plan.slot_labels,
+            "slots": {
+                n: {"distance_m": s.distance_m, "angle_deg": math.degrees(s.angle_rad)} for n, s in plan.slots.items()
+            },
             "park_goal_m": [float(goal[0]), float(goal[1])],
         }
         if plan.cost is not None:
             assignment |= {"cost_m": plan.cost.tolist(), "cost_rows": list(plan.cost_rows)}
         assert plan.G is not None and plan.H is not None and plan.T is not None  # every re-assignment has them
         matrices = {"G": plan.G.tolist(), "H": plan.H.tolist(), "T": plan.T.tolist()}
-        out.events.extend([("decision", plan.faulty, {**decision, **matrices}), ("assignment", plan.faulty, assignment)])
+        out.events.extend(
+            [("decision", plan.faulty, {**decision, **matrices}), ("assignment", plan.faulty, assignment)]
+        )
 
     def _park(self, plan: TeamPlan, t: float, poses: dict[str, Pose], out: Rewiring) -> np.ndarray:
         """Send the faulty robot clear of the team (``parking_goal``) and stop its broadcasts; return the
@@ -222,8 +255,12 @@ class TeamExecutive:
         pose = poses[plan.faulty]
         goal = parking_goal(pose, np.array(others), self.params.park_distance_m)
         path = ParkingPath(pose[:2], (float(goal[0]), float(goal[1])), self.params.park_speed_m_s, t)
-        out.commands.append((plan.faulty, Park(path, path.arrival_s + self.params.park_hold_s,
-                                               WHEELS.index(plan.wheel), plan.gamma_hat)))
+        out.commands.append(
+            (
+                plan.faulty,
+                Park(path, path.arrival_s + self.params.park_hold_s, WHEELS.index(plan.wheel), plan.gamma_hat),
+            )
+        )
         out.follows[plan.faulty] = None
         return goal
 
@@ -248,8 +285,13 @@ class TeamExecutive:
         if len(errors) < len(self.ftcc.slots) or any(e is None or e > self.params.done_tolerance_m for e in errors):
             return
         t0, self._pending_done = self._pending_done, None
-        out.events.append(("reconfiguration_done", self.ftcc.leader,
-                           {"duration_s": t - t0, "max_error_m": max((e for e in errors if e is not None), default=0.0)}))
+        out.events.append(
+            (
+                "reconfiguration_done",
+                self.ftcc.leader,
+                {"duration_s": t - t0, "max_error_m": max((e for e in errors if e is not None), default=0.0)},
+            )
+        )
 
 
 def _reference_error_m(step: ControlStep) -> float | None:

@@ -231,8 +231,10 @@ def _caster_fork(g: Geometry) -> trimesh.Trimesh:
     z_axle = -(g.wheel_radius_m - g.caster_radius_m)
     plate = _box((x0, -gap - leg, -t), (x1, gap + leg, 0.0))
     legs = [
-        _box((-g.caster_trail_m - 0.01, side * gap + (0.0 if side > 0 else -leg), z_axle),
-             (-g.caster_trail_m + 0.01, side * gap + (leg if side > 0 else 0.0), -t))
+        _box(
+            (-g.caster_trail_m - 0.01, side * gap + (0.0 if side > 0 else -leg), z_axle),
+            (-g.caster_trail_m + 0.01, side * gap + (leg if side > 0 else 0.0), -t),
+        )
         for side in (1.0, -1.0)
     ]
     return trimesh.util.concatenate([plate, *legs])
@@ -241,8 +243,7 @@ def _caster_fork(g: Geometry) -> trimesh.Trimesh:
 def build_parts(g: Geometry = GEOMETRY, m: Masses = MASSES) -> dict[str, Part]:
     """All rigid parts of the QGV, keyed by body name, each in its own body's frame (see
     ``body_positions``)."""
-    turret = trimesh.creation.cylinder(radius=g.turret_radius_m, height=g.turret_height_m,
-                                       sections=CYLINDER_SECTIONS)
+    turret = trimesh.creation.cylinder(radius=g.turret_radius_m, height=g.turret_height_m, sections=CYLINDER_SECTIONS)
     turret.apply_translation((0.0, 0.0, g.turret_height_m / 2.0))
     s1, s2 = g.link1_section_m / 2.0, g.link2_section_m / 2.0
     gx, gy, gz = g.gripper_size_m
@@ -262,9 +263,16 @@ def build_parts(g: Geometry = GEOMETRY, m: Masses = MASSES) -> dict[str, Part]:
 
 
 BODY_PARENT = {
-    "base": None, "electronics": "base", "arm_turret": "base", "arm_link1": "arm_turret",
-    "arm_link2": "arm_link1", "arm_gripper": "arm_link2", "left_wheel": "base", "right_wheel": "base",
-    "caster_swivel": "base", "caster_wheel": "caster_swivel",
+    "base": None,
+    "electronics": "base",
+    "arm_turret": "base",
+    "arm_link1": "arm_turret",
+    "arm_link2": "arm_link1",
+    "arm_gripper": "arm_link2",
+    "left_wheel": "base",
+    "right_wheel": "base",
+    "caster_swivel": "base",
+    "caster_wheel": "caster_swivel",
 }
 """Kinematic tree of the bodies (all in the rest pose: every joint at zero)."""
 
@@ -281,8 +289,7 @@ def body_positions(g: Geometry = GEOMETRY) -> dict[str, tuple[float, float, floa
         "left_wheel": (0.0, g.axle_length_m / 2.0, 0.0),
         "right_wheel": (0.0, -g.axle_length_m / 2.0, 0.0),
         "caster_swivel": (-g.caster_offset_m, 0.0, g.chassis_min_m[2]),
-        "caster_wheel": (-g.caster_trail_m, 0.0,
-                         -(g.wheel_radius_m - g.caster_radius_m) - g.chassis_min_m[2]),
+        "caster_wheel": (-g.caster_trail_m, 0.0, -(g.wheel_radius_m - g.caster_radius_m) - g.chassis_min_m[2]),
     }
 
 
@@ -318,8 +325,7 @@ def no_load_wheel_speed_rad_s(voltage_v: float, motor: Motor = MOTOR) -> float:
 
 def stall_force_per_wheel_n(motor: Motor = MOTOR, g: Geometry = GEOMETRY) -> float:
     """Tractive force of one wheel at zero speed and full battery voltage, N: K·V/R·N/r."""
-    return (motor.motor_constant_nm_per_a * motor.battery_v / motor.resistance_ohm
-            * motor.gear_ratio / g.wheel_radius_m)
+    return motor.motor_constant_nm_per_a * motor.battery_v / motor.resistance_ohm * motor.gear_ratio / g.wheel_radius_m
 
 
 def robot_centre_of_mass_m(parts: dict[str, Part], g: Geometry = GEOMETRY) -> tuple[float, np.ndarray]:
@@ -335,18 +341,27 @@ def robot_centre_of_mass_m(parts: dict[str, Part], g: Geometry = GEOMETRY) -> tu
     return mass, com
 
 
-def summary(parts: dict[str, Part], g: Geometry = GEOMETRY, motor: Motor = MOTOR,
-            contact: Contact = CONTACT, gravity_m_s2: float = 9.81) -> str:
+def summary(
+    parts: dict[str, Part],
+    g: Geometry = GEOMETRY,
+    motor: Motor = MOTOR,
+    contact: Contact = CONTACT,
+    gravity_m_s2: float = 9.81,
+) -> str:
     """Markdown tables of the computed mass properties and derived quantities (for the model card)."""
-    lines = ["| body | mass kg | density kg/m³ | CoM (body frame) m | Ixx, Iyy, Izz kg·m² "
-             "| Ixy, Ixz, Iyz kg·m² |", "|---|---|---|---|---|---|"]
+    lines = [
+        "| body | mass kg | density kg/m³ | CoM (body frame) m | Ixx, Iyy, Izz kg·m² | Ixy, Ixz, Iyz kg·m² |",
+        "|---|---|---|---|---|---|",
+    ]
     for name, part in parts.items():
         p = mass_properties(part)
         i = np.round(p.inertia_kgm2, 12) + 0.0  # drop the 1e-20 round-off of the faceted solids
         diagonal = ", ".join(f"{v:.4e}" for v in np.diag(i))
         off_diagonal = ", ".join(f"{v:.3g}" for v in (i[0, 1], i[0, 2], i[1, 2]))
-        lines.append(f"| {name} | {p.mass_kg:.3f} | {p.density_kg_per_m3:.0f} | {_vec(p.com_m, 4)} | "
-                     f"{diagonal} | {off_diagonal} |")
+        lines.append(
+            f"| {name} | {p.mass_kg:.3f} | {p.density_kg_per_m3:.0f} | {_vec(p.com_m, 4)} | "
+            f"{diagonal} | {off_diagonal} |"
+        )
     mass, com = robot_centre_of_mass_m(parts, g)
     weight = mass * gravity_m_s2
     caster_x = -(g.caster_offset_m + g.caster_trail_m)  # caster contact, trailing for forward driving
@@ -364,13 +379,13 @@ def summary(parts: dict[str, Part], g: Geometry = GEOMETRY, motor: Motor = MOTOR
         ("tyre grip per wheel (mu·N)", f"{contact.wheel_friction[0] * drive_load:.1f} N"),
         ("electrical time constant L/R", f"{motor.inductance_h / r * 1e3:.4f} ms"),
         ("armature reflected to the wheel (I_m·N²)", f"{motor.armature_kgm2 * n**2:.3e} kg·m²"),
-        ("viscous damping reflected to the wheel (b·N²)",
-         f"{motor.damping_nms_per_rad * n**2:.3e} N·m·s/rad"),
+        ("viscous damping reflected to the wheel (b·N²)", f"{motor.damping_nms_per_rad * n**2:.3e} N·m·s/rad"),
         ("back-EMF damping at the wheel, shorted motor (K²·N²/R)", f"{k * k * n**2 / r:.3f} N·m·s/rad"),
-        ("braking deceleration that lifts the caster (g·(-x_G)/h_G)",
-         f"{gravity_m_s2 * -com[0] / height:.2f} m/s²"),
-        ("tyre scrub torque per wheel when turning (mu·N·w/4)",
-         f"{contact.wheel_friction[0] * drive_load * g.wheel_width_m / 4.0:.3f} N·m"),
+        ("braking deceleration that lifts the caster (g·(-x_G)/h_G)", f"{gravity_m_s2 * -com[0] / height:.2f} m/s²"),
+        (
+            "tyre scrub torque per wheel when turning (mu·N·w/4)",
+            f"{contact.wheel_friction[0] * drive_load * g.wheel_width_m / 4.0:.3f} N·m",
+        ),
     ]
     lines += ["", "| derived quantity | value |", "|---|---|", *(f"| {a} | {b} |" for a, b in rows)]
     return "\n".join(lines)
@@ -395,12 +410,10 @@ def _inertial(props: MassProperties) -> str:
     """``<inertial>`` element: pos (m, 1 µm), mass (kg, 1 mg), fullinertia (kg·m², 1e-12)."""
     i = props.inertia_kgm2
     full = (i[0, 0], i[1, 1], i[2, 2], i[0, 1], i[0, 2], i[1, 2])
-    return (f'<inertial pos="{_vec(props.com_m)}" mass="{_num(props.mass_kg, 6)}" '
-            f'fullinertia="{_vec(full, 12)}"/>')
+    return f'<inertial pos="{_vec(props.com_m)}" mass="{_num(props.mass_kg, 6)}" fullinertia="{_vec(full, 12)}"/>'
 
 
-def render_xml(parts: dict[str, Part], g: Geometry = GEOMETRY, motor: Motor = MOTOR,
-               contact: Contact = CONTACT) -> str:
+def render_xml(parts: dict[str, Part], g: Geometry = GEOMETRY, motor: Motor = MOTOR, contact: Contact = CONTACT) -> str:
     """The MJCF text of qgv.xml for the given parts and parameters."""
     pos = body_positions(g)
     inertial = {name: _inertial(mass_properties(p)) for name, p in parts.items()}
@@ -411,18 +424,19 @@ def render_xml(parts: dict[str, Part], g: Geometry = GEOMETRY, motor: Motor = MO
     chassis_center, chassis_half = (chassis_lo + chassis_hi) / 2.0, (chassis_hi - chassis_lo) / 2.0
     # Stripe on the outer face of each wheel: purely visual, so videos show the wheel turning.
     stripe = f'size="{_num(g.wheel_radius_m * 0.8, 6)} 0.002 0.008"'
+    wheel_size = f"{_num(g.wheel_radius_m, 6)} {_num(g.wheel_contact_halfwidth_m, 6)}"
 
     def mesh_geom(body: str) -> str:
         return f'<geom class="visual" mesh="{body}" material="{parts[body].material}"/>'
 
     def wheel(side: str, sign: float) -> str:
         return f"""
-      <body name="{side}_wheel" pos="{_vec(pos[f'{side}_wheel'])}">
-        {inertial[f'{side}_wheel']}
+      <body name="{side}_wheel" pos="{_vec(pos[f"{side}_wheel"])}">
+        {inertial[f"{side}_wheel"]}
         <joint name="{side}_wheel" type="hinge" axis="0 1 0"/>
-        {mesh_geom(f'{side}_wheel')}
+        {mesh_geom(f"{side}_wheel")}
         <geom class="visual" type="box" {stripe} pos="0 {_num(sign * (half_w + 0.001), 6)} 0" material="stripe"/>
-        <geom name="{side}_wheel_geom" class="wheel" size="{_num(g.wheel_radius_m, 6)} {_num(g.wheel_contact_halfwidth_m, 6)}"/>
+        <geom name="{side}_wheel_geom" class="wheel" size="{wheel_size}"/>
       </body>"""
 
     names = ", ".join(parts)
@@ -479,45 +493,45 @@ def render_xml(parts: dict[str, Part], g: Geometry = GEOMETRY, motor: Motor = MO
   </asset>
 
   <worldbody>
-    <body name="base" childclass="qgv" pos="{_vec(pos['base'])}">
+    <body name="base" childclass="qgv" pos="{_vec(pos["base"])}">
       <freejoint name="root"/>
-      {inertial['base']}
+      {inertial["base"]}
       <site name="ref" pos="0 0 0" size="0.01" group="4"/>
-      {mesh_geom('base')}
+      {mesh_geom("base")}
       <!-- Chassis bumper for robot-robot and robot-obstacle contacts; its underside is 0.078 m above
            the floor, so it never touches the floor. -->
       <geom name="chassis_geom" class="collision" type="box" pos="{_vec(chassis_center)}" size="{_vec(chassis_half)}"/>
-      <body name="electronics" pos="{_vec(pos['electronics'])}">
-        {inertial['electronics']}
-        {mesh_geom('electronics')}
+      <body name="electronics" pos="{_vec(pos["electronics"])}">
+        {inertial["electronics"]}
+        {mesh_geom("electronics")}
       </body>
       <!-- 4-DOF manipulator held in its stowed pose: fixed links, no joints (rigid payload). -->
-      <body name="arm_turret" pos="{_vec(pos['arm_turret'])}">
-        {inertial['arm_turret']}
-        {mesh_geom('arm_turret')}
-        <body name="arm_link1" pos="{_vec(pos['arm_link1'])}">
-          {inertial['arm_link1']}
-          {mesh_geom('arm_link1')}
-          <body name="arm_link2" pos="{_vec(pos['arm_link2'])}">
-            {inertial['arm_link2']}
-            {mesh_geom('arm_link2')}
-            <body name="arm_gripper" pos="{_vec(pos['arm_gripper'])}">
-              {inertial['arm_gripper']}
-              {mesh_geom('arm_gripper')}
+      <body name="arm_turret" pos="{_vec(pos["arm_turret"])}">
+        {inertial["arm_turret"]}
+        {mesh_geom("arm_turret")}
+        <body name="arm_link1" pos="{_vec(pos["arm_link1"])}">
+          {inertial["arm_link1"]}
+          {mesh_geom("arm_link1")}
+          <body name="arm_link2" pos="{_vec(pos["arm_link2"])}">
+            {inertial["arm_link2"]}
+            {mesh_geom("arm_link2")}
+            <body name="arm_gripper" pos="{_vec(pos["arm_gripper"])}">
+              {inertial["arm_gripper"]}
+              {mesh_geom("arm_gripper")}
             </body>
           </body>
         </body>
-      </body>{wheel('left', 1.0)}{wheel('right', -1.0)}
+      </body>{wheel("left", 1.0)}{wheel("right", -1.0)}
       <!-- Passive swivel caster, {_num(g.caster_offset_m, 6)} m behind the axle, trail {_num(g.caster_trail_m, 6)} m.
            Swivel damping {_num(contact.swivel_damping_nms_per_rad, 6)} N·m·s/rad (assumption: damps shimmy). -->
-      <body name="caster_swivel" pos="{_vec(pos['caster_swivel'])}">
-        {inertial['caster_swivel']}
+      <body name="caster_swivel" pos="{_vec(pos["caster_swivel"])}">
+        {inertial["caster_swivel"]}
         <joint name="caster_swivel" type="hinge" axis="0 0 1" damping="{_num(contact.swivel_damping_nms_per_rad, 6)}"/>
-        {mesh_geom('caster_swivel')}
-        <body name="caster_wheel" pos="{_vec(pos['caster_wheel'])}">
-          {inertial['caster_wheel']}
+        {mesh_geom("caster_swivel")}
+        <body name="caster_wheel" pos="{_vec(pos["caster_wheel"])}">
+          {inertial["caster_wheel"]}
           <joint name="caster_wheel" type="hinge" axis="0 1 0"/>
-          {mesh_geom('caster_wheel')}
+          {mesh_geom("caster_wheel")}
           <geom name="caster_wheel_geom" class="caster" size="{_num(g.caster_radius_m, 6)}"/>
         </body>
       </body>

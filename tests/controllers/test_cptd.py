@@ -18,8 +18,10 @@ from controllers.reconfiguration import ReconfigurationWeights, make_objective
 
 def _rk4(pose: np.ndarray, v: float, w: float, dt: float, steps: int) -> np.ndarray:
     """Classical RK4 on eq. 2.4 with constant (v, ω)."""
+
     def f(q: np.ndarray) -> np.ndarray:
         return np.array([v * np.cos(q[2]), v * np.sin(q[2]), w])
+
     h = dt / steps
     q = pose.copy()
     for _ in range(steps):

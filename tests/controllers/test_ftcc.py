@@ -14,8 +14,12 @@ from controllers.trajectory import Circle, Translated
 
 NAMES = ["leader", "f1", "f2", "f3", "f4"]
 SQ2 = math.sqrt(2.0)
-V_SLOTS = {"f1": FormationSlot.from_degrees(2 * SQ2, 225), "f2": FormationSlot.from_degrees(2 * SQ2, 135),
-           "f3": FormationSlot.from_degrees(4 * SQ2, 225), "f4": FormationSlot.from_degrees(4 * SQ2, 135)}
+V_SLOTS = {
+    "f1": FormationSlot.from_degrees(2 * SQ2, 225),
+    "f2": FormationSlot.from_degrees(2 * SQ2, 135),
+    "f3": FormationSlot.from_degrees(4 * SQ2, 225),
+    "f4": FormationSlot.from_degrees(4 * SQ2, 135),
+}
 DIAMOND = ((-2.0, -2.0), (-2.0, 2.0), (-4.0, 0.0))  # §4.3.2's S1, S2, S3
 
 
@@ -46,15 +50,20 @@ def test_hungarian_reassignment_reproduces_section_4_3_2():
     expected = np.array([[0, 4, 2 * SQ2], [2 * SQ2, 2 * math.sqrt(10), 4], [2 * math.sqrt(10), 2 * SQ2, 4]])
     assert plan.cost_rows == ("f1", "f3", "f4")
     np.testing.assert_allclose(plan.cost, expected, atol=1e-9)
-    assert plan.slots["f3"].distance_m == pytest.approx(4.0) and math.degrees(plan.slots["f3"].angle_rad) == pytest.approx(180)
+    assert plan.slots["f3"].distance_m == pytest.approx(4.0) and math.degrees(
+        plan.slots["f3"].angle_rad
+    ) == pytest.approx(180)
     T = plan.T
     assert T[0, 2] == -1 and T.sum() == -1  # only the leader → F2 edge is broken
     assert sup.out == ["f2"] and set(sup.slots) == {"f1", "f3", "f4"}
 
 
 def test_graph_reassignment_of_a_faulty_leader_reproduces_section_4_3_1():
-    slots = {"f1": FormationSlot.from_degrees(5 * SQ2, 225), "f2": FormationSlot.from_degrees(5 * SQ2, 135),
-             "f3": FormationSlot.from_degrees(5, 180)}
+    slots = {
+        "f1": FormationSlot.from_degrees(5 * SQ2, 225),
+        "f2": FormationSlot.from_degrees(5 * SQ2, 135),
+        "f3": FormationSlot.from_degrees(5, 180),
+    }
     sup = FTCCSupervisor(NAMES[:4], slots, FTCCParams(method="graph"))
     (plan,) = _diagnose(sup, "leader", 0, 0.9)
     assert plan.decision == "reassign" and plan.leader == "f1"
@@ -65,8 +74,10 @@ def test_graph_reassignment_of_a_faulty_leader_reproduces_section_4_3_1():
     assert plan.slots["f3"] == slots["f1"]
 
 
-@pytest.mark.parametrize(("gamma", "decision"), [(0.35, "recoordinate"), (GAMMA_BAR - 0.01, "recoordinate"),
-                                                 (GAMMA_BAR, "reassign"), (0.05, "none")])
+@pytest.mark.parametrize(
+    ("gamma", "decision"),
+    [(0.35, "recoordinate"), (GAMMA_BAR - 0.01, "recoordinate"), (GAMMA_BAR, "reassign"), (0.05, "none")],
+)
 def test_decision_from_the_windows_median(gamma, decision):
     sup = FTCCSupervisor(NAMES, V_SLOTS, FTCCParams(new_slots_m=DIAMOND))
     (plan,) = _diagnose(sup, "f2", 1, gamma)

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from controllers.low_level import InverseMotorMap, body_velocity
-from controllers.qgv import DriverModel, MotorModel
 from controllers.nmpc import NMPCParams, NonlinearMPCTracker, _unicycle_arc
+from controllers.qgv import DriverModel, MotorModel
 from controllers.trajectory import Lissajous
 
 casadi = pytest.importorskip("casadi", reason="the NMPC needs CasADi: pip install casadi (the 'bench' extra)")

@@ -8,8 +8,8 @@ import numpy as np
 
 from controllers.formation import FormationSlot, FormationTrajectory
 from controllers.low_level import InverseMotorMap, body_velocity
-from controllers.qgv import DriverModel, MotorModel
 from controllers.nonlinear_formation import NonlinearFormationController, NonlinearFormationParams
+from controllers.qgv import DriverModel, MotorModel
 
 MOCAP_PERIOD_S = 0.01
 
@@ -19,8 +19,13 @@ def _leader_on_circle(t: float, radius: float, rate: float) -> tuple[np.ndarray,
     return radius * np.array([math.cos(rate * t), math.sin(rate * t)]), rate * t + math.pi / 2.0
 
 
-def _run(unicycle, slot: FormationSlot, start: tuple[float, float, float], duration_s: float,
-         params: NonlinearFormationParams) -> tuple[np.ndarray, np.ndarray]:
+def _run(
+    unicycle,
+    slot: FormationSlot,
+    start: tuple[float, float, float],
+    duration_s: float,
+    params: NonlinearFormationParams,
+) -> tuple[np.ndarray, np.ndarray]:
     """Times and follower-to-slot distances [m] for a leader on the unit circle at 0.25 rad/s."""
     radius, rate = 1.0, 0.25
     motor, driver = MotorModel(), DriverModel()
@@ -35,7 +40,9 @@ def _run(unicycle, slot: FormationSlot, start: tuple[float, float, float], durat
         v_l = radius * rate
         formation.update(t, p_l[0], p_l[1], yaw_l, v_l * math.cos(yaw_l), v_l * math.sin(yaw_l), rate)
         out = ctrl.step(t)
-        slot_pos = p_l + np.array([[math.cos(yaw_l), -math.sin(yaw_l)], [math.sin(yaw_l), math.cos(yaw_l)]]) @ slot.offset_m
+        slot_pos = (
+            p_l + np.array([[math.cos(yaw_l), -math.sin(yaw_l)], [math.sin(yaw_l), math.cos(yaw_l)]]) @ slot.offset_m
+        )
         times.append(t)
         errors.append(float(np.linalg.norm(pose[:2] - slot_pos)))
         v, w = body_velocity(*motor.steady_state_speed(driver.voltage(out.duty)))
@@ -60,11 +67,11 @@ def test_control_law_gives_exponential_error_decay() -> None:
     phi_e = follower[2] - leader[2]
     c = np.array(follower[:2]) + d * np.array([math.cos(follower[2]), math.sin(follower[2])])
     rot = np.array([[math.cos(leader[2]), math.sin(leader[2])], [-math.sin(leader[2]), math.cos(leader[2])]])
-    l = rot @ (c - np.array(leader[:2]))  # eqs. 5.1–5.2 at c
+    l_c = rot @ (c - np.array(leader[:2]))  # eqs. 5.1–5.2 at c
     # velocity of c in the leader's frame: v_f ĥ + d ω_f ĥ⊥ with ĥ = (cos φ_e, sin φ_e)
     vc = v_f * np.array([math.cos(phi_e), math.sin(phi_e)]) + d * w_f * np.array([-math.sin(phi_e), math.cos(phi_e)])
-    l_dot = np.array([w_l * l[1] - v_l, -w_l * l[0]]) + vc  # eqs. 5.11–5.12
-    e = l_star - l
+    l_dot = np.array([w_l * l_c[1] - v_l, -w_l * l_c[0]]) + vc  # eqs. 5.11–5.12
+    e = l_star - l_c
     np.testing.assert_allclose(-l_dot, -np.array([params.k1, params.k2]) * e, atol=1e-12)
 
 

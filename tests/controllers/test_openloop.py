@@ -9,8 +9,11 @@ from controllers.openloop import Chirp, DutyProgram, DutyReplay
 
 
 def test_steps_hold_until_the_next_step_and_saturate() -> None:
-    prog = DutyProgram(step_times_s=(0.0, 1.0, 2.0), step_duties=((0.0, 0.0), (0.4, -0.4), (0.9, 0.9)),
-                       chirps=(Chirp("both", 2.0, 4.0, 1.0, 1.0, 0.5),))
+    prog = DutyProgram(
+        step_times_s=(0.0, 1.0, 2.0),
+        step_duties=((0.0, 0.0), (0.4, -0.4), (0.9, 0.9)),
+        chirps=(Chirp("both", 2.0, 4.0, 1.0, 1.0, 0.5),),
+    )
     assert np.allclose(prog.duty(0.99), [0.0, 0.0])
     assert np.allclose(prog.duty(1.0), [0.4, -0.4])
     assert np.allclose(prog.duty(1.999), [0.4, -0.4])

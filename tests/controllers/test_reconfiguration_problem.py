@@ -1,20 +1,89 @@
-"""The ch5_sim and ch5_exp reconfigurations (thesis §5.3, §5.4, ``reconfiguration``) solved by ``plan``."""
+"""The thesis's idealised ch5_sim and ch5_exp reconfigurations (§5.3, §5.4) solved by ``plan``.
+
+The problems here are the thesis's set-ups as printed (the team at rest exactly on its slots, all heading
++x), test data for the algorithm; ``twin bench`` and ``twin run ch5_sim_pso`` solve the problem the
+scenario itself produces (the robots' estimated poses when the plan is made)."""
 
 from __future__ import annotations
 
 import numpy as np
 
+from controllers.assignment import assign_slots
 from controllers.cptd import design_bounds, integrate, sample_along, time_scaled, unpack
 from controllers.pso import PSOParams
 from controllers.reconfiguration import (
     ReconfigurationPlan,
     ReconfigurationWeights,
     arc_particles,
-    ch5_exp_problem,
-    ch5_sim_problem,
     make_objective,
     plan,
 )
+
+CH5_SIM_N_INTERVALS = 2
+"""n for the ch5_sim problem (the thesis gives none; its Δt ≈ 2.75 s suggests n = 4). Measured with
+``plan`` and the default parameters, seeds 0–9, one core (median / max compute, feasible, median T):
+n = 1: infeasible (T ≤ 10 s by Δt ≤ 10 s, the arc needs 11.59 s); n = 2: 0.15 / 0.30 s, 10/10,
+11.50 s; n = 3: 0.14 / 0.26 s, 10/10, 11.51 s; n = 4: 0.22 / 0.59 s, 10/10, 11.51 s; n = 6:
+0.39 / 0.77 s, 10/10, 11.52 s. More intervals buy no shorter T from this swarm and cost time,
+so n = 2 (17 design variables), which still lets each robot bend its path once."""
+
+
+def ch5_sim_problem(
+    n_intervals: int = CH5_SIM_N_INTERVALS,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, int, float]:
+    """The thesis's ch5_sim reconfiguration (§5.3): ``(pose0, targets, obstacles, n_intervals, D)``.
+
+    Four robots, all heading +x (φ = 0): the leader at the origin and the healthy followers F1
+    (−2, −2), F3 (−4, −4), F4 (−4, 4). After F2's severe fault the followers take the diamond
+    slots {(−2, −2), (−4, 0), (−2, 2)} in the leader's frame (``assignment.assign_slots`` on the
+    followers' formation positions: F1 → (−2, −2), F3 → (−4, 0), F4 → (−2, 2)) while the leader
+    drives 3 m ahead, so the world targets are those slots shifted by (3, 0): leader (3, 0),
+    F1 (1, −2), F3 (−1, 0), F4 (1, 2). The faulty F2 stays at (−2, 2) as a fixed obstacle.
+    D = 0.5 m (Table 5.1). Straight-line lower bound on T: max_i ‖s_i − p_i‖ / v_max = √29 / 0.5
+    ≈ 10.77 s (F4).
+    """
+    leader_shift = np.array([3.0, 0.0])
+    followers = np.array([[-2.0, -2.0], [-4.0, -4.0], [-4.0, 4.0]])  # F1, F3, F4
+    diamond = np.array([[-2.0, -2.0], [-4.0, 0.0], [-2.0, 2.0]])  # leader frame (heading +x)
+    slots = diamond[assign_slots(followers, diamond)]
+    starts = np.vstack([[0.0, 0.0], followers])
+    pose0 = np.column_stack([starts, np.zeros(len(starts))])
+    targets = np.vstack([leader_shift, slots + leader_shift])
+    obstacles = np.array([[-2.0, 2.0]])  # F2, stopped
+    return pose0, targets, obstacles, int(n_intervals), 0.5
+
+
+CH5_EXP_N_INTERVALS = 2
+"""n for the ch5_exp problem, as for ch5_sim (``CH5_SIM_N_INTERVALS``): T ≈ 5 s gives Δt ≈ 2.5 s
+against the thesis's "almost 2 s" (§5.4)."""
+
+
+def ch5_exp_problem(
+    n_intervals: int = CH5_EXP_N_INTERVALS,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, int, float]:
+    """The thesis's lab reconfiguration (§5.4): ``(pose0, targets, obstacles, n_intervals, D)``.
+
+    Three real robots (leader, F2, F3) and a virtual F1. The thesis gives only the new slots,
+    S1 [0.65, −0.65] and S2 [−0.65, −0.65] in the leader's frame, and the assignment (F2 keeps its
+    place, F3 moves to S1, each robot travels at most ≈ 2 m). Assumptions, chosen to reproduce that:
+    the leader at the lab origin heading +x (leader frame = lab frame at the start), the four-robot
+    formation before the fault F1 [0.65, −0.65] (= S1), F2 [−0.65, −0.65] (= S2), F3 [−0.65, 0.65],
+    all heading +x; F1's severe fault drove it out of the formation to (1.5, −1.5), where it stopped
+    (a fixed obstacle, as F2 in §5.3). ``assignment.assign_slots`` of F2, F3 to {S1, S2} gives
+    F2 → S2 (cost 0), F3 → S1 (1.84 m). During the reconfiguration the leader drives 0.5 m ahead
+    (the lab allows little more), so the targets are the slots shifted by (0.5, 0): leader (0.5, 0),
+    F2 (−0.15, −0.65), F3 (1.15, −0.65). F3's straight route crosses the leader's, so the collision
+    constraint is active. D = 0.5 m (Table 5.1). Lower bound on T: ‖(1.8, −1.3)‖/v_max ≈ 4.44 s.
+    """
+    leader_shift = np.array([0.5, 0.0])
+    followers = np.array([[-0.65, -0.65], [-0.65, 0.65]])  # F2, F3 (leader frame)
+    slots = np.array([[0.65, -0.65], [-0.65, -0.65]])  # S1, S2
+    starts = np.vstack([[0.0, 0.0], followers])
+    pose0 = np.column_stack([starts, np.zeros(len(starts))])
+    targets = np.vstack([leader_shift, slots[assign_slots(followers, slots)] + leader_shift])
+    obstacles = np.array([[1.5, -1.5]])  # virtual F1, stopped
+    return pose0, targets, obstacles, int(n_intervals), 0.5
+
 
 V_MAX_M_S = 0.5
 """Upper bound on v of ``cptd.design_bounds`` (Table 5.1)."""
@@ -35,8 +104,9 @@ def test_ch5_sim_problem_is_the_thesis_set_up() -> None:
     assert n == 2 and D == 0.5
 
 
-def _check_plan(result: ReconfigurationPlan, pose0: np.ndarray, targets: np.ndarray, obstacles: np.ndarray,
-                D: float) -> float:
+def _check_plan(
+    result: ReconfigurationPlan, pose0: np.ndarray, targets: np.ndarray, obstacles: np.ndarray, D: float
+) -> float:
     """Independent checks of a feasible plan; returns T [s].
 
     Every pair and obstacle ≥ D apart at FINE_SAMPLES per interval, every robot within tol_p of its

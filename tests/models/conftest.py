@@ -176,7 +176,7 @@ def _normal_forces(model: mujoco.MjModel, data: mujoco.MjData, base: int, prefix
     """Sum of contact normal forces (N) on each geom of the robot whose base body is ``base``."""
     force = np.zeros(6)
     normal: dict[str, float] = {}
-    for i, contact in enumerate(data.contact[:data.ncon]):
+    for i, contact in enumerate(data.contact[: data.ncon]):
         mujoco.mj_contactForce(model, data, i, force)
         for geom in contact.geom:
             if model.body_rootid[model.geom_bodyid[geom]] == base:
@@ -185,14 +185,13 @@ def _normal_forces(model: mujoco.MjModel, data: mujoco.MjData, base: int, prefix
     return normal
 
 
-def drive(model: mujoco.MjModel, volts: Volts, duration_s: float, settle_s: float = 0.5,
-          prefix: str = "") -> DriveLog:
+def drive(model: mujoco.MjModel, volts: Volts, duration_s: float, settle_s: float = 0.5, prefix: str = "") -> DriveLog:
     """Let robot ``prefix`` settle at 0 V for ``settle_s``, then apply ``volts(t)`` for ``duration_s``."""
     data = mujoco.MjData(model)
     mujoco.mj_step(model, data, nstep=int(round(settle_s / model.opt.timestep)))
     base = model.body(f"{prefix}base").id
     root_qpos = model.joint(f"{prefix}root").qposadr[0]
-    settled_pose = data.qpos[root_qpos:root_qpos + 7].copy()
+    settled_pose = data.qpos[root_qpos : root_qpos + 7].copy()
     settled_normal = _normal_forces(model, data, base, prefix)
     root_dof = model.joint(f"{prefix}root").dofadr[0]
     wheels = [model.joint(f"{prefix}{side}_wheel").dofadr[0] for side in ("left", "right")]
@@ -205,17 +204,32 @@ def drive(model: mujoco.MjModel, volts: Volts, duration_s: float, settle_s: floa
     for k in range(n):
         data.ctrl[:] = volts(k * model.opt.timestep)
         mujoco.mj_step(model, data)
-        mujoco.mju_quat2Mat(rot, data.qpos[root_qpos + 3:root_qpos + 7])  # post-step orientation
-        v_body = rot.reshape(3, 3).T @ data.qvel[root_dof:root_dof + 3]
-        rows[k] = (k * model.opt.timestep, v_body[0], v_body[1], data.qvel[root_dof + 5],
-                   np.arctan2(rot[3], rot[0]), data.qvel[wheels[0]], data.qvel[wheels[1]],
-                   data.act[currents[0]], data.act[currents[1]])
-        trees = tree_of_geom[data.contact.geom[:data.ncon]]
+        mujoco.mju_quat2Mat(rot, data.qpos[root_qpos + 3 : root_qpos + 7])  # post-step orientation
+        v_body = rot.reshape(3, 3).T @ data.qvel[root_dof : root_dof + 3]
+        rows[k] = (
+            k * model.opt.timestep,
+            v_body[0],
+            v_body[1],
+            data.qvel[root_dof + 5],
+            np.arctan2(rot[3], rot[0]),
+            data.qvel[wheels[0]],
+            data.qvel[wheels[1]],
+            data.act[currents[0]],
+            data.act[currents[1]],
+        )
+        trees = tree_of_geom[data.contact.geom[: data.ncon]]
         self_contacts += int(np.count_nonzero((trees[:, 0] == trees[:, 1]) & (trees[:, 0] != 0)))
     return DriveLog(
-        t_s=rows[:, 0], v_forward_m_s=rows[:, 1], v_lateral_m_s=rows[:, 2], yaw_rate_rad_s=rows[:, 3],
-        yaw_rad=np.unwrap(rows[:, 4]), wheel_rate_rad_s=rows[:, 5:7], current_a=rows[:, 7:9],
-        settled_pose=settled_pose, settled_normal_n=settled_normal, self_contacts=self_contacts,
+        t_s=rows[:, 0],
+        v_forward_m_s=rows[:, 1],
+        v_lateral_m_s=rows[:, 2],
+        yaw_rate_rad_s=rows[:, 3],
+        yaw_rad=np.unwrap(rows[:, 4]),
+        wheel_rate_rad_s=rows[:, 5:7],
+        current_a=rows[:, 7:9],
+        settled_pose=settled_pose,
+        settled_normal_n=settled_normal,
+        self_contacts=self_contacts,
         warnings={mujoco.mjtWarning(i).name: int(w.number) for i, w in enumerate(data.warning) if w.number},
     )
 

@@ -65,8 +65,10 @@ def test_field_is_a_200_m_open_floor(model_paths) -> None:
     np.testing.assert_allclose(floor.size[:2], [100.0, 100.0])
     assert model.ngeom == 1 and model.njnt == 0
     pos, forward = _camera_axes(model)
-    assert _miss_distance(pos[[model.camera("overview").id]], forward[[model.camera("overview").id]],
-                          np.zeros(3))[0] < 1e-3
+    assert (
+        _miss_distance(pos[[model.camera("overview").id]], forward[[model.camera("overview").id]], np.zeros(3))[0]
+        < 1e-3
+    )
 
 
 @pytest.mark.parametrize("arena", ["lab", "field"])
@@ -106,8 +108,7 @@ def test_two_robots_attach_with_prefixed_names(arena: str, attach_robots) -> Non
 def test_robots_collide_with_each_other_and_with_walls(attach_robots) -> None:
     """Two robots driven head-on stop against each other's bumpers; a robot driven into the east wall
     stops at it. Bumper fronts are 0.10 m ahead of q, so q-to-q stays above 0.2 m."""
-    model = attach_robots("lab", {"leader": (0.0, 0.0, 0.0), "f1": (0.8, 0.0, np.pi),
-                                    "f2": (2.2, 1.5, 0.0)}).compile()
+    model = attach_robots("lab", {"leader": (0.0, 0.0, 0.0), "f1": (0.8, 0.0, np.pi), "f2": (2.2, 1.5, 0.0)}).compile()
     data = mujoco.MjData(model)
     data.ctrl[:] = 4.0
     q = {r: model.body(f"{r}/base").id for r in ("leader", "f1", "f2")}
@@ -116,9 +117,10 @@ def test_robots_collide_with_each_other_and_with_walls(attach_robots) -> None:
     min_gap = np.inf
     for _ in range(3000):
         mujoco.mj_step(model, data)
-        pairs = tree[data.contact.geom[:data.ncon]]
-        robot_pair_contacts += int(np.count_nonzero(
-            np.isin(pairs, [q["leader"], q["f1"]]).all(axis=1) & (pairs[:, 0] != pairs[:, 1])))
+        pairs = tree[data.contact.geom[: data.ncon]]
+        robot_pair_contacts += int(
+            np.count_nonzero(np.isin(pairs, [q["leader"], q["f1"]]).all(axis=1) & (pairs[:, 0] != pairs[:, 1]))
+        )
         min_gap = min(min_gap, np.linalg.norm(data.xpos[q["leader"]] - data.xpos[q["f1"]]))
     assert robot_pair_contacts > 0
     assert min_gap > 0.19

@@ -30,8 +30,13 @@ def test_stands_level_on_three_wheels(scene_model: mujoco.MjModel, run_drive) ->
     assert all(n > 0.2 * weight for n in normal.values()), "every wheel carries load"
     # Design requirement: the motor's stall force exceeds the tyre's grip, so hard launches slip.
     act = model.actuator("left_motor")
-    stall = act.gainprm[1] * model.actuator_ctrlrange[act.id, 1] / act.gainprm[0] * act.gear[0] \
+    stall = (
+        act.gainprm[1]
+        * model.actuator_ctrlrange[act.id, 1]
+        / act.gainprm[0]
+        * act.gear[0]
         / model.geom("left_wheel_geom").size[0]
+    )
     grip = model.geom("left_wheel_geom").friction[0] * normal["left_wheel_geom"]
     assert stall > 1.5 * grip
 
@@ -40,8 +45,7 @@ def test_stands_level_on_three_wheels(scene_model: mujoco.MjModel, run_drive) ->
 def test_random_voltages_run_without_warnings(scene: str, one_robot, run_drive) -> None:
     model, prefix = one_robot(scene)
     commands = np.random.default_rng(7).uniform(-12.0, 12.0, size=(50, model.nu))
-    log = run_drive(model, lambda t: commands[min(int(t / RANDOM_COMMAND_PERIOD_S), 49)], 1.0,
-                    prefix=prefix)
+    log = run_drive(model, lambda t: commands[min(int(t / RANDOM_COMMAND_PERIOD_S), 49)], 1.0, prefix=prefix)
     assert log.warnings == {}
     assert log.self_contacts == 0
     assert np.all(np.isfinite(log.wheel_rate_rad_s))
@@ -50,8 +54,9 @@ def test_random_voltages_run_without_warnings(scene: str, one_robot, run_drive) 
     assert np.abs(log.current_a).max() <= 2 * v_max / r_ohm
 
 
-def test_full_voltage_launch_slips_on_slippery_floor(scene_with_floor: Callable[[float], mujoco.MjModel],
-                                                     run_drive) -> None:
+def test_full_voltage_launch_slips_on_slippery_floor(
+    scene_with_floor: Callable[[float], mujoco.MjModel], run_drive
+) -> None:
     mu = 0.3
     model = scene_with_floor(mu)
     log = run_drive(model, lambda t: (12.0, 12.0), 0.5)
@@ -102,4 +107,3 @@ def test_spin_in_place_matches_kinematics_within_scrub_bound(scene_model: mujoco
     ratio = log.yaw_rate_rad_s[steady].mean() / predicted.mean()
     assert HALF_AXLE_M / (HALF_AXLE_M + c) <= ratio <= HALF_AXLE_M / (HALF_AXLE_M - c)
     assert np.abs(log.v_forward_m_s[steady]).max() < 0.02, "q stays put"
-

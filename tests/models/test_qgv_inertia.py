@@ -28,8 +28,7 @@ def test_every_body_has_the_trimesh_mass_properties(qgv_model: mujoco.MjModel, b
         body = qgv_model.body(name).id
         assert qgv_model.body_mass[body] == pytest.approx(fresh.mass_kg, abs=1e-6), name
         np.testing.assert_allclose(qgv_model.body_ipos[body], fresh.com_m, atol=1e-6, err_msg=name)
-        np.testing.assert_allclose(_full_inertia(qgv_model, body), fresh.inertia_kgm2, atol=1e-11,
-                                   err_msg=name)
+        np.testing.assert_allclose(_full_inertia(qgv_model, body), fresh.inertia_kgm2, atol=1e-11, err_msg=name)
 
 
 def test_wheel_inertia_is_that_of_a_solid_disc(qgv_model: mujoco.MjModel) -> None:
@@ -44,7 +43,8 @@ def test_regenerating_gives_identical_files(tmp_path: Path, build_model) -> None
     written = build_model.write_model(tmp_path)
     committed = build_model.HERE
     assert {p.relative_to(tmp_path) for p in written} == (
-        {Path("qgv.xml")} | {p.relative_to(committed) for p in (committed / "assets").glob("*.stl")})
+        {Path("qgv.xml")} | {p.relative_to(committed) for p in (committed / "assets").glob("*.stl")}
+    )
     for path in written:
         assert path.read_bytes() == (committed / path.relative_to(tmp_path)).read_bytes(), path.name
 

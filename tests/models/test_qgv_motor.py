@@ -44,8 +44,7 @@ def test_positive_voltage_rolls_forward(held_robot: mujoco.MjModel) -> None:
         assert data.qvel[held_robot.joint(f"{side}_wheel").dofadr[0]] > 0.0
 
 
-def test_current_time_constant_is_l_over_r(
-        held_robot_with_timestep: Callable[[float], mujoco.MjModel]) -> None:
+def test_current_time_constant_is_l_over_r(held_robot_with_timestep: Callable[[float], mujoco.MjModel]) -> None:
     """Locked rotor, 12 V step: i(t) = V/R·(1 - exp(-t·R/L)) reaches 63.2 % of V/R at t = L/R."""
     model = held_robot_with_timestep(1e-6)
     dof = model.joint("left_wheel").dofadr[0]

@@ -90,8 +90,7 @@ def test_derived_motor_figures(qgv_model: mujoco.MjModel, build_model) -> None:
     stall_force = k * BATTERY_V / r_ohm * gear / radius
     assert stall_force == pytest.approx(70.2, abs=0.1)
     assert stall_force == pytest.approx(build_model.stall_force_per_wheel_n(), rel=1e-12)
-    assert no_load_rim_speed / radius == pytest.approx(build_model.no_load_wheel_speed_rad_s(BATTERY_V),
-                                                       rel=1e-12)
+    assert no_load_rim_speed / radius == pytest.approx(build_model.no_load_wheel_speed_rad_s(BATTERY_V), rel=1e-12)
 
 
 def test_total_mass_of_a_heavy_research_platform(qgv_model: mujoco.MjModel) -> None:

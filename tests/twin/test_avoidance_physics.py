@@ -26,19 +26,37 @@ TOLERANCE_M = 0.05
 def _run(tmp_path: Path, obstacle: dict, duration_s: float) -> tuple[dict, dict, dict]:
     """One QGV from (0, 0) heading +x, tracking y = 0 at 0.3 m/s with avoidance, one box obstacle."""
     scenario = {
-        "id": "avoid", "description": "avoidance probe", "duration_s": duration_s, "arena": "field",
-        "robots": [{"name": "leader", "start": {"x_m": 0.0, "y_m": 0.0, "heading_deg": 0.0}, "controller": {
-            "type": "trajectory_tracking", "avoidance": True,
-            "trajectory": {"type": "polyline", "corners_m": [[0, 0], [14, 0]], "speed_m_s": 0.3, "closed": False},
-        }}],
+        "id": "avoid",
+        "description": "avoidance probe",
+        "duration_s": duration_s,
+        "arena": "field",
+        "robots": [
+            {
+                "name": "leader",
+                "start": {"x_m": 0.0, "y_m": 0.0, "heading_deg": 0.0},
+                "controller": {
+                    "type": "trajectory_tracking",
+                    "avoidance": True,
+                    "trajectory": {
+                        "type": "polyline",
+                        "corners_m": [[0, 0], [14, 0]],
+                        "speed_m_s": 0.3,
+                        "closed": False,
+                    },
+                },
+            }
+        ],
         "obstacles": [{"name": "box", **obstacle}],
     }
     path = tmp_path / "avoid.yaml"
     path.write_text(yaml.safe_dump(scenario))
     scn, path = load_scenario(str(path))
     outcome = run_scenario(scn, path, tmp_path / "runs")
-    return (outcome.metrics, table_columns(outcome.run_dir, "truth", "leader"),
-            table_columns(outcome.run_dir, "control", "leader"))
+    return (
+        outcome.metrics,
+        table_columns(outcome.run_dir, "truth", "leader"),
+        table_columns(outcome.run_dir, "control", "leader"),
+    )
 
 
 def test_a_robot_driving_at_a_wall_slows_turns_away_and_keeps_d_min(tmp_path: Path) -> None:

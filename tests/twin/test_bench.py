@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from twin.bench import _recorded_run, _replayed_step_us
-from twin.stations import make_station
 from twin.outputs.runlog import table_columns
 from twin.scenario import load_scenario
+from twin.stations import make_station
 
 
 def test_replayed_controller_reproduces_every_duty_of_the_run(tmp_path: Path) -> None:
@@ -19,8 +19,9 @@ def test_replayed_controller_reproduces_every_duty_of_the_run(tmp_path: Path) ->
     scn, path = load_scenario("ch3_exp1_infinity", {"duration_s": 4.0})
     _, record = _recorded_run(scn, path, tmp_path)
     control = table_columns(tmp_path / scn.id, "control", scn.robots[0].name)
-    np.testing.assert_array_equal(np.array(record.duties), np.column_stack([control["duty_left"],
-                                                                            control["duty_right"]]))
+    np.testing.assert_array_equal(
+        np.array(record.duties), np.column_stack([control["duty_left"], control["duty_right"]])
+    )
     step_us = _replayed_step_us(record, make_station(scn.robots[0], scn, path))
     assert len(step_us) == len(control["t"]) and min(step_us) > 0.0
 
@@ -31,5 +32,3 @@ def test_a_replay_that_diverges_from_the_run_is_refused(tmp_path: Path) -> None:
     record.duties[10] = record.duties[10] + 1e-12
     with pytest.raises(RuntimeError, match="diverged"):
         _replayed_step_us(record, make_station(scn.robots[0], scn, path))
-
-

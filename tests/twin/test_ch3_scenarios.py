@@ -86,10 +86,13 @@ def test_lab_follower_avoids_the_obstacle_and_returns_to_its_slot(tmp_path: Path
         assert (outcome.run_dir / "plots" / plot).stat().st_size > 10_000
 
 
-@pytest.mark.parametrize(("scenario", "onsets", "duration_s"), [
-    ("ch3_sim3_static_obstacles", {"f1": 28.0, "f2": 18.0}, 66.0),
-    ("ch3_sim4_moving_obstacles", {"f1": 55.0, "f2": 33.0}, 72.0),
-])
+@pytest.mark.parametrize(
+    ("scenario", "onsets", "duration_s"),
+    [
+        ("ch3_sim3_static_obstacles", {"f1": 28.0, "f2": 18.0}, 66.0),
+        ("ch3_sim4_moving_obstacles", {"f1": 55.0, "f2": 33.0}, 72.0),
+    ],
+)
 def test_field_team_avoids_the_obstacles_and_recovers_its_formation(
     tmp_path: Path, scenario: str, onsets: dict[str, float], duration_s: float
 ) -> None:

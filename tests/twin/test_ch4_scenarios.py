@@ -85,8 +85,10 @@ def test_sim1_faulty_leader_is_replaced_by_the_embedded_graph_reconfiguration(tm
         assert m[f"formation_distance_error_after_m.{f}"] <= 0.05
 
 
-@pytest.mark.parametrize(("scenario", "gamma", "decision"), [("ch4_exp1_severe", 0.92, "reassign"),
-                                                              ("ch4_exp2_degraded", 0.38, "recoordinate")])
+@pytest.mark.parametrize(
+    ("scenario", "gamma", "decision"),
+    [("ch4_exp1_severe", 0.92, "reassign"), ("ch4_exp2_degraded", 0.38, "recoordinate")],
+)
 def test_lab_experiments(tmp_path: Path, scenario: str, gamma: float, decision: str) -> None:
     """§4.4 with lab sensors and radio: F2's left motor; exp1 re-assigns F1 abreast (270°), exp2 slows down.
 
@@ -138,4 +140,8 @@ def test_ch5_lab_reconfigures_around_a_virtual_faulty_robot(tmp_path: Path) -> N
     for f in ("f2", "f3"):
         assert m[f"formation_distance_error_after_m.{f}"] <= 0.05
     assert sorted(p.name for p in (tmp_path / "ch5_exp_pso" / "plots").glob("pso_*.png")) == [
-        "pso_cost.png", "pso_distances.png", "pso_inputs.png", "pso_paths.png"]
+        "pso_cost.png",
+        "pso_distances.png",
+        "pso_inputs.png",
+        "pso_paths.png",
+    ]

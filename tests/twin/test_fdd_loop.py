@@ -11,8 +11,9 @@ from twin.runner import run_scenario
 from twin.scenario import load_scenario, scenario_dict
 
 
-def _run(write_scenario, tmp_path: Path, name: str, faults: list[dict],
-         scenario: str = "ch3_sim1_infinity", **fields) -> tuple[dict, list[dict], Path]:
+def _run(
+    write_scenario, tmp_path: Path, name: str, faults: list[dict], scenario: str = "ch3_sim1_infinity", **fields
+) -> tuple[dict, list[dict], Path]:
     """Run ``scenario`` with ``fdd: true`` on every tracker, the given faults and top-level ``fields``."""
     raw = scenario_dict(scenario)
     for robot in raw["robots"]:
@@ -69,11 +70,22 @@ def test_small_loss_of_effectiveness_isolated(write_scenario, tmp_path):
 
 
 FAULT_FREE = [
-    *(f"ch3_{s}" for s in ("sim1_infinity", "exp1_infinity", "sim3_static_obstacles", "sim4_moving_obstacles",
-                           "exp1_square", "exp2_triangle", "exp3_cluttered")),
+    *(
+        f"ch3_{s}"
+        for s in (
+            "sim1_infinity",
+            "exp1_infinity",
+            "sim3_static_obstacles",
+            "sim4_moving_obstacles",
+            "exp1_square",
+            "exp2_triangle",
+            "exp3_cluttered",
+        )
+    ),
     "ch4_exp1_severe",  # = ch4_exp2_degraded without its fault
     "ch5_exp_pso",  # its fault is virtual: the three real robots are healthy through a PSO reconfiguration
-    "ch4_sim1_graph", "ch4_sim2_hungarian",  # = ch4_sim3 and ch5_sim_pso's team without the fault
+    "ch4_sim1_graph",
+    "ch4_sim2_hungarian",  # = ch4_sim3 and ch5_sim_pso's team without the fault
 ]
 """Every scenario with a closed-loop team, without its motor faults (issue 5). Left out:
 ``ch3_sim2_triangle``, whose thesis spacing puts the robots in contact on the physics plant (29–397

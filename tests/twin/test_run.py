@@ -16,8 +16,8 @@ import pytest
 
 from twin.cli import EXIT_FAILED, main
 from twin.lab.mocap import MocapParams
-from twin.physics.plant import MujocoPlant
 from twin.outputs.runlog import read_events, table_columns
+from twin.physics.plant import MujocoPlant
 from twin.runner import run_scenario
 from twin.scenario import load_scenario
 
@@ -32,12 +32,28 @@ def _run(ref: str, out: Path, **overrides):
 def test_run_directory_has_every_artifact(tmp_path: Path) -> None:
     outcome = _run("ch3_exp1_infinity", tmp_path, duration_s=6.0)
     d = outcome.run_dir
-    for f in ("scenario.yaml", "scene.xml", "events.jsonl", "metrics.json", "plots/trajectory.png",
-              "plots/states.png", "plots/mpc_cost.png", "plots/motors.png"):
+    for f in (
+        "scenario.yaml",
+        "scene.xml",
+        "events.jsonl",
+        "metrics.json",
+        "plots/trajectory.png",
+        "plots/states.png",
+        "plots/mpc_cost.png",
+        "plots/motors.png",
+    ):
         assert (d / f).exists(), f
     m = json.loads((d / "metrics.json").read_text())
-    for key in ("duration_s", "wall_s", "real_time_factor", "tracking_rmse_m", "max_tracking_error_m",
-                "collisions", "mujoco_warnings", "mocap_dropouts"):
+    for key in (
+        "duration_s",
+        "wall_s",
+        "real_time_factor",
+        "tracking_rmse_m",
+        "max_tracking_error_m",
+        "collisions",
+        "mujoco_warnings",
+        "mocap_dropouts",
+    ):
         assert key in m, key
     assert m["duration_s"] == pytest.approx(6.0)
     # the resolved scenario reproduces the run: profiles expanded into parameters
@@ -66,8 +82,12 @@ def test_same_seed_identical_logs_other_seed_other_noise(tmp_path: Path) -> None
 
 def test_mocap_logs_recover_latency_noise_and_dropouts(tmp_path: Path) -> None:
     """From the logs alone: latency by cross-correlation, noise std against truth, dropout fraction."""
-    out = _run("ch3_exp1_infinity", tmp_path, duration_s=30.0, mocap={"dropout_enter_prob": 0.01,
-               "dropout_exit_prob": 0.2, "latency_s": 0.02, "pos_noise_std_m": 0.002})
+    out = _run(
+        "ch3_exp1_infinity",
+        tmp_path,
+        duration_s=30.0,
+        mocap={"dropout_enter_prob": 0.01, "dropout_exit_prob": 0.2, "latency_s": 0.02, "pos_noise_std_m": 0.002},
+    )
     params = load_scenario(str(out.run_dir / "scenario.yaml"))[0].mocap_params()
     truth, mocap = table_columns(out.run_dir, "truth"), table_columns(out.run_dir, "mocap")
     valid = mocap["valid"]
@@ -126,7 +146,9 @@ def test_killed_run_leaves_readable_logs(tmp_path: Path) -> None:
     out = tmp_path / "runs"
     proc = subprocess.Popen(
         [sys.executable, "-m", "twin.cli", "run", "ch3_sim1_infinity", "--duration", "600", "--out", str(out)],
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env={**os.environ, "MPLBACKEND": "Agg"},
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        env={**os.environ, "MPLBACKEND": "Agg"},
     )
     truth_dir = out / "ch3_sim1_infinity" / "truth.parquet"
     deadline = time.monotonic() + 60
@@ -148,9 +170,17 @@ def test_replaying_a_runs_pwm_reproduces_its_trajectory(tmp_path: Path, write_sc
     drives the robot along the same path (ideal sensors, so nothing else is random)."""
     original = _run("ch3_sim1_infinity", tmp_path / "orig", duration_s=8.0, plant=plant).run_dir
     replay = write_scenario(
-        "openloop_replay", name="replay.yaml", duration_s=8.0, plant=plant,
-        robots=[{"name": "leader", "start": {"x_m": 1.0, "y_m": 0.7, "heading_deg": 63.43},
-                 "controller": {"type": "replay", "source": str(original)}}],
+        "openloop_replay",
+        name="replay.yaml",
+        duration_s=8.0,
+        plant=plant,
+        robots=[
+            {
+                "name": "leader",
+                "start": {"x_m": 1.0, "y_m": 0.7, "heading_deg": 63.43},
+                "controller": {"type": "replay", "source": str(original)},
+            }
+        ],
     )
     scn, path = load_scenario(str(replay))
     replayed = run_scenario(scn, path, tmp_path / "replay").run_dir

@@ -107,8 +107,9 @@ def test_base_cycle_is_refused(write_scenario, tmp_path: Path) -> None:
 
 
 def test_ftcc_new_formation_must_fit_the_team(write_scenario) -> None:
-    path = write_scenario("ch4_sim2_hungarian", name="bad.yaml",
-                          ftcc={"method": "hungarian", "new_slots_m": [[-2.0, -2.0]]})
+    path = write_scenario(
+        "ch4_sim2_hungarian", name="bad.yaml", ftcc={"method": "hungarian", "new_slots_m": [[-2.0, -2.0]]}
+    )
     with pytest.raises(ScenarioError, match=r"ftcc.new_slots_m: 1 slots given"):
         load_scenario(str(path))
     path = write_scenario("ch4_sim2_hungarian", name="bad2.yaml", ftcc={"method": "hungarian", "new_shape": "star"})

@@ -40,9 +40,7 @@ class EncoderParams:
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.counts_per_rev) and self.counts_per_rev > 0.0):
-            raise ValueError(
-                f"EncoderParams.counts_per_rev must be > 0, got {self.counts_per_rev!r}"
-            )
+            raise ValueError(f"EncoderParams.counts_per_rev must be > 0, got {self.counts_per_rev!r}")
 
     @classmethod
     def from_motor_encoder(
@@ -101,8 +99,7 @@ class Encoders:
         angle = np.asarray(wheel_angle_rad, dtype=float)
         if angle.shape != (self.n_wheels,) or not np.all(np.isfinite(angle)):
             raise ValueError(
-                f"Encoders.read: wheel_angle_rad must be finite with shape ({self.n_wheels},), "
-                f"got {wheel_angle_rad!r}"
+                f"Encoders.read: wheel_angle_rad must be finite with shape ({self.n_wheels},), got {wheel_angle_rad!r}"
             )
         if t < self._t_read:
             raise ValueError(f"Encoders.read: t={t!r} is earlier than the last read {self._t_read!r}")
@@ -122,9 +119,7 @@ class Encoders:
         """
         c = np.asarray(counts)
         if c.shape != (self.n_wheels,):
-            raise ValueError(
-                f"Encoders.speed: counts must have shape ({self.n_wheels},), got {c.shape}"
-            )
+            raise ValueError(f"Encoders.speed: counts must have shape ({self.n_wheels},), got {c.shape}")
         c = c.astype(np.int64)
         if self._prev is None:
             self._prev = (t, c)

@@ -173,8 +173,10 @@ class MotionCapture:
                 f"got shape {truth.shape}"
             )
         if not (times[0] > self._t_last and np.all(np.diff(times) > 0)):
-            raise ValueError(f"MotionCapture.capture: times {times.tolist()} must increase and exceed "
-                             f"the last capture {self._t_last!r}")
+            raise ValueError(
+                f"MotionCapture.capture: times {times.tolist()} must increase and exceed "
+                f"the last capture {self._t_last!r}"
+            )
         self._t_last = float(times[-1])
         p = self.params
         noise = self._rng.standard_normal((k, self.n_robots, 4))
@@ -194,8 +196,9 @@ class MotionCapture:
         arrival = times + p.latency_s
         frame = [
             PoseSample(r, tc, ta, x, y, z, yaw, not bad, err)
-            for tc, ta, rows, lost_k, err_k in zip(times.tolist(), arrival.tolist(), meas.tolist(),
-                                                   lost.tolist(), mean_error.tolist())
+            for tc, ta, rows, lost_k, err_k in zip(
+                times.tolist(), arrival.tolist(), meas.tolist(), lost.tolist(), mean_error.tolist()
+            )
             for r, ((x, y, z, yaw), bad, err) in enumerate(zip(rows, lost_k, err_k))
         ]
         self._queue.extend(frame)

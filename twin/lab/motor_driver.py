@@ -112,12 +112,9 @@ class Fault:
             raise ValueError(f"Fault.kind must be one of {_FAULT_KINDS}, got {self.kind!r}")
         if not math.isfinite(self.t_start_s):
             raise ValueError(f"Fault.t_start_s must be finite, got {self.t_start_s!r}")
-        if self.t_end_s is not None and not (
-            math.isfinite(self.t_end_s) and self.t_end_s > self.t_start_s
-        ):
+        if self.t_end_s is not None and not (math.isfinite(self.t_end_s) and self.t_end_s > self.t_start_s):
             raise ValueError(
-                f"Fault.t_end_s must be None or finite and > t_start_s={self.t_start_s!r}, "
-                f"got {self.t_end_s!r}"
+                f"Fault.t_end_s must be None or finite and > t_start_s={self.t_start_s!r}, got {self.t_end_s!r}"
             )
         if not (math.isfinite(self.gamma) and 0.0 <= self.gamma <= 1.0):
             raise ValueError(f"Fault.gamma must be in [0, 1] (eq. 4.9), got {self.gamma!r}")
@@ -149,9 +146,7 @@ class MotorDriver:
         self.faults: tuple[Fault, ...] = tuple(sorted(faults, key=lambda f: f.t_start_s))
         for f in self.faults:
             if f.kind == "stuck" and abs(f.stuck_duty) > params.max_duty:
-                raise ValueError(
-                    f"Fault.stuck_duty={f.stuck_duty!r} exceeds max_duty={params.max_duty!r}"
-                )
+                raise ValueError(f"Fault.stuck_duty={f.stuck_duty!r} exceeds max_duty={params.max_duty!r}")
 
     def _clean_duty(self, duty: np.ndarray) -> np.ndarray:
         """Saturation, quantisation and deadband of a (2,) duty command (steps 1-3)."""
@@ -222,8 +217,4 @@ class MotorDriver:
         ``t`` first makes the fault active. Use ``t_prev=-math.inf`` on the first call
         so that a fault starting at t = 0 is reported.
         """
-        return [
-            f
-            for f in self.faults
-            if t_prev + _TIME_TOL_S < f.t_start_s <= t + _TIME_TOL_S
-        ]
+        return [f for f in self.faults if t_prev + _TIME_TOL_S < f.t_start_s <= t + _TIME_TOL_S]

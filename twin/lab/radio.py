@@ -68,9 +68,7 @@ class RadioParams:
             if not (math.isfinite(value) and 0.0 <= value <= 1.0):
                 raise ValueError(f"RadioParams.{name} must be in [0, 1], got {value!r}")
         if not (math.isfinite(self.p_bad_to_good) and 0.0 < self.p_bad_to_good <= 1.0):
-            raise ValueError(
-                f"RadioParams.p_bad_to_good must be in (0, 1], got {self.p_bad_to_good!r}"
-            )
+            raise ValueError(f"RadioParams.p_bad_to_good must be in (0, 1], got {self.p_bad_to_good!r}")
 
     @classmethod
     def ideal(cls) -> RadioParams:
@@ -129,9 +127,7 @@ class RadioLink:
             raise ValueError(f"RadioLink.send: t={t!r} is earlier than the last send {self._t_last_send!r}")
         data = np.array(payload, dtype=float)
         if data.shape != self._held.shape:
-            raise ValueError(
-                f"RadioLink.send: payload shape {data.shape} differs from the link's {self._held.shape}"
-            )
+            raise ValueError(f"RadioLink.send: payload shape {data.shape} differs from the link's {self._held.shape}")
         self._t_last_send = t
         p = self.params
         u_state, u_loss = self._rng.random(2)

@@ -27,8 +27,7 @@ import numpy as np
 #: ffmpeg output options of each codec (the input is raw rgb24 on stdin).
 CODECS: dict[str, list[str]] = {
     "h264": ["-c:v", "libx264", "-preset", "superfast", "-crf", "20"],
-    "vp9": ["-c:v", "libvpx-vp9", "-deadline", "realtime", "-cpu-used", "8", "-row-mt", "1",
-            "-crf", "30", "-b:v", "0"],
+    "vp9": ["-c:v", "libvpx-vp9", "-deadline", "realtime", "-cpu-used", "8", "-row-mt", "1", "-crf", "30", "-b:v", "0"],
 }
 #: Encoder threads: all cores but one, which is left to the renderer (on 2 cores a second x264 thread
 #: only competes with the software rasteriser: 68 → 79 frames/s at 640×480 with one, docs/video.md).
@@ -53,10 +52,34 @@ class VideoEncoder:
         self.width, self.height, self.frames = width, height, 0
         self._tmp = self.path.with_name(f".{self.path.name}.part")
         cmd = [
-            imageio_ffmpeg.get_ffmpeg_exe(), "-hide_banner", "-loglevel", "error", "-y",
-            "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", f"{width}x{height}", "-r", str(fps), "-i", "-",
-            *CODECS[codec], "-threads", str(ENCODER_THREADS), "-pix_fmt", "yuv420p", "-g", str(2 * fps),
-            "-movflags", "+faststart", "-an", "-f", "mp4", str(self._tmp),
+            imageio_ffmpeg.get_ffmpeg_exe(),
+            "-hide_banner",
+            "-loglevel",
+            "error",
+            "-y",
+            "-f",
+            "rawvideo",
+            "-pix_fmt",
+            "rgb24",
+            "-s",
+            f"{width}x{height}",
+            "-r",
+            str(fps),
+            "-i",
+            "-",
+            *CODECS[codec],
+            "-threads",
+            str(ENCODER_THREADS),
+            "-pix_fmt",
+            "yuv420p",
+            "-g",
+            str(2 * fps),
+            "-movflags",
+            "+faststart",
+            "-an",
+            "-f",
+            "mp4",
+            str(self._tmp),
         ]
         self._proc = subprocess.Popen(cmd, stdin=subprocess.PIPE)
 
@@ -87,11 +110,12 @@ class VideoEncoder:
         self._proc.wait()
         self._tmp.unlink(missing_ok=True)
 
-    def __enter__(self) -> "VideoEncoder":
+    def __enter__(self) -> VideoEncoder:
         return self
 
-    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
-                 tb: TracebackType | None) -> None:
+    def __exit__(
+        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
+    ) -> None:
         if exc_type is None:
             self.close()
         else:

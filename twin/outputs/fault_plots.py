@@ -36,8 +36,11 @@ def make_fault_plots(run_dir: Path, scn: Scenario, truth: dict[str, dict[str, np
     faulty = sorted({e["robot"] for e in injected})
     control = {r: table_columns(run_dir, "control", r) for r in faulty}
     with_fdd = [r for r in faulty if control[r] and np.isfinite(control[r]["gamma_hat_left"]).any()]
-    marks = [(float(e["t"]), f"{e['type'].replace('_', ' ')} ({e['robot']})") for e in events
-             if e["type"] in ("fault_injected", "fault_detected") or e in decisions]
+    marks = [
+        (float(e["t"]), f"{e['type'].replace('_', ' ')} ({e['robot']})")
+        for e in events
+        if e["type"] in ("fault_injected", "fault_detected") or e in decisions
+    ]
     if with_fdd:
         written.append(_fdd(out_dir, {r: (control[r], table_columns(run_dir, "motors", r)) for r in with_fdd}, marks))
     if faulty:
@@ -61,12 +64,19 @@ def _fdd(out_dir: Path, rows: dict[str, tuple[dict, dict]], marks: list[tuple[fl
     fig, axes = plt.subplots(2, 1, figsize=(7.5, 5.5), sharex=True)
     for name, (control, motors) in rows.items():
         for ax, side in zip(axes, ("left", "right")):
-            line, = ax.plot(control["t"], control[f"gamma_hat_{side}"], lw=1.3, label=f"{name} γ̂ (diagnosis)")
+            (line,) = ax.plot(control["t"], control[f"gamma_hat_{side}"], lw=1.3, label=f"{name} γ̂ (diagnosis)")
             if f"gamma_tskf_{side}" in control:
-                ax.plot(control["t"], control[f"gamma_tskf_{side}"], color=line.get_color(), lw=0.5, alpha=0.4,
-                        label=f"{name} γ̂ filter (eq. 4.18)")
-            ax.plot(motors["t"], motors[f"gamma_true_{side}"], "--", color=line.get_color(), lw=1.0,
-                    label=f"{name} γ true")
+                ax.plot(
+                    control["t"],
+                    control[f"gamma_tskf_{side}"],
+                    color=line.get_color(),
+                    lw=0.5,
+                    alpha=0.4,
+                    label=f"{name} γ̂ filter (eq. 4.18)",
+                )
+            ax.plot(
+                motors["t"], motors[f"gamma_true_{side}"], "--", color=line.get_color(), lw=1.0, label=f"{name} γ true"
+            )
     for ax in axes:  # γ ∈ [0, 1] (eq. 4.9); the filter's start-up excursions would squash the plot
         margin = MonitorParams().gamma_margin
         ax.set_ylim(-margin, 1.0 + margin)
@@ -84,8 +94,9 @@ def _fault_motor(out_dir: Path, motors: dict[str, dict], marks: list[tuple[float
     return finish_stack(fig, axes, ("terminal voltage [V]", "wheel speed [rad/s]"), out_dir / "fault_motor.png")
 
 
-def _snapshots(out_dir: Path, scn: Scenario, truth: dict, events: list[dict[str, Any]],
-               decisions: list[dict[str, Any]]) -> Path:
+def _snapshots(
+    out_dir: Path, scn: Scenario, truth: dict, events: list[dict[str, Any]], decisions: list[dict[str, Any]]
+) -> Path:
     fig, ax = plt.subplots(figsize=(7.0, 5.6))
     names = [n for n in scn.robot_names if truth[n]]
     for name in names:
@@ -93,8 +104,11 @@ def _snapshots(out_dir: Path, scn: Scenario, truth: dict, events: list[dict[str,
     t_fault = min(float(e["t"]) for e in events if e["type"] == "fault_injected")
     t_decision, t_end = float(decisions[0]["t"]), float(truth[names[0]]["t"][-1])
     out = {e["robot"] for e in events if e["type"] == "assignment"}
-    for t, style, label in ((0.5 * t_fault, "k-", "before the fault"), (t_decision, "k--", "decision"),
-                            (t_end, "k:", "end")):
+    for t, style, label in (
+        (0.5 * t_fault, "k-", "before the fault"),
+        (t_decision, "k--", "decision"),
+        (t_end, "k:", "end"),
+    ):
         team = [n for n in names if t <= t_decision or n not in out]
         pts = np.array([position_at(truth[n], t) for n in team])
         ax.plot(*np.vstack([pts, pts[:1]]).T, style, lw=0.9, label=f"formation at {t:.1f} s ({label})")
@@ -107,8 +121,11 @@ def _snapshots(out_dir: Path, scn: Scenario, truth: dict, events: list[dict[str,
 
 def _formation_through(out_dir: Path, scn: Scenario, truth: dict, events: list[dict[str, Any]]) -> Path:
     """(l, φ) of each follower to the leader in force, against (l_d, φ_d) in force, over the whole run."""
-    slots = {r.name: [(0.0, r.controller.leader, r.controller.distance_m, r.controller.angle_deg)]
-             for r in scn.robots if isinstance(r.controller, FormationCfg)}
+    slots = {
+        r.name: [(0.0, r.controller.leader, r.controller.distance_m, r.controller.angle_deg)]
+        for r in scn.robots
+        if isinstance(r.controller, FormationCfg)
+    }
     for e in events:
         if e["type"] == "assignment":
             slots.pop(e["robot"], None)
@@ -122,16 +139,21 @@ def _formation_through(out_dir: Path, scn: Scenario, truth: dict, events: list[d
             lead = truth[leader]
             n = min(len(lead["t"]), len(fol["t"]))
             keep = (fol["t"][:n] >= t0) & (fol["t"][:n] < t1)
-            d_err, a_err = formation_errors({c: v[:n][keep] for c, v in lead.items()},
-                                            {c: v[:n][keep] for c, v in fol.items()}, distance, math.radians(angle_deg))
+            d_err, a_err = formation_errors(
+                {c: v[:n][keep] for c, v in lead.items()},
+                {c: v[:n][keep] for c, v in fol.items()},
+                distance,
+                math.radians(angle_deg),
+            )
             t = fol["t"][:n][keep]
-            line, = axes[0].plot(t, distance + d_err, lw=1.3, color=color, label=name if k == 0 else None)
+            (line,) = axes[0].plot(t, distance + d_err, lw=1.3, color=color, label=name if k == 0 else None)
             color = line.get_color()
             axes[0].plot(t, np.full_like(t, distance), "--", color=color, lw=0.9)
             axes[1].plot(t, np.degrees(np.unwrap(math.radians(angle_deg) + a_err)), lw=1.3, color=color)
             axes[1].plot(t, np.full_like(t, angle_deg), "--", color=color, lw=0.9)
-    return finish_stack(fig, axes, ("distance to leader l [m]", "angle to leader φ [deg]"),
-                         out_dir / "ftcc_formation.png")
+    return finish_stack(
+        fig, axes, ("distance to leader l [m]", "angle to leader φ [deg]"), out_dir / "ftcc_formation.png"
+    )
 
 
 def _velocities(out_dir: Path, truth: dict, decisions: list[dict[str, Any]]) -> Path:

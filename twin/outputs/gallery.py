@@ -22,9 +22,18 @@ import yaml
 
 #: Metrics shown on a card, in order; a key also matches its per-robot variants (``key.<robot>``).
 KEY_METRICS = (
-    "status", "duration_s", "tracking_rmse_m", "max_tracking_error_m", "formation_distance_error_m",
-    "formation_angle_error_deg", "min_robot_distance_m", "min_obstacle_distance_m", "collisions",
-    "fault_detect_delay_s", "assignment", "real_time_factor",
+    "status",
+    "duration_s",
+    "tracking_rmse_m",
+    "max_tracking_error_m",
+    "formation_distance_error_m",
+    "formation_angle_error_deg",
+    "min_robot_distance_m",
+    "min_obstacle_distance_m",
+    "collisions",
+    "fault_detect_delay_s",
+    "assignment",
+    "real_time_factor",
 )
 
 _PAGE = """<!doctype html>
@@ -88,8 +97,7 @@ def write_poster(video: Path, poster: Path) -> None:
 
 def key_metrics(metrics: dict[str, Any]) -> list[tuple[str, Any]]:
     """The :data:`KEY_METRICS` present in ``metrics``, per-robot variants after their base key."""
-    return [(k, metrics[k]) for base in KEY_METRICS for k in sorted(metrics)
-            if k == base or k.startswith(base + ".")]
+    return [(k, metrics[k]) for base in KEY_METRICS for k in sorted(metrics) if k == base or k.startswith(base + ".")]
 
 
 def _fmt(v: Any) -> str:
@@ -101,7 +109,7 @@ def _card(run_dir: Path) -> str:
     metrics = json.loads(metrics_file.read_text()) if metrics_file.exists() else {"status": "killed"}
     scenario = yaml.safe_load(scenario_file.read_text()) if scenario_file.exists() else {}
     rows = "\n".join(
-        f'<tr><td>{html.escape(k)}</td><td{" class=failed" if v in ("failed", "killed") else ""}>'
+        f"<tr><td>{html.escape(k)}</td><td{' class=failed' if v in ('failed', 'killed') else ''}>"
         f"{html.escape(_fmt(v))}</td></tr>"
         for k, v in key_metrics(metrics)
     )

@@ -7,6 +7,7 @@ Per-robot keys are ``<key>.<robot>``; the leader's (row 0) tracking metrics also
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -31,19 +32,29 @@ def tracking_errors(t: np.ndarray, x: np.ndarray, y: np.ndarray, traj: Trajector
     return np.hypot(x - ref[:, 0], y - ref[:, 1])
 
 
-def formation_errors(leader: dict[str, np.ndarray], follower: dict[str, np.ndarray], distance_m: float,
-                     angle_rad: float) -> tuple[np.ndarray, np.ndarray]:
+def formation_errors(
+    leader: dict[str, np.ndarray], follower: dict[str, np.ndarray], distance_m: float, angle_rad: float
+) -> tuple[np.ndarray, np.ndarray]:
     """Distance error (m) and angle error (rad, wrapped) of a follower's achieved slot in its leader's
     frame (eqs. 3.32–3.35) against (l_d, φ_d), at the common truth times."""
-    rel = np.array([relative_position((xl, yl), yaw, (xf, yf)) for xl, yl, yaw, xf, yf in
-                    zip(leader["x"], leader["y"], leader["yaw"], follower["x"], follower["y"])]).reshape(-1, 2)
+    rel = np.array(
+        [
+            relative_position((xl, yl), yaw, (xf, yf))
+            for xl, yl, yaw, xf, yf in zip(leader["x"], leader["y"], leader["yaw"], follower["x"], follower["y"])
+        ]
+    ).reshape(-1, 2)
     dist_err = np.hypot(rel[:, 0], rel[:, 1]) - distance_m
     angle_err = np.angle(np.exp(1j * (np.arctan2(rel[:, 1], rel[:, 0]) - angle_rad)))
     return dist_err, angle_err
 
 
-def _formation_metrics(truth: dict[str, dict[str, np.ndarray]], formations: dict[str, tuple[str, float, float]],
-                       t_from: float, t_until: float, suffix: str = "") -> dict[str, float]:
+def _formation_metrics(
+    truth: dict[str, dict[str, np.ndarray]],
+    formations: dict[str, tuple[str, float, float]],
+    t_from: float,
+    t_until: float,
+    suffix: str = "",
+) -> dict[str, float]:
     """RMS formation distance [m] and angle [deg] errors of each follower over t_from ≤ t < t_until [s]."""
     out = {}
     for follower, (leader, distance, angle) in formations.items():
@@ -54,16 +65,22 @@ def _formation_metrics(truth: dict[str, dict[str, np.ndarray]], formations: dict
         keep = (fol["t"][:n] >= t_from - 1e-9) & (fol["t"][:n] < t_until - 1e-9)
         if not keep.any():
             continue
-        d_err, a_err = formation_errors({k: v[:n][keep] for k, v in lead.items()},
-                                        {k: v[:n][keep] for k, v in fol.items()}, distance, angle)
+        d_err, a_err = formation_errors(
+            {k: v[:n][keep] for k, v in lead.items()}, {k: v[:n][keep] for k, v in fol.items()}, distance, angle
+        )
         out[f"formation_distance_error{suffix}_m.{follower}"] = float(np.sqrt(np.mean(d_err**2)))
         out[f"formation_angle_error{suffix}_deg.{follower}"] = float(np.degrees(np.sqrt(np.mean(a_err**2))))
     return out
 
 
-def ftcc_metrics(truth: dict[str, dict[str, np.ndarray]], events: list[dict[str, Any]],
-                 formations: dict[str, tuple[str, float, float]], formation_from_s: float, first_fault_s: float,
-                 after_decision_s: float) -> dict[str, Any]:
+def ftcc_metrics(
+    truth: dict[str, dict[str, np.ndarray]],
+    events: list[dict[str, Any]],
+    formations: dict[str, tuple[str, float, float]],
+    formation_from_s: float,
+    first_fault_s: float,
+    after_decision_s: float,
+) -> dict[str, Any]:
     """Chapter-4 FTCC metrics from the ``decision`` / ``assignment`` / ``reconfiguration_done`` events.
 
     ``decision.<robot>`` (reassign | recoordinate), ``assignment`` (follower → slot name), ``leader_after``,
@@ -92,7 +109,10 @@ def ftcc_metrics(truth: dict[str, dict[str, np.ndarray]], events: list[dict[str,
         if e["type"] == "reconfiguration":  # chapter 5: the planned paths, and where they really ended
             out |= {k: e[k] for k in ("pso_iterations", "pso_dt_s", "pso_T_s", "pso_feasible", "pso_min_distance_m")}
             t_end = float(e["t"]) + float(e["pso_T_s"])
-            ends = [np.hypot(*(np.array(position_at(truth[f], t_end)) - target)) for f, target in zip(e["followers"], e["targets_m"])]
+            ends = [
+                np.hypot(*(np.array(position_at(truth[f], t_end)) - target))
+                for f, target in zip(e["followers"], e["targets_m"])
+            ]
             out["reconfig_formation_error_m"] = float(np.sqrt(np.mean(np.square(ends))))
     t_after = float(decisions[-1]["t"]) + after_decision_s
     out.update(_formation_metrics(truth, slots, t_after, math.inf, suffix="_after"))
@@ -131,7 +151,7 @@ def compute_metrics(
     tracking_from_s: float,
     formations: dict[str, tuple[str, float, float]] | None = None,
     formation_from_s: float = 0.0,
-    obstacles: list[ObstacleCfg] = (),  # type: ignore[assignment]
+    obstacles: Sequence[ObstacleCfg] = (),
     after_decision_s: float = 15.0,
 ) -> dict[str, Any]:
     """Tracking, formation, safety, sensing, FDD/FTCC and solver metrics from the tables and events of
@@ -156,9 +176,9 @@ def compute_metrics(
         gaps[:, np.arange(len(robot_names)), np.arange(len(robot_names))] = np.inf
         out["min_robot_distance_m"] = float(gaps.min())
     if obstacles and any(truth.values()):
-        out["min_obstacle_distance_m"] = float(min(
-            obstacle_distance(c["t"], c["x"], c["y"], o).min() for c in truth.values() if c for o in obstacles
-        ))
+        out["min_obstacle_distance_m"] = float(
+            min(obstacle_distance(c["t"], c["x"], c["y"], o).min() for c in truth.values() if c for o in obstacles)
+        )
     tracking_until = float(decisions[0]["t"]) if decisions else math.inf  # the reference changes there
     for i, name in enumerate(robot_names):
         traj, rows = trajectories.get(name), truth[name]
@@ -189,8 +209,13 @@ def compute_metrics(
     return out
 
 
-def fdd_metrics(run_dir: Path, robot_names: list[str], events: list[dict[str, Any]],
-                final_window_s: float = 2.0, settle_tol: float = 0.02) -> dict[str, Any]:
+def fdd_metrics(
+    run_dir: Path,
+    robot_names: list[str],
+    events: list[dict[str, Any]],
+    final_window_s: float = 2.0,
+    settle_tol: float = 0.02,
+) -> dict[str, Any]:
     """Chapter-4 FDD metrics, for robots whose controller logged γ̂ (``fdd: true``); {} otherwise.
 
     γ̂ is the logged ``gamma_hat_<side>``: the diagnosis output of ``controllers.fdd.monitor.DriveFaultMonitor``
@@ -244,8 +269,9 @@ def fdd_metrics(run_dir: Path, robot_names: list[str], events: list[dict[str, An
                 g_true = float(motors[f"gamma_true_{side}"][-1])
                 out[f"{key}_ss_error.{name}_{side}"] = abs(g_final - g_true)
                 if settle_from is not None:
-                    out[f"{key}_settle_s.{name}_{side}"] = _settle_time(t, series, settle_from, float(t[final][-1]),
-                                                                       g_true, settle_tol)
+                    out[f"{key}_settle_s.{name}_{side}"] = _settle_time(
+                        t, series, settle_from, float(t[final][-1]), g_true, settle_tol
+                    )
         if delays:
             found = [d for d in delays if d is not None]
             out[f"fault_detect_delay_s.{name}"] = min(found) if found else None
@@ -254,8 +280,9 @@ def fdd_metrics(run_dir: Path, robot_names: list[str], events: list[dict[str, An
     return out
 
 
-def _settle_time(t: np.ndarray, gamma_hat: np.ndarray, t_fault: float, t_end: float, gamma_true: float,
-                 tol: float) -> float | None:
+def _settle_time(
+    t: np.ndarray, gamma_hat: np.ndarray, t_fault: float, t_end: float, gamma_true: float, tol: float
+) -> float | None:
     """Time [s] after ``t_fault`` from which |γ̂ − γ_true| ≤ ``tol`` at every sample up to ``t_end`` [s]
     (None: not even at ``t_end``)."""
     keep = (t >= t_fault - 1e-9) & (t <= t_end + 1e-9)

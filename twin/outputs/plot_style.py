@@ -1,4 +1,5 @@
-"""Shared figure helpers of the run plots (``twin.outputs.plots``, ``twin.outputs.fault_plots``): headless matplotlib."""
+"""Shared figure helpers of the run plots (``twin.outputs.plots``, ``twin.outputs.fault_plots``): headless
+matplotlib."""
 
 from __future__ import annotations
 

@@ -39,15 +39,26 @@ def make_plots(run_dir: Path, scn: Scenario, trajectories: dict[str, Trajectory]
     truth = {r: table_columns(run_dir, "truth", r) for r in scn.robot_names}
     if not any(truth.values()):
         return []
-    refs = {r: reference_positions(truth[r]["t"], trajectories[r])
-            for r in scn.robot_names if r in trajectories and truth[r]}
+    refs = {
+        r: reference_positions(truth[r]["t"], trajectories[r])
+        for r in scn.robot_names
+        if r in trajectories and truth[r]
+    }
     written = [_trajectory(out_dir, scn, truth, refs)]
     if refs:
         written.append(_states(out_dir, truth, refs, trajectories))
-        errors = {r: (truth[r]["t"], 1000 * np.hypot(truth[r]["x"] - ref[:, 0], truth[r]["y"] - ref[:, 1]))
-                  for r, ref in refs.items()}
-        written.append(_log_series(out_dir / "tracking_error.png", errors, "tracking error [mm]",
-                                   vline=(scn.metrics.tracking_from_s, "RMSE window starts")))
+        errors = {
+            r: (truth[r]["t"], 1000 * np.hypot(truth[r]["x"] - ref[:, 0], truth[r]["y"] - ref[:, 1]))
+            for r, ref in refs.items()
+        }
+        written.append(
+            _log_series(
+                out_dir / "tracking_error.png",
+                errors,
+                "tracking error [mm]",
+                vline=(scn.metrics.tracking_from_s, "RMSE window starts"),
+            )
+        )
         control = {r: table_columns(run_dir, "control", r) for r in refs}
         cost = {r: (c["t"], c["mpc_cost"]) for r, c in control.items() if c and np.isfinite(c["mpc_cost"]).any()}
         if cost:
@@ -70,16 +81,18 @@ def _trajectory(out_dir: Path, scn: Scenario, truth: dict, refs: dict) -> Path:
     fig, ax = plt.subplots(figsize=(6.4, 5.6))
     for o in scn.obstacles:
         cx, cy = o.center_m
-        ax.add_patch(plt.Rectangle((cx - o.size_m[0] / 2, cy - o.size_m[1] / 2), *o.size_m,
-                                   color="tab:brown", alpha=0.5))
+        ax.add_patch(
+            plt.Rectangle((cx - o.size_m[0] / 2, cy - o.size_m[1] / 2), *o.size_m, color="tab:brown", alpha=0.5)
+        )
     for name, cols in truth.items():
         if not cols:
             continue
-        line, = ax.plot(cols["x"], cols["y"], lw=1.6, label=f"{name} (actual)")
+        (line,) = ax.plot(cols["x"], cols["y"], lw=1.6, label=f"{name} (actual)")
         ax.plot(cols["x"][0], cols["y"][0], "o", color=line.get_color())
         if name in refs:
-            ax.plot(refs[name][:, 0], refs[name][:, 1], "--", color=line.get_color(), lw=1.0,
-                    label=f"{name} (reference)")
+            ax.plot(
+                refs[name][:, 0], refs[name][:, 1], "--", color=line.get_color(), lw=1.0, label=f"{name} (reference)"
+            )
     return finish_map(fig, ax, f"{scn.id}: trajectory vs reference", out_dir / "trajectory.png")
 
 
@@ -92,13 +105,14 @@ def _states(out_dir: Path, truth: dict, refs: dict, trajectories: dict) -> Path:
             (axes[1], c["y"], ref[:, 1]),
             (axes[2], np.unwrap(c["yaw"]), np.unwrap(_reference_heading(c["t"], trajectories[name]))),
         ):
-            line, = ax.plot(c["t"], actual, lw=1.4, label=f"{name}")
+            (line,) = ax.plot(c["t"], actual, lw=1.4, label=f"{name}")
             ax.plot(c["t"], reference, "--", color=line.get_color(), lw=1.0, label=f"{name} reference")
     return finish_stack(fig, axes, ("x [m]", "y [m]", "heading [rad]"), out_dir / "states.png", ncol=1)
 
 
-def _log_series(path: Path, series: dict[str, tuple[np.ndarray, np.ndarray]], ylabel: str,
-                vline: tuple[float, str] | None = None) -> Path:
+def _log_series(
+    path: Path, series: dict[str, tuple[np.ndarray, np.ndarray]], ylabel: str, vline: tuple[float, str] | None = None
+) -> Path:
     """One log-scale time series per robot (tracking error, MPC cost)."""
     fig, ax = plt.subplots(figsize=(7.5, 3.2))
     for name, (t, y) in series.items():
@@ -121,8 +135,12 @@ def _motors(out_dir: Path, motors: dict) -> Path:
         for wheel, ls in (("left", "-"), ("right", "--")):
             for ax, key in zip(axes, ("duty", "volts", "current", "wheel_speed")):
                 ax.plot(c["t"], c[f"{key}_{wheel}"], ls, lw=1.0, label=f"{name} {wheel}")
-    return finish_stack(fig, axes, ("PWM duty [-]", "terminal voltage [V]", "armature current [A]",
-                                     "wheel speed [rad/s]"), out_dir / "motors.png")
+    return finish_stack(
+        fig,
+        axes,
+        ("PWM duty [-]", "terminal voltage [V]", "armature current [A]", "wheel speed [rad/s]"),
+        out_dir / "motors.png",
+    )
 
 
 def _formation(out_dir: Path, truth: dict, slots: dict[str, FormationCfg]) -> Path:
@@ -133,14 +151,19 @@ def _formation(out_dir: Path, truth: dict, slots: dict[str, FormationCfg]) -> Pa
         if not lead or not fol:
             continue
         n = min(len(lead["t"]), len(fol["t"]))
-        d_err, a_err = formation_errors({k: v[:n] for k, v in lead.items()}, {k: v[:n] for k, v in fol.items()},
-                                        cfg.distance_m, np.radians(cfg.angle_deg))
-        for ax, actual, desired in ((axes[0], cfg.distance_m + d_err, cfg.distance_m),
-                                    (axes[1], cfg.angle_deg + np.degrees(a_err), cfg.angle_deg)):
-            line, = ax.plot(fol["t"][:n], actual, lw=1.4, label=name)
+        d_err, a_err = formation_errors(
+            {k: v[:n] for k, v in lead.items()},
+            {k: v[:n] for k, v in fol.items()},
+            cfg.distance_m,
+            np.radians(cfg.angle_deg),
+        )
+        for ax, actual, desired in (
+            (axes[0], cfg.distance_m + d_err, cfg.distance_m),
+            (axes[1], cfg.angle_deg + np.degrees(a_err), cfg.angle_deg),
+        ):
+            (line,) = ax.plot(fol["t"][:n], actual, lw=1.4, label=name)
             ax.axhline(desired, color=line.get_color(), ls="--", lw=1.0, label=f"{name} desired")
-    return finish_stack(fig, axes, ("distance to leader l [m]", "angle to leader φ [deg]"),
-                         out_dir / "formation.png")
+    return finish_stack(fig, axes, ("distance to leader l [m]", "angle to leader φ [deg]"), out_dir / "formation.png")
 
 
 def _avoidance(out_dir: Path, control: dict) -> Path:
@@ -150,7 +173,7 @@ def _avoidance(out_dir: Path, control: dict) -> Path:
         if not c:
             continue
         for ax, command, correction in ((axes[0], "v_cmd", "v_c"), (axes[1], "w_cmd", "w_c")):
-            line, = ax.plot(c["t"], c[command], lw=1.2, label=f"{name} command")
+            (line,) = ax.plot(c["t"], c[command], lw=1.2, label=f"{name} command")
             ax.plot(c["t"], c[correction], ":", color=line.get_color(), lw=1.2, label=f"{name} correction")
     return finish_stack(fig, axes, ("v, v_c [m/s]", "ω, ω_c [rad/s]"), out_dir / "avoidance.png")
 

@@ -27,16 +27,19 @@ PLOT_PERIOD_S = 0.05
 """Time step at which the planned paths are drawn [s]."""
 
 
-def make_reconfiguration_plots(run_dir: Path, truth: dict[str, dict[str, np.ndarray]],
-                               events: list[dict[str, Any]], D: float) -> list[Path]:
+def make_reconfiguration_plots(
+    run_dir: Path, truth: dict[str, dict[str, np.ndarray]], events: list[dict[str, Any]], D: float
+) -> list[Path]:
     """The four plots of the module docstring for the run's first ``reconfiguration`` event ([] if none)."""
     rec = next((e for e in events if e["type"] == "reconfiguration"), None)
     if rec is None:
         return []
     out_dir = Path(run_dir) / "plots"
     t0, T = float(rec["t"]), float(rec["pso_T_s"])
-    paths = {f: PiecewiseArcs(tuple(p), tuple(v), tuple(w), float(rec["pso_dt_s"]), t0)
-             for f, p, v, w in zip(rec["followers"], rec["start_poses"], rec["v_m_s"], rec["w_rad_s"])}
+    paths = {
+        f: PiecewiseArcs(tuple(p), tuple(v), tuple(w), float(rec["pso_dt_s"]), t0)
+        for f, p, v, w in zip(rec["followers"], rec["start_poses"], rec["v_m_s"], rec["w_rad_s"])
+    }
     t_plan = np.arange(t0, t0 + T + PLOT_PERIOD_S, PLOT_PERIOD_S)
     return [
         _paths(out_dir, truth, rec, paths, t_plan, D),
@@ -50,12 +53,13 @@ def _span(rows: dict[str, np.ndarray], t0: float, t1: float) -> np.ndarray:
     return (rows["t"] >= t0 - 1e-9) & (rows["t"] <= t1 + 1e-9)
 
 
-def _paths(out_dir: Path, truth: dict, rec: dict[str, Any], paths: dict[str, PiecewiseArcs],
-           t_plan: np.ndarray, D: float) -> Path:
+def _paths(
+    out_dir: Path, truth: dict, rec: dict[str, Any], paths: dict[str, PiecewiseArcs], t_plan: np.ndarray, D: float
+) -> Path:
     fig, ax = plt.subplots(figsize=(7.0, 5.6))
     for f, path in paths.items():
         planned = np.array([path.eval(float(t))[0] for t in t_plan])
-        line, = ax.plot(planned[:, 0], planned[:, 1], "--", lw=1.3, label=f"{f} planned")
+        (line,) = ax.plot(planned[:, 0], planned[:, 1], "--", lw=1.3, label=f"{f} planned")
         keep = _span(truth[f], t_plan[0], t_plan[-1])
         ax.plot(truth[f]["x"][keep], truth[f]["y"][keep], "-", color=line.get_color(), lw=1.0, label=f"{f} executed")
         ax.plot(*path.pose0[:2], "D", color=line.get_color(), ms=5)
@@ -65,8 +69,13 @@ def _paths(out_dir: Path, truth: dict, rec: dict[str, Any], paths: dict[str, Pie
         ax.plot(x, y, "ks", ms=6)
         ax.annotate(f"{name} (fixed)", (x, y), xytext=(6, 6), textcoords="offset points", fontsize=8)
         ax.add_patch(plt.Circle((x, y), D, fill=False, ls=":", color="k", lw=0.8))
-    return finish_map(fig, ax, f"CPTD + PSO reconfiguration: T = {float(rec['pso_T_s']):.2f} s, "
-                      f"Δt = {float(rec['pso_dt_s']):.2f} s, D = {D} m (dotted)", out_dir / "pso_paths.png")
+    return finish_map(
+        fig,
+        ax,
+        f"CPTD + PSO reconfiguration: T = {float(rec['pso_T_s']):.2f} s, "
+        f"Δt = {float(rec['pso_dt_s']):.2f} s, D = {D} m (dotted)",
+        out_dir / "pso_paths.png",
+    )
 
 
 def _inputs(out_dir: Path, truth: dict, rec: dict[str, Any], t0: float, T: float) -> Path:
@@ -82,8 +91,9 @@ def _inputs(out_dir: Path, truth: dict, rec: dict[str, Any], t0: float, T: float
     for ax, bounds in ((axes[0], V_BOUNDS_M_S), (axes[1], W_BOUNDS_RAD_S)):
         for b in bounds:
             ax.axhline(b, color="k", lw=0.7, ls=":")
-    return finish_stack(fig, axes, ("linear velocity v [m/s]", "angular velocity ω [rad/s]"),
-                        out_dir / "pso_inputs.png")
+    return finish_stack(
+        fig, axes, ("linear velocity v [m/s]", "angular velocity ω [rad/s]"), out_dir / "pso_inputs.png"
+    )
 
 
 def _distances(out_dir: Path, truth: dict, rec: dict[str, Any], D: float) -> Path:
@@ -97,8 +107,13 @@ def _distances(out_dir: Path, truth: dict, rec: dict[str, Any], D: float) -> Pat
         if truth.get(name):
             continue  # a real robot (the stopped leader, a parked one): its distances are drawn above
         for f in rec["followers"]:
-            ax.plot(truth[f]["t"], np.hypot(truth[f]["x"] - x, truth[f]["y"] - y), ":", lw=1.0,
-                    label=f"{f}–{name} (virtual, stopped)")
+            ax.plot(
+                truth[f]["t"],
+                np.hypot(truth[f]["x"] - x, truth[f]["y"] - y),
+                ":",
+                lw=1.0,
+                label=f"{f}–{name} (virtual, stopped)",
+            )
     ax.axhline(D, color="r", lw=1.0, ls="--", label=f"D = {D} m")
     t0 = float(rec["t"])
     ax.axvspan(t0, t0 + float(rec["pso_T_s"]), color="0.9", label="planned reconfiguration")

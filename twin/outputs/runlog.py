@@ -93,8 +93,9 @@ class FrameTable(Table):
     hot path. Written exactly like :class:`Table` (same parts, same reader).
     """
 
-    def __init__(self, path: Path, robots: list[str], columns: list[str], flush_rows: int = 4000,
-                 flush_interval_s: float = 1.0) -> None:
+    def __init__(
+        self, path: Path, robots: list[str], columns: list[str], flush_rows: int = 4000, flush_interval_s: float = 1.0
+    ) -> None:
         super().__init__(path, flush_rows, flush_interval_s)
         self.robots = np.asarray(robots)
         self.columns = list(columns)
@@ -102,10 +103,13 @@ class FrameTable(Table):
     def append_frames(self, t: np.ndarray, values: np.ndarray) -> None:
         """Append K frames: times (K,) [s] and values (K, N, C) in the order of ``columns``."""
         k, n = values.shape[:2]
-        self.append({
-            "t": np.repeat(t, n), "robot": np.tile(self.robots, k),
-            **{c: values[:, :, j].reshape(-1) for j, c in enumerate(self.columns)},
-        })
+        self.append(
+            {
+                "t": np.repeat(t, n),
+                "robot": np.tile(self.robots, k),
+                **{c: values[:, :, j].reshape(-1) for j, c in enumerate(self.columns)},
+            }
+        )
 
 
 class EventLog:
@@ -143,8 +147,14 @@ def _jsonable(v: Any) -> Any:
 class RunLog:
     """All tables and the event stream of one run directory."""
 
-    def __init__(self, run_dir: Path, robots: list[str], frame_columns: dict[str, list[str]],
-                 flush_rows: int = 4000, flush_interval_s: float = 1.0) -> None:
+    def __init__(
+        self,
+        run_dir: Path,
+        robots: list[str],
+        frame_columns: dict[str, list[str]],
+        flush_rows: int = 4000,
+        flush_interval_s: float = 1.0,
+    ) -> None:
         """``frame_columns`` names the tables written frame-wise (:class:`FrameTable`) and their columns."""
         self.run_dir = run_dir
         self.tables: dict[str, Table] = {}
@@ -157,7 +167,10 @@ class RunLog:
         self.events = EventLog(run_dir / "events.jsonl")
 
     def append_frames(self, table: str, t: np.ndarray, values: np.ndarray) -> None:
-        self.tables[table].append_frames(t, values)  # type: ignore[attr-defined]
+        frames = self.tables[table]
+        if not isinstance(frames, FrameTable):
+            raise KeyError(f"{table} is not a frame table")
+        frames.append_frames(t, values)
 
     def append(self, table: str, block: dict[str, Any]) -> None:
         self.tables[table].append(block)

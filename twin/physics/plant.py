@@ -17,6 +17,7 @@ pose ``(x, y, z, yaw)``, world velocity ``(vx, vy, wz)``, wheel angles and speed
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -24,10 +25,8 @@ import mujoco
 import numpy as np
 
 from controllers.qgv import WHEELS
-
-from twin.scenario import ObstacleCfg
 from twin.physics.scene import OBSTACLE_PREFIX
-
+from twin.scenario import ObstacleCfg
 
 #: Layout of a plant's raw frame, one row per robot: what the loop copies at every motion-capture
 #: exposure (a few µs, no derived quantities) and decodes in batches with :func:`decode_frames`.
@@ -52,14 +51,23 @@ def decode_frames(frames: np.ndarray) -> dict[str, np.ndarray]:
     yaw = np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
     vx, vy = f["lin_vel"][..., 0], f["lin_vel"][..., 1]
     return {
-        "x": f["pos"][..., 0], "y": f["pos"][..., 1], "z": f["pos"][..., 2], "yaw": yaw,
-        "vx": vx, "vy": vy, "v": vx * np.cos(yaw) + vy * np.sin(yaw),
+        "x": f["pos"][..., 0],
+        "y": f["pos"][..., 1],
+        "z": f["pos"][..., 2],
+        "yaw": yaw,
+        "vx": vx,
+        "vy": vy,
+        "v": vx * np.cos(yaw) + vy * np.sin(yaw),
         # world yaw rate: row 3 of R(q) times the body-frame angular velocity
         "wz": 2 * (x * z - w * y) * wx + 2 * (y * z + w * x) * wy + (1 - 2 * (x * x + y * y)) * wz,
-        "wheel_angle_left": f["wheel_angle"][..., 0], "wheel_angle_right": f["wheel_angle"][..., 1],
-        "wheel_speed_left": f["wheel_speed"][..., 0], "wheel_speed_right": f["wheel_speed"][..., 1],
-        "current_left": f["current"][..., 0], "current_right": f["current"][..., 1],
-        "volts_left": f["volts"][..., 0], "volts_right": f["volts"][..., 1],
+        "wheel_angle_left": f["wheel_angle"][..., 0],
+        "wheel_angle_right": f["wheel_angle"][..., 1],
+        "wheel_speed_left": f["wheel_speed"][..., 0],
+        "wheel_speed_right": f["wheel_speed"][..., 1],
+        "current_left": f["current"][..., 0],
+        "current_right": f["current"][..., 1],
+        "volts_left": f["volts"][..., 0],
+        "volts_right": f["volts"][..., 1],
     }
 
 
@@ -96,7 +104,10 @@ class Plant(Protocol):
     model: mujoco.MjModel
     dt: float
     n_robots: int
-    time: float
+
+    @property
+    def time(self) -> float:
+        """Simulated time [s]."""
 
     def set_volts(self, robot: int, volts: np.ndarray) -> None: ...
     def advance(self, nstep: int) -> None: ...
@@ -120,7 +131,7 @@ class DriveGeometry:
     gear: float
 
     @classmethod
-    def from_model(cls, model: mujoco.MjModel, robot: str) -> "DriveGeometry":
+    def from_model(cls, model: mujoco.MjModel, robot: str) -> DriveGeometry:
         left = model.body(f"{robot}/left_wheel")
         right = model.body(f"{robot}/right_wheel")
         act = model.actuator(f"{robot}/left_motor")
@@ -143,7 +154,7 @@ class DriveGeometry:
         return self.motor_damping_nms * self.steady_wheel_speed(volts) * self.gear / self.motor_const
 
 
-def _moving_obstacles(model: mujoco.MjModel, obstacles: list[ObstacleCfg]) -> list[tuple[int, np.ndarray, np.ndarray]]:
+def _moving_obstacles(model: mujoco.MjModel, obstacles: Sequence[ObstacleCfg]) -> list[tuple[int, np.ndarray, np.ndarray]]:
     """(mocap id, p0, velocity) of each moving obstacle: p(t) = p0 + velocity·t."""
     return [
         (model.body(f"{OBSTACLE_PREFIX}{o.name}").mocapid[0], np.array(o.center_m), np.array(o.velocity_m_s))
@@ -164,7 +175,7 @@ class MujocoPlant(_FrameReadouts):
         self,
         model: mujoco.MjModel,
         robot_names: list[str],
-        obstacles: list[ObstacleCfg] = (),  # type: ignore[assignment]
+        obstacles: Sequence[ObstacleCfg] = (),
     ) -> None:
         self.model = model
         self.data = mujoco.MjData(model)
@@ -279,7 +290,7 @@ class KinematicPlant(_FrameReadouts):
         model: mujoco.MjModel,
         robot_names: list[str],
         start_poses: np.ndarray,
-        obstacles: list[ObstacleCfg] = (),  # type: ignore[assignment]
+        obstacles: Sequence[ObstacleCfg] = (),
     ) -> None:
         self.model = model
         self._data = mujoco.MjData(model)  # posed on demand, for range rays only (no dynamics)
@@ -351,8 +362,19 @@ class KinematicPlant(_FrameReadouts):
         lin = np.column_stack([v * np.cos(th), v * np.sin(th), zeros])
         ang = np.column_stack([zeros, zeros, w])
         currents = np.array([g.steady_current(vv) for g, vv in zip(self.geometry, self._volts)])
-        return np.hstack([self._pose[:, :2], self._z[:, None], quat, self._wheel_angle, lin, ang,
-                          self._wheel_speeds(), currents, self._volts])
+        return np.hstack(
+            [
+                self._pose[:, :2],
+                self._z[:, None],
+                quat,
+                self._wheel_angle,
+                lin,
+                ang,
+                self._wheel_speeds(),
+                currents,
+                self._volts,
+            ]
+        )
 
     def new_contacts(self) -> list[tuple[str, str]]:
         """The kinematic plant has no contact model: robots pass through obstacles (as in the thesis)."""

@@ -160,8 +160,18 @@ class RangeFinder:
         geom_id = np.empty((n, r), dtype=np.int32)
         for i in range(n):
             mujoco.mj_multiRay(
-                self.model, data, origin[i], direction[i].reshape(-1), self._geomgroup, True, int(self._base[i]),
-                self._geomid, self._dist, None, r, p.max_range_m,
+                self.model,
+                data,
+                origin[i],
+                direction[i].reshape(-1),
+                self._geomgroup,
+                True,
+                int(self._base[i]),
+                self._geomid,
+                self._dist,
+                None,
+                r,
+                p.max_range_m,
             )
             range_m[i], geom_id[i] = self._dist, self._geomid
         hit = geom_id >= 0

@@ -10,6 +10,7 @@ can open it in MuJoCo.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -54,7 +55,7 @@ def _robot_spec(tyre_floor_friction: float | None = None) -> mujoco.MjSpec:
 def build_spec(
     arena: str,
     robots: list[RobotPlacement],
-    obstacles: list[ObstacleCfg] = (),  # type: ignore[assignment]
+    obstacles: Sequence[ObstacleCfg] = (),
     physics_dt_s: float = 0.001,
     tyre_floor_friction: float | None = None,
 ) -> mujoco.MjSpec:
@@ -93,9 +94,7 @@ def _add_obstacle(spec: mujoco.MjSpec, o: ObstacleCfg) -> None:
 
 def build_scene(scn: Scenario) -> mujoco.MjSpec:
     """The scene of a validated scenario."""
-    placements = [
-        RobotPlacement(r.name, r.start.x_m, r.start.y_m, r.start.heading_rad) for r in scn.robots
-    ]
+    placements = [RobotPlacement(r.name, r.start.x_m, r.start.y_m, r.start.heading_rad) for r in scn.robots]
     return build_spec(scn.arena, placements, scn.obstacles, scn.timing.physics_dt_s, scn.tyre_floor_friction)
 
 

@@ -24,7 +24,6 @@ class ScenarioError(ValueError):
     """Invalid scenario input. The message names the file, the field and the value."""
 
 
-
 # --------------------------------------------------------------------------------------------- loading
 def scenario_path(ref: str) -> Path:
     """Resolve a scenario id (``scenarios/<id>.yaml``) or a path to a YAML file."""
@@ -115,4 +114,3 @@ def list_scenarios() -> list[tuple[str, str]]:
         raw = _read_raw(p, ())
         out.append((p.stem, str(raw.get("description", "")).strip().splitlines()[0] if raw else ""))
     return out
-

@@ -4,7 +4,7 @@ obstacles (validated by pydantic, ``extra="forbid"``; SI units, radians unless t
 from __future__ import annotations
 
 import math
-from typing import Annotated, Literal, Union
+from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
@@ -14,7 +14,6 @@ Vec2 = tuple[float, float]
 
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
-
 
 
 # --------------------------------------------------------------------------------------------- poses
@@ -67,7 +66,7 @@ class PolylineCfg(_Strict):
     closed: bool = True
 
 
-TrajectoryCfg = Annotated[Union[LissajousCfg, CircleCfg, PolylineCfg], Field(discriminator="type")]
+TrajectoryCfg = Annotated[LissajousCfg | CircleCfg | PolylineCfg, Field(discriminator="type")]
 
 
 # ----------------------------------------------------------------------------------------- controllers
@@ -100,11 +99,9 @@ class _TrackerCfg(_Strict):
     fdd_filter: Literal["tskf", "askf"] = "tskf"
 
     @model_validator(mode="after")
-    def _horizons(self) -> "_TrackerCfg":
+    def _horizons(self) -> _TrackerCfg:
         if self.horizon_ctrl > self.horizon_pred:
-            raise ValueError(
-                f"horizon_ctrl ({self.horizon_ctrl}) must not exceed horizon_pred ({self.horizon_pred})"
-            )
+            raise ValueError(f"horizon_ctrl ({self.horizon_ctrl}) must not exceed horizon_pred ({self.horizon_pred})")
         if min(self.q_diag) < 0 or min(self.r_diag) <= 0:
             raise ValueError(f"q_diag must be ≥ 0 and r_diag > 0, got {self.q_diag}, {self.r_diag}")
         return self
@@ -154,7 +151,7 @@ class ChirpCfg(_Strict):
     amplitude: float = Field(gt=0, le=1)
 
     @model_validator(mode="after")
-    def _order(self) -> "ChirpCfg":
+    def _order(self) -> ChirpCfg:
         if self.t_end_s <= self.t_start_s:
             raise ValueError(f"t_end_s ({self.t_end_s}) must be after t_start_s ({self.t_start_s})")
         return self
@@ -180,7 +177,7 @@ class ReplayCfg(_Strict):
     robot: str | None = None
 
 
-ControllerCfg = Annotated[Union[TrackingCfg, FormationCfg, OpenLoopCfg, ReplayCfg], Field(discriminator="type")]
+ControllerCfg = Annotated[TrackingCfg | FormationCfg | OpenLoopCfg | ReplayCfg, Field(discriminator="type")]
 
 
 # ---------------------------------------------------------------------------------------------- robots
@@ -214,5 +211,3 @@ class ObstacleCfg(_Strict):
     @property
     def moving(self) -> bool:
         return self.velocity_m_s != (0.0, 0.0)
-
-

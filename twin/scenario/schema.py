@@ -127,7 +127,7 @@ class Scenario(_Strict):
     notes: str | None = None
 
     @model_validator(mode="after")
-    def _consistency(self) -> "Scenario":
+    def _consistency(self) -> Scenario:
         names = [r.name for r in self.robots]
         if len(set(names)) != len(names):
             raise ValueError(f"robot names must be unique, got {names}")
@@ -163,8 +163,10 @@ class Scenario(_Strict):
             if v.robot in names:
                 raise ValueError(f"ftcc.virtual_fault.robot: {v.robot!r} is a real robot (robots: {names})")
             if ftcc.method != "hungarian":
-                raise ValueError("ftcc.virtual_fault: needs method hungarian (the graph reconfigurations "
-                                 "place every follower by its label)")
+                raise ValueError(
+                    "ftcc.virtual_fault: needs method hungarian (the graph reconfigurations "
+                    "place every follower by its label)"
+                )
             followers = followers + [v.robot]
         if not isinstance(self.robots[0].controller, TrackingCfg):
             raise ValueError(f"ftcc: robots.0 ({names[0]!r}) must be a trajectory_tracking leader")
@@ -172,18 +174,24 @@ class Scenario(_Strict):
             if not isinstance(r.controller, FormationCfg) or r.controller.leader != names[0]:
                 raise ValueError(f"ftcc: robots.{i} ({r.name!r}) must be a formation follower of {names[0]!r}")
             if r.controller.law != "lmpc":
-                raise ValueError(f"ftcc: robots.{i}.controller.law: {r.controller.law!r}: the FTCC supervisor "
-                                 "re-targets followers (promotion, parking, planned paths), which only the "
-                                 "trajectory-tracking law 'lmpc' can follow")
+                raise ValueError(
+                    f"ftcc: robots.{i}.controller.law: {r.controller.law!r}: the FTCC supervisor "
+                    "re-targets followers (promotion, parking, planned paths), which only the "
+                    "trajectory-tracking law 'lmpc' can follow"
+                )
         if ftcc.method == "hungarian":
             if ftcc.new_shape is not None:
                 shapes = FORMATION_LIBRARY.get(len(followers), {})
                 if ftcc.new_shape not in shapes:
-                    raise ValueError(f"ftcc.new_shape: {ftcc.new_shape!r} is not a {len(followers)}-robot shape "
-                                     f"of the library ({sorted(shapes)})")
+                    raise ValueError(
+                        f"ftcc.new_shape: {ftcc.new_shape!r} is not a {len(followers)}-robot shape "
+                        f"of the library ({sorted(shapes)})"
+                    )
             elif len(ftcc.new_slots_m) != len(followers) - 1:
-                raise ValueError(f"ftcc.new_slots_m: {len(ftcc.new_slots_m)} slots given; after one fault "
-                                 f"{len(followers) - 1} followers need a slot (or give ftcc.new_shape)")
+                raise ValueError(
+                    f"ftcc.new_slots_m: {len(ftcc.new_slots_m)} slots given; after one fault "
+                    f"{len(followers) - 1} followers need a slot (or give ftcc.new_shape)"
+                )
 
     def ftcc_slots(self) -> tuple[tuple[float, float], ...]:
         """The new formation's follower slots [m] in the leader's frame (``ftcc.new_slots_m`` or the shape)."""
@@ -221,9 +229,5 @@ def ensure_multiple(value: float, dt: float, key: str) -> int:
     """Return ``value / dt`` as an integer, or raise if it is not one (the loop runs on a tick grid)."""
     n = round(value / dt)
     if abs(n * dt - value) > 1e-9 * max(1.0, abs(value)):
-        raise ValueError(
-            f"{key} = {value} s is not an integer multiple of the physics step {dt} s"
-        )
+        raise ValueError(f"{key} = {value} s is not an integer multiple of the physics step {dt} s")
     return n
-
-

@@ -37,7 +37,8 @@ def test_wheel_load_zero_on_straight_lines_and_opposes_turning():
     assert common == pytest.approx(WHEEL_RADIUS_M * MASS_KG * COM_BEHIND_Q_M * w**2 / 2.0)
     differential = (spin[1] - spin[0]) / 2.0  # right wheel loaded against the CCW turn
     assert differential == pytest.approx(
-        WHEEL_RADIUS_M / (2 * HALF_AXLE_M) * TURN_RESISTANCE_NM * np.tanh(w / TURN_RESISTANCE_RATE_RAD_S))
+        WHEEL_RADIUS_M / (2 * HALF_AXLE_M) * TURN_RESISTANCE_NM * np.tanh(w / TURN_RESISTANCE_RATE_RAD_S)
+    )
     mirrored = wheel_load_torque(np.array([HALF_AXLE_M * w, -HALF_AXLE_M * w]) / WHEEL_RADIUS_M)
     np.testing.assert_allclose(mirrored, spin[::-1])
 
@@ -57,7 +58,8 @@ def test_caster_load_is_zero_without_swing_and_resists_the_turn_that_swings_it()
     force = (side[0] + side[1]) / WHEEL_RADIUS_M  # forward load [N]
     assert force == pytest.approx(-CASTER_SWIVEL_DAMPING_NM_S * rate / CASTER_TRAIL_M)
     assert (side[1] - side[0]) * HALF_AXLE_M / WHEEL_RADIUS_M == pytest.approx(
-        CASTER_SWIVEL_DAMPING_NM_S * abs(rate))  # the trail's arm only: d cos δ = 0
+        CASTER_SWIVEL_DAMPING_NM_S * abs(rate)
+    )  # the trail's arm only: d cos δ = 0
 
 
 def test_input_delay_splits_the_period_without_changing_a_held_input():

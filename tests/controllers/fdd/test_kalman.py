@@ -47,8 +47,6 @@ def _simulate(gamma_true: np.ndarray, k0: int, n_steps: int, seed: int = 0):
         yield t, u, C @ x + rng.multivariate_normal(np.zeros(2), R)
 
 
-
-
 def _filterpy_askf(A, B, C, Qx, Rm, Qg, n_known: int = 0) -> KalmanFilter:
     """The augmented-state filter on [x; γ] written directly with filterpy (the independent reference):
     F = [[A, −B diag(u)], [0, I]] is set before each predict, Q = blkdiag(Qx, Qγ), H = [C, 0]."""
@@ -61,6 +59,7 @@ def _filterpy_askf(A, B, C, Qx, Rm, Qg, n_known: int = 0) -> KalmanFilter:
     kf.H = np.hstack([C, np.zeros((C.shape[0], m))])
     kf.B = np.vstack([np.eye(n), np.zeros((m, n))]) if n_known else np.vstack([B, np.zeros((m, m))])
     return kf
+
 
 def test_motor_model_dc_gain_matches_steady_state_motor():
     """Eq. 4.5's DC gain equals MotorModel's steady state: ω_m/E = K_c/(b R_a + K_c²) ≈ 42.0 rad/s/V."""
@@ -130,7 +129,7 @@ def test_gamma_converges_and_healthy_motor_stays_quiet(faulty):
     err = np.abs(estimates[:, faulty] - 0.85)
     settled = k0 + int(np.flatnonzero(err[k0:] >= 0.02).max(initial=-1)) + 1  # first step after the last miss
     assert (settled - k0) * TS <= TS
-    assert np.mean(err[k0 + 40:]) < 0.0065  # the thesis's steady error
+    assert np.mean(err[k0 + 40 :]) < 0.0065  # the thesis's steady error
     assert np.max(np.abs(estimates[:, 1 - faulty])) < DETECTION_THRESHOLD
     assert np.max(np.abs(estimates[:k0, faulty])) < DETECTION_THRESHOLD
 

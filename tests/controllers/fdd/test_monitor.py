@@ -13,7 +13,12 @@ from controllers.qgv import WHEEL_RADIUS_M, MotorModel
 
 TS = 0.05  # filter period of §4.3 [s]
 PARAMS = MonitorParams()
-INPUT_DELAY_S, STARTUP_S, SLIP_M_S, SLIP_HOLD_S = PARAMS.input_delay_s, PARAMS.startup_s, PARAMS.slip_m_s, PARAMS.slip_hold_s
+INPUT_DELAY_S, STARTUP_S, SLIP_M_S, SLIP_HOLD_S = (
+    PARAMS.input_delay_s,
+    PARAMS.startup_s,
+    PARAMS.slip_m_s,
+    PARAMS.slip_hold_s,
+)
 
 
 def _turning_input(k: int) -> np.ndarray:
@@ -52,8 +57,8 @@ def test_drive_monitor_estimates_and_isolates_a_fault(faulty):
         detections.update({i: t for i in new})
     est = np.array(est)
     assert list(detections) == [faulty] and 0.0 < detections[faulty] - k0 * TS <= 0.5
-    assert np.max(np.abs(est[k0 + 20:, faulty] - 0.35)) < 0.02
-    assert np.mean(np.abs(est[k0 + 40:, faulty] - 0.35)) < 0.005
+    assert np.max(np.abs(est[k0 + 20 :, faulty] - 0.35)) < 0.02
+    assert np.mean(np.abs(est[k0 + 40 :, faulty] - 0.35)) < 0.005
     assert np.max(np.abs(est[:, 1 - faulty])) < DETECTION_THRESHOLD
 
 
@@ -129,8 +134,6 @@ def test_drive_monitor_gates_start_up_and_slip():
     fresh = DriveFaultMonitor(motor, TS)
     first = next(k * TS for k in range(60) if fresh.step(u, wheel, k * TS)[1])
     assert STARTUP_S <= first <= STARTUP_S + 0.5
-
-
 
 
 @pytest.mark.parametrize("faulty", [0, 1])

@@ -26,8 +26,9 @@ def smooth_motion(t: np.ndarray, seed: int) -> np.ndarray:
 
 
 def as_array(samples) -> np.ndarray:
-    return np.array([[s.robot, s.t_capture, s.t_arrival, s.x, s.y, s.z, s.yaw, s.valid, s.mean_error_m]
-                     for s in samples])
+    return np.array(
+        [[s.robot, s.t_capture, s.t_arrival, s.x, s.y, s.z, s.yaw, s.valid, s.mean_error_m] for s in samples]
+    )
 
 
 def run_frames(mocap: MotionCapture, truth: np.ndarray) -> list:
@@ -73,8 +74,9 @@ def test_noise_std_matches_config_within_chi_square_bound():
     params = PROFILES["lab"]
     n_robots, n_frames = 50, 2000
     g = np.random.default_rng(2)
-    truth = np.concatenate([g.uniform(-3, 3, (n_frames, n_robots, 3)),
-                            g.uniform(-np.pi, np.pi, (n_frames, n_robots, 1))], axis=2)
+    truth = np.concatenate(
+        [g.uniform(-3, 3, (n_frames, n_robots, 3)), g.uniform(-np.pi, np.pi, (n_frames, n_robots, 1))], axis=2
+    )
     truth[..., 3] = wrap_angle(truth[..., 3])
     mocap = MotionCapture(params, n_robots, component_rng(3, "mocap"))
     s = as_array(run_frames(mocap, truth))
@@ -138,8 +140,7 @@ def test_ideal_profile_returns_truth_exactly_without_latency():
 
 def test_same_seed_gives_same_samples():
     truth = np.zeros((500, 4, 4))
-    runs = [as_array(run_frames(MotionCapture(PROFILES["lab"], 4, component_rng(9, "mocap")), truth))
-            for _ in range(2)]
+    runs = [as_array(run_frames(MotionCapture(PROFILES["lab"], 4, component_rng(9, "mocap")), truth)) for _ in range(2)]
     np.testing.assert_array_equal(runs[0], runs[1])  # NaN-aware
     other = as_array(run_frames(MotionCapture(PROFILES["lab"], 4, component_rng(10, "mocap")), truth))
     assert not np.array_equal(runs[0], other, equal_nan=True)
@@ -156,8 +157,13 @@ def test_delivery_order_and_arrival_time():
 
 
 def test_invalid_params_and_use_rejected():
-    for kwargs in (dict(rate_hz=0.0), dict(latency_s=-0.001), dict(pos_noise_std_m=-1.0),
-                   dict(dropout_enter_prob=1.5), dict(dropout_exit_prob=0.0)):
+    for kwargs in (
+        dict(rate_hz=0.0),
+        dict(latency_s=-0.001),
+        dict(pos_noise_std_m=-1.0),
+        dict(dropout_enter_prob=1.5),
+        dict(dropout_exit_prob=0.0),
+    ):
         with pytest.raises(ValueError, match="MocapParams"):
             MocapParams(**kwargs)
     mocap = MotionCapture(PROFILES["lab"], 2, component_rng(12, "mocap"))

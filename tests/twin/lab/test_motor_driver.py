@@ -41,8 +41,9 @@ def test_deadband_zeroes_small_duty_and_passes_larger_duty_unchanged():
 
 def test_loss_of_effectiveness_scales_volts_from_onset():
     gamma = 0.38
-    drv = MotorDriver(MotorDriverParams(battery_v=V),
-                      [Fault(wheel=0, t_start_s=13.0, kind="loss_of_effectiveness", gamma=gamma)])
+    drv = MotorDriver(
+        MotorDriverParams(battery_v=V), [Fault(wheel=0, t_start_s=13.0, kind="loss_of_effectiveness", gamma=gamma)]
+    )
     duty = np.array([0.5, 0.5])
     np.testing.assert_allclose(drv.volts(duty, 12.999), [6.0, 6.0])
     np.testing.assert_allclose(drv.gamma_true(12.999), [0.0, 0.0])
@@ -53,8 +54,7 @@ def test_loss_of_effectiveness_scales_volts_from_onset():
 
 
 def test_overlapping_loss_of_effectiveness_composes():
-    faults = [Fault(1, 1.0, "loss_of_effectiveness", gamma=0.5),
-              Fault(1, 2.0, "loss_of_effectiveness", gamma=0.2)]
+    faults = [Fault(1, 1.0, "loss_of_effectiveness", gamma=0.5), Fault(1, 2.0, "loss_of_effectiveness", gamma=0.2)]
     drv = MotorDriver(MotorDriverParams(battery_v=V), faults)
     v = drv.volts(np.array([0.5, 0.5]), 3.0)
     g = drv.gamma_true(3.0)
@@ -81,9 +81,11 @@ def test_outage_gives_zero_volts_until_it_ends():
 
 
 def test_activations_report_each_fault_exactly_once_on_its_onset_tick():
-    faults = [Fault(0, 0.0, "loss_of_effectiveness", gamma=0.1),
-              Fault(1, 12.0, "loss_of_effectiveness", gamma=0.92),
-              Fault(0, 4.0, "outage", t_end_s=5.0)]
+    faults = [
+        Fault(0, 0.0, "loss_of_effectiveness", gamma=0.1),
+        Fault(1, 12.0, "loss_of_effectiveness", gamma=0.92),
+        Fault(0, 4.0, "outage", t_end_s=5.0),
+    ]
     drv = MotorDriver(MotorDriverParams(battery_v=V), faults)
     dt = 0.001
     reported: dict[Fault, list[float]] = {f: [] for f in faults}
@@ -101,24 +103,33 @@ def test_activations_report_each_fault_exactly_once_on_its_onset_tick():
     assert drv.fault_times() == [0.0, 4.0, 5.0, 12.0]
 
 
-@pytest.mark.parametrize("kwargs", [
-    dict(wheel=2, t_start_s=1.0, kind="outage"),
-    dict(wheel=0, t_start_s=1.0, kind="loss_of_effectiveness", gamma=1.5),
-    dict(wheel=0, t_start_s=1.0, kind="loss_of_effectiveness", gamma=-0.1),
-    dict(wheel=0, t_start_s=1.0, kind="broken"),
-    dict(wheel=0, t_start_s=1.0, kind="outage", t_end_s=0.5),
-    dict(wheel=0, t_start_s=math.nan, kind="outage"),
-    dict(wheel=1, t_start_s=1.0, kind="stuck", stuck_duty=1.2),
-])
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        dict(wheel=2, t_start_s=1.0, kind="outage"),
+        dict(wheel=0, t_start_s=1.0, kind="loss_of_effectiveness", gamma=1.5),
+        dict(wheel=0, t_start_s=1.0, kind="loss_of_effectiveness", gamma=-0.1),
+        dict(wheel=0, t_start_s=1.0, kind="broken"),
+        dict(wheel=0, t_start_s=1.0, kind="outage", t_end_s=0.5),
+        dict(wheel=0, t_start_s=math.nan, kind="outage"),
+        dict(wheel=1, t_start_s=1.0, kind="stuck", stuck_duty=1.2),
+    ],
+)
 def test_invalid_fault_rejected(kwargs):
     with pytest.raises(ValueError, match="Fault"):
         Fault(**kwargs)
 
 
-@pytest.mark.parametrize("kwargs", [
-    dict(battery_v=0.0), dict(deadband_duty=-0.01), dict(max_duty=1.2),
-    dict(deadband_duty=0.5, max_duty=0.4), dict(duty_resolution=-1e-3),
-])
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        dict(battery_v=0.0),
+        dict(deadband_duty=-0.01),
+        dict(max_duty=1.2),
+        dict(deadband_duty=0.5, max_duty=0.4),
+        dict(duty_resolution=-1e-3),
+    ],
+)
 def test_invalid_driver_params_rejected(kwargs):
     with pytest.raises(ValueError, match="MotorDriverParams"):
         MotorDriverParams(**kwargs)

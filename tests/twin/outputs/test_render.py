@@ -22,12 +22,15 @@ import mujoco
 import numpy as np
 import pytest
 
-import twin.outputs.render as render
+import twin.outputs.gl as gl
+import twin.outputs.overlay as overlay
+import twin.outputs.replay as replay
+from twin.outputs.cameras import CameraTrack, critically_damped, team_camera
 from twin.outputs.gallery import build_gallery
-from twin.outputs.render import (
-    GLBackendError, RenderInputError, RenderOptions, caption_text, critically_damped, frame_times,
-    measure_fps, render_run, team_camera,
-)
+from twin.outputs.gl import GLBackendError
+from twin.outputs.overlay import caption_text
+from twin.outputs.render import RenderInputError, RenderOptions, check_render_input, measure_fps, render_run
+from twin.outputs.replay import frame_times
 from twin.outputs.runlog import table_columns
 from twin.runner import run_scenario
 from twin.scenario import load_scenario
@@ -40,8 +43,9 @@ def _headless_env() -> dict[str, str]:
 
 def _twin(*args: str, timeout: float = 300) -> subprocess.CompletedProcess[str]:
     """The CLI in a fresh process without a display."""
-    return subprocess.run([sys.executable, "-m", "twin.cli", *args], env=_headless_env(), capture_output=True,
-                          text=True, timeout=timeout)
+    return subprocess.run(
+        [sys.executable, "-m", "twin.cli", *args], env=_headless_env(), capture_output=True, text=True, timeout=timeout
+    )
 
 
 def _frames(video: Path) -> tuple[list[np.ndarray], float, str]:
@@ -59,8 +63,9 @@ def _frames(video: Path) -> tuple[list[np.ndarray], float, str]:
     return frames, fps, fourcc
 
 
-def _free_camera_pixel(track: render.CameraTrack, k: int, fovy_deg: float, p: np.ndarray,
-                       width: int, height: int) -> np.ndarray:
+def _free_camera_pixel(
+    track: CameraTrack, k: int, fovy_deg: float, p: np.ndarray, width: int, height: int
+) -> np.ndarray:
     """Pixel of world point p seen by frame k of a free-camera track, from MuJoCo's documented free-camera
     geometry (forward from azimuth/elevation, the camera ``distance`` behind ``lookat``) and fovy."""
     az, el = math.radians(track.azimuth[k]), math.radians(track.elevation[k])
@@ -68,8 +73,9 @@ def _free_camera_pixel(track: render.CameraTrack, k: int, fovy_deg: float, p: np
     up = np.array([-math.sin(el) * math.cos(az), -math.sin(el) * math.sin(az), math.cos(el)])
     d = p - (track.lookat[k] - track.distance[k] * forward)
     f = height / 2 / math.tan(math.radians(fovy_deg) / 2)
-    return np.array([width / 2 + f * (d @ np.cross(forward, up)) / (d @ forward),
-                     height / 2 - f * (d @ up) / (d @ forward)])
+    return np.array(
+        [width / 2 + f * (d @ np.cross(forward, up)) / (d @ forward), height / 2 - f * (d @ up) / (d @ forward)]
+    )
 
 
 def _fixed_camera_pixel(model: mujoco.MjModel, camera: str, p: np.ndarray, width: int, height: int) -> np.ndarray:
@@ -90,7 +96,7 @@ def _role_pixels(img: np.ndarray, rgb: tuple[float, float, float]) -> np.ndarray
     mask = (np.abs((hsv[..., 0] - target + 180) % 360 - 180) < 20) & (hsv[..., 1] > 0.3) & (hsv[..., 2] > 0.2)
     h, w = mask.shape
     mask[: h // 4, : round(0.4 * w)] = False
-    mask[round(0.85 * h):] = False
+    mask[round(0.85 * h) :] = False
     return mask
 
 
@@ -142,26 +148,29 @@ def test_frames_show_the_robot_where_truth_says(cli_video: tuple[Path, str]) -> 
     fovy = float(model.vis.global_.fovy)
     truth = table_columns(run_dir, "truth", "leader")
     t = frame_times(2.0, 30)
-    xy = np.stack([np.column_stack([truth["x"], truth["y"]])[render.latest_at(truth["t"], t)]], axis=1)
+    xy = np.stack([np.column_stack([truth["x"], truth["y"]])[replay.latest_at(truth["t"], t)]], axis=1)
     track = team_camera(t, xy, fovy)
     for k in (0, len(frames) - 1):
         p = _truth_point(run_dir, "leader", t[k])
         px = _free_camera_pixel(track, k, fovy, p, 1280, 720)
-        _assert_robot_at(frames[k], px, render.LEADER)
+        _assert_robot_at(frames[k], px, overlay.LEADER)
         away = _free_camera_pixel(track, k, fovy, p + np.array([1.0, 0.0, 0.0]), 1280, 720)
-        assert np.hypot(*(_blob(frames[k], render.LEADER)[0] - away)) > 0.2 * 720
+        assert np.hypot(*(_blob(frames[k], overlay.LEADER)[0] - away)) > 0.2 * 720
 
 
 def test_killed_run_renders_what_was_logged(tmp_path: Path) -> None:
     out = tmp_path / "runs"
     proc = subprocess.Popen(
         [sys.executable, "-m", "twin.cli", "run", "ch3_sim1_infinity", "--duration", "600", "--out", str(out)],
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=_headless_env(),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        env=_headless_env(),
     )
     run_dir = out / "ch3_sim1_infinity"
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and not all(
-            any((run_dir / f"{t}.parquet").glob("part-*.parquet")) for t in ("truth", "state", "control")):
+        any((run_dir / f"{t}.parquet").glob("part-*.parquet")) for t in ("truth", "state", "control")
+    ):
         time.sleep(0.1)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
@@ -183,16 +192,19 @@ def test_kinematic_run_is_posed_from_truth(tmp_path: Path) -> None:
     frames, _, _ = _frames(result.path)
     assert len(frames) == result.frames == 30
     model = mujoco.MjModel.from_xml_path(str(run_dir / "scene.xml"))
-    px = [_fixed_camera_pixel(model, "overview", _truth_point(run_dir, "leader", k / 10), 640, 480)
-          for k in (0, 29)]
+    px = [_fixed_camera_pixel(model, "overview", _truth_point(run_dir, "leader", k / 10), 640, 480) for k in (0, 29)]
     assert np.hypot(*(px[1] - px[0])) > 15  # the robot went somewhere
-    _assert_robot_at(frames[0], px[0], render.LEADER)
-    _assert_robot_at(frames[29], px[1], render.LEADER)
+    _assert_robot_at(frames[0], px[0], overlay.LEADER)
+    _assert_robot_at(frames[29], px[1], overlay.LEADER)
 
 
 def test_faulty_robot_is_marked_from_its_fault(tmp_path: Path, write_scenario) -> None:
-    scenario = write_scenario("ch3_sim1_infinity", duration_s=2.0, plant="kinematic",
-                              faults=[{"robot": "leader", "wheel": "left", "t_s": 1.0, "kind": "outage"}])
+    scenario = write_scenario(
+        "ch3_sim1_infinity",
+        duration_s=2.0,
+        plant="kinematic",
+        faults=[{"robot": "leader", "wheel": "left", "t_s": 1.0, "kind": "outage"}],
+    )
     scn, path = load_scenario(str(scenario))
     run_dir = run_scenario(scn, path, tmp_path).run_dir
     result = render_run(run_dir, RenderOptions(camera="top", size="640x480", fps=5))
@@ -203,19 +215,32 @@ def test_faulty_robot_is_marked_from_its_fault(tmp_path: Path, write_scenario) -
     track = team_camera(t, q[:, None, :2], fovy, top=True)
     for k, tk in enumerate(t):
         px = _free_camera_pixel(track, k, fovy, q[k], 640, 480)
-        role, other = (render.FAULTY, render.LEADER) if tk >= 1.0 else (render.LEADER, render.FAULTY)
+        role, other = (overlay.FAULTY, overlay.LEADER) if tk >= 1.0 else (overlay.LEADER, overlay.FAULTY)
         _assert_robot_at(frames[k], px, role)
         assert _blob(frames[k], other)[1] < 0.001 * 640 * 480, k
 
 
 def test_captions_name_the_event_and_its_time() -> None:
-    text = caption_text({"t": 12.3, "type": "fault_injected", "robot": "f2", "wheel": "right",
-                         "kind": "loss_of_effectiveness", "gamma": 0.3, "stuck_duty": 0.0})
+    text = caption_text(
+        {
+            "t": 12.3,
+            "type": "fault_injected",
+            "robot": "f2",
+            "wheel": "right",
+            "kind": "loss_of_effectiveness",
+            "gamma": 0.3,
+            "stuck_duty": 0.0,
+        }
+    )
     assert text == "t = 12.30 s  fault injected: f2 right wheel, loss_of_effectiveness, gamma = 0.3"
-    assert caption_text({"t": 1, "type": "collision", "a": "leader", "b": "wall"}) == \
-        "t = 1.00 s  collision: leader <-> wall"
-    assert caption_text({"t": 2, "type": "decision", "robot": "f1", "action": "reconfigure"}) == \
-        "t = 2.00 s  decision: f1: action = reconfigure"
+    assert (
+        caption_text({"t": 1, "type": "collision", "a": "leader", "b": "wall"})
+        == "t = 1.00 s  collision: leader <-> wall"
+    )
+    assert (
+        caption_text({"t": 2, "type": "decision", "robot": "f1", "action": "reconfigure"})
+        == "t = 2.00 s  decision: f1: action = reconfigure"
+    )
 
 
 def test_team_camera_is_smooth_and_keeps_the_team_in_view() -> None:
@@ -228,34 +253,34 @@ def test_team_camera_is_smooth_and_keeps_the_team_in_view() -> None:
     xy += np.outer(t, [0.15, 0.05])[:, None, :]  # the team drives off at 0.16 m/s
     for top in (False, True):
         track = team_camera(t, xy, 45.0, top=top)
-        px = np.array([[_free_camera_pixel(track, k, 45.0, np.r_[p, 0.0], 1280, 720) for p in xy[k]]
-                       for k in range(len(t))])
+        px = np.array(
+            [[_free_camera_pixel(track, k, 45.0, np.r_[p, 0.0], 1280, 720) for p in xy[k]] for k in range(len(t))]
+        )
         assert np.all((px[..., 0] > 0) & (px[..., 0] < 1280) & (px[..., 1] > 0) & (px[..., 1] < 720))
 
 
 @pytest.fixture
 def fresh_probe():
-    render._probe_backends.cache_clear()
+    gl._probe_backends.cache_clear()
     yield
-    render._probe_backends.cache_clear()
+    gl._probe_backends.cache_clear()
 
 
 def test_explicit_mujoco_gl_wins_and_a_bad_one_is_named(monkeypatch, fresh_probe) -> None:
     monkeypatch.setenv("MUJOCO_GL", "nosuchgl")
     with pytest.raises(GLBackendError, match="MUJOCO_GL=nosuchgl.*unset MUJOCO_GL"):
-        render.gl_backend()
+        gl.gl_backend()
 
 
 def test_egl_first_then_osmesa_else_the_packages_are_named(monkeypatch, fresh_probe) -> None:
     monkeypatch.delenv("MUJOCO_GL", raising=False)
     tried = []
-    monkeypatch.setattr(render, "_probe",
-                        lambda b: tried.append(b) or (None if b == "osmesa" else "no EGL device"))
-    assert render.gl_backend() == "osmesa" and tried == ["egl", "osmesa"]
-    render._probe_backends.cache_clear()
-    monkeypatch.setattr(render, "_probe", lambda b: "cannot load library")
+    monkeypatch.setattr(gl, "_probe", lambda b: tried.append(b) or (None if b == "osmesa" else "no EGL device"))
+    assert gl.gl_backend() == "osmesa" and tried == ["egl", "osmesa"]
+    gl._probe_backends.cache_clear()
+    monkeypatch.setattr(gl, "_probe", lambda b: "cannot load library")
     with pytest.raises(GLBackendError) as e:
-        render.gl_backend()
+        gl.gl_backend()
     assert "libegl1" in str(e.value) and "libosmesa6" in str(e.value)
 
 
@@ -264,7 +289,7 @@ def test_bad_render_input_is_refused_before_rendering(tmp_path: Path, cli_video:
     with pytest.raises(RenderInputError, match="size"):
         RenderOptions(size="800x600")
     with pytest.raises(RenderInputError, match="no robot 'f9'"):
-        render.check_render_input(run_dir, RenderOptions(camera="chase:f9"))
+        check_render_input(run_dir, RenderOptions(camera="chase:f9"))
     assert _twin("render", str(run_dir), "--camera", "nosuchcam").returncode == 2
     assert _twin("render", str(tmp_path)).returncode == 2
 
@@ -293,11 +318,24 @@ def test_gallery_plays_in_headless_chromium(tmp_path: Path) -> None:
     threading.Thread(target=server.serve_forever, daemon=True).start()
     try:
         dom = subprocess.run(
-            ["chromium", "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-             "--disable-background-networking", "--disable-component-update", "--disable-sync",
-             f"--user-data-dir={tmp_path / 'chromium'}", "--virtual-time-budget=15000", "--dump-dom",
-             f"http://127.0.0.1:{server.server_address[1]}/{page.name}"],
-            capture_output=True, text=True, timeout=120,
+            [
+                "chromium",
+                "--headless",
+                "--no-sandbox",
+                "--disable-gpu",
+                "--disable-quic",
+                "--no-first-run",
+                "--disable-background-networking",
+                "--disable-component-update",
+                "--disable-sync",
+                f"--user-data-dir={tmp_path / 'chromium'}",
+                "--virtual-time-budget=15000",
+                "--dump-dom",
+                f"http://127.0.0.1:{server.server_address[1]}/{page.name}",
+            ],
+            capture_output=True,
+            text=True,
+            timeout=120,
         ).stdout
     finally:
         server.shutdown()

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from twin.physics.plant import DriveGeometry, KinematicPlant, MujocoPlant
-from twin.scenario import SCENARIO_DIR, load_scenario
 from twin.physics.scene import RobotPlacement, build_scene, build_spec, compile_model
+from twin.scenario import SCENARIO_DIR, load_scenario
 
 
 def _model(names=("leader",), arena="lab"):
@@ -55,8 +55,8 @@ def test_dc_motor_steady_speed_is_the_motor_equation() -> None:
 @pytest.mark.parametrize("plant_kind", ["mujoco", "kinematic"])
 def test_spin_in_place_yaw_rate_matches_eq_2_5(plant_kind: str, tmp_path) -> None:
     """Opposite duties: the body turns at r(ω_R − ω_L)/(2h) about q, which hardly moves."""
-    from twin.runner import run_scenario
     from twin.outputs.runlog import table_columns
+    from twin.runner import run_scenario
 
     scn, path = load_scenario("spin_in_place", {"plant": plant_kind})
     run_dir = run_scenario(scn, path, tmp_path).run_dir
@@ -74,8 +74,8 @@ def test_spin_in_place_yaw_rate_matches_eq_2_5(plant_kind: str, tmp_path) -> Non
 
 def test_straight_line_at_low_pwm_matches_the_unicycle(tmp_path) -> None:
     """Equal low duty: the physics robot drives straight at r·ω of its wheels, like the unicycle."""
-    from twin.runner import run_scenario
     from twin.outputs.runlog import table_columns
+    from twin.runner import run_scenario
 
     scn, path = load_scenario("openloop_step", {"duration_s": 4.0})
     truth = table_columns(run_scenario(scn, path, tmp_path).run_dir, "truth", "leader")
@@ -103,8 +103,9 @@ def test_every_scenario_scene_runs_1s_of_random_pwm_without_warning(scenario: st
 
 def test_two_robots_are_attached_with_prefixes_and_collide() -> None:
     """Robots are separate prefixed subtrees; driving one into the other is a collision episode."""
-    model = compile_model(build_spec("lab", [RobotPlacement("leader", 0.0, 0.0, 0.0),
-                                             RobotPlacement("f1", 1.2, 0.0, math.pi)]))
+    model = compile_model(
+        build_spec("lab", [RobotPlacement("leader", 0.0, 0.0, 0.0), RobotPlacement("f1", 1.2, 0.0, math.pi)])
+    )
     assert model.joint("f1/left_wheel").id != model.joint("leader/left_wheel").id
     plant = MujocoPlant(model, ["leader", "f1"])
     episodes = []
@@ -131,6 +132,7 @@ def test_saved_scene_reloads_with_the_same_model(tmp_path) -> None:
 
 def test_tyre_friction_override_reaches_the_contact() -> None:
     """A full-voltage launch slips on μ = 0.3 (surface speed ≫ body speed) but not at the default μ."""
+
     def slip_ratio(mu: float | None) -> float:
         model = compile_model(build_spec("field", [RobotPlacement("leader", 0, 0, 0)], tyre_floor_friction=mu))
         plant = MujocoPlant(model, ["leader"])

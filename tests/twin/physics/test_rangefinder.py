@@ -9,8 +9,8 @@ import pytest
 
 from twin.physics.plant import MujocoPlant
 from twin.physics.rangefinder import RangeFinder, RangeFinderParams
-from twin.scenario import ObstacleCfg
 from twin.physics.scene import RobotPlacement, build_spec, compile_model
+from twin.scenario import ObstacleCfg
 
 PARAMS = RangeFinderParams()
 RESOLUTION_RAD = 2 * PARAMS.half_fov_rad / PARAMS.n_rays  # 1°
