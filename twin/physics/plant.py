@@ -154,7 +154,9 @@ class DriveGeometry:
         return self.motor_damping_nms * self.steady_wheel_speed(volts) * self.gear / self.motor_const
 
 
-def _moving_obstacles(model: mujoco.MjModel, obstacles: Sequence[ObstacleCfg]) -> list[tuple[int, np.ndarray, np.ndarray]]:
+def _moving_obstacles(
+    model: mujoco.MjModel, obstacles: Sequence[ObstacleCfg]
+) -> list[tuple[int, np.ndarray, np.ndarray]]:
     """(mocap id, p0, velocity) of each moving obstacle: p(t) = p0 + velocity·t."""
     return [
         (model.body(f"{OBSTACLE_PREFIX}{o.name}").mocapid[0], np.array(o.center_m), np.array(o.velocity_m_s))
