@@ -34,6 +34,7 @@ from __future__ import annotations
 import math
 from collections import deque
 
+from controllers.numerics import wrap_angle
 from controllers.qgv import CASTER_AXIS_BEHIND_Q_M, CASTER_TRAIL_M
 
 MIN_AXIS_SPEED_M_S = 1e-3
@@ -70,10 +71,10 @@ class CasterModel:
         for _ in range(self.substeps):
             rate = -w_rad_s + (speed * math.sin(psi - delta) / self.e if speed > MIN_AXIS_SPEED_M_S else 0.0)
             delta += rate * self.dt
-        self.swivel_rad = math.remainder(delta, 2.0 * math.pi)
+        self.swivel_rad = wrap_angle(delta)
         self._recent.append((ux, uy))
         mx = sum(u[0] for u in self._recent) / len(self._recent)
         my = sum(u[1] for u in self._recent) / len(self._recent)
         moving = math.hypot(mx, my) > MIN_AXIS_SPEED_M_S
-        self.misalignment_rad = math.remainder(math.atan2(my, mx) - self.swivel_rad, 2.0 * math.pi) if moving else 0.0
+        self.misalignment_rad = wrap_angle(math.atan2(my, mx) - self.swivel_rad) if moving else 0.0
         return abs(self.misalignment_rad)

@@ -39,7 +39,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from controllers.feedforward import wrap_angle
+from controllers.numerics import wrap_angle
 
 
 @dataclass(frozen=True)
@@ -144,7 +144,7 @@ class PoseEstimator:
         self._t = float(t_capture)
         active = [k for k, seg in enumerate(self._inputs) if seg[0] <= self._t]
         self._inputs = self._inputs[active[-1] :] if active else self._inputs  # drop inputs now in the past
-        self._yaw += float(wrap_angle(yaw - self._yaw))
+        self._yaw += wrap_angle(float(yaw - self._yaw))
 
     def estimate(self, t: float) -> EstimatedState:
         """The state predicted to time t [s] (the filter itself is unchanged)."""

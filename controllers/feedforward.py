@@ -7,13 +7,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from controllers.numerics import wrap_angle
+
 _MIN_SPEED_SQ = 1e-18
 """Below this squared reference speed [m²/s²] ω_r is set to 0: eq. 3.19 is 0/0 at rest (Remark 3.2)."""
-
-
-def wrap_angle(angle: float) -> float:
-    """Wrap an angle [rad] to [-π, π)."""
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def feedforward(
@@ -25,7 +22,7 @@ def feedforward(
 
     - v_r = ±√(ẋ_r² + ẏ_r²)                       (eq. 3.18; − when driving in reverse)
     - ω_r = (ÿ_r ẋ_r − ẍ_r ẏ_r)/(ẋ_r² + ẏ_r²)      (eq. 3.19; the same in both directions)
-    - φ_r = atan2(ẏ_r, ẋ_r) + K_d π, K_d ∈ {0, 1}  (eq. 3.20; wrapped to [-π, π))
+    - φ_r = atan2(ẏ_r, ẋ_r) + K_d π, K_d ∈ {0, 1}  (eq. 3.20; wrapped to (−π, π])
 
     At zero reference speed the heading is undefined: ω_r = 0 and φ_r = atan2(0, 0) + K_d π.
     """

@@ -48,9 +48,10 @@ from controllers.decision import (
 )
 from controllers.fdd.kalman import DETECTION_THRESHOLD
 from controllers.formation import FormationSlot, relative_position
+from controllers.numerics import TIME_TOL_S
+from controllers.qgv import WHEELS
 
 Method = Literal["graph", "hungarian"]
-WHEELS = ("left", "right")
 
 
 @dataclass(frozen=True)
@@ -139,7 +140,7 @@ class FTCCSupervisor:
         station's estimates (x [m], y [m], yaw [rad]) of every robot."""
         plans = []
         for robot, (t_detect, wheel, samples) in list(self._windows.items()):
-            if t < t_detect + self.params.diagnosis_window_s - 1e-9:
+            if t < t_detect + self.params.diagnosis_window_s - TIME_TOL_S:
                 continue
             del self._windows[robot]
             gamma = float(np.median(samples))

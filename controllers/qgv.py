@@ -13,10 +13,12 @@ Wheels are ordered as :data:`WHEELS` everywhere.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
-WHEELS = ("left", "right")
+Wheel = Literal["left", "right"]
+WHEELS: tuple[Wheel, Wheel] = ("left", "right")
 """Wheel order of every per-wheel array (left, right) and the names used in logs and events."""
 
 # ------------------------------------------------------------------------------------------ geometry

@@ -49,6 +49,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from controllers.cptd import design_bounds, integrate, sample_along, time_scaled, unpack
+from controllers.numerics import wrap_angles
 from controllers.pso import BatchedCost, PSOParams, PSOResult, minimise
 
 
@@ -155,7 +156,7 @@ class _Objective:
         total = n * dt + w8.terminal_s_per_m * np.maximum(miss - w8.position_tol_m, 0.0).sum(0)
         if self.yaw_star is not None:
             yaw_end = self.pose0[:, 2:3] + (w * dt).sum(1)
-            err = np.abs((yaw_end - self.yaw_star[:, None] + np.pi) % (2.0 * np.pi) - np.pi)
+            err = np.abs(wrap_angles(yaw_end - self.yaw_star[:, None]))
             total += w8.heading_s_per_rad * np.maximum(err - w8.heading_tol_rad, 0.0).sum(0)
         if self.q:
             total += w8.collision_s_per_m * self._intrusion(work, px, py, v * np.abs(w), delta)
@@ -250,7 +251,7 @@ def arc_particles(
     pose0, targets = np.asarray(pose0, dtype=float), np.asarray(targets, dtype=float)
     d = targets - pose0[:, :2]
     dist = np.hypot(d[:, 0], d[:, 1])
-    alpha = (np.arctan2(d[:, 1], d[:, 0]) - pose0[:, 2] + np.pi) % (2.0 * np.pi) - np.pi
+    alpha = wrap_angles(np.arctan2(d[:, 1], d[:, 0]) - pose0[:, 2])
     length = dist * np.where(alpha == 0.0, 1.0, alpha / np.where(alpha == 0.0, 1.0, np.sin(alpha)))
     v_max = float(upper[:-1:2].min())
     w_max = min(float(upper[1:-1:2].min()), -float(lower[1:-1:2].max()))

@@ -39,6 +39,7 @@ from typing import Any
 
 import numpy as np
 
+from controllers.qgv import WHEELS
 from controllers.station.contract import CONTROL_COLUMNS, ControlStep, LeaderBroadcast, RangeScan, RobotStation
 from controllers.station.team import Rewiring, TeamExecutive
 from twin.lab.encoders import Encoders
@@ -188,7 +189,7 @@ class MultiRateLoop:
                     t,
                     "fault_injected",
                     robot=r.name,
-                    wheel=("left", "right")[f.wheel],
+                    wheel=WHEELS[f.wheel],
                     kind=f.kind,
                     gamma=f.gamma,
                     stuck_duty=f.stuck_duty,

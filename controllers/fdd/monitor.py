@@ -27,6 +27,7 @@ from controllers.fdd.kalman import (
     TwoStageKalmanFilter,
 )
 from controllers.low_level import body_velocity
+from controllers.numerics import wrap_angle
 from controllers.qgv import HALF_AXLE_M, MotorModel
 
 FaultFilter = Literal["tskf", "askf"]
@@ -150,7 +151,7 @@ class DriveFaultMonitor:
         m = self.model
         swivel = self.caster.swivel_rad
         misaligned = self.caster.step(*(float(c) for c in body_velocity(*wheel_speed))) > p.caster_rad
-        swing = math.remainder(self.caster.swivel_rad - swivel, 2.0 * math.pi) / self.Ts  # δ̇ [rad/s]
+        swing = wrap_angle(self.caster.swivel_rad - swivel) / self.Ts  # δ̇ [rad/s]
         load = wheel_load_torque(wheel_speed) + caster_load_torque(swivel + swing * self.Ts / 2.0, swing)
         known = m.B_prev @ self._u_prev + m.G @ load
         E = -(m.B @ np.diag(u) + m.B_prev @ np.diag(self._u_prev))  # eq. 4.13 with the delayed input
@@ -204,6 +205,6 @@ class DriveFaultMonitor:
         c, s = np.cos(yaw), np.sin(yaw)
         slip = max(abs(vx * c + vy * s - v_odo), abs(-vx * s + vy * c))
         if yaw_prev is not None:
-            w_est = float(np.angle(np.exp(1j * (yaw - yaw_prev)))) / self.Ts
+            w_est = wrap_angle(yaw - yaw_prev) / self.Ts
             slip = max(slip, HALF_AXLE_M * abs(w_est - float(body_velocity(*odo_prev)[1])))
         return float(slip)

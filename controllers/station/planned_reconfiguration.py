@@ -25,6 +25,7 @@ import numpy as np
 from controllers.cptd import PiecewiseArcs
 from controllers.formation import follower_reference
 from controllers.ftcc import TeamPlan
+from controllers.numerics import TIME_TOL_S
 from controllers.pso import PSOParams
 from controllers.reconfiguration import plan as reconfiguration_plan
 from controllers.station.contract import FollowPlan, Rejoin, StationCommand
@@ -69,9 +70,9 @@ class PlannedReconfiguration:
 
     def step(self, t: float, poses: dict[str, Pose], fixed_robots: list[str]) -> StageReport:
         """Period at t [s] with the ground station's pose estimates; ``fixed_robots`` are out of the formation."""
-        if self.paths is None and t >= self.t_plan - 1e-9:
+        if self.paths is None and t >= self.t_plan - TIME_TOL_S:
             return self._start(t, poses, fixed_robots)
-        if self.paths is not None and t >= self.t_end - 1e-9:
+        if self.paths is not None and t >= self.t_end - TIME_TOL_S:
             return self._finish(t, poses)
         return StageReport()
 

@@ -20,6 +20,7 @@ from controllers.command import TrackerOutput
 from controllers.fdd.monitor import DriveFaultMonitor
 from controllers.formation import FormationTrajectory
 from controllers.low_level import body_velocity
+from controllers.numerics import TIME_TOL_S
 from controllers.openloop import DutyProgram, DutyReplay
 from controllers.qgv import WHEELS, DriverModel
 from controllers.station.contract import (
@@ -195,7 +196,7 @@ class TrackingStation:
         return e.x, e.y, e.yaw
 
     def _is_parked(self, t: float) -> bool:
-        return self._parked_from is not None and t >= self._parked_from - 1e-9
+        return self._parked_from is not None and t >= self._parked_from - TIME_TOL_S
 
     def _diagnose(self, t: float, encoder_speed: np.ndarray) -> tuple[dict[str, float], list[Event]]:
         """Chapter-4 FDD: the volts the ground station believes it applied over the period that just ended

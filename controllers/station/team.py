@@ -34,6 +34,7 @@ import numpy as np
 from controllers.decision import recoordinated
 from controllers.formation import FormationSlot
 from controllers.ftcc import FTCCParams, FTCCSupervisor, ParkingPath, TeamPlan, parking_goal
+from controllers.numerics import TIME_TOL_S
 from controllers.qgv import WHEELS
 from controllers.station.contract import (
     ControlStep,
@@ -151,7 +152,7 @@ class TeamExecutive:
         """The virtual robot's diagnosis: detected at t_s, its constant γ fed to the diagnosis window like a
         real robot's γ̂; a ``fault_injected`` event (``virtual: true``)."""
         v = self.virtual
-        if v is None or t < v.t_s - 1e-9:
+        if v is None or t < v.t_s - TIME_TOL_S:
             return []
         first = not self._virtual_reported
         if not first and not self.ftcc.diagnosing(v.robot):

@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from controllers.feedforward import feedforward, wrap_angle
+from controllers.feedforward import feedforward
+from controllers.numerics import wrap_angle
 from controllers.trajectory import Circle, Lissajous, Paused, Polyline, Stationary
 
 INFINITY = Lissajous(center_m=(1.1, 0.9), amplitude_m=(0.7, 0.7), period_s=30.0)

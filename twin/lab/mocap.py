@@ -32,20 +32,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from controllers.numerics import TIME_TOL_S, wrap_angles
 from controllers.station.contract import PoseSample
 
-__all__ = ["PROFILES", "MocapParams", "MotionCapture", "wrap_angle"]
-
-#: Slack (s) on arrival-time comparisons, so that ``deliver(tick * dt)`` receives a sample whose
-#: ``t_capture + latency_s`` was rounded differently; far below the 1 ms physics step.
-_TIME_TOL_S = 1e-9
-
-
-def wrap_angle(a: np.ndarray) -> np.ndarray:
-    """Wrap angles (rad) to (-pi, pi]; angles already in the interval are returned unchanged."""
-    a = np.asarray(a, dtype=float)
-    wrapped = np.pi - np.mod(np.pi - a, 2.0 * np.pi)
-    return np.where((a > -np.pi) & (a <= np.pi), a, wrapped)
+__all__ = ["PROFILES", "MocapParams", "MotionCapture"]
 
 
 @dataclass(frozen=True)
@@ -190,7 +180,7 @@ class MotionCapture:
 
         meas = truth.copy()
         meas[..., :3] += p.pos_noise_std_m * noise[..., :3]
-        meas[..., 3] = wrap_angle(truth[..., 3] + p.yaw_noise_std_rad * noise[..., 3])
+        meas[..., 3] = wrap_angles(truth[..., 3] + p.yaw_noise_std_rad * noise[..., 3])
         meas[lost] = np.nan
         mean_error = np.where(lost, np.nan, p.pos_noise_std_m)
         arrival = times + p.latency_s
@@ -207,6 +197,6 @@ class MotionCapture:
     def deliver(self, t: float) -> list[PoseSample]:
         """Take off the queue, in capture order, every sample with ``t_arrival <= t`` (s)."""
         out: list[PoseSample] = []
-        while self._queue and self._queue[0].t_arrival <= t + _TIME_TOL_S:
+        while self._queue and self._queue[0].t_arrival <= t + TIME_TOL_S:
             out.append(self._queue.popleft())
         return out

@@ -20,7 +20,7 @@ Signal path for each wheel (wheel order ``(left, right)``), in this order:
    - ``outage``: ``E <- 0`` (open circuit / disconnected motor).
 
 A fault is active for ``t_start_s <= t < t_end_s`` (``t_end_s=None``: until the end of the run).
-Time comparisons allow ``_TIME_TOL_S`` of floating-point slack so that a loop time computed as
+Time comparisons allow ``TIME_TOL_S`` of floating-point slack so that a loop time computed as
 ``tick * dt`` activates a fault on the tick at which it is scheduled.
 """
 
@@ -33,11 +33,10 @@ from typing import Literal
 
 import numpy as np
 
+from controllers.numerics import TIME_TOL_S
+
 __all__ = ["Fault", "FaultKind", "MotorDriver", "MotorDriverParams"]
 
-#: Slack (s) on time comparisons: far below the 1 ms physics step, far above the rounding error of
-#: ``tick * dt`` for any run length of interest.
-_TIME_TOL_S = 1e-9
 
 FaultKind = Literal["loss_of_effectiveness", "stuck", "outage"]
 _FAULT_KINDS: tuple[str, ...] = ("loss_of_effectiveness", "stuck", "outage")
@@ -123,9 +122,9 @@ class Fault:
 
     def active(self, t: float) -> bool:
         """Whether the fault acts at time ``t`` (s): ``t_start_s <= t < t_end_s``."""
-        if t < self.t_start_s - _TIME_TOL_S:
+        if t < self.t_start_s - TIME_TOL_S:
             return False
-        return self.t_end_s is None or t < self.t_end_s - _TIME_TOL_S
+        return self.t_end_s is None or t < self.t_end_s - TIME_TOL_S
 
 
 class MotorDriver:
@@ -213,8 +212,8 @@ class MotorDriver:
 
         Calling this once per tick with consecutive, non-overlapping windows reports every fault
         exactly once (for the ``fault_injected`` event); both window ends carry the same
-        ``_TIME_TOL_S`` slack as :meth:`Fault.active`, so an onset is reported in the window whose
+        ``TIME_TOL_S`` slack as :meth:`Fault.active`, so an onset is reported in the window whose
         ``t`` first makes the fault active. Use ``t_prev=-math.inf`` on the first call
         so that a fault starting at t = 0 is reported.
         """
-        return [f for f in self.faults if t_prev + _TIME_TOL_S < f.t_start_s <= t + _TIME_TOL_S]
+        return [f for f in self.faults if t_prev + TIME_TOL_S < f.t_start_s <= t + TIME_TOL_S]

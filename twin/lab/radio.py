@@ -30,11 +30,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-__all__ = ["PROFILES", "RadioLink", "RadioParams"]
+from controllers.numerics import TIME_TOL_S
 
-#: Slack (s) on arrival-time comparisons, so that ``deliver(tick * dt)`` receives a packet whose
-#: arrival time ``t_send + delay_s`` was rounded differently; far below the 1 ms physics step.
-_TIME_TOL_S = 1e-9
+__all__ = ["PROFILES", "RadioLink", "RadioParams"]
 
 
 @dataclass(frozen=True)
@@ -147,7 +145,7 @@ class RadioLink:
         previous call, in which case :attr:`held` is unchanged.
         """
         newest: np.ndarray | None = None
-        while self._queue and self._queue[0][0] <= t + _TIME_TOL_S:
+        while self._queue and self._queue[0][0] <= t + TIME_TOL_S:
             newest = self._queue.popleft()[1]
         if newest is None:
             return None

@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from controllers.fdd.monitor import MonitorParams
+from controllers.qgv import WHEELS
 from twin.outputs.metrics import formation_errors, position_at
 from twin.outputs.plot_style import finish_map, finish_stack, plt, save
 from twin.outputs.reconfiguration_plots import make_reconfiguration_plots
@@ -63,7 +64,7 @@ def _mark(axes: np.ndarray, marks: list[tuple[float, str]]) -> None:
 def _fdd(out_dir: Path, rows: dict[str, tuple[dict, dict]], marks: list[tuple[float, str]]) -> Path:
     fig, axes = plt.subplots(2, 1, figsize=(7.5, 5.5), sharex=True)
     for name, (control, motors) in rows.items():
-        for ax, side in zip(axes, ("left", "right")):
+        for ax, side in zip(axes, WHEELS):
             (line,) = ax.plot(control["t"], control[f"gamma_hat_{side}"], lw=1.3, label=f"{name} γ̂ (diagnosis)")
             if f"gamma_tskf_{side}" in control:
                 ax.plot(

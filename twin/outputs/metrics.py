@@ -15,7 +15,8 @@ import numpy as np
 
 from controllers.fdd.monitor import MonitorParams
 from controllers.formation import relative_position
-from controllers.qgv import DriverModel
+from controllers.numerics import TIME_TOL_S, wrap_angles
+from controllers.qgv import WHEELS, DriverModel
 from controllers.trajectory import Trajectory
 from twin.outputs.runlog import read_events, table_columns
 from twin.scenario import ObstacleCfg
@@ -44,7 +45,7 @@ def formation_errors(
         ]
     ).reshape(-1, 2)
     dist_err = np.hypot(rel[:, 0], rel[:, 1]) - distance_m
-    angle_err = np.angle(np.exp(1j * (np.arctan2(rel[:, 1], rel[:, 0]) - angle_rad)))
+    angle_err = wrap_angles(np.arctan2(rel[:, 1], rel[:, 0]) - angle_rad)
     return dist_err, angle_err
 
 
@@ -62,7 +63,7 @@ def _formation_metrics(
         if not lead or not fol:
             continue
         n = min(len(lead["t"]), len(fol["t"]))
-        keep = (fol["t"][:n] >= t_from - 1e-9) & (fol["t"][:n] < t_until - 1e-9)
+        keep = (fol["t"][:n] >= t_from - TIME_TOL_S) & (fol["t"][:n] < t_until - TIME_TOL_S)
         if not keep.any():
             continue
         d_err, a_err = formation_errors(
@@ -121,8 +122,8 @@ def ftcc_metrics(
         for name, rows in truth.items():
             if not rows or name in left:
                 continue
-            before = (rows["t"] >= formation_from_s - 1e-9) & (rows["t"] < first_fault_s)
-            after = rows["t"] >= t_after - 1e-9
+            before = (rows["t"] >= formation_from_s - TIME_TOL_S) & (rows["t"] < first_fault_s)
+            after = rows["t"] >= t_after - TIME_TOL_S
             if before.any() and after.any():
                 out[f"speed_ratio_after.{name}"] = float(np.mean(rows["v"][after]) / np.mean(rows["v"][before]))
     return out
@@ -130,7 +131,7 @@ def ftcc_metrics(
 
 def position_at(rows: dict[str, np.ndarray], t: float) -> tuple[float, float]:
     """(x, y) [m] of the first logged row at or after t [s] (the last row if none)."""
-    k = min(int(np.searchsorted(rows["t"], t - 1e-9)), len(rows["t"]) - 1)
+    k = min(int(np.searchsorted(rows["t"], t - TIME_TOL_S)), len(rows["t"]) - 1)
     return float(rows["x"][k]), float(rows["y"][k])
 
 
@@ -184,7 +185,7 @@ def compute_metrics(
         traj, rows = trajectories.get(name), truth[name]
         if traj is None or not rows:
             continue
-        keep = (rows["t"] >= tracking_from_s - 1e-9) & (rows["t"] < tracking_until - 1e-9)
+        keep = (rows["t"] >= tracking_from_s - TIME_TOL_S) & (rows["t"] < tracking_until - TIME_TOL_S)
         if not keep.any():
             continue
         err = tracking_errors(rows["t"][keep], rows["x"][keep], rows["y"][keep], traj)
@@ -248,7 +249,7 @@ def fdd_metrics(
         motors = table_columns(run_dir, "motors", name)
         t = control["t"]
         delays = []
-        for side in ("left", "right"):
+        for side in WHEELS:
             final = _final_observable(t, control, side, final_window_s)
             fault = injected.get((name, side))
             settle_from = None
@@ -285,7 +286,7 @@ def _settle_time(
 ) -> float | None:
     """Time [s] after ``t_fault`` from which |γ̂ − γ_true| ≤ ``tol`` at every sample up to ``t_end`` [s]
     (None: not even at ``t_end``)."""
-    keep = (t >= t_fault - 1e-9) & (t <= t_end + 1e-9)
+    keep = (t >= t_fault - TIME_TOL_S) & (t <= t_end + TIME_TOL_S)
     tt, off = t[keep], np.abs(gamma_hat[keep] - gamma_true) > tol
     if not len(tt) or off[-1]:
         return None
@@ -301,8 +302,8 @@ def _final_observable(t: np.ndarray, control: dict[str, np.ndarray], side: str, 
     γ enters the model only through B·diag(u)·γ (eq. 4.11): at zero volts (a parked robot, a robot
     holding still) it is unobservable and γ̂ drifts on Qγ alone, which says nothing about the
     diagnosis. If the motor was never driven, the last ``window_s`` of the run."""
-    plain = t >= t[-1] - window_s + 1e-9
+    plain = t >= t[-1] - window_s + TIME_TOL_S
     driven = np.abs(DriverModel().voltage(control[f"duty_{side}"])) >= MonitorParams().min_volts
     if not driven.any():
         return plain
-    return driven & (t >= t[driven][-1] - window_s + 1e-9)
+    return driven & (t >= t[driven][-1] - window_s + TIME_TOL_S)

@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from controllers.cptd import V_BOUNDS_M_S, W_BOUNDS_RAD_S, PiecewiseArcs
+from controllers.numerics import TIME_TOL_S
 from twin.outputs.plot_style import finish_map, finish_stack, plt, save
 
 PLOT_PERIOD_S = 0.05
@@ -50,7 +51,7 @@ def make_reconfiguration_plots(
 
 
 def _span(rows: dict[str, np.ndarray], t0: float, t1: float) -> np.ndarray:
-    return (rows["t"] >= t0 - 1e-9) & (rows["t"] <= t1 + 1e-9)
+    return (rows["t"] >= t0 - TIME_TOL_S) & (rows["t"] <= t1 + TIME_TOL_S)
 
 
 def _paths(

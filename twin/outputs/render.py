@@ -27,6 +27,7 @@ import mujoco
 import numpy as np
 import yaml
 
+from controllers.numerics import TIME_TOL_S
 from twin.outputs.cameras import CameraTrack, chase_camera, team_camera
 from twin.outputs.encoding import CODECS, VideoEncoder
 from twin.outputs.gl import GLBackendError, RenderError, gl_backend, worker_env
@@ -283,7 +284,7 @@ class FrameSource:
                 g.polyline(np.column_stack([path, np.full(len(path), 0.008)]), rgba(REFERENCE, 0.9), 2.0)
             if np.isfinite(r.reference_now[k, i]).all():
                 g.sphere(np.array([*r.reference_now[k, i], 0.03]), 0.03, rgba(REFERENCE))
-            past = p_trail[t_trail <= r.t[k] + 1e-9]
+            past = p_trail[t_trail <= r.t[k] + TIME_TOL_S]
             trail = np.vstack([past, xy[i]])
             g.polyline(np.column_stack([trail, np.full(len(trail), 0.01)]), rgba(self._role[i]), 3.0)
             g.disc(xy[i], HALO_RADIUS_M, 0.003, halo(FAULTY if faulty[i] else self._role[i]))

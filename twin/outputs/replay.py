@@ -21,6 +21,7 @@ import mujoco
 import numpy as np
 import yaml
 
+from controllers.numerics import TIME_TOL_S
 from controllers.qgv import WHEELS
 from twin.outputs.runlog import read_events, table_columns
 from twin.physics.scene import OBSTACLE_PREFIX, yaw_quat
@@ -52,7 +53,7 @@ def frame_times(t_end: float, fps: int) -> np.ndarray:
 
 def latest_at(t_log: np.ndarray, t: np.ndarray) -> np.ndarray:
     """Index of the latest logged time at or before each ``t`` (the first sample before the log starts)."""
-    return np.clip(np.searchsorted(t_log, np.asarray(t) + 1e-9, side="right") - 1, 0, len(t_log) - 1)
+    return np.clip(np.searchsorted(t_log, np.asarray(t) + TIME_TOL_S, side="right") - 1, 0, len(t_log) - 1)
 
 
 def simplify(points: np.ndarray, tolerance: float) -> np.ndarray:

@@ -24,6 +24,7 @@ from typing import Protocol
 import mujoco
 import numpy as np
 
+from controllers.numerics import wrap_angles
 from controllers.qgv import WHEELS
 from twin.physics.scene import OBSTACLE_PREFIX
 from twin.scenario import ObstacleCfg
@@ -337,7 +338,7 @@ class KinematicPlant(_FrameReadouts):
         th1 = th + w * tau
         dx = np.where(small, v * tau * np.cos(th + w * tau / 2), v / w_safe * (np.sin(th1) - np.sin(th)))
         dy = np.where(small, v * tau * np.sin(th + w * tau / 2), -v / w_safe * (np.cos(th1) - np.cos(th)))
-        self._pose = np.column_stack([x + dx, y + dy, np.angle(np.exp(1j * th1))])
+        self._pose = np.column_stack([x + dx, y + dy, wrap_angles(th1)])
         self._wheel_angle += self._wheel_speeds() * tau
         self._steps += nstep
 

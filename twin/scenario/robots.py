@@ -8,6 +8,8 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
+from controllers.qgv import Wheel
+
 Duty = Annotated[float, Field(ge=-1.0, le=1.0)]
 Vec2 = tuple[float, float]
 
@@ -191,7 +193,7 @@ class FaultCfg(_Strict):
     """Actuator fault on one wheel's motor driver (eq. 4.9 for loss of effectiveness)."""
 
     robot: str
-    wheel: Literal["left", "right"]
+    wheel: Wheel
     t_s: float = Field(ge=0)
     kind: Literal["loss_of_effectiveness", "stuck", "outage"]
     gamma: float = Field(default=0.0, ge=0, le=1)

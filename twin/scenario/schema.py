@@ -9,6 +9,7 @@ from typing import Literal
 from pydantic import Field, model_validator
 
 from controllers.assignment import FORMATION_LIBRARY, formation_slots
+from controllers.qgv import Wheel
 from twin.lab.mocap import PROFILES as MOCAP_PROFILES
 from twin.lab.mocap import MocapParams
 from twin.lab.radio import PROFILES as RADIO_PROFILES
@@ -55,7 +56,7 @@ class VirtualFaultCfg(_Strict):
     robot: str = Field(pattern=r"^[a-z][a-z0-9_]*$")
     slot_m: Vec2
     t_s: float = Field(ge=0)
-    wheel: Literal["left", "right"] = "right"
+    wheel: Wheel = "right"
     gamma: float = Field(default=0.9, gt=0, le=1)
     parked_at_m: Vec2
 

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from twin.lab.mocap import PROFILES, MocapParams, MotionCapture, wrap_angle
+from controllers.numerics import wrap_angles
+from twin.lab.mocap import PROFILES, MocapParams, MotionCapture
 from twin.lab.rng import component_rng
 
 DT = 0.001  # physics tick (s)
@@ -77,7 +78,7 @@ def test_noise_std_matches_config_within_chi_square_bound():
     truth = np.concatenate(
         [g.uniform(-3, 3, (n_frames, n_robots, 3)), g.uniform(-np.pi, np.pi, (n_frames, n_robots, 1))], axis=2
     )
-    truth[..., 3] = wrap_angle(truth[..., 3])
+    truth[..., 3] = wrap_angles(truth[..., 3])
     mocap = MotionCapture(params, n_robots, component_rng(3, "mocap"))
     s = as_array(run_frames(mocap, truth))
     valid = s[:, 7].astype(bool)
@@ -85,7 +86,7 @@ def test_noise_std_matches_config_within_chi_square_bound():
     pos_err = (s[valid, 3:6] - flat[:, :3]).ravel()
     yaw_meas = s[valid, 6]
     assert np.all((yaw_meas > -np.pi) & (yaw_meas <= np.pi))
-    yaw_err = wrap_angle(yaw_meas - flat[:, 3])
+    yaw_err = wrap_angles(yaw_meas - flat[:, 3])
     for err, sigma in ((pos_err, params.pos_noise_std_m), (yaw_err, params.yaw_noise_std_rad)):
         n = err.size
         chi2 = np.sum(err**2) / sigma**2  # zero-mean noise: chi-square with n dof
