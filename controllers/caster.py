@@ -3,9 +3,8 @@
 The FDD's motor model has no caster (``controllers.fdd.drive_model.wheel_load_torque`` lumps the steady scrub). While
 the caster swings round, after the direction of travel of its swivel axis reverses (a spin reversed,
 driving backwards), it drags sideways on the floor: an unmodelled torque on the wheels that the filter
-reads as a change of effectiveness (measured on ``ch4_sim1_graph``: the promoted leader's spin reversal
-swung its caster by 160° over 0.5 s and its γ̂ rose to 0.12–0.28 on a healthy motor). The detector is
-therefore gated off while the caster is misaligned (``controllers.fdd.monitor.DriveFaultMonitor``).
+reads as a change of effectiveness (docs/parameters.md, "caster gate"). The detector is therefore gated
+off while the caster is misaligned (``controllers.fdd.monitor.DriveFaultMonitor``).
 
 Model. The swivel axis s lies ``d`` behind q on the body's axis; in body axes its velocity is
 u = (v, −d ω) (v, ω by eqs. 2.5–2.6 from the encoders), direction ψ = atan2(−d ω, v). The caster
@@ -17,16 +16,13 @@ c = s − e (cos θ_c, sin θ_c) and ċ · (−sin θ_c, cos θ_c) = 0, give
 
 stable at δ = ψ (the caster trails); at ψ − δ = π it is at its unstable equilibrium and the body's own
 turn −ω starts the swing. Integrated with ``substeps`` explicit Euler steps per period (|u|/e ≤ 37 s⁻¹
-at the bounds of Table 3.1, so 5 ms steps are well inside stability). Against MuJoCo's caster joint
-on ``ch4_sim1_graph`` (encoder odometry in, 20 Hz): error median 0.0°, 95th percentile 0.0°; during
-the swing the model lags the physics by ≈ 0.2 s (the real caster also slides), which errs on the
-side of gating longer.
+at the bounds of Table 3.1, so 5 ms steps are well inside stability). During a swing the model lags
+MuJoCo's caster joint (the real caster also slides), which errs on the side of gating longer.
 
 Misalignment is measured against the direction of the swivel axis's *mean* velocity over the last
-``window`` periods: with lab sensors the followers' commands chatter (ω ±0.5 rad/s from period to
-period at 0.2 m/s, ``ch4_exp2_degraded``), which swings the instantaneous ψ by ±40° while the caster
-stays put; over 0.25 s the chatter averages out (99.9th percentile 64° there) and a reversal does not
-(160°).
+``window`` periods: with lab sensors the followers' commands chatter from period to period, which swings
+the instantaneous ψ while the caster stays put; over 0.25 s the chatter averages out and a reversal does
+not.
 """
 
 from __future__ import annotations

@@ -19,7 +19,7 @@ from controllers.low_level import InverseMotorMap, check_speed_limits, wheel_spe
 
 class TrackerOutput(NamedTuple):
     """Commands and diagnostics of one control period (immutable; a NamedTuple because one is built every
-    period: 0.9 µs against 2.8 µs for a frozen dataclass of these 17 fields, measured)."""
+    period, and it builds about three times faster than a frozen dataclass of these fields)."""
 
     duty: np.ndarray
     """PWM duty (left, right) in [−1, 1]."""

@@ -114,7 +114,7 @@ def sample_along(
     interval, the last of each being its end (so every ``integrate`` pose is among them). Between
     two samples, δ = Δt/s apart, a robot moves at most v_max·δ, so a pair's distance can dip below
     the smallest sampled one by at most v_max·Δt/s (each robot is within v_max·δ/2 of its nearest
-    sample): this bounds what a check at the samples can miss (SPEC §3, eq. 5.49).
+    sample): this bounds what a check at the samples can miss (docs/decisions.md, "collision constraint"; eq. 5.49).
     """
     s = int(samples_per_interval)
     if s < 1:

@@ -8,9 +8,9 @@ Re-coordination (§4.2.3). Eq. 4.38 multiplies the reference *state* by (1 − �
 z̃_r = (1 − γ)[x_r, y_r, ẋ_r, ẏ_r]: taken literally it also scales the positions, so at the switch
 the reference jumps from p_r toward the origin by γ·p_r (metres, far from the origin). The thesis's
 results (every robot at about (1 − γ) of its speed, a shorter distance travelled, no jump) read as a
-time-scaling of the leader's reference instead (SPEC §3): s(t) runs at the rate (1 − γ) after the
-switch, p̃_r(t) = p_r(s(t)), so the path is unchanged, the position is continuous and the velocity
-is scaled by (1 − γ) — the same velocity scaling as eq. 4.38, without its position scaling.
+time-scaling of the leader's reference instead (docs/decisions.md, "re-coordination"): s(t) runs at
+the rate (1 − γ) after the switch, p̃_r(t) = p_r(s(t)), so the path is unchanged, the position is
+continuous and the velocity is scaled by (1 − γ) — the same velocity scaling as eq. 4.38, without its position scaling.
 ``TimeScaledTrajectory`` implements that.
 """
 

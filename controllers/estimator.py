@@ -47,7 +47,7 @@ class EstimatorParams:
     """Noise model of the pose estimator."""
 
     position_noise_std_m: float = 1e-3
-    """σ: std of a mocap position sample [m]. Source: SPEC §2, 1–2 mm dynamic accuracy."""
+    """σ: std of a mocap position sample [m]. Source: docs/decisions.md, "motion capture" (1–2 mm dynamic accuracy)."""
     accel_noise_density_m2_s3: float = 1e-3
     """q: spectral density of the white acceleration driving the model [m²/s³]. Assumption: trades
     velocity noise against lag (module docstring)."""

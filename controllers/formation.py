@@ -3,7 +3,7 @@
 A follower j keeps the slot (l_d, φ_d): distance l_d [m] and angle φ_d [rad] of its desired position
 in the leader's frame (x forward, y left, REP 103), φ_d counter-clockwise from the leader's forward
 axis. So φ_d = 180° is straight behind, 135° behind-left, 225° behind-right and 270° abreast on the
-right (SPEC §3).
+right (docs/decisions.md, "formation angles").
 
 Sign convention of eqs. 3.32–3.35. Eqs. 3.32–3.33 read, regrouped,
 
@@ -13,7 +13,7 @@ Sign convention of eqs. 3.32–3.35. Eqs. 3.32–3.33 read, regrouped,
 i.e. (l_dx, l_dy) = R(φ_l)ᵀ (p_f − p_l): the follower's position in the leader's frame, x forward,
 y left. Eqs. 3.36–3.37 are their inverse, p_fr = p_l + R(φ_l)(l_dx, l_dy), and eqs. 3.34–3.35,
 (l_dx, l_dy) = l_d (cos φ_d, sin φ_d), put the slot at the polar angle φ_d counter-clockwise from the
-leader's heading. The printed equations therefore already give SPEC's angle meanings: no sign flip is
+leader's heading. The printed equations therefore already give these angle meanings: no sign flip is
 needed (φ_d = 135° → (l_dx, l_dy) = l_d(−0.71, +0.71), behind and to the left).
 Eqs. 3.38–3.39 are the time derivative of 3.36–3.37 for a fixed slot:
 ṗ_fr = ṗ_l + φ̇_l S R(φ_l) l with S the 90° rotation.

@@ -28,16 +28,14 @@ constructor; each ``solve`` updates q (and l, u when bounds are passed) and warm
 previous solution. The per-step update and solve call OSQP's compiled solver object (the
 ``OSQP._solver`` that ``osqp.OSQP.update`` / ``solve`` wrap) directly: the wrapper clamps l and u to
 OSQP_INFTY through ``importlib`` on every update and rebuilds a namespace of all 28 info fields on every
-solve, 30 µs of Python per step around 3 µs of ADMM (measured: 30 µs through the wrapper, 6.3 µs
-direct, medians of 3000 steps of this problem); the bounds here are finite, so the clamp is a no-op.
+solve, several times the cost of the ADMM iterations of this small problem; the bounds here are finite,
+so the clamp is a no-op.
 
 Per-step arithmetic. Around the solver, ``solve`` makes one numpy product (f = F z_e and W z_e
 together) and works on Python floats otherwise (the bounds, the clip, the cost), taking J from OSQP's
 objective ½UᵀHU + fᵀU plus the constant z_eᵀ W z_e: with 4 decision variables each numpy call costs
-more than its arithmetic.
-Measured on ch3_sim1_infinity, median per step: 48 µs with numpy → 34 µs inside the twin's loop (where
-MuJoCo runs between control periods and the first call of a period finds cold caches), 12.7 µs for the
-controller replayed alone (``twin bench``). The matrices are built with numpy once, in the constructor.
+more than its arithmetic (``twin bench`` times the step). The matrices are built with numpy once, in the
+constructor.
 
 Only the status ``"solved"`` is accepted. Any other status (``"solved inaccurate"``,
 ``"maximum iterations reached"``, infeasible, …) returns the fallback: the unconstrained optimum

@@ -1,4 +1,4 @@
-"""Nonlinear MPC of the unicycle with CasADi + IPOPT: the peer of FL + LMPC for ``twin bench`` (SPEC §5).
+"""Nonlinear MPC of the unicycle with CasADi + IPOPT: the peer of FL + LMPC for ``twin bench`` (thesis §6.1).
 
 The controller a user would pick instead of the thesis's feedback linearisation + linear MPC: the
 unicycle of eq. 2.4 itself, state (x, y, φ), input (v, ω), optimised over a horizon of N control

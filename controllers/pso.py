@@ -21,18 +21,15 @@ Initial positions are uniform in the box (eq. 5.50), except the rows of ``initia
 feasible-first seed, e.g. ``reconfiguration.arc_particles``), initial velocities zero (§5.2.4, Step 2).
 
 Inertia: eq. 5.53 as printed, (w_max − (w_max − w_min)/k_max)·k, grows with k; the usual linear
-decrease from 0.9 to 0.4 is used (SPEC §3), w_k = w_start − (w_start − w_end)·min((k − 1)/(K − 1), 1),
-over K = ``inertia_iterations`` = 50 rather than k_max = 2000. Departure from eq. 5.53, measured on
-the ch5_sim problem (10 seeds, ``plan``): with the ramp over k_max, w stays above 0.85 for the first
-200 iterations, where c1 = c2 = 2 is not second-order stable and the swarm only explores — from a
-uniform swarm the best cost then stops changing after ≈ 40 iterations with every plan infeasible,
-and from the seeded swarm no iteration of 120 improved on the seed (T = 11.59 s); with K = 50 the
-same seeded swarm contracts and improves it to T ≈ 11.5 s in ≈ 160 iterations.
+decrease from 0.9 to 0.4 is used (docs/decisions.md, "inertia weight"),
+w_k = w_start − (w_start − w_end)·min((k − 1)/(K − 1), 1), over K = ``inertia_iterations`` = 50 rather
+than k_max = 2000: with the ramp over k_max, w stays above 0.85 for the first 200 iterations, where
+c1 = c2 = 2 is not second-order stable and the swarm only explores.
 
 Stopping (Remark 5.2): the best cost "has not changed" in an iteration when it improved by at most
 ftol_abs + ftol_rel·|best| (defaults 1 ms and 0: the cost is a time in seconds, and a millisecond is
-a fiftieth of the 50 ms control period that executes the plan, while the contracted swarm improves T
-by ≈ 0.1 ms per iteration for hundreds of iterations, measured); the run stops after
+a fiftieth of the 50 ms control period that executes the plan, while a contracted swarm can improve T by
+a fraction of that per iteration for hundreds of iterations); the run stops after
 ``stall_iterations`` = 20 such consecutive iterations, counted from the end of the inertia ramp
 (before it the swarm explores and a best cost held by the seed would stop every run at k = 20), or at
 k_max = 2000 (Table 5.1).

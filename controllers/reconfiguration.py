@@ -23,15 +23,15 @@ hands over. A tolerance tol_p makes "at the slot" attainable by a stochastic sea
 1/v_max = 2 s/m, the time a metre of terminal error would save, for the exact penalty to prefer
 zero error.
 
-Distance along the whole trajectory (eq. 5.39, SPEC §3), guaranteed in continuous time: each
-interval is cut into s = ``samples_per_interval`` sub-steps of δ = Δt/s; on a sub-step the relative
-position r(t) = p_i(t) − p_j(t) has |r̈| ≤ a = v_i|ω_i| + v_j|ω_j| (constant inputs: |p̈_i| = v_i|ω_i|),
-so it stays within a·δ²/8 of the straight segment between its end samples (linear interpolation
-error), and d̲_ij = min over sub-steps of (closest approach of that segment to 0) − a·δ²/8 is a lower
-bound of min_t d_ij(t). It is exact for straight motion (a = 0) and below min_t d_ij(t) by at most
-a·δ²/4 (a ≤ 2·v_max·ω_max = 0.5 m/s²: ≤ 5.9 cm for the 2.75 s intervals of §5.3 at s = 4). A zero penalty therefore
-proves d_ij(t) ≥ D for all t ∈ [0, T]. Sampling the points alone, as eq. 5.49 reads, could miss a
-dip of up to v_rel·δ/2 (0.27 m for 5.5 s intervals at 10 samples), first order in δ instead of second.
+Distance along the whole trajectory (eq. 5.39; docs/decisions.md, "collision constraint"), guaranteed in
+continuous time: each interval is cut into s = ``samples_per_interval`` sub-steps of δ = Δt/s; on a sub-step
+the relative position r(t) = p_i(t) − p_j(t) has |r̈| ≤ a = v_i|ω_i| + v_j|ω_j| (constant inputs: |p̈_i| =
+v_i|ω_i|), so it stays within a·δ²/8 of the straight segment between its end samples (linear interpolation
+error), and d̲_ij = min over sub-steps of (closest approach of that segment to 0) − a·δ²/8 is a lower bound
+of min_t d_ij(t). It is exact for straight motion (a = 0) and below min_t d_ij(t) by at most a·δ²/4 (a ≤
+2·v_max·ω_max = 0.5 m/s²: ≤ 5.9 cm for the 2.75 s intervals of §5.3 at s = 4). A zero penalty therefore
+proves d_ij(t) ≥ D for all t ∈ [0, T]. Sampling the points alone, as eq. 5.49 reads, could miss a dip of up
+to v_rel·δ/2 (0.27 m for 5.5 s intervals at 10 samples), first order in δ instead of second.
 
 Implementation: one batched call per swarm, particles on the last (contiguous) axis; headings by
 rotation recurrences (two trigonometric calls per robot and interval, none per sample); the large

@@ -38,7 +38,8 @@ class Lissajous:
 
     x_r = c_x + a_x sin(2πt/T),  y_r = c_y + a_y sin(4πt/T).
 
-    The thesis prints ``sin(2π/30)·t``; the plotted figure-eight needs t inside the sine (SPEC §4).
+    The thesis prints ``sin(2π/30)·t``; the plotted figure-eight needs t inside the sine
+    (docs/decisions.md, "infinity trajectory").
     With a_x = a_y = 0.7 m and T = 30 s the speed stays in [0.102, 0.328] m/s, so v_r > 0 throughout.
     """
 

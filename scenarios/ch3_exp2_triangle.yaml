@@ -3,7 +3,7 @@ description: Lab experiment, three QGVs in a triangle formation, leader on a cir
 thesis_section: "3.7.2"
 notes: >-
   The thesis's slots as given, F1 0.75 m @225° (behind-right, outside the counter-clockwise circle),
-  F2 0.75 m @135° (behind-left, inside); with SPEC's angle convention (φ_d counter-clockwise from the
+  F2 0.75 m @135° (behind-left, inside); with the project's angle convention (φ_d counter-clockwise from the
   leader's heading) both followers start within 0.4 m of their slots. Two departures from the printed
   numbers, both needed on the twin's 6 × 6 m lab floor (walls at ±3 m). (1) The whole experiment,
   starts and circle, is shifted 0.3 m north: F1's printed start y = −2.8 puts its rear (0.25 m behind q)

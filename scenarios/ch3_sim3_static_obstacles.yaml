@@ -1,12 +1,12 @@
 id: ch3_sim3_static_obstacles
 description: Three QGVs in a triangle formation among ten static 1 x 1 m obstacles (thesis §3.6.3, Figs. 3.13–3.15)
 thesis_section: 3.6.3
-notes: 'Team (both sim3 and sim4): the thesis''s starts and slot distances. Angle convention: with SPEC''s φ_d (counter-clockwise
+notes: 'Team (both sim3 and sim4): the thesis''s starts and slot distances. Angle convention: with the project''s (docs/decisions.md) φ_d (counter-clockwise
   from the leader''s heading) the printed slots, F1 6.5 m @140° and F2 6.5 m @220°, put F1''s slot behind-left,
   (−5.1, −3.2) at t = 0, and F2''s behind-right, (2.1, −7.4): each follower starts on the opposite side of the leader
   from its slot (F1 5.8 m, F2 11.8 m away), and the two would cross the formation. The printed starts fit the slots
   only with the angle measured clockwise: in the frame of the leader (heading 60°) F1 starts 4.8 m behind and 1.6
-  m to the right, F2 0.4 m behind and 6.7 m to the left. The scenario keeps SPEC''s convention and mirrors the angles
+  m to the right, F2 0.4 m behind and 6.7 m to the left. The scenario keeps the project''s (docs/decisions.md) convention and mirrors the angles
   instead: F1 @220° (behind-right), F2 @140° (behind-left), the same triangle as the thesis''s figures. Leader path
   (not given by the thesis): a straight line from its start (1, −1) at heading 5° and 0.43 m/s (the leader starts
   at 60° and turns onto it in ~5 s); chosen so that the moving obstacles of sim4 (whose paths are printed) meet

@@ -2,7 +2,7 @@ id: ch4_sim1_graph
 description: Four QGVs in a diamond; the leader's left motor loses 90 % at 80 s, F1 becomes leader and F3 takes F1's place by the embedded graph reconfiguration (thesis §4.3.1, Figs. 4.7–4.10)
 thesis_section: 4.3.1
 notes: >-
-  The thesis's starts, slots (F1 5√2 m @225°, F2 5√2 m @135°, F3 5 m @180°, SPEC's counter-clockwise
+  The thesis's starts, slots (F1 5√2 m @225°, F2 5√2 m @135°, F3 5 m @180°, the project's counter-clockwise
   convention) and fault (γ = 0.9 on the leader's left motor at 80 s). Leader path (not given by the thesis):
   a straight line east from (1, −1) at 0.43 m/s, as in ch4_sim2; the printed starts fit the slots for a
   leader heading east (F1 1.4 m, F2 1.4 m and F3 5.1 m from their slots at t = 0). The thesis assumes the

@@ -2,7 +2,7 @@ id: ch4_sim2_hungarian
 description: Five QGVs in a V; F2's right motor loses 85 % at 45 s, F2 parks and the Hungarian algorithm re-assigns a diamond (thesis §4.3.2, Figs. 4.11–4.16)
 thesis_section: 4.3.2
 notes: >-
-  The thesis's starts, slots, fault and new formation. Slots (SPEC's convention, φ_d counter-clockwise from
+  The thesis's starts, slots, fault and new formation. Slots (the project's convention, φ_d counter-clockwise from
   the leader's heading): F1 2√2 m @225° and F3 4√2 m @225° behind-right, F2 2√2 m @135° and F4 4√2 m @135°
   behind-left, i.e. (−2, ∓2) and (−4, ∓4) in the leader's frame, the frame of §4.3.2's cost matrix.
   Leader path (not given by the thesis): a straight line east from its start (1, −1) at 0.43 m/s (the

@@ -113,13 +113,8 @@ def caster_load_torque(
 
         F = −c_s δ̇ sin δ / e   [N]   (forward),   T = −c_s δ̇ (d cos δ + e) / e   [N·m]   (yaw),
 
-    split between the wheels as in ``wheel_load_torque``. With the chatter of a slow lab follower
-    (ω ±0.5 rad/s period to period; ch4_exp2_degraded, F2 after the fault, MuJoCo's swivel joint: |δ|
-    95th percentile 56–60°, |δ̇| 99th percentile 4.2–4.4 rad/s, seeds 0–2) T reaches ±0.4 N·m, as much
-    as the whole scrub torque T_c. Measured on the physics twin (ch4_exp2_degraded, seeds 0–2, all
-    robots, truth currents, speeds and swivel angles, 50 ms periods): the yaw-load residual of
-    ``wheel_load_torque`` regresses on T with slope 0.98 (correlation 0.60), and subtracting T cuts its
-    std by 20 % (0.139 → 0.111 N·m; the rest is white from period to period).
+    split between the wheels as in ``wheel_load_torque``. A chattering lab follower's caster makes T as
+    large as the whole scrub torque T_c (docs/parameters.md, "caster load").
     """
     f_n = -damping_nm_s * swivel_rate_rad_s / trail_m
     force = f_n * math.sin(swivel_rad)

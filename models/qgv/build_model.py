@@ -33,6 +33,16 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
+from controllers.qgv import (
+    BATTERY_V,
+    CASTER_AXIS_BEHIND_Q_M,
+    CASTER_SWIVEL_DAMPING_NM_S,
+    CASTER_TRAIL_M,
+    HALF_AXLE_M,
+    WHEEL_RADIUS_M,
+    MotorModel,
+)
+
 HERE = Path(__file__).resolve().parent
 
 # ---------------------------------------------------------------------------------------------------
@@ -44,10 +54,10 @@ HERE = Path(__file__).resolve().parent
 class Geometry:
     """Kinematic dimensions of the QGV, in metres, in the base frame (origin q, x forward, z up)."""
 
-    wheel_radius_m: float = 0.078
-    """Drive-wheel radius r. Source: thesis §2.7.1 ("front wheels of radius r = 7.8 cm")."""
-    axle_length_m: float = 0.40
-    """Wheel-to-wheel distance (2h in eq. 2.5). Source: thesis §2.7.1 ("axle of length h = 40 cm")."""
+    wheel_radius_m: float = WHEEL_RADIUS_M
+    """Drive-wheel radius r (``controllers.qgv``; thesis §2.7.1)."""
+    axle_length_m: float = 2.0 * HALF_AXLE_M
+    """Wheel-to-wheel distance 2h (``controllers.qgv``; thesis §2.7.1)."""
     wheel_width_m: float = 0.03
     """Drive-wheel tyre width w. Assumption: a typical 150 mm-class robot wheel. It sets the tyre's
     scrub (torsional friction) torque when the robot turns; see ``wheel_contact_halfwidth_m``."""
@@ -56,9 +66,9 @@ class Geometry:
     rim points, one per cap, so they are 2·(w/4) = w/2 apart. Their sliding friction then resists the
     wheel's spin about the vertical with mu·N·w/4, the scrub torque of a uniformly loaded contact
     patch of width w (a full-width cylinder would double it and visibly stall slow turns)."""
-    caster_offset_m: float = 0.30
-    """Distance of the rear (caster) swivel axis behind the driven axle. Source: thesis §2.7.1."""
-    caster_trail_m: float = 0.03
+    caster_offset_m: float = CASTER_AXIS_BEHIND_Q_M
+    """Distance of the rear (caster) swivel axis behind the driven axle (``controllers.qgv``; §2.7.1)."""
+    caster_trail_m: float = CASTER_TRAIL_M
     """Horizontal trail from the swivel axis back to the caster wheel's axle. Assumption: a common
     value for small swivel casters; any positive trail makes the caster self-aligning."""
     caster_radius_m: float = 0.03
@@ -96,7 +106,7 @@ class Geometry:
 
 @dataclass(frozen=True)
 class Masses:
-    """Assumed part masses in kg (the thesis gives none, SPEC.md §1). Total 11.4 kg: a heavy research
+    """Assumed part masses in kg (the thesis gives none; docs/decisions.md, "masses"). Total 11.4 kg: a heavy research
     platform with a 4-DOF arm; identifiable later from logs."""
 
     chassis_kg: float = 5.5
@@ -120,29 +130,6 @@ class Masses:
 
 
 @dataclass(frozen=True)
-class Motor:
-    """Drive motor, one per wheel, as MuJoCo ``<dcmotor>`` parameters (motor side of the gearbox)."""
-
-    resistance_ohm: float = 2.06
-    """Armature resistance R_a. Source: thesis Table 4.1."""
-    motor_constant_nm_per_a: float = 0.0235
-    """Torque constant k_t = back-EMF constant k_b (N·m/A = V·s/rad). Source: thesis Table 4.1."""
-    inductance_h: float = 0.238e-3
-    """Armature inductance L_a. Source: thesis Table 4.1."""
-    damping_nms_per_rad: float = 3.5077e-6
-    """Viscous friction b on the motor shaft. Source: thesis Table 4.1. MuJoCo reflects it to the wheel
-    joint multiplied by gear²."""
-    armature_kgm2: float = 1.07e-7
-    """Rotor inertia I_m = 1.07 g·cm². Source: thesis Table 4.1. Reflected to the wheel times gear²."""
-    gear_ratio: float = 40.0
-    """Gearbox reduction, motor turns per wheel turn. Assumption (SPEC.md §1): with a 12 V battery it
-    gives a no-load wheel-rim speed of 0.99 m/s, above the 0.5 m/s the controllers use (Table 5.1),
-    and a stall force above the tyre's grip."""
-    battery_v: float = 12.0
-    """Battery (maximum terminal) voltage; the actuator ``ctrlrange`` is ±battery_v. Assumption."""
-
-
-@dataclass(frozen=True)
 class Contact:
     """Contact and passive-joint parameters. Assumptions (the thesis gives none); see the model card."""
 
@@ -162,14 +149,15 @@ class Contact:
     """Contact damping ratio: critically damped, no bounce on landing."""
     solimp: tuple[float, float, float] = (0.9, 0.95, 0.001)
     """Contact impedance: MuJoCo's default (d0, dwidth, width in m), kept on purpose."""
-    swivel_damping_nms_per_rad: float = 0.01
+    swivel_damping_nms_per_rad: float = CASTER_SWIVEL_DAMPING_NM_S
     """Caster swivel bearing damping. Assumption: damps swivel shimmy; at a 5 rad/s swivel rate it
     costs 0.05 N·m, under 10 % of the self-aligning torque (mu_c·N_c·trail ~ 0.7 N·m)."""
 
 
 GEOMETRY = Geometry()
 MASSES = Masses()
-MOTOR = Motor()
+MOTOR = MotorModel()
+"""The drive motor and gearbox of ``controllers.qgv`` (thesis Table 4.1; gear ratio an assumption there)."""
 CONTACT = Contact()
 
 CYLINDER_SECTIONS = 32
@@ -313,19 +301,19 @@ def mass_properties(part: Part) -> MassProperties:
 # ---------------------------------------------------------------------------------------------------
 
 
-def no_load_wheel_speed_rad_s(voltage_v: float, motor: Motor = MOTOR) -> float:
+def no_load_wheel_speed_rad_s(voltage_v: float, motor: MotorModel = MOTOR) -> float:
     """Steady speed of a free wheel at terminal voltage V (rad/s), from the DC-motor equations.
 
     At steady state L·di/dt = 0 and J·dω/dt = 0, so with ω the wheel speed and N the gear ratio:
     N·K·(V - K·N·ω)/R = b·N²·ω, hence ω = K·V / ((R·b + K²)·N) (thesis eqs. 4.1-4.6).
     """
-    n, k, r = motor.gear_ratio, motor.motor_constant_nm_per_a, motor.resistance_ohm
-    return k * voltage_v / ((r * motor.damping_nms_per_rad + k * k) * n)
+    n, k, r = motor.gear_ratio, motor.torque_const_nm_a, motor.resistance_ohm
+    return k * voltage_v / ((r * motor.viscous_friction_nm_s + k * k) * n)
 
 
-def stall_force_per_wheel_n(motor: Motor = MOTOR, g: Geometry = GEOMETRY) -> float:
+def stall_force_per_wheel_n(motor: MotorModel = MOTOR, g: Geometry = GEOMETRY) -> float:
     """Tractive force of one wheel at zero speed and full battery voltage, N: K·V/R·N/r."""
-    return motor.motor_constant_nm_per_a * motor.battery_v / motor.resistance_ohm * motor.gear_ratio / g.wheel_radius_m
+    return motor.torque_const_nm_a * BATTERY_V / motor.resistance_ohm * motor.gear_ratio / g.wheel_radius_m
 
 
 def robot_centre_of_mass_m(parts: dict[str, Part], g: Geometry = GEOMETRY) -> tuple[float, np.ndarray]:
@@ -344,7 +332,7 @@ def robot_centre_of_mass_m(parts: dict[str, Part], g: Geometry = GEOMETRY) -> tu
 def summary(
     parts: dict[str, Part],
     g: Geometry = GEOMETRY,
-    motor: Motor = MOTOR,
+    motor: MotorModel = MOTOR,
     contact: Contact = CONTACT,
     gravity_m_s2: float = 9.81,
 ) -> str:
@@ -368,8 +356,8 @@ def summary(
     caster_load = weight * com[0] / caster_x  # moments about the axle
     drive_load = (weight - caster_load) / 2.0
     height = com[2] + g.wheel_radius_m
-    k, r, n = motor.motor_constant_nm_per_a, motor.resistance_ohm, motor.gear_ratio
-    omega = no_load_wheel_speed_rad_s(motor.battery_v, motor)
+    k, r, n = motor.torque_const_nm_a, motor.resistance_ohm, motor.gear_ratio
+    omega = no_load_wheel_speed_rad_s(BATTERY_V, motor)
     rows = [
         ("total mass", f"{mass:.2f} kg"),
         ("robot centre of mass (base frame)", f"({_vec(com, 3)}) m, {height:.3f} m above the floor"),
@@ -378,8 +366,8 @@ def summary(
         ("stall force per wheel at 12 V (K·V/R·N/r)", f"{stall_force_per_wheel_n(motor, g):.1f} N"),
         ("tyre grip per wheel (mu·N)", f"{contact.wheel_friction[0] * drive_load:.1f} N"),
         ("electrical time constant L/R", f"{motor.inductance_h / r * 1e3:.4f} ms"),
-        ("armature reflected to the wheel (I_m·N²)", f"{motor.armature_kgm2 * n**2:.3e} kg·m²"),
-        ("viscous damping reflected to the wheel (b·N²)", f"{motor.damping_nms_per_rad * n**2:.3e} N·m·s/rad"),
+        ("armature reflected to the wheel (I_m·N²)", f"{motor.rotor_inertia_kg_m2 * n**2:.3e} kg·m²"),
+        ("viscous damping reflected to the wheel (b·N²)", f"{motor.viscous_friction_nm_s * n**2:.3e} N·m·s/rad"),
         ("back-EMF damping at the wheel, shorted motor (K²·N²/R)", f"{k * k * n**2 / r:.3f} N·m·s/rad"),
         ("braking deceleration that lifts the caster (g·(-x_G)/h_G)", f"{gravity_m_s2 * -com[0] / height:.2f} m/s²"),
         (
@@ -413,7 +401,9 @@ def _inertial(props: MassProperties) -> str:
     return f'<inertial pos="{_vec(props.com_m)}" mass="{_num(props.mass_kg, 6)}" fullinertia="{_vec(full, 12)}"/>'
 
 
-def render_xml(parts: dict[str, Part], g: Geometry = GEOMETRY, motor: Motor = MOTOR, contact: Contact = CONTACT) -> str:
+def render_xml(
+    parts: dict[str, Part], g: Geometry = GEOMETRY, motor: MotorModel = MOTOR, contact: Contact = CONTACT
+) -> str:
     """The MJCF text of qgv.xml for the given parts and parameters."""
     pos = body_positions(g)
     inertial = {name: _inertial(mass_properties(p)) for name, p in parts.items()}
@@ -475,10 +465,10 @@ def render_xml(parts: dict[str, Part], g: Geometry = GEOMETRY, motor: Motor = MO
       <!-- Table 4.1 motor, motor-side values; MuJoCo reflects damping and armature by gear^2.
            ctrl = terminal voltage (V); act = armature current (A). -->
       <dcmotor resistance="{_num(motor.resistance_ohm, 6)}"
-               motorconst="{_num(motor.motor_constant_nm_per_a, 6)} {_num(motor.motor_constant_nm_per_a, 6)}"
-               inductance="{motor.inductance_h:.3e} 0" damping="{motor.damping_nms_per_rad:.4e}"
-               armature="{motor.armature_kgm2:.2e}" gear="{_num(motor.gear_ratio, 6)}"
-               ctrllimited="true" ctrlrange="{_num(-motor.battery_v, 6)} {_num(motor.battery_v, 6)}"/>
+               motorconst="{_num(motor.torque_const_nm_a, 6)} {_num(motor.back_emf_v_s_rad, 6)}"
+               inductance="{motor.inductance_h:.3e} 0" damping="{motor.viscous_friction_nm_s:.4e}"
+               armature="{motor.rotor_inertia_kg_m2:.2e}" gear="{_num(motor.gear_ratio, 6)}"
+               ctrllimited="true" ctrlrange="{_num(-BATTERY_V, 6)} {_num(BATTERY_V, 6)}"/>
     </default>
   </default>
 

@@ -33,7 +33,7 @@ def test_steady_state_voltage_satisfies_the_motor_equations(load):
 
 
 def test_no_load_top_speed_is_about_one_metre_per_second():
-    """SPEC §1: 12 V and 40:1 give a no-load wheel speed near 1 m/s."""
+    """docs/decisions.md, "drive": 12 V and 40:1 give a no-load wheel speed near 1 m/s."""
     top = InverseMotorMap(MOTOR, DRIVER).max_wheel_speed_rad_s * 0.078
     assert 0.9 < top < 1.0
 

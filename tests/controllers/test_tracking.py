@@ -22,7 +22,10 @@ def rmse(times: np.ndarray, errors: np.ndarray, t_from: float) -> float:
 
 PHI0 = math.atan2(0.7 * 4 * math.pi / 30, 0.7 * 2 * math.pi / 30)  # φ_r(0) of the ∞ path
 START = (1.0, 0.7, PHI0)  # §3.6.1: (x_o, y_o) = (1, 0.7); the thesis gives no heading
-LAB = {"noise_std_m": 1e-3, "latency_s": 0.01}  # SPEC §2: ≈ 1 mm dynamic noise, ≈ 10 ms latency
+LAB = {
+    "noise_std_m": 1e-3,
+    "latency_s": 0.01,
+}  # docs/decisions.md, "motion capture": ≈ 1 mm dynamic noise, ≈ 10 ms latency
 
 
 @pytest.mark.parametrize("discretisation", ["zoh", "euler"])

@@ -17,11 +17,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from controllers.qgv import ENCODER_COUNTS_PER_WHEEL_REV, GEAR_RATIO
+
 __all__ = ["EncoderParams", "Encoders"]
 
 _LINES_PER_REV = 1024
 _QUADRATURE = 4
-_GEAR_RATIO = 40.0
 
 
 @dataclass(frozen=True)
@@ -30,13 +31,13 @@ class EncoderParams:
 
     Attributes:
         counts_per_rev: encoder counts per revolution of the *wheel* (counts/rev, may be
-            fractional for a non-integer gear ratio). Default 1024 * 4 * 40 = 163840. Assumption:
-            a 1024-line optical encoder on the motor shaft, decoded in quadrature (x4), behind the
-            40:1 gearbox assumed for the QGV's drive (SPEC §1; keep it equal to the MJCF ``gear``).
-            Not in the thesis; see :meth:`from_motor_encoder` for other hardware.
+            fractional for a non-integer gear ratio). Default: the nominal
+            ``controllers.qgv.ENCODER_COUNTS_PER_WHEEL_REV`` = 1024 · 4 · 40 = 163840 (a 1024-line
+            optical encoder on the motor shaft in quadrature behind the 40:1 gearbox). Not in the
+            thesis; see :meth:`from_motor_encoder` for other hardware.
     """
 
-    counts_per_rev: float = _LINES_PER_REV * _QUADRATURE * _GEAR_RATIO
+    counts_per_rev: float = ENCODER_COUNTS_PER_WHEEL_REV
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.counts_per_rev) and self.counts_per_rev > 0.0):
@@ -47,7 +48,7 @@ class EncoderParams:
         cls,
         lines_per_rev: int = _LINES_PER_REV,
         quadrature: int = _QUADRATURE,
-        gear_ratio: float = _GEAR_RATIO,
+        gear_ratio: float = GEAR_RATIO,
     ) -> EncoderParams:
         """Wheel-side resolution of a motor-shaft encoder: ``lines * quadrature * gear_ratio``.
 

@@ -1,4 +1,4 @@
-"""Simulated OptiTrack motion capture (24 V100:R2 cameras at 100 FPS, thesis §2.7; SPEC §2).
+"""Simulated OptiTrack motion capture (24 V100:R2 cameras at 100 FPS, thesis §2.7; docs/decisions.md, "motion capture").
 
 What the real stream looks like (NatNet): each frame carries, per rigid body, ``ID, x, y, z,
 qx, qy, qz, qw, MeanError, params`` with bit 0 of ``params`` = tracking valid. A rigid body that is
@@ -45,10 +45,10 @@ class MocapParams:
     Attributes:
         rate_hz: frame rate (Hz). 100: the V100:R2's 100 FPS (thesis §2.7.3).
         latency_s: total capture-to-controller latency (s). Not measurable from a USB V100 stream
-            (SPEC §2); ``lab`` uses 0.010 s (assumption: ~10 ms camera exposure/readout + Motive
-            solving + USB/NatNet transport).
+            (docs/decisions.md, "motion capture"); ``lab`` uses 0.010 s (assumption: ~10 ms camera
+            exposure/readout + Motive solving + USB/NatNet transport).
         pos_noise_std_m: std of the additive Gaussian noise on x, y and z (m). ``lab``: 0.001 m
-            (comparable systems: sub-mm static, ~1-2 mm dynamic accuracy, SPEC §2; 1 mm per axis).
+            (comparable systems: sub-mm static, ~1-2 mm dynamic accuracy; 1 mm per axis).
         yaw_noise_std_rad: std of the additive Gaussian noise on yaw (rad). ``lab``: 0.2 deg
             (assumption: ~1 mm marker noise over a marker baseline of ~0.3 m on a 0.4 m-wide robot
             gives atan(1.4e-3 / 0.3) ~ 0.25 deg; rounded to 0.2 deg).

@@ -34,6 +34,7 @@ from typing import Literal
 import numpy as np
 
 from controllers.numerics import TIME_TOL_S
+from controllers.qgv import BATTERY_V, DEADBAND_DUTY
 
 __all__ = ["Fault", "FaultKind", "MotorDriver", "MotorDriverParams"]
 
@@ -47,12 +48,12 @@ class MotorDriverParams:
     """Electrical parameters of the QGV motor driver (per robot, both wheels alike).
 
     Attributes:
-        battery_v: supply voltage switched onto the motor at full duty (V). Assumption: a 3S
-            LiPo-class pack, 11.1 V nominal / 12.6 V full, taken as 12 V; with a 40:1 gearbox this
-            gives a no-load wheel speed near 1 m/s (SPEC §1). Not in the thesis; identifiable.
+        battery_v: supply voltage switched onto the motor at full duty (V). Default: the nominal
+            ``controllers.qgv.BATTERY_V`` (a 3S LiPo-class pack, 11.1 V nominal / 12.6 V full, taken as
+            12 V). Not in the thesis; identifiable.
         deadband_duty: duty magnitude below which the driver outputs nothing (dimensionless, 0..1).
-            Assumption: typical neutral band of a hobby-grade H-bridge / ESC behind a servo-PWM input
-            (a few per cent of full scale). Not in the thesis; identifiable from a slow duty ramp.
+            Default: the nominal ``controllers.qgv.DEADBAND_DUTY`` (a hobby-grade H-bridge's neutral band).
+            Not in the thesis; identifiable from a slow duty ramp.
         duty_resolution: smallest duty step the PWM output can represent (dimensionless). Assumption:
             servo-style PWM with about 1000 timer steps between neutral and full (e.g. 0.5 us ticks
             on the 500 us neutral-to-full half range), so 1/1000. ``0`` disables quantisation.
@@ -60,8 +61,8 @@ class MotorDriverParams:
             full battery voltage available.
     """
 
-    battery_v: float = 12.0
-    deadband_duty: float = 0.03
+    battery_v: float = BATTERY_V
+    deadband_duty: float = DEADBAND_DUTY
     duty_resolution: float = 1.0 / 1000.0
     max_duty: float = 1.0
 

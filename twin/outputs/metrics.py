@@ -229,7 +229,7 @@ def fdd_metrics(
     injected loss of effectiveness): time [s] from the injection after which γ̂ stays within
     ``settle_tol`` of the true γ at every control period up to the motor's last driven one (the end of
     the ``gamma_hat_final`` window; later the motor is parked or idle and γ unobservable, eq. 4.11);
-    None if it never does. §4.4.2's "estimates the real value within 2 sec" with the 0.02 of issue 5.
+    None if it never does. §4.4.2's "estimates the real value within 2 sec", read with a 0.02 tolerance.
     ``gamma_tskf_final``, ``gamma_tskf_ss_error``, ``gamma_tskf_settle_s``: the same for the two-stage
     filter's own per-period γ̂ (logged ``gamma_tskf_<side>``, eq. 4.18), before the diagnosis window.
     ``false_alarms``: detections on motors with no injected fault of any kind.

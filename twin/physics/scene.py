@@ -3,13 +3,15 @@
 Robot ``name`` is attached from ``models/qgv/qgv.xml`` with prefix ``"<name>/"`` (so its left wheel joint is
 ``leader/left_wheel``) on a frame at its initial pose. Obstacles are 1 × 1 m boxes by default: static ones
 are world geoms, moving ones are mocap bodies whose pose the plant sets (``p(t) = center + velocity·t``).
-The compiled scene is saved as ``scene.xml`` in the run directory, with absolute mesh paths so that anyone
-can open it in MuJoCo.
+The compiled scene is saved as ``scene.xml`` in the run directory with its meshes in ``assets/`` beside it
+(relative paths), so that anyone can open the folder in MuJoCo wherever it is moved.
 """
 
 from __future__ import annotations
 
 import math
+import shutil
+import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,6 +25,8 @@ MODELS_DIR = Path(__file__).resolve().parents[2] / "models"
 ROBOT_FILE = MODELS_DIR / "qgv" / "qgv.xml"
 ARENA_FILES = {"lab": MODELS_DIR / "arenas" / "lab.xml", "field": MODELS_DIR / "arenas" / "field.xml"}
 OBSTACLE_PREFIX = "obstacle/"
+MESH_DIR = "assets"
+"""Folder of a saved scene's meshes, next to its ``scene.xml``."""
 
 
 @dataclass(frozen=True)
@@ -106,4 +110,20 @@ def compile_model(spec: mujoco.MjSpec) -> mujoco.MjModel:
 
 
 def save_scene(spec: mujoco.MjSpec, path: Path) -> None:
-    path.write_text(spec.to_xml())
+    """Write the composed scene to ``path`` with every mesh file copied into ``assets/`` beside it and named
+    relative to it: the folder loads and renders wherever it is moved, whatever becomes of the checkout."""
+    root = ET.fromstring(spec.to_xml())
+    copied: dict[Path, str] = {}
+    for mesh in root.iter("mesh"):
+        source = mesh.get("file")
+        if source is None:
+            continue
+        src = Path(source)
+        if src not in copied:
+            name = src.name if src.name not in copied.values() else f"{len(copied)}_{src.name}"
+            (path.parent / MESH_DIR).mkdir(exist_ok=True)
+            shutil.copyfile(src, path.parent / MESH_DIR / name)
+            copied[src] = name
+        mesh.set("file", f"{MESH_DIR}/{copied[src]}")
+    ET.indent(root, space="  ")
+    path.write_text(ET.tostring(root, encoding="unicode") + "\n")

@@ -155,3 +155,13 @@ def test_duty_station_plays_its_program_and_refuses_orders() -> None:
     assert station.broadcast(1.05) is None
     with pytest.raises(TypeError):
         station.command(Lead(Circle()))
+
+
+def test_every_control_column_is_documented() -> None:
+    """``docs/logs.md`` describes every column a station logs (the schema and its documentation in step)."""
+    text = (ROOT / "docs" / "logs.md").read_text()
+    table = text[text.index("### control.parquet") : text.index("### motors.parquet")]
+    documented = {
+        name.strip() for row in table.splitlines()[3:] if row.startswith("|") for name in row.split("|")[1].split(",")
+    }
+    assert set(CONTROL_COLUMNS) <= documented, set(CONTROL_COLUMNS) - documented

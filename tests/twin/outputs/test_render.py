@@ -158,6 +158,25 @@ def test_frames_show_the_robot_where_truth_says(cli_video: tuple[Path, str]) -> 
         assert np.hypot(*(_blob(frames[k], overlay.LEADER)[0] - away)) > 0.2 * 720
 
 
+def test_a_moved_run_directory_loads_and_renders(tmp_path: Path) -> None:
+    """A run directory copied elsewhere and its original deleted: ``scene.xml`` names no file outside the
+    folder (meshes in its ``assets/``), MuJoCo loads the copy with every mesh, and ``twin render`` films it."""
+    scn, path = load_scenario("ch3_exp2_triangle", {"duration_s": 1.0})
+    original = run_scenario(scn, path, tmp_path / "lab").run_dir
+    moved = tmp_path / "elsewhere" / "triangle"
+    shutil.copytree(original, moved)
+    shutil.rmtree(tmp_path / "lab")
+    text = (moved / "scene.xml").read_text()
+    files = re.findall(r'file="([^"]+)"', text)
+    assert files and all(not Path(f).is_absolute() and (moved / f).is_file() for f in files)
+    assert str(Path(__file__).resolve().parents[3]) not in text
+    model = mujoco.MjModel.from_xml_path(str(moved / "scene.xml"))
+    assert model.nmesh == 3 * 10  # three robots, ten part meshes each
+    proc = _twin("render", str(moved), "--size", "640x480", "--fps", "10")
+    assert proc.returncode == 0, proc.stderr
+    assert len(_frames(moved / "video.mp4")[0]) == 10
+
+
 def test_killed_run_renders_what_was_logged(tmp_path: Path) -> None:
     out = tmp_path / "runs"
     proc = subprocess.Popen(

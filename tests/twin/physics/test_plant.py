@@ -49,7 +49,9 @@ def test_dc_motor_steady_speed_is_the_motor_equation() -> None:
     assert geo.motor_const == pytest.approx(0.0235) and geo.resistance_ohm == pytest.approx(2.06)
     k, r, b, g = geo.motor_const, geo.resistance_ohm, geo.motor_damping_nms, geo.gear
     assert geo.steady_wheel_speed(12.0) == pytest.approx(k * 12 / (r * b + k * k) / g)
-    assert geo.wheel_radius_m * geo.steady_wheel_speed(12.0) == pytest.approx(0.99, abs=0.02)  # SPEC §1
+    assert geo.wheel_radius_m * geo.steady_wheel_speed(12.0) == pytest.approx(
+        0.99, abs=0.02
+    )  # docs/decisions.md, "drive"
 
 
 @pytest.mark.parametrize("plant_kind", ["mujoco", "kinematic"])

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from twin.bench import _recorded_run, _replayed_step_us
+from twin.bench.controllers import _recorded_run, _replayed_step_us
 from twin.outputs.runlog import table_columns
 from twin.scenario import load_scenario
 from twin.stations import make_station

@@ -1,0 +1,34 @@
+"""Package boundaries: every module of ``controllers`` imports with ``twin`` and ``mujoco`` unimportable, and
+``twin.lab`` (the lab-chain blocks) with ``mujoco`` unimportable."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _import_all(package: str, blocked: tuple[str, ...]) -> subprocess.CompletedProcess[str]:
+    script = textwrap.dedent(f"""
+        import importlib, pkgutil, sys
+        for name in {blocked!r}:
+            sys.modules[name] = None
+        package = importlib.import_module({package!r})
+        names = [m.name for m in pkgutil.walk_packages(package.__path__, {package!r} + ".")]
+        for name in names:
+            importlib.import_module(name)
+        print(len(names))
+    """)
+    return subprocess.run([sys.executable, "-c", script], cwd=ROOT, capture_output=True, text=True, timeout=120)
+
+
+@pytest.mark.parametrize(("package", "blocked"), [("controllers", ("twin", "mujoco")), ("twin.lab", ("mujoco",))])
+def test_package_imports_without_what_it_must_not_use(package: str, blocked: tuple[str, ...]) -> None:
+    proc = _import_all(package, blocked)
+    assert proc.returncode == 0, proc.stderr
+    assert int(proc.stdout) >= 5  # the walk found the package's modules

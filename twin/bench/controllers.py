@@ -1,0 +1,172 @@
+"""``twin bench``'s controller figures: the thesis's FL + LMPC against the CasADi/IPOPT NMPC on the same
+run, each controller's own step replayed on its run's recorded inputs, and the distributed LMPC's cost
+per robot-step for teams of 1, 5 and 20 (the package docstring lists the keys)."""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from controllers.station.contract import (
+    ControlStep,
+    LeaderBroadcast,
+    PoseSample,
+    RangeScan,
+    RobotStation,
+    StationCommand,
+)
+from twin.runner import run_scenario
+from twin.scenario import RobotCfg, Scenario, load_scenario
+from twin.stations import make_station
+
+
+def _with_controller(scn: Scenario, **fields: Any) -> Scenario:
+    """The scenario with ``fields`` set in every robot's controller (e.g. ``mpc="nonlinear"``)."""
+    raw = scn.model_dump()
+    for robot in raw["robots"]:
+        robot["controller"].update(fields)
+    return Scenario.model_validate(raw)
+
+
+def _team(n: int, duration_s: float = 5.0) -> Scenario:
+    """A leader on a 10 m circle in the open field and n − 1 followers in a V behind it (1.2 m rows,
+    slots at 150° and 210°), each starting on its slot: the distributed LMPC's cost per robot-step."""
+    leader = {
+        "name": "leader",
+        "start": {"x_m": 10.0, "y_m": 0.0, "heading_deg": 90.0},
+        "controller": {
+            "type": "trajectory_tracking",
+            "trajectory": {"type": "circle", "radius_m": 10.0, "angular_rate_rad_s": 0.03},
+        },
+    }
+    robots = [leader]
+    for k in range(1, n):
+        distance, angle = 1.2 * ((k + 1) // 2), 150.0 if k % 2 else 210.0
+        bearing = math.radians(90.0 + angle)
+        robots.append(
+            {
+                "name": f"f{k}",
+                "start": {
+                    "x_m": 10.0 + distance * math.cos(bearing),
+                    "y_m": distance * math.sin(bearing),
+                    "heading_deg": 90.0,
+                },
+                "controller": {"type": "formation", "distance_m": distance, "angle_deg": angle},
+            }
+        )
+    return Scenario.model_validate(
+        {
+            "id": f"team_{n}",
+            "description": "bench team",
+            "duration_s": duration_s,
+            "plant": "kinematic",
+            "arena": "field",
+            "robots": robots,
+        }
+    )
+
+
+class _RecordingStation:
+    """A robot's station with every call the loop makes kept, in order, with its arguments and, for
+    ``step``, the duty it returned (``_replayed_step_us``).
+
+    Arguments are kept by reference, not copied (a copy would be timed as part of the loop's step): the
+    loop hands each call fresh objects, which the replay confirms by reproducing every duty exactly."""
+
+    def __init__(self, inner: RobotStation) -> None:
+        self.inner = inner
+        self.calls: list[tuple[str, tuple[Any, ...]]] = []
+        self.duties: list[np.ndarray] = []
+
+    def on_measurement(self, sample: PoseSample) -> None:
+        self.calls.append(("on_measurement", (sample,)))
+        self.inner.on_measurement(sample)
+
+    def on_range(self, scan: RangeScan) -> None:
+        self.calls.append(("on_range", (scan,)))
+        self.inner.on_range(scan)
+
+    def on_team_message(self, message: LeaderBroadcast) -> None:
+        self.calls.append(("on_team_message", (message,)))
+        self.inner.on_team_message(message)
+
+    def broadcast(self, t: float) -> LeaderBroadcast | None:
+        self.calls.append(("broadcast", (t,)))
+        return self.inner.broadcast(t)
+
+    def command(self, order: StationCommand) -> None:
+        self.calls.append(("command", (order,)))
+        self.inner.command(order)
+
+    def step(self, t: float, encoder_counts: np.ndarray, encoder_speed: np.ndarray) -> ControlStep:
+        self.calls.append(("step", (t, encoder_counts, encoder_speed)))
+        out = self.inner.step(t, encoder_counts, encoder_speed)
+        self.duties.append(out.duty)
+        return out
+
+
+def _replayed_step_us(record: _RecordingStation, fresh: RobotStation) -> list[float]:
+    """Wall time [µs] of each ``step`` of ``fresh`` (a new controller for the same robot) fed the recorded
+    calls in their order, without the simulator in between. Raises RuntimeError unless every duty equals
+    the run's: the replay is then the very computation the run made."""
+    step_us = []
+    duties = iter(record.duties)
+    for name, args in record.calls:
+        if name != "step":
+            getattr(fresh, name)(*args)
+            continue
+        start = time.perf_counter()
+        out = fresh.step(*args)
+        step_us.append((time.perf_counter() - start) * 1e6)
+        if not np.array_equal(out.duty, next(duties)):
+            raise RuntimeError(f"replay diverged from the run at t = {args[0]:.3f} s")
+    return step_us
+
+
+def _recorded_run(scn: Scenario, path: Path, out_root: Path) -> tuple[dict[str, Any], _RecordingStation]:
+    """Run ``scn`` with every robot's station recorded: (the run's metrics, the first robot's recording)."""
+    records: list[_RecordingStation] = []
+
+    def record(_robot: RobotCfg, station: RobotStation) -> RobotStation:
+        records.append(_RecordingStation(station))
+        return records[-1]
+
+    return run_scenario(scn, path, out_root, station_hook=record).metrics, records[0]
+
+
+def controller_figures(tmp: Path, repeats: int) -> dict[str, Any]:
+    """FL + LMPC against the CasADi/IPOPT NMPC on ch3_sim1_infinity through the same physics twin (the
+    controller steps replayed ``repeats`` times, interleaved, each a fresh controller: median of the
+    passes' medians), and the distributed LMPC's control wall time per robot-step for teams of 1, 5, 20."""
+    scn, path = load_scenario("ch3_sim1_infinity")
+    runs = {"lmpc": (scn, *_recorded_run(scn, path, tmp / "lmpc"))}
+    scn_n = _with_controller(scn, mpc="nonlinear")
+    runs["nmpc"] = (scn_n, *_recorded_run(scn_n, path, tmp / "nmpc"))
+    passes: dict[str, list[float]] = {"lmpc": [], "nmpc": []}
+    for _ in range(repeats):
+        for name, (s, _, record) in runs.items():
+            passes[name].append(float(np.median(_replayed_step_us(record, make_station(s.robots[0], s, path)))))
+    lmpc, nmpc = runs["lmpc"][1], runs["nmpc"][1]
+    lmpc_step, nmpc_step = float(np.median(passes["lmpc"])), float(np.median(passes["nmpc"]))
+    out: dict[str, Any] = {
+        "lmpc_step_us_median": lmpc_step,
+        "nmpc_step_us_median": nmpc_step,
+        "nmpc_over_lmpc_step": nmpc_step / lmpc_step,
+        "lmpc_step_in_loop_us_median": lmpc["control_step_us_median"],
+        "nmpc_step_in_loop_us_median": nmpc["control_step_us_median"],
+        "nmpc_over_lmpc_step_in_loop": nmpc["control_step_us_median"] / lmpc["control_step_us_median"],
+        "lmpc_solve_us_median": lmpc["mpc_solve_us_median"],
+        "nmpc_solve_us_median": nmpc["mpc_solve_us_median"],
+        "nmpc_over_lmpc_solve": nmpc["mpc_solve_us_median"] / lmpc["mpc_solve_us_median"],
+        "lmpc_rmse_m": lmpc["tracking_rmse_m"],
+        "nmpc_rmse_m": nmpc["tracking_rmse_m"],
+    }
+    for n in (1, 5, 20):
+        out[f"control_us_per_robot_step.n{n}"] = run_scenario(_team(n), path, tmp / f"team{n}").metrics[
+            "control_step_us_median"
+        ]
+    return out
