@@ -109,3 +109,35 @@ def test_fault_free_teams_have_no_false_alarm_with_lab_sensors(write_scenario, t
     assert m["false_alarms"] == 0 and m["collisions"] == 0
     assert not [e for e in events if e["type"] == "fault_detected"]
     assert any(k.startswith("gamma_hat_final.") for k in m)  # the filters ran
+
+
+def test_the_augmented_state_filter_diagnoses_the_same_run_as_the_two_stage_one(write_scenario, tmp_path):
+    """``fdd_filter: askf`` (§4.1.2's augmented-state filter, filterpy) on the same lab run as the thesis's
+    two-stage filter: the diagnosis leaves the control untouched here (no FTCC), so both filters see the
+    same inputs, and they detect at the same instant with the same γ̂ to round-off (eqs. 4.16–4.33 are
+    the ASKF rewritten)."""
+    runs = {}
+    for name in ("tskf", "askf"):
+        raw = scenario_dict("ch3_exp1_infinity")
+        raw["robots"][0]["controller"] |= {"fdd": True, "fdd_filter": name}
+        path = write_scenario(
+            None,
+            name=f"{name}.yaml",
+            **{
+                **raw,
+                "id": name,
+                "duration_s": 22.0,
+                "faults": [
+                    {"robot": "leader", "wheel": "right", "t_s": 15.0, "kind": "loss_of_effectiveness", "gamma": 0.38}
+                ],
+            },
+        )
+        scn, file = load_scenario(str(path))
+        run_dir = run_scenario(scn, file, tmp_path / "runs").run_dir
+        runs[name] = (table_columns(run_dir, "control", "leader"), read_events(run_dir))
+    (c_t, e_t), (c_a, e_a) = runs["tskf"], runs["askf"]
+    assert (c_t["duty_left"] == c_a["duty_left"]).all()  # the same run
+    for column in ("gamma_tskf_left", "gamma_tskf_right", "gamma_hat_left", "gamma_hat_right"):
+        assert abs(c_t[column] - c_a[column]).max() < 1e-8, column
+    detections = [[(e["t"], e["wheel"]) for e in ev if e["type"] == "fault_detected"] for ev in (e_t, e_a)]
+    assert detections[0] == detections[1] and [w for _, w in detections[0]] == ["right"]
