@@ -2,13 +2,16 @@ id: ch3_sim2_triangle
 description: Three QGVs in a triangle formation, leader on a circle, obstacle-free (thesis §3.6.2, Figs. 3.10–3.12)
 thesis_section: "3.6.2"
 notes: >-
-  The thesis's starts and slots as given. They fit the thesis's point robots (and the kinematic plant,
-  where the formation holds to < 0.1 mm) but not QGV-sized bodies: the robots start 0.30 m and 0.25 m
-  apart side by side while a QGV is 0.43 m wide over its tyres, and a 0.5 m slot at 135°/225° puts a
-  follower's front wheel inside the leader's rear corner. On the physics plant they collide (20 contact
-  episodes, seed 0); ``ch3_sim2_triangle_qgv`` is this scenario with the lab experiment's 0.75 m slots
-  and starts 0.55 m apart, where the same controllers hold 0.3–1.0 cm / 0.1–0.34° RMS without contact.
+  The thesis's starts and slots as given, on the kinematic plant, as the thesis's simulations ran them:
+  they fit point robots (the formation holds to < 0.1 mm) but not QGV-sized bodies. The robots start
+  0.30 m and 0.25 m apart side by side while a QGV is 0.43 m wide over its tyres, so on the physics plant
+  their bodies overlap at t = 0 (the twin refuses the start: ``--plant mujoco`` exits 2 naming the two
+  robots), and a 0.5 m slot at 135°/225° would put a follower's front wheel inside the leader's rear
+  corner. ``ch3_sim2_triangle_qgv`` is this scenario with the lab experiment's 0.75 m slots and starts
+  0.55 m apart, on the physics plant, where the same controllers hold 0.3–1.0 cm / 0.1–0.34° RMS without
+  contact.
 duration_s: 23
+plant: kinematic
 sensors: ideal
 arena: lab
 robots:

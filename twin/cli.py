@@ -85,7 +85,15 @@ def _cmd_run(args: argparse.Namespace) -> int:
         print(f"error: {e}", file=sys.stderr)
         return EXIT_INVALID
     from twin.outputs.render import RenderError, gl_backend
-    from twin.runner import run_scenario  # heavy imports only once the input is valid
+    from twin.physics.validator import VALIDATOR_EVENTS
+    from twin.runner import composed_scene, run_scenario  # heavy imports only once the input is valid
+
+    try:  # scenes whose bodies overlap at t = 0 are bad input too, refused before any run writes
+        for scn, path in loaded:
+            composed_scene(scn, path)
+    except ScenarioError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return EXIT_INVALID
 
     if args.video:
         try:  # before anything is run: a missing OpenGL library is named now, not after the runs
@@ -109,7 +117,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         summary = ", ".join(f"{k}={_fmt(m[k])}" for k in _SUMMARY_KEYS if k in m)
         print(f"{scn.id}: {m['status']} → {outcome.run_dir}  ({summary})")
         if outcome.failed:
-            print(f"error: {scn.id}: {m.get('failure')}", file=sys.stderr)
+            reason = m.get("failure") or ", ".join(f"{k}={m[k]}" for k in VALIDATOR_EVENTS if m.get(k))
+            print(f"error: {scn.id}: {m['status']}: {reason}", file=sys.stderr)
             status = EXIT_FAILED
     return status
 

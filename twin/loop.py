@@ -11,10 +11,12 @@ Order within a tick (fixed, so every period sees consistent data):
 1. **faults** that start or end at this tick switch in the motor drivers (``fault_injected`` event), and
    the drivers' outputs are re-applied to the plant;
 2. **exposure**: at every motion-capture period the plant's raw state (and, for rendering, the whole
-   scene's ``qpos`` and mocap poses) is copied into a frame buffer (a few µs); new contact episodes
-   become ``collision`` events;
-3. **control** (every control period): the frames exposed since the last control tick are decoded and
-   logged (``truth``, ``motors``) and measured by the OptiTrack (noise, dropouts, latency); every
+   scene's ``qpos`` and mocap poses) is copied into a frame buffer (a few µs) with which robots stand on
+   their wheels; collision episodes that begin become ``collision`` events, those that end
+   ``collision_end`` events with their severity (``twin.physics.contacts``);
+3. **control** (every control period): the frames exposed since the last control tick are decoded,
+   logged (``truth``, ``motors``), validated (``twin.physics.validator``: airborne, flipped, out of the
+   arena, too fast) and measured by the OptiTrack (noise, dropouts, latency); every
    sample whose arrival time (exposure + latency) has come reaches its robot's controller; then each
    station receives its leader's newest broadcast (team link: delay, loss) and its on-board range
    scan, reads its encoders and computes a PWM duty, which is sent over its radio link; a leader then
@@ -47,8 +49,10 @@ from twin.lab.mocap import MotionCapture
 from twin.lab.motor_driver import MotorDriver
 from twin.lab.radio import RadioLink
 from twin.outputs.runlog import RunLog
+from twin.physics.contacts import Episode
 from twin.physics.plant import PhysicsDiverged, Plant, decode_frames
 from twin.physics.rangefinder import RangeFinder
+from twin.physics.validator import RunValidator
 
 #: Columns of the tables logged at every motion-capture frame (one row per robot), in order.
 FRAME_COLUMNS: dict[str, list[str]] = {
@@ -105,10 +109,13 @@ class MultiRateLoop:
         progress: Any = None,
         rangefinder: RangeFinder | None = None,
         executive: TeamExecutive | None = None,
+        validator: RunValidator | None = None,
     ) -> None:
         self.plant, self.robots, self.mocap, self.log = plant, robots, mocap, log
         self.rangefinder = rangefinder
         self.executive = executive
+        self.validator = validator
+        self._t_end = 0.0
         self._rewire()
         self.dt = plant.dt
         self.n_ctrl = round(control_period_s / self.dt)
@@ -120,7 +127,7 @@ class MultiRateLoop:
         self._arrivals: list[int] = []  # heap of ticks at which a radio packet arrives
         self._fault_ticks = sorted({round(t / self.dt) for r in robots for t in r.driver.fault_times()})
         self._was_valid = np.ones(len(robots), dtype=bool)
-        self._frames: list[tuple[float, np.ndarray, np.ndarray, np.ndarray]] = []  # exposed, not yet processed
+        self._frames: list[tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []  # exposed, unprocessed
         self._states: list[np.ndarray] = []  # the scene's qpos + mocap_pos at the same exposures (rendering)
         self._solve_us: list[float] = []
         self._step_us: list[float] = []  # wall time of each robot's controller step (µs)
@@ -168,7 +175,10 @@ class MultiRateLoop:
         except PhysicsDiverged as e:
             failed = str(e)
             self.log.event(self.plant.time, "run_failed", reason=failed)
-        self._process_frames(self._t(tick))  # what was exposed after the last control tick
+        self._t_end = self._t(tick)
+        self._process_frames(self._t_end)  # what was exposed after the last control tick
+        for ep in self.plant.open_episodes():
+            self._log_episode(ep)
         return LoopResult(tick, self._t(tick), wallclock.perf_counter() - start, failed, self._solve_us, self._step_us)
 
     def _handle(self, tick: int, t_prev: float) -> None:
@@ -198,13 +208,32 @@ class MultiRateLoop:
             self._gamma[i] = r.driver.gamma_true(t)
 
     def _capture(self, t: float) -> None:
-        """Expose a frame: copy the plant's raw state (decoded, logged and measured in batches later)."""
-        self._frames.append((t, self.plant.frame(), self._held.copy(), self._gamma.copy()))
+        """Expose a frame: copy the plant's raw state (decoded, logged, measured and validated in batches
+        later); collision episodes that begin or end here become events."""
+        contacts = self.plant.contacts(t)
+        self._frames.append((t, self.plant.frame(), self._held.copy(), self._gamma.copy(), contacts.on_floor))
         state = self.plant.scene_state()
         if state is not None:
             self._states.append(state)
-        for a, b in self.plant.new_contacts():
-            self.log.event(t, "collision", a=a, b=b)
+        for ep in contacts.started:
+            self.log.event(t, "collision", a=ep.a, b=ep.b)
+        for ep in contacts.ended:
+            self._log_episode(ep)
+
+    def _log_episode(self, ep: Episode) -> None:
+        """A finished (or, at the end of the run, unfinished) collision episode with its severity."""
+        end = self._t_end if ep.t_end is None else ep.t_end
+        self.log.event(
+            end,
+            "collision_end",
+            a=ep.a,
+            b=ep.b,
+            t_start=ep.t_start,
+            duration_s=end - ep.t_start,
+            max_force_n=ep.max_force_n,
+            max_depth_m=ep.max_depth_m,
+            ongoing=ep.t_end is None,
+        )
 
     def _process_frames(self, t: float) -> None:
         """Log the frames exposed since the last call, measure them with the OptiTrack, and hand the
@@ -221,6 +250,9 @@ class MultiRateLoop:
             )
             for table, columns in FRAME_COLUMNS.items():
                 self.log.append_frames(table, times, _last_axis(d, columns))
+            if self.validator is not None:
+                for t_event, kind, fields in self.validator.check(times, d, np.array([f[4] for f in self._frames])):
+                    self.log.event(t_event, kind, **fields)
             for s in self.mocap.capture_frames(times, _last_axis(d, ["x", "y", "z", "yaw"])):
                 if self._was_valid[s.robot] and not s.valid:
                     self.log.event(s.t_capture, "mocap_dropout", robot=self.names[s.robot])

@@ -4,7 +4,9 @@ Run directory (``<out>/<scenario-id>/``): ``scenario.yaml`` (fully resolved: pro
 parameters, seed and plant included; loading it again reproduces the run), ``scene.xml``, the Parquet
 tables, ``events.jsonl``, ``metrics.json``, ``plots/`` and, when asked for, ``video.mp4``. A run that
 fails (physics diverged) keeps its logs, records a ``run_failed`` event and ``"status": "failed"`` in
-``metrics.json``.
+``metrics.json``; one that finishes with a validator event (``twin.physics.validator``: a robot airborne,
+flipped, out of the arena or too fast) has ``"status": "invalid"``. A scene whose bodies overlap at t = 0
+is refused before anything is written (:func:`composed_scene`).
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import mujoco
 import numpy as np
 import yaml
 
@@ -33,10 +36,12 @@ from twin.outputs.metrics import compute_metrics
 from twin.outputs.plots import make_plots
 from twin.outputs.render import render_run
 from twin.outputs.runlog import RunLog
+from twin.physics.contacts import overlaps
 from twin.physics.plant import KinematicPlant, MujocoPlant, Plant
 from twin.physics.rangefinder import RangeFinder
 from twin.physics.scene import build_scene, compile_model, save_scene
-from twin.scenario import FormationCfg, RobotCfg, Scenario
+from twin.physics.validator import VALIDATOR_EVENTS, RunValidator
+from twin.scenario import FormationCfg, RobotCfg, Scenario, ScenarioError
 from twin.stations import make_executive, make_station, trajectory_of
 
 StationHook = Callable[[RobotCfg, RobotStation], RobotStation]
@@ -50,7 +55,8 @@ class RunOutcome:
 
     @property
     def failed(self) -> bool:
-        return self.metrics.get("status") == "failed"
+        """The run failed (physics diverged) or is invalid (a validator event): not a result to trust."""
+        return self.metrics.get("status") != "ok"
 
 
 def resolved_scenario(scn: Scenario) -> dict[str, Any]:
@@ -83,9 +89,21 @@ def _prepare_dir(run_dir: Path) -> None:
     run_dir.mkdir(parents=True)
 
 
-def build_plant(scn: Scenario, run_dir: Path) -> Plant:
+def composed_scene(scn: Scenario, scenario_file: Path) -> tuple[mujoco.MjSpec, mujoco.MjModel]:
+    """The scenario's scene, refused (``ScenarioError``) if its bodies overlap at t = 0 on the physics plant:
+    MuJoCo would push them apart with huge contact forces, which is not physics."""
     spec = build_scene(scn)
     model = compile_model(spec)
+    if scn.plant == "mujoco":
+        for o in overlaps(model, scn.robot_names):
+            raise ScenarioError(
+                f"{scenario_file}: robots: {o.a!r} and {o.b!r} overlap at t = 0 (bodies {o.body_a} and {o.body_b} "
+                f"intersect by {1000 * o.depth_m:.0f} mm): move the start poses apart"
+            )
+    return spec, model
+
+
+def build_plant(scn: Scenario, spec: mujoco.MjSpec, model: mujoco.MjModel, run_dir: Path) -> Plant:
     save_scene(spec, run_dir / "scene.xml")
     if scn.plant == "kinematic":
         starts = np.array([[r.start.x_m, r.start.y_m, r.start.heading_rad] for r in scn.robots])
@@ -105,10 +123,11 @@ def run_scenario(
     from the logs at the end (also of a failed run, up to its failure). ``station_hook(robot, station)``
     returns the station the loop uses for that robot (``twin bench`` wraps them to record their inputs)."""
     hook = station_hook or (lambda _robot, station: station)
+    spec, model = composed_scene(scn, scenario_file)  # refuses an impossible start before anything is written
     run_dir = Path(out_root) / scn.id
     _prepare_dir(run_dir)
     (run_dir / "scenario.yaml").write_text(yaml.safe_dump(resolved_scenario(scn), sort_keys=False))
-    plant = build_plant(scn, run_dir)
+    plant = build_plant(scn, spec, model, run_dir)
     chains = [
         RobotChain(
             name=r.name,
@@ -132,8 +151,18 @@ def run_scenario(
     mocap = MotionCapture(scn.mocap_params(), len(chains), component_rng(scn.seed, "mocap"))
     log = RunLog(run_dir, scn.robot_names, FRAME_COLUMNS)
     executive = make_executive(scn)
+    validator = RunValidator(plant.model, scn.robot_names, mocap.period_s, contacts=scn.plant == "mujoco")
     loop = MultiRateLoop(
-        plant, chains, mocap, log, scn.timing.control_period_s, scn.duration_s, progress, rangefinder, executive
+        plant,
+        chains,
+        mocap,
+        log,
+        scn.timing.control_period_s,
+        scn.duration_s,
+        progress,
+        rangefinder,
+        executive,
+        validator,
     )
     try:
         result = loop.run()
@@ -177,6 +206,8 @@ def run_scenario(
             scn.metrics.after_decision_s,
         )
     )
+    if metrics["status"] == "ok" and any(metrics[kind] for kind in VALIDATOR_EVENTS):
+        metrics["status"] = "invalid"  # the run finished, but what it shows is not physics
     (run_dir / "metrics.json").write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
     make_plots(run_dir, scn, trajectories)
     if video:

@@ -24,7 +24,9 @@ TOLERANCE_M = 0.05
 
 def _run(tmp_path: Path, scenario: str, **overrides):
     scn, path = load_scenario(scenario, overrides)
-    return run_scenario(scn, path, tmp_path)
+    outcome = run_scenario(scn, path, tmp_path)
+    assert outcome.metrics["status"] == "ok", outcome.metrics  # no validator event: a physically valid run
+    return outcome
 
 
 def _onset(run_dir: Path, robot: str, threshold_rad_s: float = 0.02) -> float:

@@ -25,6 +25,7 @@ from twin.scenario import load_scenario
 def _run(tmp_path: Path, scenario: str, **overrides):
     scn, path = load_scenario(scenario, overrides)
     outcome = run_scenario(scn, path, tmp_path)
+    assert outcome.metrics["status"] == "ok", outcome.metrics  # no validator event: a physically valid run
     return outcome.metrics, read_events(outcome.run_dir)
 
 

@@ -20,7 +20,15 @@ from typing import Any
 import cv2
 import yaml
 
+from twin.physics.validator import VALIDATOR_EVENTS
+
 #: Metrics shown on a card, in order; a key also matches its per-robot variants (``key.<robot>``).
+BAD_STATUS = {
+    "failed": "run failed",
+    "invalid": "invalid: not physics",
+    "killed": "run killed",
+}
+"""A run's ``status`` other than ``ok``, and the banner its card carries."""
 KEY_METRICS = (
     "status",
     "duration_s",
@@ -51,6 +59,8 @@ p {{ margin: 0.2rem 0 0.5rem; color: #bbb; font-size: 0.9rem; }}
 table {{ font-size: 0.82rem; border-collapse: collapse; }}
 td {{ padding: 0.05rem 0.8rem 0.05rem 0; }} td:first-child {{ color: #999; }}
 .failed {{ color: #f66; }}
+article.failed, article.invalid, article.killed {{ outline: 3px solid #c33; }}
+.banner {{ background: #c33; color: #fff; font-weight: 600; padding: 0.3rem 0.6rem; border-radius: 4px; }}
 </style>
 </head>
 <body>
@@ -72,7 +82,8 @@ for (const v of document.querySelectorAll("video")) {{
 </html>
 """
 
-_CARD = """<article id="{id}">
+_CARD = """<article id="{id}"{marked}>
+{banner}
 <video src="{id}/video.mp4" poster="{id}/poster.jpg" controls muted playsinline preload="metadata"></video>
 <h2>{id}</h2>
 <p>{description} <span class="length"></span></p>
@@ -109,12 +120,18 @@ def _card(run_dir: Path) -> str:
     metrics = json.loads(metrics_file.read_text()) if metrics_file.exists() else {"status": "killed"}
     scenario = yaml.safe_load(scenario_file.read_text()) if scenario_file.exists() else {}
     rows = "\n".join(
-        f"<tr><td>{html.escape(k)}</td><td{' class=failed' if v in ('failed', 'killed') else ''}>"
-        f"{html.escape(_fmt(v))}</td></tr>"
+        f"<tr><td>{html.escape(k)}</td><td{' class=failed' if v in BAD_STATUS else ''}>{html.escape(_fmt(v))}</td></tr>"
         for k, v in key_metrics(metrics)
     )
     description = html.escape(str(scenario.get("description", "")))
-    return _CARD.format(id=html.escape(run_dir.name), description=description, rows=rows)
+    status = str(metrics.get("status", "killed"))
+    marked, banner = "", ""
+    if status in BAD_STATUS:
+        reasons = [f"{k} {metrics[k]}" for k in VALIDATOR_EVENTS if metrics.get(k)] or [str(metrics.get("failure", ""))]
+        marked = f' class="{status}"'
+        why = ", ".join(r for r in reasons if r)
+        banner = f'<p class="banner">{html.escape(BAD_STATUS[status])}: {html.escape(why)}</p>'
+    return _CARD.format(id=html.escape(run_dir.name), description=description, rows=rows, marked=marked, banner=banner)
 
 
 def build_gallery(root: Path) -> Path:

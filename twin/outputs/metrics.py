@@ -19,6 +19,7 @@ from controllers.numerics import TIME_TOL_S, wrap_angles
 from controllers.qgv import WHEELS, DriverModel
 from controllers.trajectory import Trajectory
 from twin.outputs.runlog import read_events, table_columns
+from twin.physics.validator import VALIDATOR_EVENTS
 from twin.scenario import ObstacleCfg
 
 
@@ -199,6 +200,12 @@ def compute_metrics(
     for e in events:
         counts[e["type"]] = counts.get(e["type"], 0) + 1
     out["collisions"] = counts.get("collision", 0)
+    for kind in VALIDATOR_EVENTS:  # a physically absurd state (twin.physics.validator): the run is invalid
+        out[kind] = counts.get(kind, 0)
+    severity = [e for e in events if e["type"] == "collision_end"]
+    if severity:
+        out["max_contact_force_n"] = max(float(e["max_force_n"]) for e in severity)
+        out["max_penetration_m"] = max(float(e["max_depth_m"]) for e in severity)
     out["mocap_dropouts"] = counts.get("mocap_dropout", 0)
     out["solver_fallbacks"] = counts.get("solver_fallback", 0)
     mocap = table_columns(run_dir, "mocap")

@@ -15,6 +15,7 @@ from controllers.avoidance import ImpedanceParams
 from twin.outputs.cameras import project
 from twin.outputs.gl import RenderError
 from twin.outputs.replay import CAPTIONS, Replay
+from twin.physics.validator import VALIDATOR_EVENTS
 
 #: Obstacle-avoidance influence distance d_max [m] drawn around each obstacle (Table 3.1).
 D_MAX_M = ImpedanceParams().d_max_m
@@ -32,6 +33,7 @@ _CAPTION_RGB = {
     "run_failed": FAULTY,
     "collision": (1.0, 0.85, 0.2),
     "fault_detected": (1.0, 0.6, 0.2),
+    **{kind: FAULTY for kind in VALIDATOR_EVENTS},
 }
 
 RING_SEGMENTS = 36  # per influence circle

@@ -37,6 +37,10 @@ CAPTIONS = {
     "reconfiguration_done": "reconfiguration done",
     "collision": "collision",
     "run_failed": "run failed",
+    "robot_airborne": "INVALID: robot airborne",
+    "robot_flipped": "INVALID: robot flipped",
+    "robot_left_arena": "INVALID: robot left the arena",
+    "robot_overspeed": "INVALID: robot faster than its motors",
 }
 
 MAX_SEGMENTS = 200  # per polyline (reference path, trail), after simplification

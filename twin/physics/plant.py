@@ -26,6 +26,7 @@ import numpy as np
 
 from controllers.numerics import wrap_angles
 from controllers.qgv import WHEELS
+from twin.physics.contacts import ContactMonitor, ContactReport, Episode
 from twin.physics.scene import OBSTACLE_PREFIX
 from twin.scenario import ObstacleCfg
 
@@ -52,6 +53,8 @@ def decode_frames(frames: np.ndarray) -> dict[str, np.ndarray]:
     yaw = np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
     vx, vy = f["lin_vel"][..., 0], f["lin_vel"][..., 1]
     return {
+        # tilt from upright: the angle between the body's z axis and the world's, cos = 1 − 2(x² + y²)
+        "tilt": np.arccos(np.clip(1.0 - 2.0 * (x * x + y * y), -1.0, 1.0)),
         "x": f["pos"][..., 0],
         "y": f["pos"][..., 1],
         "z": f["pos"][..., 2],
@@ -117,7 +120,8 @@ class Plant(Protocol):
     def geometry_data(self) -> mujoco.MjData: ...
     def poses(self) -> np.ndarray: ...
     def wheel_angles(self) -> np.ndarray: ...
-    def new_contacts(self) -> list[tuple[str, str]]: ...
+    def contacts(self, t: float) -> ContactReport: ...
+    def open_episodes(self) -> list[Episode]: ...
 
 
 @dataclass(frozen=True)
@@ -198,31 +202,9 @@ class MujocoPlant(_FrameReadouts):
         self._moving = _moving_obstacles(model, obstacles)
         self._act_state = act_state
         self._frame = np.empty((self.n_robots, FRAME_WIDTH))
-        self._entity = self._geom_entities(model, robot_names)
-        names = sorted({e for e in self._entity if e is not None})
-        self._entity_names = np.array(names, dtype=object)
-        self._entity_id = np.array([-1 if e is None else names.index(e) for e in self._entity])
-        self._touching: set[tuple[str, str]] = set()
+        self._contacts = ContactMonitor(model, self.robot_names)
         self._warnings = 0
         mujoco.mj_forward(model, self.data)
-
-    @staticmethod
-    def _geom_entities(model: mujoco.MjModel, robot_names: list[str]) -> list[str | None]:
-        """Which entity (robot name, obstacle name, ``wall``) each geom belongs to; None for the floor."""
-        out: list[str | None] = []
-        for g in range(model.ngeom):
-            name = model.geom(g).name
-            body = model.body(model.geom_bodyid[g]).name
-            owner = next((r for r in robot_names if body.startswith(f"{r}/")), None)
-            if owner is not None:
-                out.append(owner)
-            elif name.startswith(OBSTACLE_PREFIX):
-                out.append(name)
-            elif name == "floor" or model.geom_type[g] == mujoco.mjtGeom.mjGEOM_PLANE:
-                out.append(None)
-            else:
-                out.append("wall")
-        return out
 
     @property
     def time(self) -> float:
@@ -268,21 +250,14 @@ class MujocoPlant(_FrameReadouts):
         f[:, 19:21] = d.ctrl[self._act]
         return f.copy()
 
-    def new_contacts(self) -> list[tuple[str, str]]:
-        """Contact episodes that started since the last call: pairs of entities now touching.
+    def contacts(self, t: float) -> ContactReport:
+        """Collision episodes that began or ended since the last call and the robots on their wheels, at the
+        exposure time t [s] (``twin.physics.contacts``)."""
+        return self._contacts.update(self.data, t)
 
-        Entities are robot names, ``obstacle/<name>`` and ``wall``; floor contacts are not collisions. Each
-        episode is reported once, when it begins.
-        """
-        ids = self._entity_id[self.data.contact.geom[: self.data.ncon]]  # (ncon, 2), -1 = floor
-        ids = ids[(ids >= 0).all(axis=1) & (ids[:, 0] != ids[:, 1])]
-        if not len(ids) and not self._touching:
-            return []
-        names = self._entity_names[np.sort(ids, axis=1)]
-        now = {(str(a), str(b)) for a, b in names}
-        started = sorted(now - self._touching)
-        self._touching = now
-        return started
+    def open_episodes(self) -> list[Episode]:
+        """Collision episodes still in progress (at the end of a run)."""
+        return self._contacts.still_open()
 
 
 class KinematicPlant(_FrameReadouts):
@@ -379,6 +354,10 @@ class KinematicPlant(_FrameReadouts):
             ]
         )
 
-    def new_contacts(self) -> list[tuple[str, str]]:
-        """The kinematic plant has no contact model: robots pass through obstacles (as in the thesis)."""
+    def contacts(self, t: float) -> ContactReport:
+        """The kinematic plant has no contact model: robots pass through obstacles (as in the thesis) and
+        stand on the floor by construction."""
+        return ContactReport([], [], np.ones(self.n_robots, dtype=bool))
+
+    def open_episodes(self) -> list[Episode]:
         return []

@@ -115,7 +115,7 @@ def test_two_robots_are_attached_with_prefixes_and_collide() -> None:
         plant.set_volts(0, np.array([4.0, 4.0]))
         plant.set_volts(1, np.array([4.0, 4.0]))
         plant.advance(10)
-        episodes += plant.new_contacts()
+        episodes += [(e.a, e.b) for e in plant.contacts(plant.time).started]
     assert ("f1", "leader") in episodes
     assert episodes.count(("f1", "leader")) == 1  # one episode while they push against each other
 

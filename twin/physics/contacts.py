@@ -1,0 +1,154 @@
+"""Contacts between the entities of a scene: collision episodes and their severity, the robots' wheels on
+the floor, and the overlaps of a scene at rest.
+
+Entities are the robots (by name), the obstacles (``obstacle/<name>``) and the arena's walls (``wall``); the
+floor (any plane) is not an entity, and a robot's contact with the floor is not a collision. A collision
+*episode* between two entities starts at the first exposure where any of their geoms touch and ends at the
+first exposure where none do; its severity is the largest normal contact force [N] and the deepest
+penetration [m] MuJoCo reported for the pair at the exposures in between.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from twin.physics.scene import OBSTACLE_PREFIX
+
+WHEEL_GEOMS = ("left_wheel_geom", "right_wheel_geom", "caster_wheel_geom")
+"""A robot's geoms that roll on the floor (model card): a robot none of whose wheels touch it is airborne."""
+
+
+def geom_entities(model: mujoco.MjModel, robot_names: list[str]) -> list[str | None]:
+    """Which entity each geom belongs to (module docstring); None for the floor."""
+    out: list[str | None] = []
+    for g in range(model.ngeom):
+        name = model.geom(g).name
+        body = model.body(model.geom_bodyid[g]).name
+        owner = next((r for r in robot_names if body.startswith(f"{r}/")), None)
+        if owner is not None:
+            out.append(owner)
+        elif name.startswith(OBSTACLE_PREFIX):
+            out.append(name)
+        elif name == "floor" or model.geom_type[g] == mujoco.mjtGeom.mjGEOM_PLANE:
+            out.append(None)
+        else:
+            out.append("wall")
+    return out
+
+
+@dataclass
+class Episode:
+    """A collision episode between entities ``a`` < ``b`` (module docstring)."""
+
+    a: str
+    b: str
+    t_start: float
+    """First exposure in contact [s]."""
+    t_end: float | None = None
+    """First exposure out of contact [s] (None: still in contact when the run ended)."""
+    max_force_n: float = 0.0
+    max_depth_m: float = 0.0
+
+
+@dataclass
+class ContactReport:
+    """What one exposure saw: the episodes that began and ended, and which robots stand on their wheels."""
+
+    started: list[Episode]
+    ended: list[Episode]
+    on_floor: np.ndarray
+    """(N,) True where at least one of the robot's wheels touches the floor."""
+
+
+class ContactMonitor:
+    """Collision episodes and wheel-floor contact of a team, read from an ``MjData`` once per exposure."""
+
+    def __init__(self, model: mujoco.MjModel, robot_names: list[str]) -> None:
+        self.model = model
+        entity = geom_entities(model, robot_names)
+        names = sorted({e for e in entity if e is not None})
+        self._names = names
+        self._id = np.array([-1 if e is None else names.index(e) for e in entity])
+        self._robot_of = np.array([robot_names.index(e) if e in robot_names else -1 for e in entity])
+        wheel = np.zeros(model.ngeom, dtype=bool)
+        for r in robot_names:
+            for g in WHEEL_GEOMS:
+                wheel[model.geom(f"{r}/{g}").id] = True
+        self._wheel = wheel
+        self._n = len(robot_names)
+        self._open: dict[tuple[int, int], Episode] = {}
+        self._force = np.zeros(6)
+
+    def update(self, data: mujoco.MjData, t: float) -> ContactReport:
+        """The contacts of ``data`` at exposure time t [s]."""
+        geoms = data.contact.geom[: data.ncon]
+        ids = self._id[geoms]  # (ncon, 2), −1 = floor
+        on_floor = np.zeros(self._n, dtype=bool)
+        floor = (ids == -1).any(axis=1)
+        if floor.any():
+            rolling = geoms[floor][self._wheel[geoms[floor]]]  # wheel geoms of floor contacts
+            on_floor[self._robot_of[rolling]] = True
+        pair = (ids >= 0).all(axis=1) & (ids[:, 0] != ids[:, 1])
+        if not pair.any() and not self._open:
+            return ContactReport([], [], on_floor)
+        now: dict[tuple[int, int], tuple[float, float]] = {}
+        for k in np.flatnonzero(pair):
+            key = (int(min(ids[k])), int(max(ids[k])))
+            mujoco.mj_contactForce(self.model, data, int(k), self._force)
+            force, depth = float(self._force[0]), float(-data.contact.dist[k])
+            f, d = now.get(key, (0.0, 0.0))
+            now[key] = (max(f, force), max(d, depth))
+        started = [Episode(self._names[a], self._names[b], t) for a, b in sorted(set(now) - set(self._open))]
+        for ep, key in zip(started, sorted(set(now) - set(self._open))):
+            self._open[key] = ep
+        for key, (force, depth) in now.items():
+            ep = self._open[key]
+            ep.max_force_n, ep.max_depth_m = max(ep.max_force_n, force), max(ep.max_depth_m, depth)
+        ended = [self._open.pop(key) for key in sorted(set(self._open) - set(now))]
+        for ep in ended:
+            ep.t_end = t
+        return ContactReport(started, ended, on_floor)
+
+    def still_open(self) -> list[Episode]:
+        """The episodes in progress (at the end of a run), in pair order."""
+        return [self._open[key] for key in sorted(self._open)]
+
+
+@dataclass(frozen=True)
+class Overlap:
+    """Two entities whose geoms intersect in a scene at rest."""
+
+    a: str
+    b: str
+    body_a: str
+    body_b: str
+    depth_m: float
+
+
+OVERLAP_TOL_M = 1e-4
+"""Penetration [m] below which geoms at rest count as touching, not overlapping (round-off of placement)."""
+
+
+def overlaps(model: mujoco.MjModel, robot_names: list[str]) -> list[Overlap]:
+    """Entity pairs whose collision geoms intersect by more than :data:`OVERLAP_TOL_M` in the model's initial
+    configuration (MuJoCo's own collision detection), the deepest contact of each pair."""
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    entity = geom_entities(model, robot_names)
+    deepest: dict[tuple[str, str], Overlap] = {}
+    for k in range(data.ncon):
+        c = data.contact[k]
+        g1, g2 = int(c.geom[0]), int(c.geom[1])
+        e1, e2 = entity[g1], entity[g2]
+        if e1 is None or e2 is None or e1 == e2 or -c.dist <= OVERLAP_TOL_M:
+            continue
+        if e2 < e1:
+            e1, e2, g1, g2 = e2, e1, g2, g1
+        bodies = (model.body(model.geom_bodyid[g1]).name, model.body(model.geom_bodyid[g2]).name)
+        found = Overlap(e1, e2, *bodies, float(-c.dist))
+        if (e1, e2) not in deepest or found.depth_m > deepest[(e1, e2)].depth_m:
+            deepest[(e1, e2)] = found
+    return [deepest[key] for key in sorted(deepest)]
