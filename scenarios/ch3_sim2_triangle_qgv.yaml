@@ -8,6 +8,7 @@ notes: >-
   value, §3.7.2), and the followers start on the leader's start line 0.55 m to either side (the lab
   experiment's spacing) instead of 0.30 m / 0.25 m: F1 (0.55, −0.1), F2 (1.65, −0.1). Ideal sensors,
   physics plant: this is the scenario that carries issue 3's physics bound for §3.6.2.
+plant: mujoco
 robots:
   - name: leader
     start: {x_m: 1.1, y_m: -0.1, heading_deg: 100}

@@ -71,46 +71,50 @@ class ContactMonitor:
         entity = geom_entities(model, robot_names)
         names = sorted({e for e in entity if e is not None})
         self._names = names
-        self._id = np.array([-1 if e is None else names.index(e) for e in entity])
-        self._robot_of = np.array([robot_names.index(e) if e in robot_names else -1 for e in entity])
-        wheel = np.zeros(model.ngeom, dtype=bool)
-        for r in robot_names:
+        self._ids: list[int] = [-1 if e is None else names.index(e) for e in entity]
+        wheel_robot = np.full(model.ngeom, -1)  # the robot whose wheel each geom is, −1 for any other geom
+        for i, r in enumerate(robot_names):
             for g in WHEEL_GEOMS:
-                wheel[model.geom(f"{r}/{g}").id] = True
-        self._wheel = wheel
+                wheel_robot[model.geom(f"{r}/{g}").id] = i
+        self._wheels: list[int] = wheel_robot.tolist()
         self._n = len(robot_names)
         self._open: dict[tuple[int, int], Episode] = {}
         self._force = np.zeros(6)
 
     def update(self, data: mujoco.MjData, t: float) -> ContactReport:
-        """The contacts of ``data`` at exposure time t [s]."""
-        geoms = data.contact.geom[: data.ncon]
-        ids = self._id[geoms]  # (ncon, 2), −1 = floor
-        on_floor = np.zeros(self._n, dtype=bool)
-        floor = (ids == -1).any(axis=1)
-        if floor.any():
-            rolling = geoms[floor][self._wheel[geoms[floor]]]  # wheel geoms of floor contacts
-            on_floor[self._robot_of[rolling]] = True
-        pair = (ids >= 0).all(axis=1) & (ids[:, 0] != ids[:, 1])
-        if not pair.any() and not self._open:
-            return ContactReport([], [], on_floor)
+        """The contacts of ``data`` at exposure time t [s]. Plain Python over the contact list: a team has a few
+        contacts per robot, where each numpy call would cost more than the loop."""
+        ids, wheel = self._ids, self._wheels
+        on_floor = [False] * self._n
+        pair = []
+        for k, (a, b) in enumerate(data.contact.geom.tolist()):
+            ea, eb = ids[a], ids[b]
+            if ea < 0 or eb < 0:  # with the floor: a robot's wheel rolling on it?
+                r = wheel[b] if ea < 0 else wheel[a]
+                if r >= 0:
+                    on_floor[r] = True
+            elif ea != eb:
+                pair.append(k)
+        if not self._open and not pair:
+            return ContactReport([], [], np.array(on_floor))
         now: dict[tuple[int, int], tuple[float, float]] = {}
-        for k in np.flatnonzero(pair):
-            key = (int(min(ids[k])), int(max(ids[k])))
+        for k in pair:
+            g1, g2 = data.contact.geom[k]
+            key = (min(ids[g1], ids[g2]), max(ids[g1], ids[g2]))
             mujoco.mj_contactForce(self.model, data, int(k), self._force)
             force, depth = float(self._force[0]), float(-data.contact.dist[k])
             f, d = now.get(key, (0.0, 0.0))
             now[key] = (max(f, force), max(d, depth))
-        started = [Episode(self._names[a], self._names[b], t) for a, b in sorted(set(now) - set(self._open))]
-        for ep, key in zip(started, sorted(set(now) - set(self._open))):
-            self._open[key] = ep
+        new = sorted(set(now) - set(self._open))
+        started = [Episode(self._names[a], self._names[b], t) for a, b in new]
+        self._open.update(zip(new, started))
         for key, (force, depth) in now.items():
             ep = self._open[key]
             ep.max_force_n, ep.max_depth_m = max(ep.max_force_n, force), max(ep.max_depth_m, depth)
         ended = [self._open.pop(key) for key in sorted(set(self._open) - set(now))]
         for ep in ended:
             ep.t_end = t
-        return ContactReport(started, ended, on_floor)
+        return ContactReport(started, ended, np.array(on_floor))
 
     def still_open(self) -> list[Episode]:
         """The episodes in progress (at the end of a run), in pair order."""

@@ -80,6 +80,7 @@ class RunValidator:
         n = len(self.names)
         self._off_floor = np.zeros(n, dtype=int)  # consecutive exposures with no wheel on the floor
         self._active = {kind: np.zeros(n, dtype=bool) for kind in VALIDATOR_EVENTS}
+        self._clear = True  # no episode in progress and no robot off the floor
 
     def check(
         self, t: np.ndarray, state: dict[str, np.ndarray], on_floor: np.ndarray
@@ -87,16 +88,27 @@ class RunValidator:
         """Events for K exposures at times t (K,): ``state`` holds (K, N) arrays x, y, z [m], vx, vy [m/s] and
         tilt [rad] of every robot's q; ``on_floor`` (K, N) whether a wheel touches the floor."""
         p = self.params
+        speed = np.hypot(state["vx"], state["vy"])
+        dx, dy = np.abs(state["x"] - self.center[0]), np.abs(state["y"] - self.center[1])
+        bound = math.radians(p.tilt_deg)
+        if (
+            self._clear
+            and on_floor.all()
+            and (speed <= self.limit).all()
+            and (dx <= self.half[0]).all()
+            and ((dy <= self.half[1]).all() and (not self.contacts or (state["tilt"] <= bound).all()))
+        ):
+            return []  # the usual batch: every robot on its wheels, upright, inside, within its speed
+        self._clear = False
         airborne = np.zeros(on_floor.shape, dtype=bool)
-        if self.contacts:
+        if self.contacts and (self._off_floor.any() or not on_floor.all()):  # the usual batch: all on the floor
             for k in range(len(t)):
                 self._off_floor = np.where(on_floor[k], 0, self._off_floor + 1)
                 airborne[k] = self._off_floor >= self._airborne_frames
-        dx, dy = np.abs(state["x"] - self.center[0]), np.abs(state["y"] - self.center[1])
+        elif self.contacts:
+            self._off_floor[:] = 0
         outside = (dx > self.half[0]) | (dy > self.half[1])
-        speed = np.hypot(state["vx"], state["vy"])
         tilted = state["tilt"] if self.contacts else np.zeros_like(speed)
-        bound = math.radians(p.tilt_deg)
         limits = {  # (the condition starts, the episode is over): the hysteresis of the module docstring
             "robot_airborne": (airborne, on_floor),
             "robot_flipped": (tilted > bound, tilted < bound / 2.0),
@@ -104,14 +116,20 @@ class RunValidator:
             "robot_overspeed": (speed > self.limit, speed < self.limit / p.overspeed_factor),
         }
         events = []
-        for k in range(len(t)):
-            for kind, (begins, over) in limits.items():
-                starts = begins[k] & ~self._active[kind]
-                self._active[kind] = (self._active[kind] | begins[k]) & ~over[k]
+        for kind, (begins, over) in limits.items():
+            active = self._active[kind]
+            if not active.any() and not begins.any():
+                continue  # the usual batch: nothing to report, nothing to end
+            for k in range(len(t)):
+                starts = begins[k] & ~active
+                active = (active | begins[k]) & ~over[k]
                 for i in np.flatnonzero(starts):
                     events.append(
                         (float(t[k]), kind, {"robot": self.names[i], **self._quantity(kind, state, k, int(i))})
                     )
+            self._active[kind] = active
+        events.sort(key=lambda e: e[0])  # in time order across the kinds
+        self._clear = not self._off_floor.any() and not any(a.any() for a in self._active.values())
         return events
 
     def _quantity(self, kind: str, s: dict[str, np.ndarray], k: int, i: int) -> dict[str, Any]:
