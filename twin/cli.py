@@ -35,20 +35,31 @@ _SUMMARY_KEYS = (
 
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="twin", description="The QGV digital twin.")
+    p.add_argument("--version", action="version", version=f"twin {_version()}")
     sub = p.add_subparsers(dest="command", required=True)
     sub.add_parser("list", help="scenario ids and one-line descriptions")
     run = sub.add_parser("run", help="run scenarios (ids from scenarios/ or YAML paths)")
-    run.add_argument("scenarios", nargs="+", metavar="SCENARIO")
-    run.add_argument("--out", type=Path, default=Path("runs"), help="output root (default runs/)")
-    run.add_argument("--seed", type=int)
-    run.add_argument("--plant", choices=("mujoco", "kinematic"))
-    run.add_argument("--sensors", choices=("ideal", "lab"))
-    run.add_argument("--duration", type=float, dest="duration_s", metavar="S")
+    run.add_argument("scenarios", nargs="+", metavar="SCENARIO", help="scenario ids (twin list) or YAML files")
+    run.add_argument(
+        "--out", type=Path, default=Path("runs"), help="output root: each run in OUT/<id>/ (default runs/)"
+    )
+    run.add_argument(
+        "--seed", type=int, help="the run seed: every noise stream derives from it (default: the scenario's)"
+    )
+    run.add_argument("--plant", choices=("mujoco", "kinematic"), help="physics twin or the thesis's ideal unicycle")
+    run.add_argument("--sensors", choices=("ideal", "lab"), help="sensor and radio profile (default: the scenario's)")
+    run.add_argument("--duration", type=float, dest="duration_s", metavar="S", help="simulated seconds to run")
     run.add_argument(
         "--video",
         action=argparse.BooleanOptionalAction,
         default=False,
         help="render RUN_DIR/video.mp4 from the logs at the end (default: no)",
+    )
+    run.add_argument(
+        "--plots",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="draw RUN_DIR/plots/*.png at the end (default: yes; twin plot draws them later)",
     )
     plot = sub.add_parser("plot", help="redraw the plots of a run directory from its logs")
     plot.add_argument("run_dir", type=Path)
@@ -67,6 +78,15 @@ def _parser() -> argparse.ArgumentParser:
     bench = sub.add_parser("bench", help="performance figures: a table on stdout, JSON to --out")
     bench.add_argument("--out", type=Path, default=Path("bench.json"))
     return p
+
+
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("qgv-twin")
+    except PackageNotFoundError:  # run from a source tree that was never installed
+        return "unknown"
 
 
 def _cmd_list() -> int:
@@ -105,7 +125,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     for scn, path in loaded:
         progress = _progress(scn.id, scn.duration_s)
         try:
-            outcome = run_scenario(scn, path, args.out, progress, video=args.video)
+            outcome = run_scenario(scn, path, args.out, progress, video=args.video, plots=args.plots)
         except RenderError as e:
             print(f"error: {scn.id}: {e}", file=sys.stderr)
             status = EXIT_FAILED

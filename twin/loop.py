@@ -29,13 +29,16 @@ Order within a tick (fixed, so every period sees consistent data):
    the plant's ``ctrl``. With zero radio delay, a command computed in step 3 is applied in step 4 of the
    same tick.
 
-At the end of the run (or when the physics diverges) the frames still in the buffer are processed too.
+At the end of the run (or when the physics diverges, or a station raises or commands a non-finite duty: a
+``run_failed`` event, with the station's traceback) the frames still in the buffer are processed too.
 """
 
 from __future__ import annotations
 
 import heapq
+import math
 import time as wallclock
+import traceback
 from dataclasses import dataclass
 from typing import Any
 
@@ -70,6 +73,14 @@ FRAME_COLUMNS: dict[str, list[str]] = {
         "gamma_true_right",
     ],
 }
+
+
+class StationFailed(RuntimeError):
+    """A robot's station raised or commanded a duty that is not two finite numbers: the run fails."""
+
+    def __init__(self, robot: str, what: str, details: str) -> None:
+        super().__init__(f"station of {robot!r} at fault: {what}")
+        self.robot, self.details = robot, details
 
 
 @dataclass
@@ -175,6 +186,9 @@ class MultiRateLoop:
         except PhysicsDiverged as e:
             failed = str(e)
             self.log.event(self.plant.time, "run_failed", reason=failed)
+        except StationFailed as e:
+            failed = str(e)
+            self.log.event(self.plant.time, "run_failed", reason=failed, robot=e.robot, traceback=e.details)
         self._t_end = self._t(tick)
         self._process_frames(self._t_end)  # what was exposed after the last control tick
         for ep in self.plant.open_episodes():
@@ -295,8 +309,13 @@ class MultiRateLoop:
             counts = r.encoders.read(t, angles[i])
             speed = r.encoders.speed(counts, t)
             start = wallclock.perf_counter()
-            out = r.station.step(t, counts, speed)
+            try:
+                out = r.station.step(t, counts, speed)
+            except Exception as e:  # a station's bug ends the run as a failure, with its traceback in the log
+                raise StationFailed(r.name, f"{type(e).__name__}: {e}", traceback.format_exc()) from e
             self._step_us.append((wallclock.perf_counter() - start) * 1e6)
+            if not (len(out.duty) == 2 and math.isfinite(out.duty[0]) and math.isfinite(out.duty[1])):
+                raise StationFailed(r.name, f"duty {out.duty!r} is not two finite numbers", "")
             steps[r.name] = out
             arrival = r.radio.send(t, out.duty)
             self._schedule(arrival)

@@ -118,6 +118,7 @@ def run_scenario(
     progress: Any = None,
     video: bool = False,
     station_hook: StationHook | None = None,
+    plots: bool = True,
 ) -> RunOutcome:
     """Run ``scn`` into ``out_root/<id>/`` and return its metrics; with ``video``, render ``video.mp4``
     from the logs at the end (also of a failed run, up to its failure). ``station_hook(robot, station)``
@@ -209,7 +210,8 @@ def run_scenario(
     if metrics["status"] == "ok" and any(metrics[kind] for kind in VALIDATOR_EVENTS):
         metrics["status"] = "invalid"  # the run finished, but what it shows is not physics
     (run_dir / "metrics.json").write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
-    make_plots(run_dir, scn, trajectories)
+    if plots:
+        make_plots(run_dir, scn, trajectories)
     if video:
         render_run(run_dir)
     return RunOutcome(run_dir, metrics)

@@ -142,6 +142,41 @@ def test_physics_divergence_is_detected_and_logs_are_kept(tmp_path: Path, monkey
     assert "ch3_sim1_infinity" in capsys.readouterr().err
 
 
+class _Faulty:
+    """A station that works until ``t_fail`` [s], then raises or commands NaN duty."""
+
+    def __init__(self, inner, t_fail: float, how: str) -> None:
+        self.inner, self.t_fail, self.how = inner, t_fail, how
+
+    def __getattr__(self, name: str):
+        return getattr(self.inner, name)
+
+    def step(self, t, counts, speed):
+        out = self.inner.step(t, counts, speed)
+        if t >= self.t_fail and self.how == "raise":
+            raise ZeroDivisionError("the user's controller divided by zero")
+        if t >= self.t_fail:
+            out.duty = np.array([np.nan, 0.1])
+        return out
+
+
+@pytest.mark.parametrize("how", ["raise", "nan"])
+def test_a_failing_station_fails_the_run_and_keeps_the_logs(tmp_path: Path, how: str) -> None:
+    """A station that raises (its traceback in the ``run_failed`` event) or commands a non-finite duty: the
+    run stops there with ``status: failed``, every table logged up to that period."""
+    scn, path = load_scenario("ch3_sim1_infinity", {"duration_s": 3.0})
+    outcome = run_scenario(scn, path, tmp_path, station_hook=lambda _robot, station: _Faulty(station, 1.0, how))
+    assert outcome.failed and outcome.metrics["status"] == "failed"
+    (failed,) = [e for e in read_events(outcome.run_dir) if e["type"] == "run_failed"]
+    assert failed["robot"] == "leader" and failed["t"] == pytest.approx(1.0, abs=0.011)
+    if how == "raise":
+        assert "ZeroDivisionError" in failed["reason"] and "divided by zero" in failed["traceback"]
+    else:
+        assert "not two finite numbers" in failed["reason"]
+    truth = table_columns(outcome.run_dir, "truth")
+    assert truth["t"].max() == pytest.approx(1.0, abs=0.011) and np.isfinite(truth["x"]).all()
+
+
 def test_killed_run_leaves_readable_logs(tmp_path: Path) -> None:
     out = tmp_path / "runs"
     proc = subprocess.Popen(

@@ -137,3 +137,112 @@ def test_ftcc_needs_trajectory_tracking_followers(write_scenario) -> None:
     path = write_scenario(None, name="bad_law.yaml", **raw)
     with pytest.raises(ScenarioError, match=r"ftcc: robots.1.controller.law: 'nonlinear'"):
         load_scenario(str(path))
+
+
+def _one_line_error(capsys, *args: str) -> str:
+    """Run the CLI, expect exit 2, return its single stderr line."""
+    assert main(list(args)) == EXIT_INVALID
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1, lines
+    return lines[0]
+
+
+def test_binary_file_is_refused_naming_it(tmp_path: Path, capsys) -> None:
+    path = tmp_path / "binary.yaml"
+    path.write_bytes(b"id: x\n\xff\xfe\x00junk\n")
+    line = _one_line_error(capsys, "run", str(path), "--out", str(tmp_path / "out"))
+    assert line == f"error: {path}: not UTF-8 text (byte 6: b'\\xff')"
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("value", [float("nan"), float("inf"), float("-inf")])
+def test_non_finite_numbers_are_refused(write_scenario, tmp_path: Path, capsys, value: float) -> None:
+    raw = yaml.safe_load(scenario_path("ch3_exp1_infinity").read_text())
+    raw["robots"][0]["start"]["x_m"] = value
+    path = write_scenario(None, name="nan.yaml", **raw)
+    line = _one_line_error(capsys, "run", str(path), "--out", str(tmp_path / "out"))
+    assert f"{path}: robots.0.start.x_m: value {value!r}: Input should be a finite number" in line
+    assert not (tmp_path / "out").exists()
+
+
+def test_starts_obstacles_paths_and_slots_must_lie_on_the_floor(write_scenario, capsys) -> None:
+    """A start 1000 km away, a box outside the 6 × 6 m lab, a reference circle over its edge, a 1 km slot:
+    each refused with the arena's extent."""
+    lab = "the lab arena's floor (x in [-3, 3] m, y in [-3, 3] m)"
+    cases = [
+        (["robots", 0, "start", "x_m"], 1e6, "robots.0.start: (1e+06, -1.75) m is outside " + lab),
+        (["robots", 1, "controller", "distance_m"], 1000.0, "robots.1.controller.distance_m: 1000 m is longer than"),
+        (
+            ["robots", 0, "controller", "trajectory", "radius_m"],
+            3.0,
+            "robots.0.controller.trajectory: (-3.1, -3.3) m is outside " + lab,
+        ),
+    ]
+    for keys, value, expected in cases:
+        raw = yaml.safe_load(scenario_path("ch3_exp2_triangle").read_text())
+        node = raw
+        for k in keys[:-1]:
+            node = node[k]
+        node[keys[-1]] = value
+        path = write_scenario(None, name="far.yaml", **raw)
+        with pytest.raises(ScenarioError) as err:
+            load_scenario(str(path))
+        assert str(err.value).startswith(f"{path}: {expected}"), str(err.value)
+    raw = yaml.safe_load(scenario_path("ch3_exp2_triangle").read_text())
+    path = write_scenario(None, name="box.yaml", **raw, obstacles=[{"name": "box", "center_m": [50.0, 0.0]}])
+    with pytest.raises(ScenarioError, match=r"obstacles\.0\.center_m: \(50, 0\) m is outside the lab arena's floor"):
+        load_scenario(str(path))
+
+
+def test_cross_field_errors_name_the_field_not_the_whole_scenario(write_scenario, capsys, tmp_path: Path) -> None:
+    raw = yaml.safe_load(scenario_path("ch3_exp2_triangle").read_text())
+    raw["robots"][1]["name"] = "leader"
+    line = _one_line_error(capsys, "run", str(write_scenario(None, name="dup.yaml", **raw)), "--out", str(tmp_path))
+    assert line.endswith("dup.yaml: robots.1.name: 'leader' is used twice") and len(line) < 200
+    raw = yaml.safe_load(scenario_path("ch3_exp2_triangle").read_text())
+    raw["faults"] = [{"robot": "ghost", "wheel": "left", "t_s": 1.0, "kind": "outage"}]
+    line = _one_line_error(capsys, "run", str(write_scenario(None, name="ghost.yaml", **raw)), "--out", str(tmp_path))
+    assert line.endswith("ghost.yaml: faults.0.robot: 'ghost' is not a robot of the scenario (leader, f1, f2)")
+
+
+def test_arena_floor_of_the_schema_is_the_compiled_one() -> None:
+    """The schema reads the floor from the arena's MJCF without MuJoCo; the validator from the compiled scene."""
+    import numpy as np
+
+    from twin.physics.scene import build_scene, compile_model
+    from twin.physics.validator import floor_extent
+    from twin.scenario.arenas import floor
+
+    for sid in ("ch3_exp1_infinity", "ch3_sim3_static_obstacles"):
+        scn, _ = load_scenario(sid)
+        center, half = floor_extent(compile_model(build_scene(scn)))
+        np.testing.assert_allclose([*center, *half], [*floor(scn.arena).center_m, *floor(scn.arena).half_m])
+
+
+def test_version_and_a_help_line_for_every_run_option(capsys) -> None:
+    with pytest.raises(SystemExit) as done:
+        main(["--version"])
+    assert done.value.code == 0 and capsys.readouterr().out.startswith("twin ")
+    with pytest.raises(SystemExit):
+        main(["run", "--help"])
+    text = capsys.readouterr().out
+    options = [line.split()[0] for line in text.split("options:")[1].splitlines() if line.strip().startswith("-")]
+    assert {"--out", "--seed", "--plant", "--sensors", "--duration", "--video,", "--plots,"} <= set(options)
+    for line in text.split("options:")[1].splitlines():
+        if line.strip().startswith("--") and len(line.split()) == 1:  # the help text wrapped to the next line
+            continue
+        if line.strip().startswith("--"):
+            assert len(line.split("  ")) > 1 or line.strip().endswith("]"), line
+
+
+def test_yaml_alias_bomb_is_refused_without_expanding_it(tmp_path: Path, capsys) -> None:
+    """Nine levels of nine aliases (9⁹ strings if expanded): refused with bounded messages, nothing written."""
+    levels = ['a: &a ["lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol"]']
+    for prev, name in zip("abcdefgh", "bcdefghi"):
+        levels.append(f"{name}: &{name} [" + ", ".join([f"*{prev}"] * 9) + "]")
+    path = tmp_path / "bomb.yaml"
+    path.write_text("id: bomb\ndescription: x\nduration_s: 1\nrobots: []\n" + "\n".join(levels) + "\n")
+    assert main(["run", str(path), "--out", str(tmp_path / "out")]) == EXIT_INVALID
+    err = capsys.readouterr().err
+    assert all(len(line) < 300 for line in err.splitlines()) and "i: value" in err
+    assert not (tmp_path / "out").exists()

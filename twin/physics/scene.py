@@ -20,10 +20,10 @@ import mujoco
 import numpy as np
 
 from twin.scenario import ObstacleCfg, Scenario
+from twin.scenario.arenas import ARENA_FILES
 
 MODELS_DIR = Path(__file__).resolve().parents[2] / "models"
 ROBOT_FILE = MODELS_DIR / "qgv" / "qgv.xml"
-ARENA_FILES = {"lab": MODELS_DIR / "arenas" / "lab.xml", "field": MODELS_DIR / "arenas" / "field.xml"}
 OBSTACLE_PREFIX = "obstacle/"
 MESH_DIR = "assets"
 """Folder of a saved scene's meshes, next to its ``scene.xml``."""

@@ -8,6 +8,7 @@ before anything is written.
 
 from __future__ import annotations
 
+import reprlib
 from pathlib import Path
 from typing import Any
 
@@ -38,13 +39,28 @@ def scenario_path(ref: str) -> Path:
 
 
 def _format_validation_error(path: Path, err: ValidationError) -> str:
+    """One line per error: the file, the field path and the value. A model's own cross-field check names its
+    fields and values in its message, so the model's whole input is not repeated."""
     lines = []
     for e in err.errors():
         loc = ".".join(str(x) for x in e["loc"] if not (isinstance(x, str) and x in _UNION_TAGS))
         value = e.get("input")
-        field = loc or "(top level)"
-        lines.append(f"{path}: {field}: value {value!r}: {e['msg']}")
+        msg = str(e["msg"]).removeprefix("Value error, ")
+        if e["type"] == "value_error" and isinstance(value, dict):
+            lines.append(f"{path}: {loc + ': ' if loc else ''}{msg}")
+        else:
+            lines.append(f"{path}: {loc or '(top level)'}: value {_short(value)}: {msg}")
     return "\n".join(lines)
+
+
+_REPR = reprlib.Repr()
+_REPR.maxlevel, _REPR.maxdict, _REPR.maxlist, _REPR.maxtuple, _REPR.maxstring = 3, 4, 4, 4, 60
+
+
+def _short(value: Any, limit: int = 120) -> str:
+    """A bounded ``repr(value)`` (never the whole of a large or self-referencing YAML tree), cut to ``limit``."""
+    text = _REPR.repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 _UNION_TAGS = {"lissajous", "circle", "polyline", "trajectory_tracking", "formation", "openloop", "replay"}
@@ -75,16 +91,24 @@ def _read_raw(path: Path, chain: tuple[Path, ...]) -> dict[str, Any]:
     """The file's top-level keys; with ``base: <id or path>``, the base scenario's keys updated by this
     file's (top level only: a ``robots`` or ``faults`` given here replaces the base's whole list)."""
     try:
-        raw = yaml.safe_load(path.read_text())
+        raw = yaml.safe_load(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise ScenarioError(f"{path}: file not found") from None
+    except UnicodeDecodeError as e:
+        raise ScenarioError(f"{path}: not UTF-8 text (byte {e.start}: {e.object[e.start : e.start + 1]!r})") from None
+    except OSError as e:
+        raise ScenarioError(f"{path}: cannot be read ({e.strerror})") from None
     except yaml.YAMLError as e:
-        raise ScenarioError(f"{path}: not valid YAML: {e}") from None
+        raise ScenarioError(f"{path}: not valid YAML: {' '.join(str(e).split())}") from None
+    except RecursionError:
+        raise ScenarioError(f"{path}: not valid YAML: nested too deeply") from None
     if not isinstance(raw, dict):
-        raise ScenarioError(f"{path}: (top level): value {raw!r}: expected a mapping of keys")
+        raise ScenarioError(f"{path}: (top level): value {_short(raw)}: expected a mapping of keys")
     if "base" not in raw:
         return raw
     base = raw.pop("base")
+    if not isinstance(base, str):
+        raise ScenarioError(f"{path}: base: value {_short(base)}: expected a scenario id or a path")
     base_path = scenario_path(str(base)) if not Path(str(base)).suffix else resolve_relative(str(base), path)
     if base_path.resolve() in {p.resolve() for p in (*chain, path)}:
         raise ScenarioError(f"{path}: base: value {base!r}: the bases form a cycle")

@@ -6,16 +6,28 @@ from __future__ import annotations
 import math
 from typing import Annotated, Literal
 
+import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
-from controllers.qgv import Wheel
+from controllers.low_level import InverseMotorMap, check_speed_limits
+from controllers.qgv import HALF_AXLE_M, WHEEL_RADIUS_M, DriverModel, MotorModel, Wheel
+from controllers.trajectory import Polyline
 
 Duty = Annotated[float, Field(ge=-1.0, le=1.0)]
+MAX_TIME_S = 3600.0
+"""The longest run [s]: no time or period in a scenario may exceed it (an hour of simulated lab time)."""
+Time = Annotated[float, Field(ge=0, le=MAX_TIME_S)]
+"""A time in a run [s]."""
+NOMINAL_MOTOR_MAP = InverseMotorMap(MotorModel(), DriverModel())
+"""The ground station's duty map, for the speed limits a tracker may ask for."""
+MAX_REFERENCE_SPEED_M_S = 10.0 * WHEEL_RADIUS_M * NOMINAL_MOTOR_MAP.max_wheel_speed_rad_s
+"""A reference path faster than ten times the QGV's top speed (≈ 9.8 m/s) is refused: no experiment asks
+for it, and far beyond it the feedforward overflows."""
 Vec2 = tuple[float, float]
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)  # NaN and ±inf are bad input
 
 
 # --------------------------------------------------------------------------------------------- poses
@@ -38,7 +50,17 @@ class LissajousCfg(_Strict):
     type: Literal["lissajous"]
     center_m: Vec2 = (0.0, 0.0)
     amplitude_m: Vec2
-    period_s: float = Field(gt=0)
+    period_s: float = Field(gt=0, le=MAX_TIME_S)
+
+    def extremes_m(self) -> list[Vec2]:
+        """The corners of the box the path stays in [m]."""
+        (cx, cy), (ax, ay) = self.center_m, self.amplitude_m
+        return [(cx + sx * ax, cy + sy * ay) for sx in (-1, 1) for sy in (-1, 1)]
+
+    def peak_speed_m_s(self) -> float:
+        """An upper bound of the reference speed [m/s]."""
+        w = 2.0 * math.pi / self.period_s
+        return math.hypot(self.amplitude_m[0] * w, 2.0 * self.amplitude_m[1] * w)
 
 
 class CircleCfg(_Strict):
@@ -49,6 +71,15 @@ class CircleCfg(_Strict):
     radius_m: float = Field(gt=0)
     angular_rate_rad_s: float
     phase_rad: float = 0.0
+
+    def extremes_m(self) -> list[Vec2]:
+        """The corners of the box the path stays in [m]."""
+        (cx, cy), r = self.center_m, self.radius_m
+        return [(cx + sx * r, cy + sy * r) for sx in (-1, 1) for sy in (-1, 1)]
+
+    def peak_speed_m_s(self) -> float:
+        """The reference speed R·|ω| [m/s] (eq. 3.18)."""
+        return self.radius_m * abs(self.angular_rate_rad_s)
 
     @field_validator("angular_rate_rad_s")
     @classmethod
@@ -66,6 +97,20 @@ class PolylineCfg(_Strict):
     speed_m_s: float = Field(gt=0)
     blend_radius_m: float = Field(default=0.1, gt=0)
     closed: bool = True
+
+    def extremes_m(self) -> list[Vec2]:
+        """The corners [m] (the blended path stays inside their hull)."""
+        return list(self.corners_m)
+
+    def peak_speed_m_s(self) -> float:
+        """The reference speed [m/s]."""
+        return self.speed_m_s
+
+    @model_validator(mode="after")
+    def _geometry(self) -> PolylineCfg:
+        """The path can be built: distinct consecutive corners, no reversal, sides long enough for the blends."""
+        Polyline(np.array(self.corners_m, dtype=float), self.speed_m_s, self.blend_radius_m, self.closed)
+        return self
 
 
 TrajectoryCfg = Annotated[LissajousCfg | CircleCfg | PolylineCfg, Field(discriminator="type")]
@@ -106,6 +151,8 @@ class _TrackerCfg(_Strict):
             raise ValueError(f"horizon_ctrl ({self.horizon_ctrl}) must not exceed horizon_pred ({self.horizon_pred})")
         if min(self.q_diag) < 0 or min(self.r_diag) <= 0:
             raise ValueError(f"q_diag must be ≥ 0 and r_diag > 0, got {self.q_diag}, {self.r_diag}")
+        # the limits the robot's wheels can reach at full duty (eqs. 2.5–2.6 through the nominal drive)
+        check_speed_limits(self.v_max_m_s, self.w_max_rad_s, HALF_AXLE_M, WHEEL_RADIUS_M, NOMINAL_MOTOR_MAP)
         return self
 
 
@@ -114,6 +161,16 @@ class TrackingCfg(_TrackerCfg):
 
     type: Literal["trajectory_tracking"]
     trajectory: TrajectoryCfg
+
+    @model_validator(mode="after")
+    def _trackable(self) -> TrackingCfg:
+        speed = self.trajectory.peak_speed_m_s()
+        if speed > MAX_REFERENCE_SPEED_M_S:
+            raise ValueError(
+                f"trajectory: a reference at {speed:.3g} m/s is beyond any QGV (refused above "
+                f"{MAX_REFERENCE_SPEED_M_S:.1f} m/s, ten times its top speed)"
+            )
+        return self
 
 
 class FormationCfg(_TrackerCfg):
@@ -138,7 +195,7 @@ class FormationCfg(_TrackerCfg):
 class DutyStepCfg(_Strict):
     """From ``t_s`` on, the program commands this (left, right) PWM duty."""
 
-    t_s: float = Field(ge=0)
+    t_s: Time
     duty: tuple[Duty, Duty]
 
 
@@ -146,8 +203,8 @@ class ChirpCfg(_Strict):
     """Linear chirp of duty on one or both wheels, added to the step program while active."""
 
     wheel: Literal["left", "right", "both"]
-    t_start_s: float = Field(ge=0)
-    t_end_s: float = Field(gt=0)
+    t_start_s: Time
+    t_end_s: float = Field(gt=0, le=MAX_TIME_S)
     f0_hz: float = Field(ge=0)
     f1_hz: float = Field(ge=0)
     amplitude: float = Field(gt=0, le=1)
@@ -194,11 +251,17 @@ class FaultCfg(_Strict):
 
     robot: str
     wheel: Wheel
-    t_s: float = Field(ge=0)
+    t_s: Time
     kind: Literal["loss_of_effectiveness", "stuck", "outage"]
     gamma: float = Field(default=0.0, ge=0, le=1)
     stuck_duty: Duty = 0.0
-    t_end_s: float | None = None
+    t_end_s: Time | None = None
+
+    @model_validator(mode="after")
+    def _ends_after_it_starts(self) -> FaultCfg:
+        if self.t_end_s is not None and self.t_end_s <= self.t_s:
+            raise ValueError(f"t_end_s ({self.t_end_s}) must be after t_s ({self.t_s})")
+        return self
 
 
 class ObstacleCfg(_Strict):
@@ -213,3 +276,11 @@ class ObstacleCfg(_Strict):
     @property
     def moving(self) -> bool:
         return self.velocity_m_s != (0.0, 0.0)
+
+    @model_validator(mode="after")
+    def _physical(self) -> ObstacleCfg:
+        if min(self.size_m) <= 0.0:
+            raise ValueError(f"size_m: {self.size_m} must be positive")
+        if math.hypot(*self.velocity_m_s) > MAX_REFERENCE_SPEED_M_S:
+            raise ValueError(f"velocity_m_s: {self.velocity_m_s} is faster than {MAX_REFERENCE_SPEED_M_S:.1f} m/s")
+        return self

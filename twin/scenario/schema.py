@@ -4,6 +4,7 @@ windows and the :class:`Scenario` itself with its cross-field checks."""
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import Literal
 
 from pydantic import Field, model_validator
@@ -14,11 +15,14 @@ from twin.lab.mocap import PROFILES as MOCAP_PROFILES
 from twin.lab.mocap import MocapParams
 from twin.lab.radio import PROFILES as RADIO_PROFILES
 from twin.lab.radio import RadioParams
+from twin.scenario.arenas import floor
 from twin.scenario.robots import (
+    MAX_TIME_S,
     FaultCfg,
     FormationCfg,
     ObstacleCfg,
     RobotCfg,
+    Time,
     TrackingCfg,
     Vec2,
     _Strict,
@@ -30,7 +34,7 @@ class MocapOverrides(_Strict):
     """Fields that override the selected OptiTrack profile (see ``twin.lab.mocap.MocapParams``)."""
 
     rate_hz: float | None = Field(default=None, gt=0)
-    latency_s: float | None = Field(default=None, ge=0)
+    latency_s: float | None = Field(default=None, ge=0, le=MAX_TIME_S)
     pos_noise_std_m: float | None = Field(default=None, ge=0)
     yaw_noise_std_rad: float | None = Field(default=None, ge=0)
     dropout_enter_prob: float | None = Field(default=None, ge=0, le=1)
@@ -40,7 +44,7 @@ class MocapOverrides(_Strict):
 class RadioOverrides(_Strict):
     """Fields that override the selected radio profile (see ``twin.lab.radio.RadioParams``)."""
 
-    delay_s: float | None = Field(default=None, ge=0)
+    delay_s: float | None = Field(default=None, ge=0, le=MAX_TIME_S)
     loss_prob: float | None = Field(default=None, ge=0, lt=1)
     p_good_to_bad: float | None = Field(default=None, ge=0, le=1)
     p_bad_to_good: float | None = Field(default=None, gt=0, le=1)
@@ -55,7 +59,7 @@ class VirtualFaultCfg(_Strict):
 
     robot: str = Field(pattern=r"^[a-z][a-z0-9_]*$")
     slot_m: Vec2
-    t_s: float = Field(ge=0)
+    t_s: Time
     wheel: Wheel = "right"
     gamma: float = Field(default=0.9, gt=0, le=1)
     parked_at_m: Vec2
@@ -75,7 +79,7 @@ class FTCCCfg(_Strict):
     new_shape: str | None = None
     new_spacing_m: float = Field(default=1.0, gt=0)
     recoordination: Literal["time_scaling", "state_scaling"] = "time_scaling"
-    diagnosis_window_s: float = Field(default=0.5, ge=0)
+    diagnosis_window_s: float = Field(default=0.5, ge=0, le=MAX_TIME_S)
     park_distance_m: float = Field(default=1.0, ge=0)
     park_speed_m_s: float = Field(default=0.1, gt=0)
     done_tolerance_m: float = Field(default=0.1, gt=0)
@@ -85,22 +89,22 @@ class FTCCCfg(_Strict):
     reconfiguration: Literal["formation", "pso"] = "formation"
     pso_intervals: int = Field(default=2, ge=1, le=10)
     pso_safety_distance_m: float = Field(default=0.5, gt=0)
-    pso_settle_s: float = Field(default=4.0, ge=0)
+    pso_settle_s: float = Field(default=4.0, ge=0, le=MAX_TIME_S)
     virtual_fault: VirtualFaultCfg | None = None
 
 
 class TimingCfg(_Strict):
     physics_dt_s: float = Field(default=0.001, gt=0, le=0.01)
-    control_period_s: float = Field(default=0.05, gt=0)
+    control_period_s: float = Field(default=0.05, gt=0, le=MAX_TIME_S)
 
 
 class MetricsCfg(_Strict):
-    tracking_from_s: float = Field(default=5.0, ge=0)
+    tracking_from_s: float = Field(default=5.0, ge=0, le=MAX_TIME_S)
     # formation errors are RMS over t ≥ formation_from_s (the settled part of the run)
-    formation_from_s: float = Field(default=10.0, ge=0)
+    formation_from_s: float = Field(default=10.0, ge=0, le=MAX_TIME_S)
     # with a fault: formation errors "before" end at the first injected fault; "after" errors (against the
     # slots in force after the FTCC decision) are RMS over t ≥ decision + after_decision_s
-    after_decision_s: float = Field(default=15.0, ge=0)
+    after_decision_s: float = Field(default=15.0, ge=0, le=MAX_TIME_S)
 
 
 # -------------------------------------------------------------------------------------------- scenario
@@ -108,7 +112,7 @@ class Scenario(_Strict):
     id: str = Field(pattern=r"^[a-z0-9_]+$")
     description: str
     thesis_section: str | None = None
-    duration_s: float = Field(gt=0, le=3600)
+    duration_s: float = Field(gt=0, le=MAX_TIME_S)
     seed: int = Field(default=0, ge=0)
     plant: Literal["mujoco", "kinematic"] = "mujoco"
     sensors: Literal["ideal", "lab"] = "ideal"
@@ -130,20 +134,26 @@ class Scenario(_Strict):
     @model_validator(mode="after")
     def _consistency(self) -> Scenario:
         names = [r.name for r in self.robots]
-        if len(set(names)) != len(names):
-            raise ValueError(f"robot names must be unique, got {names}")
+        for i, name in enumerate(names):
+            if name in names[:i]:
+                raise ValueError(f"robots.{i}.name: {name!r} is used twice")
         for i, f in enumerate(self.faults):
             if f.robot not in names:
-                raise ValueError(f"faults.{i}.robot: unknown robot {f.robot!r} (robots: {names})")
+                raise ValueError(f"faults.{i}.robot: {f.robot!r} is not a robot of the scenario ({', '.join(names)})")
         for i, r in enumerate(self.robots):
             c = r.controller
             if isinstance(c, FormationCfg) and (c.leader not in names or c.leader == r.name):
-                raise ValueError(f"robots.{i}.controller.leader: {c.leader!r} is not another robot of {names}")
+                raise ValueError(
+                    f"robots.{i}.controller.leader: {c.leader!r} is not another robot of the scenario "
+                    f"({', '.join(names)})"
+                )
         if self.ftcc is not None:
             self._check_ftcc(self.ftcc, names)
         obstacle_names = [o.name for o in self.obstacles]
-        if len(set(obstacle_names)) != len(obstacle_names):
-            raise ValueError(f"obstacle names must be unique, got {obstacle_names}")
+        for i, name in enumerate(obstacle_names):
+            if name in obstacle_names[:i]:
+                raise ValueError(f"obstacles.{i}.name: {name!r} is used twice")
+        self._check_floor()
         dt = self.timing.physics_dt_s
         mocap, radio = self.mocap_params(), self.radio_params()  # the profile with the overrides applied
         checks = {
@@ -156,6 +166,37 @@ class Scenario(_Strict):
         for key, value in checks.items():
             ensure_multiple(value, dt, key)
         return self
+
+    def _check_floor(self) -> None:
+        """Starts, obstacles, reference paths and the FTCC's parking place on the arena's floor; slots no
+        longer than the floor is across."""
+        fl = floor(self.arena)
+        where = fl.describe()
+
+        def on_floor(key: str, points: list[tuple[float, float]]) -> None:
+            for x, y in points:
+                if not fl.contains(x, y):
+                    raise ValueError(f"{key}: ({x:g}, {y:g}) m is outside {where}")
+
+        def within(key: str, length: float) -> None:
+            if length > fl.diagonal_m:
+                raise ValueError(f"{key}: {length:g} m is longer than {where} is across ({fl.diagonal_m:.2f} m)")
+
+        for i, r in enumerate(self.robots):
+            on_floor(f"robots.{i}.start", [(r.start.x_m, r.start.y_m)])
+            c = r.controller
+            if isinstance(c, TrackingCfg):
+                on_floor(f"robots.{i}.controller.trajectory", c.trajectory.extremes_m())
+            elif isinstance(c, FormationCfg):
+                within(f"robots.{i}.controller.distance_m", c.distance_m)
+        for i, o in enumerate(self.obstacles):
+            on_floor(f"obstacles.{i}.center_m", [o.center_m])
+        if self.ftcc is not None:
+            for k, slot in enumerate(self.ftcc_slots()):
+                within(f"ftcc.new_slots_m.{k}", math.hypot(*slot))
+            if (v := self.ftcc.virtual_fault) is not None:
+                on_floor("ftcc.virtual_fault.parked_at_m", [v.parked_at_m])
+                within("ftcc.virtual_fault.slot_m", math.hypot(*v.slot_m))
 
     def _check_ftcc(self, ftcc: FTCCCfg, names: list[str]) -> None:
         """A star formation led by robots[0] (Algorithm 4.1), and a new formation for one robot fewer."""
@@ -228,7 +269,10 @@ class Scenario(_Strict):
 
 def ensure_multiple(value: float, dt: float, key: str) -> int:
     """Return ``value / dt`` as an integer, or raise if it is not one (the loop runs on a tick grid)."""
-    n = round(value / dt)
+    ticks = value / dt
+    if not math.isfinite(ticks) or ticks > 1e12:  # beyond any run the loop could step
+        raise ValueError(f"{key} = {value} s is not a usable multiple of the physics step {dt} s")
+    n = round(ticks)
     if abs(n * dt - value) > 1e-9 * max(1.0, abs(value)):
         raise ValueError(f"{key} = {value} s is not an integer multiple of the physics step {dt} s")
     return n
