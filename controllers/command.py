@@ -9,6 +9,7 @@ eqs. 2.5–2.6 turned into PWM duty by the inverse motor map. :class:`CorrectedC
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -75,6 +76,14 @@ class CorrectedCommand:
         self.estimator = PoseEstimator(params.estimator)
         self._correction = (0.0, 0.0)
         self._own_share = 1.0  # 1 − λ of ``set_velocity_correction``
+
+    def derate(self, factor: float) -> None:
+        """Scale v_max and ω_max by ``factor`` ∈ (0, 1] from now on: a motor at 1 − γ of its effectiveness,
+        driven 1/(1 − γ) harder, reaches 1 − γ of the wheel speed the limits were checked against."""
+        if not 0.0 < factor <= 1.0:
+            raise ValueError(f"derating factor {factor} is not in (0, 1]")
+        p = self.params
+        self.params = replace(p, v_max_m_s=p.v_max_m_s * factor, w_max_rad_s=p.w_max_rad_s * factor)
 
     def on_measurement(self, t_capture: float, x: float, y: float, yaw: float, valid: bool) -> None:
         """Feed one mocap sample (capture time [s], position [m], yaw [rad], tracking flag)."""

@@ -69,6 +69,49 @@ class FormationSlot:
         return self.distance_m * cmath.exp(1j * (leader_yaw + self.angle_rad))
 
 
+@dataclass(frozen=True)
+class SlotTransition:
+    """A slot change at a bounded speed: the offset in the leader's frame moves from ``start_m``
+    (l_dx, l_dy) [m] through the waypoints ``via_m`` to the new slot's, in straight lines at ``speed_m_s``
+    from ``t0_s`` [s] on, instead of jumping (the follower would then drive straight at its v_max, through
+    whatever is in between). Assumption (the thesis switches slots instantly, §4.3): a ramp makes the
+    transition the motion the team executive checked for clearance (``controllers.transition_check``)."""
+
+    start_m: tuple[float, float]
+    t0_s: float
+    speed_m_s: float
+    via_m: tuple[tuple[float, float], ...] = ()
+    leg_speeds_m_s: tuple[float, ...] = ()
+    """A speed per leg [m/s] (start → first waypoint → … → slot), instead of ``speed_m_s`` for all."""
+
+    def _legs(self, end: FormationSlot) -> list[tuple[complex, complex, float]]:
+        """(start, end, speed) of every leg."""
+        corners = self.corners(end)
+        speeds = self.leg_speeds_m_s or (self.speed_m_s,) * (len(corners) - 1)
+        return [(a, b, v) for a, b, v in zip(corners[:-1], corners[1:], speeds, strict=True)]
+
+    def corners(self, end: FormationSlot) -> list[complex]:
+        """The ramp's corners, start to the new slot (leader frame, x + iy) [m]."""
+        e = end.offset_m
+        return [complex(*self.start_m), *(complex(*v) for v in self.via_m), complex(float(e[0]), float(e[1]))]
+
+    def offset(self, end: FormationSlot, t: float) -> tuple[complex, complex]:
+        """The offset l(t) and its rate l̇(t) (leader frame, x + iy) [m, m/s] toward ``end`` at t [s]."""
+        elapsed = max(t - self.t0_s, 0.0)
+        legs = self._legs(end)
+        for a, b, speed in legs:
+            length = abs(b - a)
+            if elapsed * speed < length:
+                direction = (b - a) / length
+                return a + elapsed * speed * direction, (speed * direction if t >= self.t0_s else 0j)
+            elapsed -= length / speed
+        return legs[-1][1], 0j
+
+    def end_s(self, end: FormationSlot) -> float:
+        """When the offset reaches the new slot [s]."""
+        return self.t0_s + sum(abs(b - a) / v for a, b, v in self._legs(end))
+
+
 def relative_position(leader_pos: ArrayLike, leader_yaw: float, follower_pos: ArrayLike) -> np.ndarray:
     """(l_dx, l_dy) [m] of eqs. 3.32–3.33: the follower's position in the leader's frame.
 
@@ -158,6 +201,8 @@ class FormationTrajectory:
 
     def __init__(self, slot: FormationSlot, start_position_m: tuple[float, float]) -> None:
         self.slot = slot
+        self.transition: SlotTransition | None = None
+        """A ramp from another offset to ``slot`` (None: at the slot)."""
         self.start_position_m = np.array(start_position_m, dtype=float)
         self._msg: LeaderState | None = None
         self._tangential_accel = 0.0  # a_t of the held message [m/s²]
@@ -220,6 +265,14 @@ class FormationTrajectory:
             return self.start_position_m.copy(), np.zeros(2), np.zeros(2)
         leader = self.leader_at(t)
         pl, vl, w = leader.position_m, leader.velocity_m_s, leader.yaw_rate_rad_s
-        p, dp = follower_reference((pl.real, pl.imag), (vl.real, vl.imag), leader.yaw_rad, w, self.slot)
-        ddp = leader.acceleration_m_s2 - w * w * self.slot._world_offset(leader.yaw_rad)
-        return p, dp, np.array([ddp.real, ddp.imag])
+        if self.transition is None:
+            p, dp = follower_reference((pl.real, pl.imag), (vl.real, vl.imag), leader.yaw_rad, w, self.slot)
+            ddp = leader.acceleration_m_s2 - w * w * self.slot._world_offset(leader.yaw_rad)
+            return p, dp, np.array([ddp.real, ddp.imag])
+        # a moving offset l(t): p = p_l + R l, ṗ = ṗ_l + R(iω l + l̇), p̈ = p̈_l + R(−ω² l + 2iω l̇) (l̈ = 0)
+        offset, rate = self.transition.offset(self.slot, t)
+        rot = cmath.exp(1j * leader.yaw_rad)
+        pos = pl + rot * offset
+        vel = vl + rot * (1j * w * offset + rate)
+        acc = leader.acceleration_m_s2 + rot * (-w * w * offset + 2j * w * rate)
+        return np.array([pos.real, pos.imag]), np.array([vel.real, vel.imag]), np.array([acc.real, acc.imag])

@@ -18,7 +18,12 @@ turns a detection into one team decision and a new plan:
      follower's cost is its distance to each slot, from its position in the leader's frame at decision
      time (the ground station's estimates; Definition 4.1), and ``assign_slots`` solves eqs. 4.35–4.37.
      A faulty leader (future work in §6.2) is replaced by the first healthy follower, as in §4.3.1.
+     With ``mirror`` the new formation's mirror image (y → −y in the leader's frame) is a second option
+     (docs/decisions.md, "mirrored formations"): a follower on the left then keeps to the left instead of
+     crossing the formation;
    The control graphs before and after, G and H, and T = H − G are part of every re-assignment plan.
+   When there are options, ``decide``'s ``choose`` (the team executive's clearance check) picks one;
+   without it, the cheaper assignment (the shape as given on a tie).
 
 Only the first decision per robot counts: a later detection on the same robot (e.g. its healthy wheel,
 flagged once the robot pivots on its dead one) is not a new fault of the team. This module decides; it
@@ -28,7 +33,7 @@ moves nothing (``twin.supervisor`` applies the plan to the robots).
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -68,6 +73,8 @@ class FTCCParams:
     diagnosis_window_s: float = 0.5
     """From detection to decision [s]. Assumption: 10 control periods, longer than the 5-sample
     detection persistence and far shorter than the thesis's 2 s to convergence."""
+    mirror: bool = False
+    """``hungarian``: the new formation's mirror image is an option too (module docstring)."""
 
 
 @dataclass(frozen=True)
@@ -96,10 +103,25 @@ class TeamPlan:
     cost: np.ndarray | None = None
     """``hungarian``: the cost matrix (healthy followers × slots) [m] of Definition 4.1."""
     cost_rows: tuple[str, ...] = ()
+    mirrored: bool = False
+    """``hungarian``: the slots are the mirror image of ``new_slots_m``."""
 
     @property
     def T(self) -> np.ndarray | None:
         return None if self.G is None or self.H is None else self.H - self.G
+
+    @property
+    def total_cost_m(self) -> float:
+        """Σ of the assigned costs [m] (0 without a cost matrix)."""
+        if self.cost is None:
+            return 0.0
+        rows = {name: i for i, name in enumerate(self.cost_rows)}
+        slots = {label: int(label[1:]) - 1 for label in self.slot_labels.values()}
+        return float(sum(self.cost[rows[f], slots[label]] for f, label in self.slot_labels.items()))
+
+
+Chooser = Callable[[list[TeamPlan]], int]
+"""Picks one of the re-assignment options (index into the list)."""
 
 
 class FTCCSupervisor:
@@ -126,18 +148,31 @@ class FTCCSupervisor:
         """True while ``robot``'s diagnosis window is open (its γ̂ is being collected)."""
         return robot in self._windows
 
+    def eligible(self, robot: str) -> bool:
+        """Whether a detection on ``robot`` can still lead to a decision (not decided, not out)."""
+        return robot not in self._decided and robot not in self.out
+
     def observe(self, robot: str, t: float, gamma_hat: np.ndarray, detected: Sequence[int]) -> None:
         """The robot's γ̂ (left, right) at t [s] and the motors its filter newly detected."""
-        if robot in self._decided or robot in self.out:
+        if not self.eligible(robot):
             return
         if robot not in self._windows and detected:
             self._windows[robot] = (t, int(detected[0]), [])
         if robot in self._windows:
             self._windows[robot][2].append(float(gamma_hat[self._windows[robot][1]]))
 
-    def decide(self, t: float, poses: Mapping[str, tuple[float, float, float]]) -> list[TeamPlan]:
+    def withdraw(self, robot: str) -> int | None:
+        """Close ``robot``'s diagnosis window without a decision (its alarm was raised in a window that is
+        no evidence about its motors); the window's motor (None: none was open)."""
+        window = self._windows.pop(robot, None)
+        return None if window is None else window[1]
+
+    def decide(
+        self, t: float, poses: Mapping[str, tuple[float, float, float]], choose: Chooser | None = None
+    ) -> list[TeamPlan]:
         """Plans for the robots whose diagnosis window has closed by t [s]; ``poses`` are the ground
-        station's estimates (x [m], y [m], yaw [rad]) of every robot."""
+        station's estimates (x [m], y [m], yaw [rad]) of every robot; ``choose`` picks among
+        re-assignment options (module docstring)."""
         plans = []
         for robot, (t_detect, wheel, samples) in list(self._windows.items()):
             if t < t_detect + self.params.diagnosis_window_s - TIME_TOL_S:
@@ -152,7 +187,14 @@ class FTCCSupervisor:
                 continue
             self._decided.add(robot)
             if decision == "reassign":
-                plans.append(self._reassign(t, robot, WHEELS[wheel], gamma, poses))
+                options = self._reassign(t, robot, WHEELS[wheel], gamma, poses)
+                if choose is not None and len(options) > 1:
+                    plan = options[choose(options)]
+                else:
+                    plan = min(options, key=lambda o: o.total_cost_m)
+                self.out.append(robot)
+                self.leader, self.slots = plan.leader, dict(plan.slots)
+                plans.append(plan)
             else:
                 self.speed_factor = min(self.speed_factor, recoordination_speed_factor(gamma))
                 plans.append(
@@ -169,7 +211,8 @@ class FTCCSupervisor:
 
     def _reassign(
         self, t: float, faulty: str, wheel: str, gamma: float, poses: Mapping[str, tuple[float, float, float]]
-    ) -> TeamPlan:
+    ) -> list[TeamPlan]:
+        """The re-assignment options for ``faulty`` (one, or the shape and its mirror image)."""
         team = self._team()
         followers = team[1:]
         G = adjacency([(self.leader, f) for f in followers], self.names)
@@ -177,45 +220,44 @@ class FTCCSupervisor:
             rec = embedded_reconfigurations(team, self.slots)[faulty]
             owner = {s: f for f, s in self.slots.items()}  # slots are distinct in a formation
             labels = {f: owner.get(s, f) for f, s in rec.slots.items()}
-            plan = TeamPlan(
-                t,
-                faulty,
-                wheel,
-                gamma,
-                "reassign",
-                rec.leader,
-                dict(rec.slots),
-                labels,
-                G=G,
-                H=adjacency([(rec.leader, f) for f in rec.slots], self.names),
-            )
-        else:
-            new_leader = followers[0] if faulty == self.leader else self.leader
-            healthy = [f for f in followers if f not in (faulty, new_leader)]
-            slots_xy = np.array(self.params.new_slots_m, dtype=float).reshape(-1, 2)
-            lx, ly, lyaw = poses[new_leader]
-            rel = np.array([relative_position((lx, ly), lyaw, poses[f][:2]) for f in healthy]).reshape(-1, 2)
-            cost = cost_matrix(rel, slots_xy)
+            H = adjacency([(rec.leader, f) for f in rec.slots], self.names)
+            return [TeamPlan(t, faulty, wheel, gamma, "reassign", rec.leader, dict(rec.slots), labels, G=G, H=H)]
+        new_leader = followers[0] if faulty == self.leader else self.leader
+        healthy = [f for f in followers if f not in (faulty, new_leader)]
+        lx, ly, lyaw = poses[new_leader]
+        rel = np.array([relative_position((lx, ly), lyaw, poses[f][:2]) for f in healthy]).reshape(-1, 2)
+        shape = np.array(self.params.new_slots_m, dtype=float).reshape(-1, 2)
+        mirror = shape * (1.0, -1.0)
+        variants = [(shape, False)]
+        if self.params.mirror and not _same_points(shape, mirror):
+            variants.append((mirror, True))
+        options = []
+        for slots_xy, mirrored in variants:
             index = assign_slots(rel, slots_xy)
             slots = {f: FormationSlot.from_offset(slots_xy[k]) for f, k in zip(healthy, index) if k >= 0}
-            labels = {f: f"S{k + 1}" for f, k in zip(healthy, index) if k >= 0}
-            plan = TeamPlan(
-                t,
-                faulty,
-                wheel,
-                gamma,
-                "reassign",
-                new_leader,
-                slots,
-                labels,
-                G=G,
-                H=adjacency([(new_leader, f) for f in slots], self.names),
-                cost=cost,
-                cost_rows=tuple(healthy),
+            options.append(
+                TeamPlan(
+                    t,
+                    faulty,
+                    wheel,
+                    gamma,
+                    "reassign",
+                    new_leader,
+                    slots,
+                    {f: f"S{k + 1}" for f, k in zip(healthy, index) if k >= 0},
+                    G=G,
+                    H=adjacency([(new_leader, f) for f in slots], self.names),
+                    cost=cost_matrix(rel, slots_xy),
+                    cost_rows=tuple(healthy),
+                    mirrored=mirrored,
+                )
             )
-        self.out.append(faulty)
-        self.leader, self.slots = plan.leader, dict(plan.slots)
-        return plan
+        return options
+
+
+def _same_points(a: np.ndarray, b: np.ndarray) -> bool:
+    """Whether two point sets (k, 2) are equal as sets (to 1 mm)."""
+    return len(a) == len(b) and bool(np.all(np.abs(cost_matrix(a, b)).min(1) < 1e-3))
 
 
 @dataclass(frozen=True)

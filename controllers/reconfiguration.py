@@ -7,7 +7,7 @@ constraints of eqs. 5.47–5.49 written as exact (non-squared) penalties:
       + ρ_p Σ_i max(0, ‖p_i(T) − s_i‖ − tol_p)                      (terminal slot, eq. 5.48)
       + ρ_φ Σ_i max(0, |wrap(φ_i(T) − φ_i*)| − tol_φ)               (terminal heading, optional)
       + ρ_c Σ_{i<j} max(0, D − d̲_ij)                                (collisions, eqs. 5.38–5.39, 5.51)
-      + ρ_c Σ_{i,o} max(0, D − d̲_io)                                (fixed obstacles, e.g. a stopped robot)
+      + ρ_c Σ_{i,o} max(0, D_o − d̲_io)                              (fixed obstacles, e.g. a stopped robot)
 
 evaluated at the fastest time scaling of x (``cptd.time_scaled``: same paths and distance profiles,
 σ/λ and λ·Δt with some input at its bound). The scaling changes the landscape, not the problem:
@@ -92,6 +92,8 @@ class _Objective:
         target_yaw: np.ndarray | None,
         obstacles: np.ndarray,
         bounds: tuple[np.ndarray, np.ndarray],
+        body_offset_m: float = 0.0,
+        obstacle_distance_m: np.ndarray | None = None,
     ) -> None:
         self.pose0, self.targets, self.n, self.D, self.w8 = pose0, targets, int(n_intervals), float(D), weights
         self.yaw_star, self.obstacles = target_yaw, obstacles
@@ -104,6 +106,9 @@ class _Objective:
         self.pairs = [(int(a), int(b)) for a, b in zip(i, j)]
         self.q = len(self.pairs) + self.m * len(obstacles)
         self.cos0, self.sin0 = np.cos(pose0[:, 2])[:, None], np.sin(pose0[:, 2])[:, None]
+        self.b = float(body_offset_m)
+        d_obst = np.full(len(obstacles), self.D) if obstacle_distance_m is None else obstacle_distance_m
+        self.required = np.concatenate([np.full(len(self.pairs), self.D), np.tile(d_obst, self.m)])[:, None]
         self._work: dict[int, dict[str, np.ndarray]] = {}
 
     def _buffers(self, p: int) -> dict[str, np.ndarray]:
@@ -120,6 +125,10 @@ class _Objective:
             for name in ("ux", "uy", "t1", "t2", "t3"):
                 work[name] = np.empty((self.q, k - 1, p))
             work["x"][:, 0], work["y"][:, 0] = self.pose0[:, 0:1], self.pose0[:, 1:2]
+            if self.b:  # the body centres the distance constraint is on, b behind q along the heading
+                work["bx"], work["by"] = np.empty((self.m, k, p)), np.empty((self.m, k, p))
+                work["bx"][:, 0] = self.pose0[:, 0:1] - self.b * self.cos0
+                work["by"][:, 0] = self.pose0[:, 1:2] - self.b * self.sin0
             self._work[p] = work
         return work
 
@@ -140,6 +149,7 @@ class _Objective:
         chord = v * delta * sinc  # sub-step chord (cptd.integrate) [m]
         c2, s2 = 1.0 - 2.0 * sb * sb, 2.0 * sb * cb  # rotation by 2β
         px, py = work["x"], work["y"]
+        b = self.b
         c, sn = np.broadcast_to(self.cos0, (m, p)), np.broadcast_to(self.sin0, (m, p))
         col = 0
         for j in range(n):  # heading φ_j → first chord direction φ_j + β → … → φ_{j+1}
@@ -147,6 +157,9 @@ class _Objective:
             for k in range(s):
                 np.add(px[:, col], chord[:, j] * c, out=px[:, col + 1])
                 np.add(py[:, col], chord[:, j] * sn, out=py[:, col + 1])
+                if b:  # the heading at the sample: the chord's direction turned on by β
+                    work["bx"][:, col + 1] = px[:, col + 1] - b * (c * cb[:, j] - sn * sb[:, j])
+                    work["by"][:, col + 1] = py[:, col + 1] - b * (sn * cb[:, j] + c * sb[:, j])
                 col += 1
                 if k + 1 < s:
                     c, sn = c * c2[:, j] - sn * s2[:, j], sn * c2[:, j] + c * s2[:, j]
@@ -157,15 +170,20 @@ class _Objective:
         if self.yaw_star is not None:
             yaw_end = self.pose0[:, 2:3] + (w * dt).sum(1)
             err = np.abs(wrap_angles(yaw_end - self.yaw_star[:, None]))
+            err[np.isnan(self.yaw_star)] = 0.0  # a robot whose final heading is free
             total += w8.heading_s_per_rad * np.maximum(err - w8.heading_tol_rad, 0.0).sum(0)
-        if self.q:
+        if self.q and b:  # body centres: |c̈| ≤ v|ω| + b·ω² on an interval of constant inputs
+            total += w8.collision_s_per_m * self._intrusion(
+                work, work["bx"], work["by"], v * np.abs(w) + b * w * w, delta
+            )
+        elif self.q:
             total += w8.collision_s_per_m * self._intrusion(work, px, py, v * np.abs(w), delta)
         return total
 
     def _intrusion(
         self, work: dict[str, np.ndarray], px: np.ndarray, py: np.ndarray, acc: np.ndarray, delta: np.ndarray
     ) -> np.ndarray:
-        """Σ over pairs and obstacles of max(0, D − d̲) (P,) [m] (module docstring).
+        """Σ over pairs and obstacles of max(0, D − d̲) (D_o for an obstacle) (P,) [m] (module docstring).
 
         px, py (m, K, P): sampled positions; acc (m, n, P): v·|ω| [m/s²]; delta (P,): sub-step [s].
         """
@@ -205,7 +223,7 @@ class _Objective:
         closest = np.sqrt(t1.reshape(self.q, n, s, p).min(2))  # (Q, n, P) [m]
         curv *= delta * delta / 8.0
         lowest = (closest - curv).min(1)  # d̲ (Q, P) [m]
-        return np.maximum(self.D - lowest, 0.0).sum(0)
+        return np.maximum(self.required - lowest, 0.0).sum(0)
 
 
 def make_objective(
@@ -217,13 +235,20 @@ def make_objective(
     target_yaw: np.ndarray | None = None,
     obstacles: np.ndarray | None = None,
     bounds: tuple[np.ndarray, np.ndarray] | None = None,
+    body_offset_m: float = 0.0,
+    obstacle_distance_m: np.ndarray | None = None,
 ) -> BatchedCost:
     """The batched cost (P, m·n·2 + 1) → (P,) [s] of the module docstring.
 
     pose0 (m, 3): start poses (x [m], y [m], φ [rad]); targets (m, 2): slots [m]; n_intervals: n;
-    D: safety distance [m] (Table 5.1: 0.5 m); target_yaw (m,) [rad] or None (heading free);
+    D: safety distance [m] (Table 5.1: 0.5 m); target_yaw (m,) [rad] or None (headings free; a NaN entry
+    frees that robot's);
     obstacles (k, 2) [m] or None: fixed points every robot keeps D from; bounds: the box of the
-    time scaling (default ``cptd.design_bounds(m, n_intervals)``).
+    time scaling (default ``cptd.design_bounds(m, n_intervals)``); body_offset_m b [m]: the distance
+    constraint holds between the points b behind each robot's q along its heading (its body centre,
+    ``controllers.footprint``) instead of between the q (b = 0, the thesis's point robots); the bound on
+    the relative acceleration becomes v|ω| + b·ω² per robot; obstacle_distance_m (k,) [m] or None: D_o, the
+    distance each obstacle is kept at (default D; e.g. a box's circumradius plus a robot's body radius).
     """
     pose0 = np.asarray(pose0, dtype=float)
     targets = np.asarray(targets, dtype=float)
@@ -233,7 +258,9 @@ def make_objective(
     yaw_star = None if target_yaw is None else np.asarray(target_yaw, dtype=float)
     obst = np.zeros((0, 2)) if obstacles is None else np.asarray(obstacles, dtype=float).reshape(-1, 2)
     box = bounds if bounds is not None else design_bounds(m, n_intervals)
-    return _Objective(pose0, targets, n_intervals, D, weights or ReconfigurationWeights(), yaw_star, obst, box)
+    d_obst = None if obstacle_distance_m is None else np.asarray(obstacle_distance_m, dtype=float).reshape(len(obst))
+    w8 = weights or ReconfigurationWeights()
+    return _Objective(pose0, targets, n_intervals, D, w8, yaw_star, obst, box, body_offset_m, d_obst)
 
 
 def arc_particles(
@@ -287,8 +314,9 @@ class ReconfigurationPlan:
     trajectory: np.ndarray
     """(m, K, 3) planned poses at ``t_s`` (exact, ``cptd.integrate``) [m, m, rad]."""
     min_distance_m: float
-    """Smallest distance over ``trajectory`` between two robots or a robot and an obstacle [m]
-    (inf when there is no pair); ≥ D when ``feasible`` (the objective's bound guarantees it)."""
+    """Smallest distance over ``trajectory`` between two robots or a robot and an obstacle [m] (between
+    body centres with ``body_offset_m``; an obstacle's less D_o − D; inf when there is no pair); ≥ D when
+    ``feasible`` (the objective's bound guarantees it)."""
     feasible: bool
     """True when the penalty is zero (cost equals n·Δt)."""
     pso: PSOResult
@@ -313,6 +341,8 @@ def plan(
     obstacles: np.ndarray | None = None,
     bounds: tuple[np.ndarray, np.ndarray] | None = None,
     restarts: int = 2,
+    body_offset_m: float = 0.0,
+    obstacle_distance_m: np.ndarray | None = None,
 ) -> ReconfigurationPlan:
     """Minimise ``make_objective`` with ``pso.minimise`` (default box: ``cptd.design_bounds``).
 
@@ -327,7 +357,18 @@ def plan(
     m = len(pose0)
     params = pso_params or PSOParams()
     lower, upper = bounds if bounds is not None else design_bounds(m, n_intervals)
-    cost = make_objective(pose0, targets, n_intervals, D, weights, target_yaw, obstacles, (lower, upper))
+    cost = make_objective(
+        pose0,
+        targets,
+        n_intervals,
+        D,
+        weights,
+        target_yaw,
+        obstacles,
+        (lower, upper),
+        body_offset_m,
+        obstacle_distance_m,
+    )
     seed = arc_particles(pose0, targets, n_intervals, lower, upper)
     best: PSOResult | None = None
     for attempt in range(max(int(restarts), 0) + 1):
@@ -347,6 +388,7 @@ def plan(
     yaw = pose0[:, 2:3] + np.concatenate([np.zeros((m, 1)), np.cumsum(np.repeat(w * (dt / steps), steps, 1), 1)], 1)
     t = np.arange(n_intervals * steps + 1) * (dt / steps)
     obst = np.zeros((0, 2)) if obstacles is None else np.asarray(obstacles, dtype=float).reshape(-1, 2)
+    body = xy - body_offset_m * np.stack([np.cos(yaw), np.sin(yaw)], -1)
     return ReconfigurationPlan(
         v,
         w,
@@ -354,18 +396,20 @@ def plan(
         poses,
         t,
         np.concatenate([xy, yaw[..., None]], -1),
-        _min_distance(xy, obst),
+        _min_distance(body, obst, None if obstacle_distance_m is None else np.asarray(obstacle_distance_m) - D),
         _is_feasible(best, lower, upper, m, n_intervals),
         best,
     )
 
 
-def _min_distance(xy: np.ndarray, obstacles: np.ndarray) -> float:
-    """Smallest robot–robot or robot–obstacle distance over sampled positions xy (m, K, 2) [m]."""
+def _min_distance(xy: np.ndarray, obstacles: np.ndarray, excess_m: np.ndarray | None = None) -> float:
+    """Smallest robot–robot or robot–obstacle distance over sampled positions xy (m, K, 2) [m]; an
+    obstacle's less its ``excess_m`` (D_o − D), so that the result is ≥ D exactly when every constraint holds."""
     i, j = np.triu_indices(len(xy), 1)
     gaps = [np.linalg.norm(xy[i] - xy[j], axis=-1).min()] if len(i) else []
     if len(obstacles):
-        gaps.append(np.linalg.norm(xy[:, :, None] - obstacles, axis=-1).min())
+        excess = np.zeros(len(obstacles)) if excess_m is None else excess_m
+        gaps.append((np.linalg.norm(xy[:, :, None] - obstacles, axis=-1) - excess).min())
     return float(min(gaps)) if gaps else math.inf
 
 

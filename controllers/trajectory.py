@@ -101,32 +101,43 @@ class Translated:
 
 @dataclass(frozen=True)
 class Paused:
-    """``base`` brought to rest from ``t_stop`` [s] and resumed at ``t_resume`` [s] (chapter-5 reconfiguration).
+    """``base`` slowed to ``rate`` × its speed (0: brought to rest) from ``t_stop`` [s] and back to its speed
+    at ``t_resume`` [s] (chapter-5 reconfiguration; a team waiting for a faulty robot to drive out).
 
-    The reference's clock s(t) runs at rate 1 until t_stop, slows linearly to rate 0 over ``ramp_s``
-    (deceleration |p̈| = v/ramp_s on a straight path), holds, and runs at rate 1 again from t_resume:
-    s = t − τ²/(2·ramp) in the ramp (τ = t − t_stop), s* = t_stop + ramp/2 held, s* + (t − t_resume) after.
-    The position is continuous throughout; the speed steps back up at t_resume (the LMPC's acceleration
-    bound shapes the restart).
+    The reference's clock s(t) runs at rate 1 until t_stop, slows linearly to ρ = ``rate`` over ``ramp_s``
+    (deceleration |p̈| = (1 − ρ)·v/ramp_s on a straight path), runs at ρ, and at 1 again from t_resume:
+    s = t_stop + τ − (1 − ρ)τ²/(2·ramp) in the ramp (τ = t − t_stop), s_r = t_stop + ramp·(1 + ρ)/2 at its
+    end, s_r + ρ(τ − ramp) after it, s(t_resume) + (t − t_resume) from t_resume. The position is continuous
+    throughout; the speed steps back up at t_resume (the LMPC's acceleration bound shapes the restart).
     """
 
     base: Trajectory
     t_stop: float
     ramp_s: float = 2.0
     t_resume: float = float("inf")
+    rate: float = 0.0
+
+    def _clock(self, t: float) -> tuple[float, float, float]:
+        """s(t), ṡ(t), s̈(t) (class docstring)."""
+        tau, rho, ramp = t - self.t_stop, self.rate, self.ramp_s
+        if tau < 0.0:
+            return t, 1.0, 0.0
+        if t >= self.t_resume:
+            return self._clock(self.t_resume - 1e-12)[0] + (t - self.t_resume), 1.0, 0.0
+        if tau >= ramp:
+            return self.t_stop + 0.5 * ramp * (1.0 + rho) + rho * (tau - ramp), rho, 0.0
+        return (
+            self.t_stop + tau - (1.0 - rho) * tau * tau / (2.0 * ramp),
+            1.0 - (1.0 - rho) * tau / ramp,
+            -(1.0 - rho) / ramp,
+        )
 
     def eval(self, t: float) -> TrajectorySample:
-        tau = t - self.t_stop
-        if tau < 0.0:
-            return self.base.eval(t)
-        held = self.t_stop + 0.5 * self.ramp_s
-        if t >= self.t_resume:
-            return self.base.eval(held + t - self.t_resume)
-        if tau >= self.ramp_s:
-            return self.base.eval(held)[0], np.zeros(2), np.zeros(2)
-        rate = 1.0 - tau / self.ramp_s
-        p, dp, ddp = self.base.eval(t - tau * tau / (2.0 * self.ramp_s))
-        return p, dp * rate, ddp * rate**2 - dp / self.ramp_s
+        s, rate, accel = self._clock(t)
+        p, dp, ddp = self.base.eval(s)
+        if rate == 1.0 and accel == 0.0:
+            return p, dp, ddp
+        return p, dp * rate, ddp * rate**2 + dp * accel
 
 
 @dataclass(frozen=True)

@@ -45,6 +45,7 @@ from typing import Any
 import numpy as np
 
 from controllers.qgv import WHEELS
+from controllers.station.contact_watch import ContactWatch
 from controllers.station.contract import CONTROL_COLUMNS, ControlStep, LeaderBroadcast, RangeScan, RobotStation
 from controllers.station.team import Rewiring, TeamExecutive
 from twin.lab.encoders import Encoders
@@ -121,10 +122,12 @@ class MultiRateLoop:
         rangefinder: RangeFinder | None = None,
         executive: TeamExecutive | None = None,
         validator: RunValidator | None = None,
+        contact_watch: ContactWatch | None = None,
     ) -> None:
         self.plant, self.robots, self.mocap, self.log = plant, robots, mocap, log
         self.rangefinder = rangefinder
         self.executive = executive
+        self.contact_watch = contact_watch
         self.validator = validator
         self._t_end = 0.0
         self._rewire()
@@ -344,6 +347,9 @@ class MultiRateLoop:
             for k, v in row.items():
                 rows.setdefault(k, []).append(v)
         self.log.append("control", rows)
+        if self.contact_watch is not None:
+            for robot, order in self.contact_watch.after_control(t, steps):
+                self.robots[self._index[robot]].station.command(order)
         if self.executive is not None:
             self._apply(t, self.executive.after_control(t, steps))
         if self.progress is not None:

@@ -42,7 +42,7 @@ from twin.physics.rangefinder import RangeFinder
 from twin.physics.scene import build_scene, compile_model, save_scene
 from twin.physics.validator import VALIDATOR_EVENTS, RunValidator
 from twin.scenario import FormationCfg, RobotCfg, Scenario, ScenarioError
-from twin.stations import make_executive, make_station, trajectory_of
+from twin.stations import make_contact_watch, make_executive, make_station, trajectory_of
 
 StationHook = Callable[[RobotCfg, RobotStation], RobotStation]
 """``run_scenario``'s ``station_hook``: (the robot's scenario entry, its station) → the station to run."""
@@ -151,7 +151,8 @@ def run_scenario(
     rangefinder = RangeFinder(plant.model, scn.robot_names) if avoiding else None
     mocap = MotionCapture(scn.mocap_params(), len(chains), component_rng(scn.seed, "mocap"))
     log = RunLog(run_dir, scn.robot_names, FRAME_COLUMNS)
-    executive = make_executive(scn)
+    watch = make_contact_watch(scn)
+    executive = make_executive(scn, watch)
     validator = RunValidator(plant.model, scn.robot_names, mocap.period_s, contacts=scn.plant == "mujoco")
     loop = MultiRateLoop(
         plant,
@@ -164,6 +165,7 @@ def run_scenario(
         rangefinder,
         executive,
         validator,
+        watch,
     )
     try:
         result = loop.run()

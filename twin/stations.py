@@ -7,12 +7,14 @@ scenario's controller entries say which tracker, law, avoidance and diagnosis ea
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
 
 from controllers.avoidance import ImpedanceAvoidance
 from controllers.fdd.monitor import DriveFaultMonitor, MonitorParams
+from controllers.footprint import REACH_M
 from controllers.formation import FormationSlot, FormationTrajectory
 from controllers.ftcc import FTCCParams
 from controllers.low_level import InverseMotorMap
@@ -20,6 +22,8 @@ from controllers.nmpc import NMPCParams, NonlinearMPCTracker
 from controllers.nonlinear_formation import NonlinearFormationController, NonlinearFormationParams
 from controllers.openloop import Chirp, DutyProgram, DutyReplay
 from controllers.qgv import DriverModel, MotorModel
+from controllers.station.contact_watch import ContactWatch, ContactWatchParams
+from controllers.station.moving_reconfiguration import TransitionParams
 from controllers.station.planned_reconfiguration import PlanningParams
 from controllers.station.robot import DutyStation, Tracker, TrackingStation
 from controllers.station.team import ExecutiveParams, TeamExecutive, VirtualFault
@@ -30,6 +34,7 @@ from twin.scenario import (
     CircleCfg,
     ControllerCfg,
     FormationCfg,
+    FTCCCfg,
     LissajousCfg,
     OpenLoopCfg,
     PolylineCfg,
@@ -41,6 +46,7 @@ from twin.scenario import (
     TrajectoryCfg,
     resolve_relative,
 )
+from twin.scenario.arenas import floor
 
 
 def make_trajectory(cfg: TrajectoryCfg) -> Trajectory:
@@ -158,8 +164,17 @@ def make_station(robot: RobotCfg, scn: Scenario, scenario_file: Path) -> Trackin
     return DutyStation(load_replay(c, robot.name, scenario_file))
 
 
-def make_executive(scn: Scenario) -> TeamExecutive | None:
-    """The team executive of the scenario's ``ftcc`` block (None without one)."""
+def make_contact_watch(scn: Scenario) -> ContactWatch | None:
+    """The ground station's contact watch, for a team with an FDD (None without, or with the gate off)."""
+    fdd = any(getattr(r.controller, "fdd", False) for r in scn.robots)
+    if not fdd or not scn.fdd_contact_gate_m:
+        return None
+    return ContactWatch(scn.robot_names, ContactWatchParams(distance_m=scn.fdd_contact_gate_m))
+
+
+def make_executive(scn: Scenario, contact: ContactWatch | None = None) -> TeamExecutive | None:
+    """The team executive of the scenario's ``ftcc`` block (None without one); ``contact``: the run's
+    contact watch, whose windows the executive decides on no alarm in."""
     cfg = scn.ftcc
     if cfg is None:
         return None
@@ -177,13 +192,51 @@ def make_executive(scn: Scenario) -> TeamExecutive | None:
             new_slots_m=scn.ftcc_slots(),
             recoordination=cfg.recoordination,
             diagnosis_window_s=cfg.diagnosis_window_s,
+            mirror=cfg.mirror,
         ),
         park_distance_m=cfg.park_distance_m,
         park_speed_m_s=cfg.park_speed_m_s,
         done_tolerance_m=cfg.done_tolerance_m,
         reconfiguration=cfg.reconfiguration,
-        planning=PlanningParams(cfg.pso_intervals, cfg.pso_safety_distance_m, scn.seed),
+        transition=_transition(scn, cfg),
+        planning=_planning(scn, cfg),
         settle_s=cfg.pso_settle_s,
         virtual_fault=None if v is None else VirtualFault(v.robot, v.slot_m, v.t_s, v.wheel, v.gamma, v.parked_at_m),
     )
-    return TeamExecutive(scn.robot_names, slots, make_trajectory(leader.trajectory), params)
+    return TeamExecutive(scn.robot_names, slots, make_trajectory(leader.trajectory), params, contact)
+
+
+def _floor_for_q(scn: Scenario) -> tuple[tuple[float, float], tuple[float, float]]:
+    """Where a robot's q may stop on the scenario's floor [m]: its extent less ``footprint.REACH_M``."""
+    fl = floor(scn.arena)
+    return fl.center_m, (fl.half_m[0] - REACH_M, fl.half_m[1] - REACH_M)
+
+
+def _transition(scn: Scenario, cfg: FTCCCfg) -> TransitionParams:
+    """The checked transition on the move: the scenario's ramp speed, its floor and its end."""
+    center, half = _floor_for_q(scn)
+    speeds = {
+        r.name: r.controller.v_max_m_s for r in scn.robots if isinstance(r.controller, TrackingCfg | FormationCfg)
+    }
+    return TransitionParams(
+        speed_m_s=cfg.transition_speed_m_s,
+        speed_limits_m_s=speeds,
+        end_s=scn.duration_s,
+        floor_center_m=center,
+        floor_half_m=half,
+    )
+
+
+def _planning(scn: Scenario, cfg: FTCCCfg) -> PlanningParams:
+    """The planned reconfiguration's problem: the scenario's PSO settings and its static obstacles
+    (circumradius of each box)."""
+    return PlanningParams(
+        intervals=cfg.pso_intervals,
+        safety_distance_m=cfg.pso_safety_distance_m,
+        seed=scn.seed,
+        clearance=cfg.pso_clearance,
+        body_margin_m=cfg.pso_body_margin_m,
+        static_obstacles=tuple(
+            (o.center_m[0], o.center_m[1], 0.5 * math.hypot(*o.size_m)) for o in scn.obstacles if not o.moving
+        ),
+    )

@@ -98,9 +98,14 @@ class DriveFaultMonitor:
     * caster aligned: within ``caster_rad`` of its direction of travel; after a misalignment detection
       stays off for ``slip_hold_s``;
     * physical range: every γ̂ of the robot within (−``gamma_margin``, 1 + ``gamma_margin``) (γ ∈ [0, 1] by
-      eq. 4.9); detection stays off for ``range_hold_s`` after an excursion.
+      eq. 4.9); detection stays off for ``range_hold_s`` after an excursion;
+    * no contact: not before the time given to ``hold`` (the ground station's contact watch,
+      ``controllers.station.contact_watch``: another robot's footprint within reach; contact loads are
+      not in the drive model).
 
-    The gates other than observability break the run: the model does not hold there.
+    The gates other than observability break the run: the model does not hold there. ``gate`` names the
+    one that closed detection in the last step (``contact``, ``slip``, ``caster``, ``range``, ``startup``;
+    "" when only observability, or nothing, did).
 
     Diagnosis output: per motor, the median of the filter's γ̂ over its last ``diagnosis_samples``
     observable samples, held while there are none, and restarted at a detection from the samples of the
@@ -138,6 +143,15 @@ class DriveFaultMonitor:
         self._yaw_prev: float | None = None
         self._t_moving: float | None = None
         self._t_unmodelled = -np.inf  # last slip or caster misalignment [s]
+        self._unmodelled = ""  # which of the two
+        self._contact_until = -np.inf  # detection off until then [s] (``hold``)
+        self.gate = ""
+        """The gate that closed detection in the last step (class docstring)."""
+
+    def hold(self, until_s: float) -> None:
+        """No detection before ``until_s`` [s] (a contact, or one about to happen): the persistence runs
+        break, as at the other gates."""
+        self._contact_until = max(self._contact_until, until_s)
 
     def step(
         self, u: np.ndarray, wheel_speed: np.ndarray, t: float, pose: tuple[float, float, float] | None = None
@@ -159,15 +173,20 @@ class DriveFaultMonitor:
         self.gamma_filter = gamma.copy()
         self.slip = self._slip(wheel_speed, pose)
         if self.slip > p.slip_m_s or misaligned:
-            self._t_unmodelled = t
+            self._t_unmodelled, self._unmodelled = t, "slip" if self.slip > p.slip_m_s else "caster"
         if self._t_moving is None and np.any(u != 0.0):
             self._t_moving = t
         driven = (np.abs(u) >= p.min_volts) & (np.abs(self._u_prev) >= p.min_volts)
-        valid = np.full(2, self._t_moving is not None and t - self._t_moving >= p.startup_s)
-        valid &= t - self._t_unmodelled >= p.slip_hold_s
         if not np.all((gamma > -p.gamma_margin) & (gamma < 1.0 + p.gamma_margin)):
             self._t_out_of_range = t
-        valid &= t - self._t_out_of_range >= p.range_hold_s
+        gates = (  # the first closed one names the period
+            ("contact", t < self._contact_until - 1e-9),
+            (self._unmodelled, t - self._t_unmodelled < p.slip_hold_s),
+            ("range", t - self._t_out_of_range < p.range_hold_s),
+            ("startup", self._t_moving is None or t - self._t_moving < p.startup_s),
+        )
+        self.gate = next((name for name, closed in gates if closed), "")
+        valid = np.full(2, not self.gate)
         self.observable = gate = driven & valid
         sign = np.sign(u)
         hold = valid & (sign != 0) & ((self._run_sign == 0) | (sign == self._run_sign))

@@ -27,7 +27,7 @@ from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 
-from controllers.formation import FormationSlot
+from controllers.formation import FormationSlot, SlotTransition
 from controllers.trajectory import Trajectory
 
 
@@ -146,6 +146,9 @@ class ControlFields(NamedTuple):
     gamma_tskf_left: float = math.nan
     """The diagnosis filter's own γ̂ of this period (eq. 4.18 for the two-stage filter)."""
     gamma_tskf_right: float = math.nan
+    fdd_gate: str = ""
+    """The FDD gate that kept this period from the detector (``DriveFaultMonitor.gate``: contact, slip,
+    caster, range, startup), "" if none did."""
 
 
 CONTROL_COLUMNS: tuple[str, ...] = ControlFields._fields
@@ -180,9 +183,11 @@ class Track:
 
 @dataclass(frozen=True)
 class KeepSlot:
-    """Keep ``slot`` in the (possibly new) leader's frame from its next broadcast on."""
+    """Keep ``slot`` in the (possibly new) leader's frame from its next broadcast on; with ``transition``
+    reach it along that ramp (``controllers.formation.SlotTransition``) instead of at once."""
 
     slot: FormationSlot
+    transition: SlotTransition | None = None
 
 
 @dataclass(frozen=True)
@@ -224,7 +229,23 @@ class RearmDiagnosis:
     wheel: int
 
 
-StationCommand = Track | KeepSlot | Lead | FollowPlan | Rejoin | Park | RearmDiagnosis
+@dataclass(frozen=True)
+class Accommodate:
+    """A diagnosed loss of effectiveness the robot goes on with (re-coordination): drive the motor
+    ``wheel`` (0 left, 1 right) 1/(1 − ``gamma_hat``) harder from now on (its duty saturating at ±1)."""
+
+    wheel: int
+    gamma_hat: float
+
+
+@dataclass(frozen=True)
+class HoldDiagnosis:
+    """The robot is in contact, or about to be: its FDD takes no evidence before ``until_s`` [s]."""
+
+    until_s: float
+
+
+StationCommand = Track | KeepSlot | Lead | FollowPlan | Rejoin | Park | RearmDiagnosis | Accommodate | HoldDiagnosis
 
 
 class RobotStation(Protocol):

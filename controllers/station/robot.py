@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import cmath
 import math
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -25,10 +25,12 @@ from controllers.openloop import DutyProgram, DutyReplay
 from controllers.qgv import WHEELS, DriverModel
 from controllers.station.contract import (
     NOT_SCANNED,
+    Accommodate,
     ControlFields,
     ControlStep,
     Event,
     FollowPlan,
+    HoldDiagnosis,
     KeepSlot,
     Lead,
     LeaderBroadcast,
@@ -62,6 +64,8 @@ class Tracker(Protocol):
     def on_measurement(self, t_capture: float, x: float, y: float, yaw: float, valid: bool) -> None: ...
 
     def set_velocity_correction(self, v_c: float, w_c: float, authority: float = 0.0) -> None: ...
+
+    def derate(self, factor: float) -> None: ...
 
     def step(self, t: float) -> TrackerOutput: ...
 
@@ -101,7 +105,7 @@ class TrackingStation:
         self._duty = np.zeros(2)  # duty commanded last period: what drove the wheels over that period
         self.started = False
         self._parked_from: float | None = None  # from this time [s] on the robot is parked (zero duty)
-        self._accommodation: np.ndarray | None = None  # duty gain per wheel of a leaving robot (``Park``)
+        self._accommodation: np.ndarray | None = None  # duty gain per wheel (``Park``, ``Accommodate``)
         self._scan = NOT_SCANNED
         self._correction = (math.nan, math.nan)
         self._last: TrackerOutput | None = None
@@ -198,7 +202,7 @@ class TrackingStation:
     def _is_parked(self, t: float) -> bool:
         return self._parked_from is not None and t >= self._parked_from - TIME_TOL_S
 
-    def _diagnose(self, t: float, encoder_speed: np.ndarray) -> tuple[dict[str, float], list[Event]]:
+    def _diagnose(self, t: float, encoder_speed: np.ndarray) -> tuple[dict[str, Any], list[Event]]:
         """Chapter-4 FDD: the volts the ground station believes it applied over the period that just ended
         (its last duty through ``DriverModel``), the encoder speeds of that period and the robot's own pose
         estimate of the previous period (velocity and yaw, for the monitor's slip gate) → γ̂, detections."""
@@ -208,7 +212,8 @@ class TrackingStation:
         pose = None if est is None else (est.vx, est.vy, est.yaw)
         gamma, new = self.fdd.step(self._driver.voltage(self._duty), encoder_speed, t, pose=pose)
         raw = self.fdd.gamma_filter
-        fields = {
+        fields: dict[str, Any] = {
+            "fdd_gate": self.fdd.gate,
             "gamma_hat_left": float(gamma[0]),
             "gamma_hat_right": float(gamma[1]),
             "gamma_tskf_left": float(raw[0]),
@@ -223,7 +228,8 @@ class TrackingStation:
         if isinstance(order, Track):
             self.tracker.trajectory = order.trajectory
         elif isinstance(order, KeepSlot):
-            self._follower().slot = order.slot
+            formation = self._follower()
+            formation.slot, formation.transition = order.slot, order.transition
         elif isinstance(order, Lead):
             self._follower()
             self.tracker.trajectory = order.trajectory
@@ -232,11 +238,16 @@ class TrackingStation:
             self._follow_plan(order.path)
         elif isinstance(order, Rejoin):
             formation = self._follower()
-            formation.slot = order.slot
+            formation.slot, formation.transition = order.slot, None
             self.tracker.trajectory = formation
             self._planned = False
         elif isinstance(order, Park):
             self._park(order)
+        elif isinstance(order, Accommodate):
+            self._accommodate(order.wheel, order.gamma_hat)
+        elif isinstance(order, HoldDiagnosis):
+            if self.fdd is not None:
+                self.fdd.hold(order.until_s)
         elif isinstance(order, RearmDiagnosis):
             if self.fdd is not None:
                 self.fdd.detector.rearm(order.wheel)
@@ -264,8 +275,16 @@ class TrackingStation:
         self.formation = None
         self.tracker.trajectory = order.path
         self._parked_from = order.parked_from_s
+        self._accommodate(order.wheel, order.gamma_hat)
+
+    def _accommodate(self, wheel: int, gamma_hat: float) -> None:
+        """Drive the motor diagnosed at γ̂ 1/(1 − γ̂) harder from now on (its duty saturating at ±1), and
+        ask of the robot no more than that motor can give: v_max and ω_max × (1 − γ̂) (once)."""
+        first = self._accommodation is None
         self._accommodation = np.ones(2)
-        self._accommodation[order.wheel] = 1.0 / max(1.0 - order.gamma_hat, 1e-3)
+        self._accommodation[wheel] = 1.0 / max(1.0 - gamma_hat, 1e-3)
+        if first:
+            self.tracker.derate(max(1.0 - gamma_hat, 0.05))
 
 
 class DutyStation:

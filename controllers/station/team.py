@@ -26,17 +26,20 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Literal, NamedTuple
 
 import numpy as np
 
+from controllers.cptd import PiecewiseArcs
 from controllers.decision import recoordinated
 from controllers.formation import FormationSlot
-from controllers.ftcc import FTCCParams, FTCCSupervisor, ParkingPath, TeamPlan, parking_goal
+from controllers.ftcc import Chooser, FTCCParams, FTCCSupervisor, ParkingPath, TeamPlan
 from controllers.numerics import TIME_TOL_S
 from controllers.qgv import WHEELS
+from controllers.station.contact_watch import ContactWatch
 from controllers.station.contract import (
+    Accommodate,
     ControlStep,
     KeepSlot,
     Lead,
@@ -45,6 +48,15 @@ from controllers.station.contract import (
     StationCommand,
     Track,
 )
+from controllers.station.moving_reconfiguration import (
+    PAUSE_RAMP_S,
+    Transition,
+    TransitionParams,
+    current_offsets,
+    exit_speed_m_s,
+    search,
+    slot_poses,
+)
 from controllers.station.planned_reconfiguration import (
     PlannedReconfiguration,
     PlanningParams,
@@ -52,10 +64,6 @@ from controllers.station.planned_reconfiguration import (
     TeamEvent,
 )
 from controllers.trajectory import Paused, Trajectory, Translated
-
-PAUSE_RAMP_S = 2.0
-"""The leader's reference comes to rest over this time [s] before a CPTD + PSO reconfiguration
-(assumption: 0.22 m/s² from 0.43 m/s, well within the LMPC's 1.5 m/s²)."""
 
 
 @dataclass(frozen=True)
@@ -86,10 +94,14 @@ class ExecutiveParams:
     done_tolerance_m: float = 0.1
     """Every healthy follower this close to its reference [m]: the re-assignment is done."""
     reconfiguration: Literal["formation", "pso"] = "formation"
+    transition: TransitionParams = field(default_factory=TransitionParams)
+    """``formation``: the checked transition on the move (``controllers.station.moving_reconfiguration``)."""
     planning: PlanningParams = field(default_factory=PlanningParams)
     settle_s: float = 4.0
     """With PSO: the team rests this long [s] after the pause ramp before the plan is made."""
     virtual_fault: VirtualFault | None = None
+    contact_window_s: float = 1.0
+    """An alarm from a robot near contact this recently [s] is no evidence (the contact watch's hold)."""
 
 
 class Rewiring(NamedTuple):
@@ -108,9 +120,15 @@ class TeamExecutive:
     mission: the reference the leader tracks."""
 
     def __init__(
-        self, names: list[str], slots: Mapping[str, FormationSlot], mission: Trajectory, params: ExecutiveParams
+        self,
+        names: list[str],
+        slots: Mapping[str, FormationSlot],
+        mission: Trajectory,
+        params: ExecutiveParams,
+        contact: ContactWatch | None = None,
     ) -> None:
         self.params = params
+        self.contact = contact
         self.names = list(names)
         self._mission = mission
         self._leader = self.names[0]
@@ -123,8 +141,12 @@ class TeamExecutive:
             team = [team[0], *sorted([*team[1:], self.virtual.robot])]
         self.ftcc = FTCCSupervisor(team, slots, params.ftcc)
         self._pending_done: float | None = None  # decision time of a re-assignment not yet completed
+        self._done_after = -math.inf  # and when its last slot ramp ends [s]
+        self._choices: dict[int, Transition] = {}  # the transition found for the option ``choose`` picked
         self._pso: PlannedReconfiguration | None = None
         self._speed_factor = 1.0  # the re-coordination already applied to the mission
+        self._deferred_speed: float | None = None  # a re-coordination decided while the team is at rest
+        self._stopped = False  # a planned reconfiguration failed: the team stays at rest
         self.wall_metrics: dict[str, float] = {}
         """Wall-clock figures (``pso_compute_s``): kept out of the logs, which stay deterministic."""
 
@@ -133,7 +155,11 @@ class TeamExecutive:
         out = Rewiring(self._report_virtual(t), [], {})
         for name, step in steps.items():
             detected = [WHEELS.index(f["wheel"]) for kind, f in step.events if kind == "fault_detected"]
-            if detected or self.ftcc.diagnosing(name):
+            if not self.ftcc.eligible(name):
+                continue
+            if (detected or self.ftcc.diagnosing(name)) and self._in_contact(name, t):
+                self._dismiss_in_contact(name, t, step, detected, out)
+            elif detected or self.ftcc.diagnosing(name):
                 gamma = np.array([step.fields.gamma_hat_left, step.fields.gamma_hat_right])
                 self.ftcc.observe(name, t, gamma, detected)
         if not self.ftcc.deciding and self._pso is None and self._pending_done is None:
@@ -141,12 +167,30 @@ class TeamExecutive:
         poses: dict[str, Pose] = {n: s.estimate for n, s in steps.items() if s.estimate is not None}
         if self._virtual_reported and self.virtual is not None:
             poses[self.virtual.robot] = (*self.virtual.parked_at_m, 0.0)
-        for plan in self.ftcc.decide(t, poses):
+        choose = self._chooser(t, poses, steps) if self.params.reconfiguration == "formation" else None
+        for plan in self.ftcc.decide(t, poses, choose):
             self._apply(plan, t, poses, steps, out)
         if self._pso is not None:
             self._pso_step(t, poses, out)
         self._check_done(t, steps, out)
         return out
+
+    def _in_contact(self, name: str, t: float) -> bool:
+        """Whether ``name`` was near contact within the contact window (``contact_window_s``)."""
+        return self.contact is not None and self.contact.near_since(name, t, self.params.contact_window_s)
+
+    def _dismiss_in_contact(self, name: str, t: float, step: ControlStep, detected: list[int], out: Rewiring) -> None:
+        """An alarm raised, or a diagnosis window open, while the robot was near contact: no evidence about
+        its motors. Counted (``alarm_in_contact``), the window closed, the detector re-armed."""
+        if not detected and (wheel := self.ftcc.withdraw(name)) is not None:
+            detected = [wheel]
+        for wheel in detected:
+            side = WHEELS[wheel]
+            gamma = step.fields.gamma_hat_left if wheel == 0 else step.fields.gamma_hat_right
+            assert self.contact is not None
+            near = self.contact.last_near_s.get(name)
+            out.events.append(("alarm_in_contact", name, {"wheel": side, "gamma_hat": gamma, "near_contact_s": near}))
+            out.commands.append((name, RearmDiagnosis(wheel)))
 
     def _report_virtual(self, t: float) -> list[TeamEvent]:
         """The virtual robot's diagnosis: detected at t_s, its constant γ fed to the diagnosis window like a
@@ -183,6 +227,12 @@ class TeamExecutive:
         self._mission = mission
         out.commands.append((robot, Track(mission)))
 
+    def _recoordinate(self, out: Rewiring, leader: str, t: float, speed_factor: float) -> None:
+        """The mission from t on at ``speed_factor`` of its speed (§4.2.3; relative to the factor in force)."""
+        variant = self.params.ftcc.recoordination
+        self._track(out, leader, recoordinated(self._mission, t, 1.0 - speed_factor / self._speed_factor, variant))
+        self._speed_factor = speed_factor
+
     def _apply(
         self, plan: TeamPlan, t: float, poses: dict[str, Pose], steps: Mapping[str, ControlStep], out: Rewiring
     ) -> None:
@@ -198,14 +248,12 @@ class TeamExecutive:
             out.events.append(("decision", plan.faulty, decision))
             return
         if plan.decision == "recoordinate":
-            self._track(
-                out,
-                plan.leader,
-                recoordinated(
-                    self._mission, t, 1.0 - plan.speed_factor / self._speed_factor, self.params.ftcc.recoordination
-                ),
-            )
-            self._speed_factor = plan.speed_factor
+            if plan.faulty in self.names:  # it goes on with its diagnosed motor driven harder
+                out.commands.append((plan.faulty, Accommodate(WHEELS.index(plan.wheel), plan.gamma_hat)))
+            if self._pso is not None or self._stopped:  # the team is at rest: slow down once it moves again
+                self._deferred_speed = plan.speed_factor
+            else:
+                self._recoordinate(out, plan.leader, t, plan.speed_factor)
             out.events.append(
                 (
                     "decision",
@@ -214,56 +262,172 @@ class TeamExecutive:
                 )
             )
             return
-        if plan.leader != self._leader:  # a follower takes over the mission (§4.3.1)
-            f = steps[plan.leader].fields  # its reference this period: its slot in the old formation
-            offset = np.array([f.x_ref, f.y_ref]) - self._mission.eval(t)[0]
-            self._mission = Translated(self._mission, (float(offset[0]), float(offset[1])))
-            self._leader = plan.leader
-            out.commands.append((plan.leader, Lead(self._mission)))
-            out.follows[plan.leader] = None
-        goal = self._park(plan, t, poses, out)
-        for name in plan.slots:
-            out.follows[name] = plan.leader
-        if self.params.reconfiguration == "pso":  # stop the team, plan once it is at rest
-            self._track(out, plan.leader, Paused(self._mission, t, PAUSE_RAMP_S))
-            self._pso = PlannedReconfiguration(plan, t + PAUSE_RAMP_S + self.params.settle_s, self.params.planning)
+        real = plan.faulty in self.names
+        mission = self._mission_for(plan, t, steps)
+        goal: tuple[float, float] | None = None
+        if self.params.reconfiguration == "pso":  # the team comes to rest where it is, the faulty robot leaves
+            mission = Paused(mission, t, PAUSE_RAMP_S)
+            ref, velocity, _ = mission.eval(t)
+            heading = math.atan2(velocity[1], velocity[0]) if np.hypot(*velocity) > 0 else poses[plan.leader][2]
+            here = current_offsets(plan.slots, (float(ref[0]), float(ref[1]), heading), poses, steps)
+            held = replace(plan, slots={n: FormationSlot.from_offset(o) for n, o in here.items()})
+            rest, _, _ = mission.eval(t + PAUSE_RAMP_S)  # where the leader will stand
+            slots = slot_poses(plan.slots, (float(rest[0]), float(rest[1]), heading))
+            clear = self.params.planning.distance_m  # the planner's D, as a footprint clearance
+            choice = self._search(held, mission, poses, steps, slots, clear)
+            transition: dict[str, object] = {"check": choice.check.as_dict()}
+            if choice.check.ok:
+                self._promote(plan, mission, out)
+                if plan.leader == self._leader:
+                    self._track(out, plan.leader, mission)
+                t_plan = t + PAUSE_RAMP_S + self.params.settle_s
+                if real and choice.park_goal_m is not None:
+                    goal = choice.park_goal_m
+                    t_plan = max(t_plan, self._park(plan, t, poses[plan.faulty], goal, out))
+                out.follows.update(dict.fromkeys(plan.slots, plan.leader))
+                out.commands.extend((n, KeepSlot(slot)) for n, slot in held.slots.items())
+                self._pso = PlannedReconfiguration(plan, t_plan, self.params.planning)
+            else:
+                self._halt(plan, t, steps, out, choice)
         else:
-            out.commands.extend((name, KeepSlot(slot)) for name, slot in plan.slots.items())
-            self._pending_done = t
-        assignment = {
+            found = self._choices.pop(id(plan), None)
+            choice = found if found is not None else self._search(plan, mission, poses, steps)
+            transition = {
+                "speed_m_s": {n: list(tr.leg_speeds_m_s) for n, tr in choice.transitions.items()},
+                "end_s": choice.end_s,
+                "ramps": {n: {"route": r, "delay_s": d} for n, (r, d) in choice.ramps.items()},
+                "check": choice.check.as_dict(),
+            }
+            if choice.check.ok:
+                if choice.resume_s is not None:  # the team waits while the faulty robot drives out
+                    mission = Paused(mission, t, PAUSE_RAMP_S, choice.resume_s, choice.rate)
+                    transition |= {"resume_s": choice.resume_s, "wait_rate": choice.rate}
+                    if plan.leader == self._leader:
+                        self._track(out, plan.leader, mission)
+                self._promote(plan, mission, out)
+                if real and choice.park_goal_m is not None:
+                    goal = choice.park_goal_m
+                    self._park(plan, t, poses[plan.faulty], goal, out)
+                out.follows.update(dict.fromkeys(plan.slots, plan.leader))
+                out.commands.extend((n, KeepSlot(slot, choice.transitions[n])) for n, slot in plan.slots.items())
+                self._pending_done, self._done_after = t, choice.end_s
+            else:
+                self._halt(plan, t, steps, out, choice)
+        if self.virtual is not None and plan.faulty == self.virtual.robot:
+            goal = self.virtual.parked_at_m
+        assignment: dict[str, object] = {
             "method": self.params.ftcc.method,
             "leader": plan.leader,
             "labels": plan.slot_labels,
             "slots": {
                 n: {"distance_m": s.distance_m, "angle_deg": math.degrees(s.angle_rad)} for n, s in plan.slots.items()
             },
-            "park_goal_m": [float(goal[0]), float(goal[1])],
+            "mirrored": plan.mirrored,
+            "park_goal_m": None if goal is None else [float(goal[0]), float(goal[1])],
         }
+        if transition:
+            assignment["transition"] = transition
         if plan.cost is not None:
             assignment |= {"cost_m": plan.cost.tolist(), "cost_rows": list(plan.cost_rows)}
         assert plan.G is not None and plan.H is not None and plan.T is not None  # every re-assignment has them
         matrices = {"G": plan.G.tolist(), "H": plan.H.tolist(), "T": plan.T.tolist()}
-        out.events.extend(
-            [("decision", plan.faulty, {**decision, **matrices}), ("assignment", plan.faulty, assignment)]
+        events: list[TeamEvent] = [
+            ("decision", plan.faulty, {**decision, **matrices}),
+            ("assignment", plan.faulty, assignment),
+        ]
+        out.events[:0] = events  # before the reconfiguration_failed of a halt
+
+    def _mission_for(self, plan: TeamPlan, t: float, steps: Mapping[str, ControlStep]) -> Trajectory:
+        """What ``plan``'s leader tracks: the mission, translated to a promoted follower's slot (§4.3.1)."""
+        if plan.leader == self._leader:
+            return self._mission
+        f = steps[plan.leader].fields  # its reference this period: its slot in the old formation
+        offset = np.array([f.x_ref, f.y_ref]) - self._mission.eval(t)[0]
+        return Translated(self._mission, (float(offset[0]), float(offset[1])))
+
+    def _promote(self, plan: TeamPlan, mission: Trajectory, out: Rewiring) -> None:
+        """A follower takes over the mission (§4.3.1)."""
+        if plan.leader == self._leader:
+            return
+        self._mission, self._leader = mission, plan.leader
+        out.commands.append((plan.leader, Lead(mission)))
+        out.follows[plan.leader] = None
+
+    def _fixed(self, plan: TeamPlan, poses: Mapping[str, Pose]) -> dict[str, Pose]:
+        """Robots that stand still during ``plan``'s transition: parked before, or the virtual faulty one."""
+        out = {n: poses[n] for n in self.ftcc.out if n != plan.faulty and n in poses}
+        if self.virtual is not None and self.virtual.robot in poses:
+            out[self.virtual.robot] = poses[self.virtual.robot]
+        return out
+
+    def _search(
+        self,
+        plan: TeamPlan,
+        mission: Trajectory,
+        poses: Mapping[str, Pose],
+        steps: Mapping[str, ControlStep],
+        keep_off: Mapping[str, Pose] | None = None,
+        keep_off_m: float = 0.0,
+    ) -> Transition:
+        p = self.params
+        fixed = self._fixed(plan, poses)
+        return search(
+            plan, mission, poses, steps, fixed, p.transition, p.park_distance_m, p.park_speed_m_s, keep_off, keep_off_m
         )
 
-    def _park(self, plan: TeamPlan, t: float, poses: dict[str, Pose], out: Rewiring) -> np.ndarray:
-        """Send the faulty robot clear of the team (``parking_goal``) and stop its broadcasts; return the
-        goal [m] (the virtual robot's is where it stopped)."""
-        if self.virtual is not None and plan.faulty == self.virtual.robot:
-            return np.array(self.virtual.parked_at_m, dtype=float)
-        others = [p[:2] for n, p in poses.items() if n != plan.faulty and n not in self.ftcc.out]
-        pose = poses[plan.faulty]
-        goal = parking_goal(pose, np.array(others), self.params.park_distance_m)
-        path = ParkingPath(pose[:2], (float(goal[0]), float(goal[1])), self.params.park_speed_m_s, t)
-        out.commands.append(
-            (
-                plan.faulty,
-                Park(path, path.arrival_s + self.params.park_hold_s, WHEELS.index(plan.wheel), plan.gamma_hat),
-            )
+    def _chooser(self, t: float, poses: Mapping[str, Pose], steps: Mapping[str, ControlStep]) -> Chooser:
+        """Pick the cheapest re-assignment option whose transition is clear (else the least tight one)."""
+
+        def choose(options: list[TeamPlan]) -> int:
+            order = sorted(range(len(options)), key=lambda k: options[k].total_cost_m)
+            found = {}
+            for k in order:
+                found[k] = self._search(options[k], self._mission_for(options[k], t, steps), poses, steps)
+                if found[k].check.ok:
+                    break
+            k = next((k for k in found if found[k].check.ok), max(found, key=lambda k: found[k].check.margin_m))
+            self._choices[id(options[k])] = found[k]
+            return k
+
+        return choose
+
+    def _halt(
+        self, plan: TeamPlan, t: float, steps: Mapping[str, ControlStep], out: Rewiring, choice: Transition
+    ) -> None:
+        """No clear transition: every robot brakes to rest along its own heading over ``PAUSE_RAMP_S`` (the
+        same deceleration for all keeps the formation's geometry; following a faulty leader's broadcasts
+        would swing the slots round with its yaw) and the team stays there."""
+        self._stopped = True
+        for name, step in steps.items():
+            if name == plan.faulty:
+                self._brake(plan, t, step, PAUSE_RAMP_S, out)
+            elif name not in self.ftcc.out and step.estimate is not None:
+                out.commands.append((name, Track(_braking(step, t, PAUSE_RAMP_S))))
+                out.follows[name] = None
+        c = choice.check
+        reason = (
+            f"no transition keeps the footprints apart: {c.pair[0]} and {c.pair[1]} would come "
+            f"{c.clearance_m:.3f} m apart at t = {c.t_s:.1f} s ({-c.margin_m:.3f} m inside the margin)"
         )
+        out.events.append(("reconfiguration_failed", plan.leader, {"reason": reason, "team": "stopped"}))
+
+    def _park(self, plan: TeamPlan, t: float, pose: Pose, goal: tuple[float, float], out: Rewiring) -> float:
+        """Send the faulty robot to ``goal`` [m] at its exit speed, its diagnosed motor accommodated, then zero
+        duty from the returned time [s]; it listens to nobody from now on."""
+        path = ParkingPath(pose[:2], goal, exit_speed_m_s(plan, self.params.transition, self.params.park_speed_m_s), t)
+        hold = path.arrival_s + self.params.park_hold_s
+        out.commands.append((plan.faulty, Park(path, hold, WHEELS.index(plan.wheel), plan.gamma_hat)))
         out.follows[plan.faulty] = None
-        return goal
+        return hold
+
+    def _brake(self, plan: TeamPlan, t: float, step: ControlStep, ramp_s: float, out: Rewiring) -> None:
+        """The faulty robot, out of the formation, brakes to rest along its heading over ``ramp_s`` [s] (its
+        diagnosed motor driven 1/(1 − γ̂) harder), and stays there until a plan moves it: with one weak
+        motor it cannot follow a turning slot (measured: F1 at γ = 0.75 in the lab triangle veers into the
+        leader 2 s after the decision)."""
+        path = _braking(step, t, ramp_s)
+        out.commands.append((plan.faulty, Park(path, math.inf, WHEELS.index(plan.wheel), plan.gamma_hat)))
+        out.follows[plan.faulty] = None
 
     def _pso_step(self, t: float, poses: dict[str, Pose], out: Rewiring) -> None:
         assert self._pso is not None
@@ -271,16 +435,24 @@ class TeamExecutive:
         if self._pso.compute_s is not None:
             self.wall_metrics["pso_compute_s"] = self._pso.compute_s
         out.commands.extend(report.commands)
+        plan_t = self._pso.plan.t
         if report.finished:  # the followers are in their slots: the leader resumes its mission
             paused = self._mission
             assert isinstance(paused, Paused)
             self._track(out, self._pso.plan.leader, Paused(paused.base, paused.t_stop, paused.ramp_s, t_resume=t))
+            self._pending_done, self._done_after = plan_t, t  # done once every follower holds its new slot
             self._pso = None
+            if self._deferred_speed is not None:
+                self._recoordinate(out, self._leader, t, self._deferred_speed)
+                self._deferred_speed = None
+        elif report.failed:  # the team stays stopped, the leader paused for good
+            self._pso = None
+            self._stopped = True
         out.events.extend(report.events)
 
     def _check_done(self, t: float, steps: Mapping[str, ControlStep], out: Rewiring) -> None:
         """After a re-assignment (from the next period on: the steps before it tracked the old slots)."""
-        if self._pending_done is None or t <= self._pending_done:
+        if self._pending_done is None or t <= self._pending_done or t < self._done_after - TIME_TOL_S:
             return
         errors = [_reference_error_m(steps[n]) for n in self.ftcc.slots if n in steps]
         if len(errors) < len(self.ftcc.slots) or any(e is None or e > self.params.done_tolerance_m for e in errors):
@@ -293,6 +465,16 @@ class TeamExecutive:
                 {"duration_s": t - t0, "max_error_m": max((e for e in errors if e is not None), default=0.0)},
             )
         )
+
+
+def _braking(step: ControlStep, t: float, ramp_s: float) -> Trajectory:
+    """A reference that brings the robot to rest along its heading over ``ramp_s`` from t [s]: its
+    estimated forward speed ramped to zero (``Paused`` of a straight line), the distance v·ramp/2."""
+    assert step.estimate is not None  # a robot told to stop has been tracking
+    x, y, yaw = step.estimate
+    f = step.fields
+    v = max(f.vx_est * math.cos(yaw) + f.vy_est * math.sin(yaw), 0.0) if math.isfinite(f.vx_est) else 0.0
+    return Paused(PiecewiseArcs((x, y, yaw), (v,), (0.0,), ramp_s, t), t, ramp_s)
 
 
 def _reference_error_m(step: ControlStep) -> float | None:

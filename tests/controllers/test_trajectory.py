@@ -123,3 +123,17 @@ def test_paused_reference_stops_holds_and_resumes_continuously():
     for t in (12.0, 20.0):
         np.testing.assert_allclose(paused.eval(t - 1e-9)[0], paused.eval(t + 1e-9)[0], atol=1e-8)
     np.testing.assert_allclose(paused.eval(25.0)[0], [0.4 * 16.0, 0.0])
+
+
+def test_paused_at_a_rate_runs_slower_then_resumes():
+    """A mission slowed to ρ = 0.25: the speed ramps from v to ρ·v over the ramp, holds, and is v again
+    from t_resume; the position is continuous (no step at either end)."""
+    base = Polyline(((0.0, 0.0), (100.0, 0.0)), 0.4, closed=False)
+    slowed = Paused(base, t_stop=10.0, ramp_s=2.0, t_resume=30.0, rate=0.25)
+    assert slowed.eval(11.0)[1][0] == pytest.approx(0.4 * (1 - 0.75 * 0.5))
+    assert slowed.eval(20.0)[1][0] == pytest.approx(0.1)
+    assert slowed.eval(31.0)[1][0] == pytest.approx(0.4)
+    x_hold = 4.0 + 0.4 * 2.0 * (1 + 0.25) / 2  # at the ramp's end
+    assert slowed.eval(12.0)[0][0] == pytest.approx(x_hold)
+    for t in (10.0, 12.0, 30.0):
+        assert slowed.eval(t - 1e-6)[0][0] == pytest.approx(slowed.eval(t + 1e-6)[0][0], abs=1e-5)

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from controllers.fdd.monitor import MonitorParams
+from controllers.footprint import clearance_m
 from controllers.formation import relative_position
 from controllers.numerics import TIME_TOL_S, wrap_angles
 from controllers.qgv import WHEELS, DriverModel
@@ -92,7 +93,11 @@ def ftcc_metrics(
     decision against the slots then in force (``formation_*_after_*``, RMS over t ≥ decision +
     ``after_decision_s``); after a re-coordination,
     ``speed_ratio_after.<robot>``: mean speed after / mean speed before the fault (from formation_from_s),
-    for the robots still in the formation.
+    for the robots still in the formation. After a re-assignment, ``transition_min_distance_m`` and
+    ``transition_min_clearance_m``: the closest approach of any two robots' reference points, and of their
+    footprints (``controllers.footprint.clearance_m``, 0 on overlap), true poses from the decision to
+    ``reconfiguration_done`` (to the run's end without one); ``reconfiguration_executed_s``: a planned
+    reconfiguration's paths ended this long after the decision.
     """
     out: dict[str, Any] = {}
     decisions = [e for e in events if e["type"] == "decision" and e["decision"] != "none"]
@@ -107,6 +112,14 @@ def ftcc_metrics(
     done = [e for e in events if e["type"] == "reconfiguration_done"]
     if done:
         out["reconfiguration_time_s"] = float(done[0]["duration_s"])
+    executed = [e for e in events if e["type"] == "reconfiguration_executed"]
+    if executed:
+        out["reconfiguration_executed_s"] = float(executed[0]["duration_s"])
+    reassign = [e for e in decisions if e["decision"] == "reassign"]
+    if reassign and len(truth) > 1:
+        t0 = float(reassign[0]["t"])
+        t1 = float(done[0]["t"]) if done else math.inf
+        out |= _transition_distances(truth, t0, t1)
     for e in events:
         if e["type"] == "reconfiguration":  # chapter 5: the planned paths, and where they really ended
             out |= {k: e[k] for k in ("pso_iterations", "pso_dt_s", "pso_T_s", "pso_feasible", "pso_min_distance_m")}
@@ -128,6 +141,22 @@ def ftcc_metrics(
             if before.any() and after.any():
                 out[f"speed_ratio_after.{name}"] = float(np.mean(rows["v"][after]) / np.mean(rows["v"][before]))
     return out
+
+
+def _transition_distances(truth: dict[str, dict[str, np.ndarray]], t0: float, t1: float) -> dict[str, float]:
+    """Closest approach of two robots' q and of their footprints [m], true poses over [t0, t1] [s]."""
+    rows = {n: r for n, r in truth.items() if r}
+    n = min(len(r["t"]) for r in rows.values())
+    t = next(iter(rows.values()))["t"][:n]
+    keep = (t >= t0 - TIME_TOL_S) & (t <= t1 + TIME_TOL_S)
+    poses = {name: np.column_stack([r["x"][:n], r["y"][:n], r["yaw"][:n]])[keep] for name, r in rows.items()}
+    names = sorted(poses)
+    distance, clearance = math.inf, math.inf
+    for i, a in enumerate(names):
+        for b in names[i + 1 :]:
+            distance = min(distance, float(np.hypot(*(poses[a][:, :2] - poses[b][:, :2]).T).min()))
+            clearance = min(clearance, float(clearance_m(poses[a], poses[b]).min()))
+    return {"transition_min_distance_m": distance, "transition_min_clearance_m": clearance}
 
 
 def position_at(rows: dict[str, np.ndarray], t: float) -> tuple[float, float]:
@@ -239,7 +268,9 @@ def fdd_metrics(
     None if it never does. §4.4.2's "estimates the real value within 2 sec", read with a 0.02 tolerance.
     ``gamma_tskf_final``, ``gamma_tskf_ss_error``, ``gamma_tskf_settle_s``: the same for the two-stage
     filter's own per-period γ̂ (logged ``gamma_tskf_<side>``, eq. 4.18), before the diagnosis window.
-    ``false_alarms``: detections on motors with no injected fault of any kind.
+    ``false_alarms``: detections on motors with no injected fault of any kind. ``contact_gated_periods``:
+    control periods the contact watch kept from the detectors (``fdd_gate`` = contact, every robot);
+    ``contact_alarms``: alarms raised near contact and so decided on by nobody (``alarm_in_contact``).
     """
     out: dict[str, Any] = {}
     injected = {(e["robot"], e["wheel"]): e for e in events if e["type"] == "fault_injected"}
@@ -285,6 +316,9 @@ def fdd_metrics(
             out[f"fault_detect_delay_s.{name}"] = min(found) if found else None
     if any_fdd:
         out["false_alarms"] = false_alarms
+        gates = table_columns(run_dir, "control").get("fdd_gate")
+        out["contact_gated_periods"] = 0 if gates is None else int(np.sum(gates == "contact"))
+        out["contact_alarms"] = sum(e["type"] == "alarm_in_contact" for e in events)
     return out
 
 

@@ -17,6 +17,7 @@ from twin.lab.radio import PROFILES as RADIO_PROFILES
 from twin.lab.radio import RadioParams
 from twin.scenario.arenas import floor
 from twin.scenario.robots import (
+    MAX_REFERENCE_SPEED_M_S,
     MAX_TIME_S,
     FaultCfg,
     FormationCfg,
@@ -87,8 +88,18 @@ class FTCCCfg(_Strict):
     # there) or "pso" (chapter 5: the team stops, CPTD + PSO plans minimum-time paths, the followers track
     # them, then the formation controller takes over and the leader resumes)
     reconfiguration: Literal["formation", "pso"] = "formation"
+    # "formation": the followers' slot changes ramp in the leader's frame at most this fast [m/s] (and
+    # within each follower's v_max), checked for contact before they are committed
+    # (controllers.station.moving_reconfiguration)
+    transition_speed_m_s: float = Field(default=0.4, gt=0, le=MAX_REFERENCE_SPEED_M_S)
+    # hungarian: the new formation's mirror image is an option too (the cheaper clear one is taken)
+    mirror: bool = False
     pso_intervals: int = Field(default=2, ge=1, le=10)
     pso_safety_distance_m: float = Field(default=0.5, gt=0)
+    # what the planner keeps apart: "bodies" (footprint circles, 2·R + pso_body_margin_m between body
+    # centres: contact-free whatever the headings) or "points" (the thesis: pso_safety_distance_m between q)
+    pso_clearance: Literal["bodies", "points"] = "bodies"
+    pso_body_margin_m: float = Field(default=0.08, ge=0, le=2)
     pso_settle_s: float = Field(default=4.0, ge=0, le=MAX_TIME_S)
     virtual_fault: VirtualFaultCfg | None = None
 
@@ -119,6 +130,9 @@ class Scenario(_Strict):
     arena: Literal["lab", "field"] = "lab"
     # sliding friction of the drive tyres on the floor (model default 0.9, models/qgv/README.md)
     tyre_floor_friction: float | None = Field(default=None, gt=0, le=3)
+    # the FDD takes no evidence from a robot whose footprint comes this close [m] to another's (by the
+    # ground station's estimates), nor for 1 s after (controllers.station.contact_watch); 0: no gate
+    fdd_contact_gate_m: float = Field(default=0.05, ge=0, le=1)
     timing: TimingCfg = TimingCfg()
     mocap: MocapOverrides = MocapOverrides()
     radio: RadioOverrides = RadioOverrides()

@@ -10,7 +10,7 @@ import pytest
 
 from controllers.formation import FormationSlot, follower_reference
 from controllers.ftcc import FTCCParams, ParkingPath
-from controllers.station.contract import ControlFields, ControlStep, KeepSlot, Lead, Park, Track
+from controllers.station.contract import Accommodate, ControlFields, ControlStep, KeepSlot, Lead, Park, Track
 from controllers.station.team import ExecutiveParams, Rewiring, TeamExecutive
 from controllers.trajectory import Circle
 
@@ -95,9 +95,11 @@ def test_a_promoted_follower_leads_the_mission_translated_to_its_slot() -> None:
 
 
 def test_a_moderate_fault_slows_the_mission_to_one_minus_gamma() -> None:
-    """§4.2.3: γ̂ = 0.35 → the leader's reference continues from where it is at 65 % of its speed."""
+    """§4.2.3: γ̂ = 0.35 → the leader's reference continues from where it is at 65 % of its speed; the
+    faulty robot drives its weak motor 1/(1 − γ̂) harder."""
     t, out = _run(_executive(), "f3", 0.35)
-    ((robot, track),) = out.commands
+    (faulty, accommodate), (robot, track) = out.commands
+    assert faulty == "f3" and accommodate == Accommodate(1, pytest.approx(0.35))
     assert robot == "leader" and isinstance(track, Track) and out.follows == {}
     np.testing.assert_allclose(track.trajectory.eval(t)[0], MISSION.eval(t)[0], atol=1e-12)
     speed = np.linalg.norm(track.trajectory.eval(t + 10.0)[1]) / np.linalg.norm(MISSION.eval(t)[1])
@@ -105,13 +107,20 @@ def test_a_moderate_fault_slows_the_mission_to_one_minus_gamma() -> None:
 
 
 def test_reassignment_is_done_once_every_follower_is_within_tolerance() -> None:
-    """``reconfiguration_done`` waits for every healthy follower's own report: 0.2 m off keeps it open,
-    on the reference closes it, with the time since the decision."""
+    """``reconfiguration_done`` waits for the slot ramps' end and every healthy follower's own report: on
+    its reference before the ramps end, or 0.2 m off after, keeps it open; on it after closes it, with
+    the time since the decision."""
     executive = _executive()
-    t, _ = _run(executive, "f2", 0.85)
-    off = _steps(t + TS, {}, None)
+    t, out = _run(executive, "f2", 0.85)
+    (assignment,) = [e for e in out.events if e[0] == "assignment"]
+    t_end = math.ceil(assignment[2]["transition"]["end_s"] / TS) * TS
+    assert t_end > t + TS
+    assert executive.after_control(t + TS, _steps(t + TS, {}, None)).events == []
+    off = _steps(t_end, {}, None)
     f = off["f3"].fields
     off["f3"] = ControlStep(np.zeros(2), f._replace(x_est=f.x_ref + 0.2), estimate=off["f3"].estimate)
-    assert executive.after_control(t + TS, off).events == []
-    done = executive.after_control(t + 2 * TS, _steps(t + 2 * TS, {}, None)).events
-    assert [e[0] for e in done] == ["reconfiguration_done"] and done[0][2]["duration_s"] == pytest.approx(2 * TS)
+    assert executive.after_control(t_end, off).events == []
+    done = executive.after_control(t_end + TS, _steps(t_end + TS, {}, None)).events
+    assert [e[0] for e in done] == ["reconfiguration_done"] and done[0][2]["duration_s"] == pytest.approx(
+        t_end + TS - t
+    )
