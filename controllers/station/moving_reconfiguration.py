@@ -79,8 +79,9 @@ class TransitionParams:
     exit_share: float = 0.6
     """Share of the faulty robot's derated v_max, (1 − γ̂)·v_max, its way out may take (the rest: room for
     its tracker to correct on the weak motor)."""
-    speed_share: float = 0.8
-    """Share of v_max a ramp may take with the leader's velocity added (the rest: the formation's turn)."""
+    speed_share: float = 0.95
+    """Share of v_max a follower may take on its ramp: with the leader's velocity and the formation's turn
+    (ω_l × the larger of the ramp's end offsets) added (``ramp_speed_m_s``)."""
     margin_m: float = 0.05
     """Footprint clearance every pair of healthy robots keeps in the forecast [m] (or what it has at the
     decision, if less: a formation that is tighter than this is not made to open up)."""
@@ -190,12 +191,15 @@ def _team_forecast(
     (across the leader's back or front: ``ROUTES``) or, when that does not help, starts its ramp later
     (``RAMP_DELAYS_S``: the leaving robot gets out of the way first), one follower at a time."""
     leader = headings(trajectory_xy(mission, times), poses[plan.leader][2])
-    velocity = np.asarray(mission.eval(plan.t)[1], dtype=float)
+    # the leader's velocity once a slowed team has slowed (the ramps mostly run after that)
+    _, velocity, accel = mission.eval(plan.t + (PAUSE_RAMP_S if isinstance(mission, Paused) else 0.0))
+    speed2 = float(np.dot(velocity, velocity))
+    turn = abs(float(velocity[0] * accel[1] - velocity[1] * accel[0])) / speed2 if speed2 > 1e-12 else 0.0
     starts = current_offsets(plan.slots, (*leader[0, :2], leader[0, 2]), poses, steps)
     ramps = dict.fromkeys(plan.slots, ("straight", 0.0))
 
     def forecast(choice: dict[str, tuple[str, float]]) -> _TeamForecast:
-        return _forecast_ramps(plan, leader, velocity, starts, choice, poses, fixed, leaving, params, times)
+        return _forecast_ramps(plan, leader, velocity, turn, starts, choice, poses, fixed, leaving, params, times)
 
     best = forecast(ramps)
     for _ in range(2 * len(plan.slots)):
@@ -233,6 +237,7 @@ def _forecast_ramps(
     plan: TeamPlan,
     leader: np.ndarray,
     velocity: np.ndarray,
+    turn_rad_s: float,
     starts: Mapping[str, np.ndarray],
     ramps: Mapping[str, tuple[str, float]],
     poses: Mapping[str, Pose],
@@ -241,7 +246,8 @@ def _forecast_ramps(
     params: TransitionParams,
     times: np.ndarray,
 ) -> _TeamForecast:
-    """The forecast with each follower's (route, delay) of ``ramps``, and its tightest moment."""
+    """The forecast with each follower's (route, delay) of ``ramps``, and its tightest moment; velocity
+    [m/s] and turn_rad_s [rad/s]: the leader's at the decision."""
     forecast = {plan.leader: leader}
     transitions = {}
     c, s = math.cos(leader[0, 2]), math.sin(leader[0, 2])
@@ -250,7 +256,8 @@ def _forecast_ramps(
         route, delay = ramps[name]
         via = _via(route, start, slot.offset_m)
         corners = [start, *(np.array(v) for v in via), slot.offset_m]
-        limit = params.speed_share * params.speed_limits_m_s.get(name, 0.5)
+        reach = max(float(np.hypot(*start)), float(np.hypot(*slot.offset_m)))
+        limit = params.speed_share * params.speed_limits_m_s.get(name, 0.5) - turn_rad_s * reach
         speeds = []
         for a, b in zip(corners, corners[1:]):  # each leg as fast as the follower's speed limit allows
             move = b - a
