@@ -170,7 +170,6 @@ class _Objective:
         if self.yaw_star is not None:
             yaw_end = self.pose0[:, 2:3] + (w * dt).sum(1)
             err = np.abs(wrap_angles(yaw_end - self.yaw_star[:, None]))
-            err[np.isnan(self.yaw_star)] = 0.0  # a robot whose final heading is free
             total += w8.heading_s_per_rad * np.maximum(err - w8.heading_tol_rad, 0.0).sum(0)
         if self.q and b:  # body centres: |c̈| ≤ v|ω| + b·ω² on an interval of constant inputs
             total += w8.collision_s_per_m * self._intrusion(
@@ -241,8 +240,7 @@ def make_objective(
     """The batched cost (P, m·n·2 + 1) → (P,) [s] of the module docstring.
 
     pose0 (m, 3): start poses (x [m], y [m], φ [rad]); targets (m, 2): slots [m]; n_intervals: n;
-    D: safety distance [m] (Table 5.1: 0.5 m); target_yaw (m,) [rad] or None (headings free; a NaN entry
-    frees that robot's);
+    D: safety distance [m] (Table 5.1: 0.5 m); target_yaw (m,) [rad] or None (heading free);
     obstacles (k, 2) [m] or None: fixed points every robot keeps D from; bounds: the box of the
     time scaling (default ``cptd.design_bounds(m, n_intervals)``); body_offset_m b [m]: the distance
     constraint holds between the points b behind each robot's q along its heading (its body centre,

@@ -53,7 +53,11 @@ class Team:
     """The cases' duration [s] (None: the scenario's) ..."""
     after_decision_s: float | None = None
     """... and the start of the errors after the decision (``metrics.after_decision_s``): a transition
-    that waits for the faulty robot to leave takes longer than the thesis's, on the lab's 0.75 m triangle."""
+    that waits for the faulty robot to leave takes longer than the thesis's, on the lab's 0.75 m triangle.
+    ch5_sim_pso's cases stop at 130 s: after a fault at 35 s and a pause of about 30 s its leader reaches the
+    end of its 44 m line at about 133 s and halts at once (an open polyline's speed steps to zero); the
+    followers, linearised about a point ahead of their axle (Remark 3.2), overshoot the halted slots and
+    turn about, 9 cm short. That is the end of the mission, not the fault tolerance the matrix scores."""
 
 
 TEAMS = (
@@ -61,7 +65,7 @@ TEAMS = (
     Team("ch4_sim2_hungarian", (45.0, 35.0), 0.05),
     Team("ch4_exp1_severe", (12.0, 18.0), 0.08, 10.0, duration_s=55.0, after_decision_s=25.0),
     Team("ch4_exp2_degraded", (13.0, 22.0), 0.08, 10.0, duration_s=55.0, after_decision_s=25.0),
-    Team("ch5_sim_pso", (45.0, 35.0), 0.05, duration_s=140.0, after_decision_s=75.0),
+    Team("ch5_sim_pso", (45.0, 35.0), 0.05, duration_s=130.0),
 )
 SAME_TEAM = {"ch4_sim3_recoordination": "ch4_sim2_hungarian"}
 """Teams whose cases are another's (module docstring)."""
@@ -199,6 +203,35 @@ def score(case: Case, metrics: dict[str, Any], events: list[dict[str, Any]], scn
     )
 
 
+PAGE_INTRO = """# The fault space of the FTCC teams
+
+Every robot × wheel × {{γ = 0.85 (severe), γ = 0.4 (non-severe)}} × two fault times of each shipped FTCC team,
+on the team's own plant and sensors, seed {seed}: {n} cases. Made by
+
+    python -m twin.fault_space --out runs/fault_space --table docs/fault_space.md --json runs/fault_space.json
+
+(about 80 min on two cores; `twin/fault_space.py` says how each case is built and scored).
+`ch4_sim3_recoordination` is `ch4_sim2_hungarian`'s team with another fault: its cases are those of
+`ch4_sim2_hungarian`. The lab teams run 55 s with the errors "after" from 25 s after the decision
+(a transition that lets the faulty robot out first takes longer than the thesis's), `ch5_sim_pso` 130 s
+(before its leader halts at the end of its line: `Team.after_decision_s`) with the errors from 75 s after
+the decision (its faulty robot parks first, on its weak motor). Columns: the decision(s) taken;
+robot–robot contact episodes; detections on motors without a fault; alarms dismissed as raised near
+contact; control periods the contact watch gated; the closest footprints from the decision to
+`reconfiguration_done` (true poses); the worst formation error after the decision; in formation within
+the team's bounds (5 cm; lab 8 cm and 10°). "stopped safely": no contact-free transition was found and
+the team came to rest, the reason in a `reconfiguration_failed` event (quoted below the table).
+
+"""
+
+
+def page(results: list[Result], seed: int = 0) -> str:
+    """``docs/fault_space.md``: the introduction, the table and the reasons of every stop."""
+    stops = [f"- `{r.case.id}`: {r.reason}" for r in results if r.stopped]
+    body = PAGE_INTRO.format(seed=seed, n=len(results)) + table(results)
+    return body + ("\nStopped safely:\n\n" + "\n".join(stops) + "\n" if stops else "")
+
+
 def table(results: list[Result]) -> str:
     """A markdown table of the results, one row per case, then the totals."""
     head = (
@@ -229,6 +262,12 @@ def table(results: list[Result]) -> str:
     return head + "\n".join(rows) + "\n" + totals
 
 
+def _result(row: dict[str, Any]) -> Result:
+    """A :class:`Result` back from its ``--json`` row."""
+    fields = {k: v for k, v in row.items() if k in Result.__dataclass_fields__}
+    return Result(**(fields | {"case": Case(**row["case"])}))
+
+
 def _run(args: tuple[Case, Path]) -> Result:
     return run_case(*args)
 
@@ -241,7 +280,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--jobs", type=int, default=2, help="runs at once (processes)")
     parser.add_argument("--table", type=Path, help="write the markdown table here")
     parser.add_argument("--json", type=Path, help="write the results here")
+    parser.add_argument("--from-json", type=Path, help="run nothing: rewrite the table from these results")
     args = parser.parse_args(argv)
+    if args.from_json:
+        results = [_result(r) for r in json.loads(args.from_json.read_text())]
+        if args.table:
+            args.table.write_text(page(results, args.seed))
+        return 1 if any(not r.ok for r in results) else 0
     teams = [SAME_TEAM.get(t, t) for t in args.teams] if args.teams else None
     todo = cases(teams, args.seed)
     args.out.mkdir(parents=True, exist_ok=True)
@@ -255,7 +300,7 @@ def main(argv: list[str] | None = None) -> int:
                 flush=True,
             )
     if args.table:
-        args.table.write_text(table(results))
+        args.table.write_text(page(results, args.seed))
     if args.json:
         args.json.write_text(json.dumps([asdict(r) | {"ok": r.ok} for r in results], indent=1, default=str))
     failed = [r for r in results if not r.ok]

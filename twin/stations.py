@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from controllers.avoidance import ImpedanceAvoidance
+from controllers.avoidance import ImpedanceAvoidance, ImpedanceParams
 from controllers.fdd.monitor import DriveFaultMonitor, MonitorParams
 from controllers.footprint import REACH_M
 from controllers.formation import FormationSlot, FormationTrajectory
@@ -199,6 +199,9 @@ def make_executive(scn: Scenario, contact: ContactWatch | None = None) -> TeamEx
         done_tolerance_m=cfg.done_tolerance_m,
         reconfiguration=cfg.reconfiguration,
         transition=_transition(scn, cfg),
+        avoidance_range_m=ImpedanceParams().d_max_m
+        if any(getattr(r.controller, "avoidance", False) for r in scn.robots)
+        else 0.0,
         planning=_planning(scn, cfg),
         settle_s=cfg.pso_settle_s,
         virtual_fault=None if v is None else VirtualFault(v.robot, v.slot_m, v.t_s, v.wheel, v.gamma, v.parked_at_m),

@@ -13,21 +13,22 @@ footprints apart until the run's end:
   the straight ramp of a follower of the tightest pair is not clear, across the leader's back or front
   (``ROUTES``; a follower crossing from one side of the leader to the other), or started later
   (``RAMP_DELAYS_S``: the faulty robot gets out of the way first);
-- the faulty robot drives in a straight line at the park speed to a parking place; candidates at
-  45°, 90° and 0° off its heading (not behind it: it cannot turn on the spot), the side away from the
-  team first (``controllers.ftcc.parking_goal``),
-  at 1, 2 and 3 × ``park_distance_m`` and 1 to 3 m, nearest first, inside the floor, and finally stopping
-  where it is;
-- for each re-assignment option (the new formation and its mirror image, ``controllers.ftcc``), the
-  first candidate whose forecast is clear is taken.
+- the faulty robot drives in a straight line at its exit speed (``exit_speed_m_s``: what its diagnosed
+  motor allows) to a parking place; candidates 45°, 90° and 0° off its heading (not behind it: it cannot
+  turn on the spot), the side away from the team first (``controllers.ftcc.parking_goal``), at 1, 2 and
+  3 × ``park_distance_m`` and 1 to 3 m, nearest first, inside the floor, and finally stopping where it is;
+- for each re-assignment option (the new formation and, with ``ftcc.mirror``, its mirror image,
+  ``controllers.ftcc``), the first candidate whose forecast is clear is taken.
 
 When none is clear at the team's speed, the same candidates are tried with the team slowed down
 (``WAIT_RATES``): the (new) leader's mission runs slower (``Paused`` with a rate) until the faulty robot
 has reached its place (a leader failing ahead of its team, on the lab's circle, is caught up by the
-promoted follower before it is out of the way otherwise).
-When no option and candidate is clear, :func:`search` says so and the executive stops the whole team
-together (the same deceleration for every robot keeps the formation's geometry) with a
-``reconfiguration_failed`` event.
+promoted follower before it is out of the way otherwise). When no option and candidate is clear,
+:func:`search` returns the least tight one, not ``ok``, and the executive stops the team (every robot
+braking along its heading at the same rate) with a ``reconfiguration_failed`` event.
+
+A planned (chapter-5) reconfiguration uses :func:`search` too, for the faulty robot's way out while the
+team comes to rest, its parking place kept off the slots the planner will fill (``keep_off``).
 """
 
 from __future__ import annotations
@@ -38,7 +39,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from controllers.footprint import clearance_m
+from controllers.footprint import body_centre
 from controllers.formation import FormationSlot, SlotTransition, follower_reference, relative_position
 from controllers.ftcc import ParkingPath, TeamPlan, parking_goal
 from controllers.station.contract import ControlStep
@@ -129,8 +130,8 @@ def search(
 ) -> Transition:
     """The first clear transition for ``plan`` decided at ``plan.t`` (module docstring).
 
-    keep_off: poses (named) the faulty robot's parking place must stay ``keep_off_m`` clear of (footprint
-    clearance): the slots a planned reconfiguration will bring the followers to.
+    keep_off: poses (named) whose body centres the faulty robot's, parked, must stay ``keep_off_m`` from
+    (``controllers.footprint.body_centre``): the slots a planned reconfiguration will bring the followers to.
     mission: what the (new) leader will track; poses: the ground station's estimates; steps: this
     period's (for the followers' references); fixed: robots that stand still (parked before, virtual)."""
     t = plan.t
@@ -148,8 +149,8 @@ def search(
             resume = None if rate == 1.0 else path.arrival_s + PAUSE_RAMP_S
             team_mission = mission if resume is None else Paused(mission, t, PAUSE_RAMP_S, resume, rate)
             leaving = {plan.faulty: headings(trajectory_xy(path, times), poses[plan.faulty][2])}
-            parked = leaving[plan.faulty][-1]
-            if any(float(clearance_m(parked, ghost)) < keep_off_m for ghost in (keep_off or {}).values()):
+            parked = body_centre(leaving[plan.faulty][-1])
+            if any(np.hypot(*(parked - body_centre(np.array(g)))) < keep_off_m for g in (keep_off or {}).values()):
                 continue
             team = _team_forecast(plan, team_mission, poses, steps, fixed, params, times, leaving)
             if best is None or team.check.margin_m > best.check.margin_m:

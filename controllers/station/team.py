@@ -33,6 +33,7 @@ import numpy as np
 
 from controllers.cptd import PiecewiseArcs
 from controllers.decision import recoordinated
+from controllers.footprint import BODY_CENTRE_BEHIND_Q_M, BODY_RADIUS_M
 from controllers.formation import FormationSlot
 from controllers.ftcc import Chooser, FTCCParams, FTCCSupervisor, ParkingPath, TeamPlan
 from controllers.numerics import TIME_TOL_S
@@ -100,6 +101,8 @@ class ExecutiveParams:
     settle_s: float = 4.0
     """With PSO: the team rests this long [s] after the pause ramp before the plan is made."""
     virtual_fault: VirtualFault | None = None
+    avoidance_range_m: float = 0.0
+    """The followers' impedance avoidance acts out to this range [m] (0: none run it)."""
     contact_window_s: float = 1.0
     """An alarm from a robot near contact this recently [s] is no evidence (the contact watch's hold)."""
 
@@ -182,8 +185,8 @@ class TeamExecutive:
     def _dismiss_in_contact(self, name: str, t: float, step: ControlStep, detected: list[int], out: Rewiring) -> None:
         """An alarm raised, or a diagnosis window open, while the robot was near contact: no evidence about
         its motors. Counted (``alarm_in_contact``), the window closed, the detector re-armed."""
-        if not detected and (wheel := self.ftcc.withdraw(name)) is not None:
-            detected = [wheel]
+        if (wheel := self.ftcc.withdraw(name)) is not None and wheel not in detected:
+            detected = [*detected, wheel]
         for wheel in detected:
             side = WHEELS[wheel]
             gamma = step.fields.gamma_hat_left if wheel == 0 else step.fields.gamma_hat_right
@@ -273,7 +276,7 @@ class TeamExecutive:
             held = replace(plan, slots={n: FormationSlot.from_offset(o) for n, o in here.items()})
             rest, _, _ = mission.eval(t + PAUSE_RAMP_S)  # where the leader will stand
             slots = slot_poses(plan.slots, (float(rest[0]), float(rest[1]), heading))
-            clear = self.params.planning.distance_m  # the planner's D, as a footprint clearance
+            clear = self._park_clearance_m()
             choice = self._search(held, mission, poses, steps, slots, clear)
             transition: dict[str, object] = {"check": choice.check.as_dict()}
             if choice.check.ok:
@@ -374,6 +377,15 @@ class TeamExecutive:
         return search(
             plan, mission, poses, steps, fixed, p.transition, p.park_distance_m, p.park_speed_m_s, keep_off, keep_off_m
         )
+
+    def _park_clearance_m(self) -> float:
+        """How far a robot parked before a planned reconfiguration keeps its body centre from every new
+        slot's [m]: the planner's D (as between body centres) with 0.1 m to spare, and beyond the followers'
+        impedance avoidance (``avoidance_range_m`` between the bodies' surfaces), which would otherwise hold
+        the follower in that slot off it for good."""
+        planning = self.params.planning
+        d = planning.distance_m + (0.0 if planning.clearance == "bodies" else 2 * BODY_CENTRE_BEHIND_Q_M)
+        return max(d + 0.1, self.params.avoidance_range_m + 2 * BODY_RADIUS_M)
 
     def _chooser(self, t: float, poses: Mapping[str, Pose], steps: Mapping[str, ControlStep]) -> Chooser:
         """Pick the cheapest re-assignment option whose transition is clear (else the least tight one)."""

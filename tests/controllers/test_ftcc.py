@@ -142,3 +142,31 @@ def test_translated_trajectory_is_a_parallel_copy():
         np.testing.assert_allclose(q - p, [2.0, -1.0])
         np.testing.assert_allclose(dq, dp)
         np.testing.assert_allclose(ddq, ddp)
+
+
+def test_the_mirror_image_is_an_option_and_the_chooser_picks():
+    """Lab triangle, F1 fails: the line shape puts F2 abreast right (across the leader); with ``mirror``
+    the mirrored line (abreast left, F2's own side) is the cheaper option and taken by default, while a
+    chooser may take either; a withdrawn window decides nothing."""
+    slots = {"f1": FormationSlot.from_degrees(0.75, 225), "f2": FormationSlot.from_degrees(0.75, 135)}
+    line = ((0.0, -0.75),)
+    poses = _poses_at_slots(slots)
+
+    def decide(mirror: bool, choose=None):
+        sup = FTCCSupervisor(["leader", "f1", "f2"], slots, FTCCParams(new_slots_m=line, mirror=mirror))
+        for k in range(11):
+            sup.observe("f1", 20.0 + 0.05 * k, np.array([0.75, 0.0]), [0] if k == 0 else [])
+        return sup.decide(20.5, poses, choose)
+
+    (plain,) = decide(False)
+    assert math.degrees(plain.slots["f2"].angle_rad) == pytest.approx(270) and not plain.mirrored
+    (default,) = decide(True)
+    assert math.degrees(default.slots["f2"].angle_rad) == pytest.approx(90) and default.mirrored
+    behind_left = 0.75 * math.sqrt(0.5)  # F2 at (−0.53, 0.53) m → the slot (0, 0.75) m
+    assert default.total_cost_m == pytest.approx(math.hypot(behind_left, 0.75 - behind_left))
+    seen = []
+    (chosen,) = decide(True, lambda options: seen.append(options) or 0)
+    assert len(seen[0]) == 2 and not chosen.mirrored
+    sup = FTCCSupervisor(["leader", "f1", "f2"], slots, FTCCParams(new_slots_m=line))
+    sup.observe("f1", 20.0, np.array([0.75, 0.0]), [0])
+    assert sup.withdraw("f1") == 0 and sup.withdraw("f1") is None and sup.decide(21.0, poses) == []

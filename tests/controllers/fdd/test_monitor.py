@@ -153,3 +153,21 @@ def test_monitor_with_the_augmented_filter_diagnoses_as_the_two_stage_one(faulty
         worst = max(worst, float(np.max(np.abs(g_t - g_a))))
     assert found["tskf"] == found["askf"] and [i for i, _ in found["tskf"]] == [faulty]
     assert worst < 1e-9 and abs(float(g_a[faulty]) - 0.6) < 0.02
+
+
+def test_a_hold_gates_detection_and_names_the_gate():
+    """A real fault (γ = 0.6 on the left motor from 2 s) held by the contact watch from 1.9 s to 4 s: no
+    detection while held (``gate == "contact"`` every held period, the persistence runs broken), detected
+    within the persistence after the hold ends."""
+    mon = DriveFaultMonitor(MotorModel(), TS)
+    detected, gates = [], {}
+    for t, u, speed in _drive_data(np.array([0.6, 0.0]), 40, 120):
+        if 1.9 <= t < 4.0:
+            mon.hold(4.0)
+        new = mon.step(u, speed, t)[1]
+        gates[round(t, 2)] = mon.gate
+        detected += [(t, i) for i in new]
+    assert all(gates[round(k * TS, 2)] == "contact" for k in range(38, 80))
+    assert gates[1.8] == "" and gates[4.0] == ""
+    (t, wheel), *_ = detected
+    assert wheel == 0 and 4.0 + (DETECTION_PERSISTENCE_STEPS - 1) * TS - 1e-9 <= t <= 4.0 + 0.5

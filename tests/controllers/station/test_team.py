@@ -10,7 +10,16 @@ import pytest
 
 from controllers.formation import FormationSlot, follower_reference
 from controllers.ftcc import FTCCParams, ParkingPath
-from controllers.station.contract import Accommodate, ControlFields, ControlStep, KeepSlot, Lead, Park, Track
+from controllers.station.contract import (
+    Accommodate,
+    ControlFields,
+    ControlStep,
+    KeepSlot,
+    Lead,
+    Park,
+    RearmDiagnosis,
+    Track,
+)
 from controllers.station.team import ExecutiveParams, Rewiring, TeamExecutive
 from controllers.trajectory import Circle
 
@@ -124,3 +133,42 @@ def test_reassignment_is_done_once_every_follower_is_within_tolerance() -> None:
     assert [e[0] for e in done] == ["reconfiguration_done"] and done[0][2]["duration_s"] == pytest.approx(
         t_end + TS - t
     )
+
+
+class _Near:
+    """A contact watch that saw ``robot`` near another at ``t_s``."""
+
+    def __init__(self, robot: str, t_s: float) -> None:
+        self.last_near_s = {robot: t_s}
+
+    def near_since(self, name: str, t: float, window_s: float) -> bool:
+        return t - self.last_near_s.get(name, -math.inf) <= window_s
+
+
+@pytest.mark.parametrize("near_at", [45.0, 45.3])
+def test_no_decision_on_an_alarm_raised_near_contact(near_at: float) -> None:
+    """F2 raises an alarm at 45 s; the contact watch saw it touching at the alarm (45 s) or during the
+    diagnosis window (45.3 s): the alarm is dismissed as raised in contact, F2's detector re-armed, and no
+    decision follows; the same alarm 2 s after the contact is decided as usual."""
+    watch = _Near("f2", near_at)
+    executive = TeamExecutive(
+        NAMES,
+        SLOTS,
+        MISSION,
+        ExecutiveParams(ftcc=FTCCParams(new_slots_m=DIAMOND)),
+        contact=watch,  # type: ignore[arg-type]
+    )
+    events, commands = [], []
+    for k in range(20):
+        t = round(45.0 + k * TS, 9)
+        if t < near_at:  # the watch has not seen it yet
+            watch.last_near_s = {}
+        else:
+            watch.last_near_s = {"f2": near_at}
+        out = executive.after_control(t, _steps(t, {"f2": 0.85}, "f2" if k == 0 else None))
+        events += out.events
+        commands += out.commands
+    assert [e[0] for e in events] == ["alarm_in_contact"] and events[0][1] == "f2"
+    assert ("f2", RearmDiagnosis(1)) in commands
+    t, out = _run(executive, "f2", 0.85, t0=48.0)
+    assert [e[0] for e in out.events] == ["decision", "assignment"]
