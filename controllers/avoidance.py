@@ -56,7 +56,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.signal import cont2discrete
 
 
 @dataclass(frozen=True)
@@ -134,6 +133,8 @@ class ImpedanceAvoidance:
         self.Ts = Ts
         a = np.array([[0.0, 1.0], [-p.stiffness_n_m / p.inertia_n_s2_rad, -p.damping_n_s_rad / p.inertia_n_s2_rad]])
         b = np.array([[0.0], [1.0 / p.inertia_n_s2_rad]])
+        from scipy.signal import cont2discrete  # here: scipy.signal costs ~0.5 s to import, most runs need none
+
         ad, bd, _, _, _ = cont2discrete((a, b, np.array([[1.0, 0.0]]), np.zeros((1, 1))), Ts, method="zoh")
         self.A_d: np.ndarray = ad
         """Discrete state matrix (2, 2), exact ZOH."""

@@ -47,7 +47,8 @@ import numpy as np
 from controllers.qgv import WHEELS
 from controllers.station.contact_watch import ContactWatch
 from controllers.station.contract import CONTROL_COLUMNS, ControlStep, LeaderBroadcast, RangeScan, RobotStation
-from controllers.station.team import Rewiring, TeamExecutive
+from controllers.station.team import TeamExecutive
+from controllers.station.team_settings import Rewiring
 from twin.lab.encoders import Encoders
 from twin.lab.mocap import MotionCapture
 from twin.lab.motor_driver import MotorDriver

@@ -33,8 +33,6 @@ from twin.lab.radio import RadioLink
 from twin.lab.rng import component_rng
 from twin.loop import FRAME_COLUMNS, MultiRateLoop, RobotChain
 from twin.outputs.metrics import compute_metrics
-from twin.outputs.plots import make_plots
-from twin.outputs.render import render_run
 from twin.outputs.runlog import RunLog
 from twin.physics.contacts import overlaps
 from twin.physics.plant import KinematicPlant, MujocoPlant, Plant
@@ -212,8 +210,12 @@ def run_scenario(
     if metrics["status"] == "ok" and any(metrics[kind] for kind in VALIDATOR_EVENTS):
         metrics["status"] = "invalid"  # the run finished, but what it shows is not physics
     (run_dir / "metrics.json").write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
-    if plots:
+    if plots:  # imported here: matplotlib, OpenCV and the renderer cost seconds a run without them never needs
+        from twin.outputs.plots import make_plots
+
         make_plots(run_dir, scn, trajectories)
     if video:
+        from twin.outputs.render import render_run
+
         render_run(run_dir)
     return RunOutcome(run_dir, metrics)

@@ -26,7 +26,8 @@ from controllers.station.contact_watch import ContactWatch, ContactWatchParams
 from controllers.station.moving_reconfiguration import TransitionParams
 from controllers.station.planned_reconfiguration import PlanningParams
 from controllers.station.robot import DutyStation, Tracker, TrackingStation
-from controllers.station.team import ExecutiveParams, TeamExecutive, VirtualFault
+from controllers.station.team import TeamExecutive
+from controllers.station.team_settings import ExecutiveParams, VirtualFault
 from controllers.tracking import TrackerParams, TrajectoryTracker
 from controllers.trajectory import Circle, Lissajous, Polyline, Trajectory
 from twin.outputs.runlog import table_columns

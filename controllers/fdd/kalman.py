@@ -26,7 +26,6 @@ from __future__ import annotations
 from typing import Protocol
 
 import numpy as np
-from filterpy.kalman import KalmanFilter
 from scipy.linalg import block_diag, expm
 
 from controllers.qgv import MotorModel
@@ -191,6 +190,8 @@ class AugmentedStateFilter:
         self.A, self.B = np.asarray(A, dtype=float), np.asarray(B, dtype=float)
         n, m = self.B.shape
         self.n = n
+        from filterpy.kalman import KalmanFilter  # here: filterpy pulls in scipy.stats (~1 s to import)
+
         kf = KalmanFilter(dim_x=n + m, dim_z=C.shape[0], dim_u=n)
         kf.x = np.zeros(n + m)
         kf.P = block_diag(Qx if Px0 is None else Px0, Qgamma if Pgamma0 is None else Pgamma0)

@@ -26,8 +26,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field, replace
-from typing import Literal, NamedTuple
+from dataclasses import replace
 
 import numpy as np
 
@@ -35,7 +34,7 @@ from controllers.cptd import PiecewiseArcs
 from controllers.decision import recoordinated
 from controllers.footprint import BODY_CENTRE_BEHIND_Q_M, BODY_RADIUS_M
 from controllers.formation import FormationSlot
-from controllers.ftcc import Chooser, FTCCParams, FTCCSupervisor, ParkingPath, TeamPlan
+from controllers.ftcc import Chooser, FTCCSupervisor, ParkingPath, TeamPlan
 from controllers.numerics import TIME_TOL_S
 from controllers.qgv import WHEELS
 from controllers.station.contact_watch import ContactWatch
@@ -46,13 +45,11 @@ from controllers.station.contract import (
     Lead,
     Park,
     RearmDiagnosis,
-    StationCommand,
     Track,
 )
 from controllers.station.moving_reconfiguration import (
     PAUSE_RAMP_S,
     Transition,
-    TransitionParams,
     current_offsets,
     exit_speed_m_s,
     search,
@@ -60,60 +57,11 @@ from controllers.station.moving_reconfiguration import (
 )
 from controllers.station.planned_reconfiguration import (
     PlannedReconfiguration,
-    PlanningParams,
     Pose,
     TeamEvent,
 )
+from controllers.station.team_settings import ExecutiveParams, Rewiring
 from controllers.trajectory import Paused, Trajectory, Translated
-
-
-@dataclass(frozen=True)
-class VirtualFault:
-    """A team member that exists only on paper (thesis §5.4: three real robots "plus a virtual faulty
-    one"): it holds ``slot_m`` [m] (leader frame) until ``t_s`` [s], when a severe fault of γ = ``gamma``
-    on its ``wheel`` is reported as if its own FDD had diagnosed it; it is then out of the formation,
-    stopped at ``parked_at_m`` [m] (world frame), a fixed obstacle for the chapter-5 planner."""
-
-    robot: str
-    slot_m: tuple[float, float]
-    t_s: float
-    wheel: str
-    gamma: float
-    parked_at_m: tuple[float, float]
-
-
-@dataclass(frozen=True)
-class ExecutiveParams:
-    """Settings of the team executive (the scenario's ``ftcc`` block)."""
-
-    ftcc: FTCCParams = field(default_factory=FTCCParams)
-    park_distance_m: float = 1.0
-    """The leaving robot drives this far, 45° off its heading away from the team (0: stops in place)."""
-    park_speed_m_s: float = 0.1
-    park_hold_s: float = 2.0
-    """Zero duty from this long [s] after the parking reference has arrived (assumption: settling)."""
-    done_tolerance_m: float = 0.1
-    """Every healthy follower this close to its reference [m]: the re-assignment is done."""
-    reconfiguration: Literal["formation", "pso"] = "formation"
-    transition: TransitionParams = field(default_factory=TransitionParams)
-    """``formation``: the checked transition on the move (``controllers.station.moving_reconfiguration``)."""
-    planning: PlanningParams = field(default_factory=PlanningParams)
-    settle_s: float = 4.0
-    """With PSO: the team rests this long [s] after the pause ramp before the plan is made."""
-    virtual_fault: VirtualFault | None = None
-    avoidance_range_m: float = 0.0
-    """The followers' impedance avoidance acts out to this range [m] (0: none run it)."""
-    contact_window_s: float = 1.0
-    """An alarm from a robot near contact this recently [s] is no evidence (the contact watch's hold)."""
-
-
-class Rewiring(NamedTuple):
-    """What the executive asks for after one period: log ``events``, send ``commands`` to the stations,
-    and let each robot in ``follows`` listen to the named leader's broadcasts (None: to nobody)."""
-
-    events: list[TeamEvent]
-    commands: list[tuple[str, StationCommand]]
-    follows: dict[str, str | None]
 
 
 class TeamExecutive:

@@ -1,5 +1,6 @@
 """Package boundaries: every module of ``controllers`` imports with ``twin`` and ``mujoco`` unimportable, and
-``twin.lab`` (the lab-chain blocks) with ``mujoco`` unimportable."""
+``twin.lab`` (the lab-chain blocks) with ``mujoco`` unimportable; no module over 450 lines and at most ten
+entries at the top of ``twin/`` (the layout of issue 12)."""
 
 from __future__ import annotations
 
@@ -32,3 +33,19 @@ def test_package_imports_without_what_it_must_not_use(package: str, blocked: tup
     proc = _import_all(package, blocked)
     assert proc.returncode == 0, proc.stderr
     assert int(proc.stdout) >= 5  # the walk found the package's modules
+
+
+MAX_MODULE_LINES = 450
+"""Issue 12's bound: a module longer than this is several modules in one."""
+
+
+def test_modules_stay_small_and_the_twin_shows_its_rooms() -> None:
+    long = {
+        str(p.relative_to(ROOT)): n
+        for package in ("twin", "controllers")
+        for p in (ROOT / package).rglob("*.py")
+        if (n := len(p.read_text().splitlines())) > MAX_MODULE_LINES
+    }
+    assert long == {}
+    top = sorted(p.name for p in (ROOT / "twin").iterdir() if p.name != "__pycache__")
+    assert len(top) <= 10, top

@@ -1,4 +1,5 @@
-"""``twin bench``: performance figures measured side by side in one run (a benchmark, not a test).
+"""``twin bench``: performance figures measured side by side in one run (a benchmark, not a test); and
+``fault_space``, the fault-tolerance matrix of the shipped FTCC teams (``python -m twin.bench.fault_space``).
 
 Absolute times vary on shared machines; ratios measured in the same process, interleaved, are what to
 compare. Each figure is the median of ``repeats`` interleaved repetitions.

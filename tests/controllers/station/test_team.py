@@ -20,7 +20,8 @@ from controllers.station.contract import (
     RearmDiagnosis,
     Track,
 )
-from controllers.station.team import ExecutiveParams, Rewiring, TeamExecutive
+from controllers.station.team import TeamExecutive
+from controllers.station.team_settings import ExecutiveParams, Rewiring
 from controllers.trajectory import Circle
 
 SQ2 = math.sqrt(2.0)

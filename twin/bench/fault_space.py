@@ -14,8 +14,8 @@ the scenario's own plant and sensors, seed 0 unless told, and scored:
 - ``stopped``: the executive found no safe transition and stopped the team (``reconfiguration_failed``);
   such a case is safe but not back in formation, and counts as an exception to explain.
 
-``python -m twin.fault_space --out runs/fault_space --table docs/fault_space.md`` runs the whole matrix
-(160 cases, about 30 min on two cores) and writes the table; ``--teams`` and ``--sample`` narrow it.
+``python -m twin.bench.fault_space --out runs/fault_space --table docs/fault_space.md`` runs the whole matrix
+(160 cases, about 80 min on two cores) and writes the table; ``--teams`` narrows it to some teams.
 ch4_sim3_recoordination is ch4_sim2_hungarian's team with another fault: the matrix replaces the fault,
 so its cases are ch4_sim2_hungarian's and are run once, under that name.
 """
@@ -208,9 +208,9 @@ PAGE_INTRO = """# The fault space of the FTCC teams
 Every robot × wheel × {{γ = 0.85 (severe), γ = 0.4 (non-severe)}} × two fault times of each shipped FTCC team,
 on the team's own plant and sensors, seed {seed}: {n} cases. Made by
 
-    python -m twin.fault_space --out runs/fault_space --table docs/fault_space.md --json runs/fault_space.json
+    python -m twin.bench.fault_space --out runs/fault_space --table docs/fault_space.md --json runs/fault_space.json
 
-(about 80 min on two cores; `twin/fault_space.py` says how each case is built and scored).
+(about 80 min on two cores; `twin/bench/fault_space.py` says how each case is built and scored).
 `ch4_sim3_recoordination` is `ch4_sim2_hungarian`'s team with another fault: its cases are those of
 `ch4_sim2_hungarian`. The lab teams run 55 s with the errors "after" from 25 s after the decision
 (a transition that lets the faulty robot out first takes longer than the thesis's), `ch5_sim_pso` 130 s
@@ -273,7 +273,7 @@ def _run(args: tuple[Case, Path]) -> Result:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m twin.fault_space", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="python -m twin.bench.fault_space", description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=Path("runs/fault_space"), help="where the runs go")
     parser.add_argument("--teams", nargs="*", help="only these teams (scenario ids)")
     parser.add_argument("--seed", type=int, default=0)

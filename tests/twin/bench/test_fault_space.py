@@ -6,11 +6,11 @@
   scenario's line shape) within the lab bounds (8 cm, 10°) once the transition is over.
 - A healthy robot rammed from the side and pushed by another raises no alarm (the contact gate), while
   the same push without the gate does (what the gate is for).
-- A sample of the fault-space matrix (``twin.fault_space``): every team, every robot of it at least once
+- A sample of the fault-space matrix (``twin.bench.fault_space``): every team, every robot of it at least once
   (ch4_sim3_recoordination's cases are ch4_sim2_hungarian's team, shared between them), both γ classes.
   Each must be safe (no robot–robot contact, no false alarm), decide as γ̄ = 0.65 says, and end in
   formation within the team's bounds, or stop safely with the reason in a ``reconfiguration_failed``
-  event. The whole matrix: ``python -m twin.fault_space`` (docs/fault_space.md).
+  event. The whole matrix: ``python -m twin.bench.fault_space`` (docs/fault_space.md).
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from pathlib import Path
 
 import pytest
 
-from twin.fault_space import Case, run_case, scenario_for
+from twin.bench.fault_space import Case, run_case, scenario_for
 from twin.outputs.runlog import read_events
 from twin.runner import run_scenario
 from twin.scenario import Scenario, scenario_path
