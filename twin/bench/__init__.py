@@ -7,6 +7,9 @@ compare. Each figure is the median of ``repeats`` interleaved repetitions.
 - ``ch3_sim1_infinity_rtf``: real-time factor of the whole ch3_sim1_infinity loop on the physics plant
   (simulated seconds per wall second, one core), including controller, logging and sensors; and the same
   on the kinematic plant (``ch3_sim1_infinity_rtf_kinematic``).
+- ``run_over_bare_mj_step``: the whole ``twin run ch3_sim1_infinity`` process (no video; interpreter start,
+  imports, loop, metrics and plots) against that bare ``mj_step`` (below): what a user waits for.
+- ``kinematic_over_physics_loop``: the loop's wall time on the ideal kinematic plant over that on physics.
 - ``loop_over_bare_mj_step``: wall time of that loop divided by bare ``mj_step`` of the same compiled scene
   over the same motion (the run's own voltages replayed frame by frame: turning costs MuJoCo more solver
   iterations than driving straight, so a constant-voltage run would flatter the ratio).
@@ -42,6 +45,8 @@ compare. Each figure is the median of ``repeats`` interleaved repetitions.
 
 from __future__ import annotations
 
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -75,10 +80,19 @@ def _bare_mj_step_s(scenario: str, run_dir: Path) -> float:
     return time.perf_counter() - start
 
 
+def _process_s(scenario: str, out: Path) -> float:
+    """Wall time of the whole ``twin run SCENARIO`` process (plots, no video), start to exit."""
+    start = time.perf_counter()
+    subprocess.run(
+        [sys.executable, "-m", "twin.cli", "run", scenario, "--out", str(out)], check=True, capture_output=True
+    )
+    return time.perf_counter() - start
+
+
 def run_bench(repeats: int = 3) -> dict[str, Any]:
     """Run every benchmark; print a table and return the figures as a flat dict."""
     scenario = "ch3_sim1_infinity"
-    loops, bares, kin, solve = [], [], [], []
+    loops, bares, kin, solve, processes = [], [], [], [], []
     with tempfile.TemporaryDirectory() as tmp:
         for _ in range(repeats):
             scn, path = load_scenario(scenario)
@@ -88,6 +102,7 @@ def run_bench(repeats: int = 3) -> dict[str, Any]:
             bares.append(_bare_mj_step_s(scenario, outcome.run_dir))
             scn_k, _ = load_scenario(scenario, {"plant": "kinematic"})
             kin.append(run_scenario(scn_k, path, Path(tmp)).metrics["wall_s"])
+            processes.append(_process_s(scenario, Path(tmp) / "process"))
         duration = scn.duration_s
         video = measure_fps(outcome.run_dir)
         controllers = controller_figures(Path(tmp), repeats)
@@ -98,6 +113,8 @@ def run_bench(repeats: int = 3) -> dict[str, Any]:
         "ch3_sim1_infinity_rtf_kinematic": duration / kin_s,
         "bare_mj_step_rtf": duration / bare_s,
         "loop_over_bare_mj_step": loop_s / bare_s,
+        "run_over_bare_mj_step": float(np.median(processes)) / bare_s,
+        "kinematic_over_physics_loop": kin_s / loop_s,
         "osqp_update_solve_us_median": solve[0],
         "osqp_update_solve_us_p99": solve[1],
         **controllers,
@@ -112,6 +129,8 @@ def run_bench(repeats: int = 3) -> dict[str, Any]:
 _TARGETS = {
     "ch3_sim1_infinity_rtf": "≥ 100",
     "loop_over_bare_mj_step": "≤ 1.3",
+    "run_over_bare_mj_step": "≤ 2.5",
+    "kinematic_over_physics_loop": "≤ 0.1",
     "osqp_update_solve_us_median": "≤ 50",
     "render_encode_fps_640x480": "≥ 100",
     "nmpc_over_lmpc_step": "≥ 50",
