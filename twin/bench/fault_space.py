@@ -15,7 +15,7 @@ the scenario's own plant and sensors, seed 0 unless told, and scored:
   such a case is safe but not back in formation, and counts as an exception to explain.
 
 ``python -m twin.bench.fault_space --out runs/fault_space --table docs/fault_space.md`` runs the whole matrix
-(160 cases, about 80 min on two cores) and writes the table; ``--teams`` narrows it to some teams.
+(160 cases, 26 min on two cores here) and writes the table; ``--teams`` narrows it to some teams.
 ch4_sim3_recoordination is ch4_sim2_hungarian's team with another fault: the matrix replaces the fault,
 so its cases are ch4_sim2_hungarian's and are run once, under that name.
 """
@@ -210,11 +210,11 @@ on the team's own plant and sensors, seed {seed}: {n} cases. Made by
 
     python -m twin.bench.fault_space --out runs/fault_space --table docs/fault_space.md --json runs/fault_space.json
 
-(about 80 min on two cores; `twin/bench/fault_space.py` says how each case is built and scored).
+(160 cases, 26 min on two cores here; `twin/bench/fault_space.py` says how each case is built and scored).
 `ch4_sim3_recoordination` is `ch4_sim2_hungarian`'s team with another fault: its cases are those of
 `ch4_sim2_hungarian`. The lab teams run 55 s with the errors "after" from 25 s after the decision
 (a transition that lets the faulty robot out first takes longer than the thesis's), `ch5_sim_pso` 130 s
-(before its leader halts at the end of its line: `Team.after_decision_s`) with the errors from 75 s after
+(before its leader halts at the end of its line: `Team.duration_s`) with the errors from 75 s after
 the decision (its faulty robot parks first, on its weak motor). Columns: the decision(s) taken;
 robot–robot contact episodes; detections on motors without a fault; alarms dismissed as raised near
 contact; control periods the contact watch gated; the closest footprints from the decision to

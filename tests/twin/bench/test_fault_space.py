@@ -108,6 +108,7 @@ SAMPLE = [
     Case("ch4_sim2_hungarian", "leader", "right", 0.85, 35.0),  # ch4_sim3_recoordination's team
     Case("ch4_sim2_hungarian", "f3", "left", 0.4, 35.0),  # ch4_sim3_recoordination's team
     Case("ch4_exp1_severe", "leader", "left", 0.85, 18.0),
+    Case("ch4_exp1_severe", "leader", "right", 0.85, 12.0),  # stops safely (docs/fault_space.md)
     Case("ch4_exp2_degraded", "f2", "right", 0.4, 22.0),
     Case("ch4_exp2_degraded", "f1", "right", 0.85, 13.0),
     Case("ch5_sim_pso", "f4", "left", 0.85, 35.0),
@@ -115,7 +116,8 @@ SAMPLE = [
     Case("ch5_sim_pso", "f1", "right", 0.85, 45.0),
     Case("ch5_sim_pso", "f3", "right", 0.4, 35.0),
 ]
-"""Every team and robot, both γ classes; ch5_sim_pso's F2 is ``tests/twin/test_ch4_scenarios.py``'s."""
+"""Every team and robot, both γ classes, one case that stops safely; ch5_sim_pso's F2 is
+``tests/twin/test_ch4_scenarios.py``'s."""
 
 
 @pytest.mark.parametrize("case", SAMPLE, ids=lambda c: c.id)
