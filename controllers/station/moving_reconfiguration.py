@@ -141,6 +141,7 @@ def search(
         team = _team_forecast(plan, mission, poses, steps, fixed, params, times, {})
         return team.transition(None, team.check)
     best: Transition | None = None
+    kept_off: Clearance | None = None  # the parking place closest to keeping off, when none does
     straight = _team_forecast(plan, mission, poses, steps, fixed, params, times, {})
     goals = _parking_candidates(poses[plan.faulty], straight.forecast, park_distance_m, params)
     for rate in (1.0, *WAIT_RATES):  # on the move first; else the team slows down until the robot is out
@@ -149,15 +150,20 @@ def search(
             resume = None if rate == 1.0 else path.arrival_s + PAUSE_RAMP_S
             team_mission = mission if resume is None else Paused(mission, t, PAUSE_RAMP_S, resume, rate)
             leaving = {plan.faulty: headings(trajectory_xy(path, times), poses[plan.faulty][2])}
-            parked = body_centre(leaving[plan.faulty][-1])
-            if any(np.hypot(*(parked - body_centre(np.array(g)))) < keep_off_m for g in (keep_off or {}).values()):
+            parked = body_centre(np.array([goal[0], goal[1], leaving[plan.faulty][-1][2]]))  # at the goal
+            apart = {n: float(np.hypot(*(parked - body_centre(np.array(g))))) for n, g in (keep_off or {}).items()}
+            if apart and (n := min(apart, key=apart.__getitem__)) and apart[n] < keep_off_m:
+                if kept_off is None or apart[n] - keep_off_m > kept_off.margin_m:
+                    kept_off = Clearance(apart[n] - keep_off_m, apart[n], (plan.faulty, f"{n}'s slot"), path.arrival_s)
                 continue
             team = _team_forecast(plan, team_mission, poses, steps, fixed, params, times, leaving)
             if best is None or team.check.margin_m > best.check.margin_m:
                 best = team.transition(goal, team.check, resume, rate)
             if team.check.ok:
                 return best
-    assert best is not None  # there is always the candidate of stopping in place
+    if best is None:  # every parking place is too close to a slot: refused, the closest named
+        assert kept_off is not None
+        return straight.transition(None, kept_off)
     return best
 
 

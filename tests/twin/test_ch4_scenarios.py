@@ -126,6 +126,19 @@ def test_ch5_sim_reconfigures_along_minimum_time_paths(tmp_path: Path) -> None:
         assert m[f"formation_distance_error_after_m.{f}"] <= 0.05
 
 
+def test_ch5_sim_cut_short_while_its_faulty_robot_parks(tmp_path: Path) -> None:
+    """``--duration 60``: the run ends while F2 is still driving out on its weak motor. Its parking place is
+    checked at the place itself (body centre ≥ the keep-off from every new slot), not where the shortened
+    forecast leaves it: the team pauses, F2 leaves, nothing collides and no plan is made yet."""
+    scn, path = load_scenario("ch5_sim_pso", {"duration_s": 60.0})
+    outcome = run_scenario(scn, path, tmp_path, plots=False)
+    events = read_events(outcome.run_dir)
+    (assignment,) = [e for e in events if e["type"] == "assignment"]
+    assert outcome.metrics["status"] == "ok" and outcome.metrics["collisions"] == 0
+    assert assignment["transition"]["check"]["margin_m"] >= 0 and assignment["park_goal_m"] is not None
+    assert not [e for e in events if e["type"] in ("reconfiguration", "reconfiguration_failed")]
+
+
 def test_ch5_lab_reconfigures_around_a_virtual_faulty_robot(tmp_path: Path) -> None:
     """§5.4 (issue 6), lab sensors: the virtual F1's severe fault leads to the Hungarian assignment of
     the thesis (F2 keeps S2, F3 moves to S1); F3's straight route passes through the stopped leader, so

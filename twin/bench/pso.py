@@ -10,7 +10,6 @@ from typing import Any
 
 import numpy as np
 
-from controllers.station.team import PAUSE_RAMP_S
 from twin.outputs.runlog import read_events
 from twin.runner import run_scenario
 from twin.scenario import load_scenario
@@ -21,21 +20,18 @@ def reconfiguration_problem(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int, float, dict[str, Any]]:
     """The chapter-5 problem ``twin run SCENARIO`` solves: ``(pose0, targets, obstacles, n, D, event)``.
 
-    The scenario is run until its plan is made (its first fault, a margin for the detection, the diagnosis
-    window, the pause ramp and the settling time) and the problem is read from its ``reconfiguration``
-    event: the followers' estimated start poses, their slots around the stopped leader, the fixed robots,
-    and the scenario's n and D. Raises RuntimeError if the run made no plan."""
+    The scenario is run whole (when the plan is made depends on how long the faulty robot takes to park)
+    and the problem is read from its ``reconfiguration`` event: the followers' estimated start poses, their
+    slots around the stopped leader, the fixed robots, and the scenario's n and D. Raises RuntimeError if
+    the run made no plan."""
     scn, path = load_scenario(scenario)
     ftcc = scn.ftcc
     if ftcc is None or ftcc.reconfiguration != "pso":
         raise RuntimeError(f"{scenario}: no CPTD + PSO reconfiguration (ftcc.reconfiguration: pso)")
-    onsets = [f.t_s for f in scn.faults] + ([ftcc.virtual_fault.t_s] if ftcc.virtual_fault else [])
-    t_plan = min(onsets) + 2.0 + ftcc.diagnosis_window_s + PAUSE_RAMP_S + ftcc.pso_settle_s + 1.0
-    scn, _ = load_scenario(scenario, {"duration_s": min(scn.duration_s, t_plan)})
     run_dir = run_scenario(scn, path, out_root).run_dir
     event = next((e for e in read_events(run_dir) if e["type"] == "reconfiguration"), None)
     if event is None:
-        raise RuntimeError(f"{scenario}: no reconfiguration event by t = {t_plan:.2f} s")
+        raise RuntimeError(f"{scenario}: its run made no reconfiguration plan")
     return (
         np.array(event["start_poses"]),
         np.array(event["targets_m"]),
