@@ -380,24 +380,57 @@ def plan(
     assert best is not None
     v, w, dt_scaled = unpack(time_scaled(best.x, lower, upper), m, n_intervals)
     dt = float(dt_scaled)
-    poses = integrate(pose0, v, w, np.full(m, dt))
-    steps = max(1, math.ceil(dt / TRAJECTORY_PERIOD_S))
-    xy = sample_along(pose0, v, w, np.full(m, dt), steps)  # (m, K, 2)
-    yaw = pose0[:, 2:3] + np.concatenate([np.zeros((m, 1)), np.cumsum(np.repeat(w * (dt / steps), steps, 1), 1)], 1)
-    t = np.arange(n_intervals * steps + 1) * (dt / steps)
-    obst = np.zeros((0, 2)) if obstacles is None else np.asarray(obstacles, dtype=float).reshape(-1, 2)
-    body = xy - body_offset_m * np.stack([np.cos(yaw), np.sin(yaw)], -1)
+    t, trajectory, body = _sampled(pose0, v, w, dt, n_intervals, body_offset_m)
     return ReconfigurationPlan(
         v,
         w,
         dt,
-        poses,
+        integrate(pose0, v, w, np.full(m, dt)),
         t,
-        np.concatenate([xy, yaw[..., None]], -1),
-        _min_distance(body, obst, None if obstacle_distance_m is None else np.asarray(obstacle_distance_m) - D),
+        trajectory,
+        _constraint_distance(body, obstacles, obstacle_distance_m, D),
         _is_feasible(best, lower, upper, m, n_intervals),
         best,
     )
+
+
+def design_min_distance(
+    x: np.ndarray,
+    pose0: np.ndarray,
+    n_intervals: int,
+    D: float,
+    bounds: tuple[np.ndarray, np.ndarray],
+    obstacles: np.ndarray | None = None,
+    body_offset_m: float = 0.0,
+    obstacle_distance_m: np.ndarray | None = None,
+) -> float:
+    """``ReconfigurationPlan.min_distance_m`` of any optimiser's design x, sampled as ``plan`` samples its own
+    (``twin bench`` compares optimisers on it); the arguments are ``make_objective``'s."""
+    pose0 = np.asarray(pose0, dtype=float)
+    v, w, dt = unpack(time_scaled(x, *bounds), len(pose0), n_intervals)
+    body = _sampled(pose0, v, w, float(dt), n_intervals, body_offset_m)[2]
+    return _constraint_distance(body, obstacles, obstacle_distance_m, D)
+
+
+def _sampled(
+    pose0: np.ndarray, v: np.ndarray, w: np.ndarray, dt: float, n_intervals: int, body_offset_m: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A design's times (K,) [s], poses (m, K, 3) and body centres (m, K, 2) [m], ``TRAJECTORY_PERIOD_S``
+    apart or less."""
+    m = len(pose0)
+    steps = max(1, math.ceil(dt / TRAJECTORY_PERIOD_S))
+    xy = sample_along(pose0, v, w, np.full(m, dt), steps)  # (m, K, 2)
+    yaw = pose0[:, 2:3] + np.concatenate([np.zeros((m, 1)), np.cumsum(np.repeat(w * (dt / steps), steps, 1), 1)], 1)
+    t = np.arange(n_intervals * steps + 1) * (dt / steps)
+    body = xy - body_offset_m * np.stack([np.cos(yaw), np.sin(yaw)], -1)
+    return t, np.concatenate([xy, yaw[..., None]], -1), body
+
+
+def _constraint_distance(
+    body: np.ndarray, obstacles: np.ndarray | None, obstacle_distance_m: np.ndarray | None, D: float
+) -> float:
+    obst = np.zeros((0, 2)) if obstacles is None else np.asarray(obstacles, dtype=float).reshape(-1, 2)
+    return _min_distance(body, obst, None if obstacle_distance_m is None else np.asarray(obstacle_distance_m) - D)
 
 
 def _min_distance(xy: np.ndarray, obstacles: np.ndarray, excess_m: np.ndarray | None = None) -> float:

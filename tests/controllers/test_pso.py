@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from controllers.cptd import design_bounds
 from controllers.pso import PSOParams, minimise
-from controllers.reconfiguration import ReconfigurationWeights, plan
+from controllers.reconfiguration import ReconfigurationWeights, design_min_distance, plan
 
 
 def _bowl(x: np.ndarray) -> np.ndarray:
@@ -72,3 +73,17 @@ def test_straight_line_minimum_time() -> None:
     assert result.feasible
     total = 2 * result.dt_s
     assert t_star - 1e-9 <= total <= 1.02 * t_star
+
+
+def test_design_min_distance_is_the_plans_own() -> None:
+    """Two robots abreast 1 m apart drive to slots 2 m ahead with a fixed robot beyond them; D between body
+    centres 0.14 m behind q. ``design_min_distance`` of the PSO's own design (what ``twin bench`` applies to
+    its peers' designs) is the plan's ``min_distance_m``; the start is one of its samples, so it is ≤ 1 m."""
+    pose0 = np.array([[0.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+    targets = np.array([[2.0, 0.0], [2.0, 1.0]])
+    fixed, apart = np.array([[4.0, 0.5]]), np.array([0.7])
+    result = plan(
+        pose0, targets, 2, 0.5, None, PSOParams(seed=0), obstacles=fixed, body_offset_m=0.14, obstacle_distance_m=apart
+    )
+    d = design_min_distance(result.pso.x, pose0, 2, 0.5, design_bounds(2, 2), fixed, 0.14, apart)
+    assert result.feasible and d == result.min_distance_m and 0.5 <= d <= 1.0 + 1e-12

@@ -18,7 +18,8 @@ from twin.scenario import load_scenario
 def reconfiguration_problem(
     scenario: str, out_root: Path
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int, float, dict[str, Any]]:
-    """The chapter-5 problem ``twin run SCENARIO`` solves: ``(pose0, targets, obstacles, n, D, event)``.
+    """The chapter-5 problem ``twin run SCENARIO`` solves: ``(pose0, targets, obstacles, n, D, event)``; the
+    event also gives the clearance (``bodies``: D between body centres) and each obstacle's distance.
 
     The scenario is run whole (when the plan is made depends on how long the faulty robot takes to park)
     and the problem is read from its ``reconfiguration`` event: the followers' estimated start poses, their
@@ -37,7 +38,7 @@ def reconfiguration_problem(
         np.array(event["targets_m"]),
         np.array(event["obstacles_m"]),
         ftcc.pso_intervals,
-        ftcc.pso_safety_distance_m,
+        float(event["D_m"]),
         event,
     )
 
@@ -68,26 +69,22 @@ def pso_figures(tmp: Path) -> dict[str, Any]:
     """
     from scipy.optimize import differential_evolution
 
-    from controllers.cptd import design_bounds, sample_along, time_scaled, unpack
+    from controllers.cptd import design_bounds, time_scaled, unpack
+    from controllers.footprint import BODY_CENTRE_BEHIND_Q_M
     from controllers.pso import PSOParams
-    from controllers.reconfiguration import arc_particles, make_objective, plan
+    from controllers.reconfiguration import arc_particles, design_min_distance, make_objective, plan
 
     pose0, targets, obstacles, n, D, event = reconfiguration_problem("ch5_sim_pso", tmp)
     m = len(pose0)
     params = PSOParams()
     lower, upper = design_bounds(m, n)
-    cost = make_objective(pose0, targets, n, D, obstacles=obstacles)
+    # the run's constraint: D between body centres, each fixed robot's and obstacle's own distance
+    body = BODY_CENTRE_BEHIND_Q_M if event["clearance"] == "bodies" else 0.0
+    apart = np.array(event["obstacle_distance_m"])
+    cost = make_objective(pose0, targets, n, D, obstacles=obstacles, body_offset_m=body, obstacle_distance_m=apart)
 
     def min_distance(x: np.ndarray) -> float:
-        v, w, dt = unpack(time_scaled(x, lower, upper), m, n)
-        pos = sample_along(pose0, v, w, np.full(m, dt), max(1, math.ceil(float(dt) / 0.01)))
-        i, j = np.triu_indices(m, 1)
-        return float(
-            min(
-                np.linalg.norm(pos[i] - pos[j], axis=-1).min(),
-                np.linalg.norm(pos[:, :, None] - obstacles, axis=-1).min(),
-            )
-        )
+        return design_min_distance(x, pose0, n, D, (lower, upper), obstacles, body, apart)
 
     def figures(name: str, x: np.ndarray, c: float) -> dict[str, Any]:
         dt = float(unpack(time_scaled(x, lower, upper), m, n)[2])
@@ -99,7 +96,9 @@ def pso_figures(tmp: Path) -> dict[str, Any]:
         }
 
     start = time.perf_counter()
-    ours = plan(pose0, targets, n, D, pso_params=params, obstacles=obstacles)
+    ours = plan(
+        pose0, targets, n, D, pso_params=params, obstacles=obstacles, body_offset_m=body, obstacle_distance_m=apart
+    )
     pso_s = time.perf_counter() - start
     target = ours.pso.cost * (1.0 + 1e-9)
     out: dict[str, Any] = {
