@@ -141,7 +141,7 @@ def assign_slots(robot_xy: np.ndarray, slot_xy: np.ndarray) -> np.ndarray:
     robot_xy (n, 2), slot_xy (m, 2) in the same frame [m]. With n > m the robots left without a
     slot get −1; with n < m some slots stay empty.
     """
-    from scipy.optimize import linear_sum_assignment  # here: scipy.optimize costs ~0.6 s to import
+    from scipy.optimize import linear_sum_assignment  # here: scipy.optimize costs ~0.3 s to import (-X importtime)
 
     rows, cols = linear_sum_assignment(cost_matrix(robot_xy, slot_xy))
     slots = np.full(len(robot_xy), -1, dtype=int)

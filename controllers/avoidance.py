@@ -133,7 +133,8 @@ class ImpedanceAvoidance:
         self.Ts = Ts
         a = np.array([[0.0, 1.0], [-p.stiffness_n_m / p.inertia_n_s2_rad, -p.damping_n_s_rad / p.inertia_n_s2_rad]])
         b = np.array([[0.0], [1.0 / p.inertia_n_s2_rad]])
-        from scipy.signal import cont2discrete  # here: scipy.signal costs ~0.5 s to import, most runs need none
+        # imported here: scipy.signal costs ~1.4 s to import (-X importtime), most runs need none
+        from scipy.signal import cont2discrete
 
         ad, bd, _, _, _ = cont2discrete((a, b, np.array([[1.0, 0.0]]), np.zeros((1, 1))), Ts, method="zoh")
         self.A_d: np.ndarray = ad

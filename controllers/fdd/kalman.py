@@ -190,7 +190,7 @@ class AugmentedStateFilter:
         self.A, self.B = np.asarray(A, dtype=float), np.asarray(B, dtype=float)
         n, m = self.B.shape
         self.n = n
-        from filterpy.kalman import KalmanFilter  # here: filterpy pulls in scipy.stats (~1 s to import)
+        from filterpy.kalman import KalmanFilter  # here: it pulls in scipy.stats (~0.8 s, -X importtime)
 
         kf = KalmanFilter(dim_x=n + m, dim_z=C.shape[0], dim_u=n)
         kf.x = np.zeros(n + m)

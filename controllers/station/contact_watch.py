@@ -20,17 +20,20 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from controllers.footprint import clearance_m
+from controllers.footprint import REACH_M, clearance_m
+from controllers.numerics import TIME_TOL_S
 from controllers.station.contract import ControlStep, HoldDiagnosis
 
 
 @dataclass(frozen=True)
 class ContactWatchParams:
     distance_m: float = 0.05
-    """Footprints this close [m] count as contact. Assumption: the lab's 0.02 s mocap latency at the
-    team's 0.6 m/s at most is 1.2 cm; the rest is margin for the estimate's error."""
+    """Footprints this close [m] count as contact. Assumption: at the team's 0.6 m/s at most, the lab's 10 ms
+    mocap latency is 6 mm and a 50 ms control period 3 cm between two looks; the rest is margin for the
+    estimate's error."""
     hold_s: float = 1.0
-    """No FDD evidence for this long [s] after the last period near contact (the FDD's slip hold)."""
+    """No FDD evidence for this long [s] after the last period near contact (the FDD's slip hold); the team
+    executive decides on no alarm raised within it either."""
 
 
 class ContactWatch:
@@ -53,6 +56,8 @@ class ContactWatch:
         i, j = self._pairs
         known = np.isfinite(poses).all(1)
         keep = known[i] & known[j]
+        # q within REACH_M of every footprint point: farther apart than this, no pair can be near
+        keep[keep] = np.hypot(*(poses[i[keep], :2] - poses[j[keep], :2]).T) <= 2 * REACH_M + self.params.distance_m
         near = np.zeros(len(self.names), dtype=bool)
         if keep.any():
             close = clearance_m(poses[i[keep]], poses[j[keep]]) < self.params.distance_m
@@ -65,6 +70,6 @@ class ContactWatch:
             orders.append((name, HoldDiagnosis(t + self.params.hold_s)))
         return orders
 
-    def near_since(self, name: str, t: float, window_s: float) -> bool:
-        """Whether ``name`` was near contact within ``window_s`` before t [s]."""
-        return t - self.last_near_s.get(name, -math.inf) <= window_s + 1e-9
+    def near_since(self, name: str, t: float) -> bool:
+        """Whether ``name`` was near contact within ``hold_s`` before t [s]."""
+        return t - self.last_near_s.get(name, -math.inf) <= self.params.hold_s + TIME_TOL_S

@@ -14,7 +14,7 @@ footprints apart until the run's end:
   (``ROUTES``; a follower crossing from one side of the leader to the other), or started later
   (``RAMP_DELAYS_S``: the faulty robot gets out of the way first);
 - the faulty robot drives in a straight line at its exit speed (``exit_speed_m_s``: what its diagnosed
-  motor allows) to a parking place; candidates 45°, 90° and 0° off its heading (not behind it: it cannot
+  motor allows) to a parking place; candidates ±45°, ±90° and 0° off its heading (not behind it: it cannot
   turn on the spot), the side away from the team first (``controllers.ftcc.parking_goal``), at 1, 2 and
   3 × ``park_distance_m`` and 1 to 3 m, nearest first, inside the floor, and finally stopping where it is;
 - for each re-assignment option (the new formation and, with ``ftcc.mirror``, its mirror image,
@@ -143,20 +143,22 @@ def search(
     best: Transition | None = None
     kept_off: Clearance | None = None  # the parking place closest to keeping off, when none does
     straight = _team_forecast(plan, mission, poses, steps, fixed, params, times, {})
-    goals = _parking_candidates(poses[plan.faulty], straight.forecast, park_distance_m, params)
+    exits = []  # (goal, path, the leaving robot's forecast) of each parking place kept off the slots
+    for goal in _parking_candidates(poses[plan.faulty], straight.forecast, park_distance_m, params):
+        path = ParkingPath(poses[plan.faulty][:2], goal, park_speed_m_s, t)
+        leaving = headings(trajectory_xy(path, times), poses[plan.faulty][2])
+        parked = body_centre(np.array([goal[0], goal[1], leaving[-1][2]]))  # at the goal
+        apart = {n: float(np.hypot(*(parked - body_centre(np.array(g))))) for n, g in (keep_off or {}).items()}
+        if apart and (n := min(apart, key=apart.__getitem__)) and apart[n] < keep_off_m:
+            if kept_off is None or apart[n] - keep_off_m > kept_off.margin_m:
+                kept_off = Clearance(apart[n] - keep_off_m, apart[n], (plan.faulty, f"{n}'s slot"), path.arrival_s)
+            continue
+        exits.append((goal, path, leaving))
     for rate in (1.0, *WAIT_RATES):  # on the move first; else the team slows down until the robot is out
-        for goal in goals:
-            path = ParkingPath(poses[plan.faulty][:2], goal, park_speed_m_s, t)
+        for goal, path, leaving in exits:
             resume = None if rate == 1.0 else path.arrival_s + PAUSE_RAMP_S
             team_mission = mission if resume is None else Paused(mission, t, PAUSE_RAMP_S, resume, rate)
-            leaving = {plan.faulty: headings(trajectory_xy(path, times), poses[plan.faulty][2])}
-            parked = body_centre(np.array([goal[0], goal[1], leaving[plan.faulty][-1][2]]))  # at the goal
-            apart = {n: float(np.hypot(*(parked - body_centre(np.array(g))))) for n, g in (keep_off or {}).items()}
-            if apart and (n := min(apart, key=apart.__getitem__)) and apart[n] < keep_off_m:
-                if kept_off is None or apart[n] - keep_off_m > kept_off.margin_m:
-                    kept_off = Clearance(apart[n] - keep_off_m, apart[n], (plan.faulty, f"{n}'s slot"), path.arrival_s)
-                continue
-            team = _team_forecast(plan, team_mission, poses, steps, fixed, params, times, leaving)
+            team = _team_forecast(plan, team_mission, poses, steps, fixed, params, times, {plan.faulty: leaving})
             if best is None or team.check.margin_m > best.check.margin_m:
                 best = team.transition(goal, team.check, resume, rate)
             if team.check.ok:

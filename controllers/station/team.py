@@ -127,8 +127,8 @@ class TeamExecutive:
         return out
 
     def _in_contact(self, name: str, t: float) -> bool:
-        """Whether ``name`` was near contact within the contact window (``contact_window_s``)."""
-        return self.contact is not None and self.contact.near_since(name, t, self.params.contact_window_s)
+        """Whether ``name`` was near contact within the contact watch's hold (``ContactWatchParams.hold_s``)."""
+        return self.contact is not None and self.contact.near_since(name, t)
 
     def _dismiss_in_contact(self, name: str, t: float, step: ControlStep, detected: list[int], out: Rewiring) -> None:
         """An alarm raised, or a diagnosis window open, while the robot was near contact: no evidence about

@@ -51,8 +51,6 @@ class ExecutiveParams:
     virtual_fault: VirtualFault | None = None
     avoidance_range_m: float = 0.0
     """The followers' impedance avoidance acts out to this range [m] (0: none run it)."""
-    contact_window_s: float = 1.0
-    """An alarm from a robot near contact this recently [s] is no evidence (the contact watch's hold)."""
 
 
 class Rewiring(NamedTuple):

@@ -12,7 +12,9 @@ the scenario's own plant and sensors, seed 0 unless told, and scored:
   (``formation_distance_error_after_m`` and, for the lab teams, ``formation_angle_error_after_deg``: the
   bounds of ``tests/twin/test_ch4_scenarios.py``);
 - ``stopped``: the executive found no safe transition and stopped the team (``reconfiguration_failed``);
-  such a case is safe but not back in formation, and counts as an exception to explain.
+  such a case is safe but not back in formation, and counts as an exception to explain;
+- ``final_speed_m_s``: the fastest robot's largest true speed over the run's last second (a stopped team
+  is at rest).
 
 ``python -m twin.bench.fault_space --out runs/fault_space --table docs/fault_space.md`` runs the whole matrix
 (160 cases, 26 min on two cores here) and writes the table; ``--teams`` narrows it to some teams.
@@ -33,9 +35,11 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from controllers.decision import GAMMA_BAR
 from controllers.qgv import WHEELS
-from twin.outputs.runlog import read_events
+from twin.outputs.runlog import read_events, table_columns
 from twin.runner import run_scenario
 from twin.scenario import Scenario, scenario_dict, scenario_path
 
@@ -104,6 +108,7 @@ class Result:
     transition_min_clearance_m: float | None
     worst_formation_error_m: float | None
     reason: str = ""
+    final_speed_m_s: float | None = None
 
     @property
     def ok(self) -> bool:
@@ -157,6 +162,9 @@ def run_case(case: Case, out_root: Path, keep: bool = False) -> Result:
     outcome = run_scenario(scn, scenario_path(case.team), out_root, plots=False)
     run_dir = Path(out_root) / scn.id
     result = score(case, outcome.metrics, read_events(run_dir), scn)
+    truth = table_columns(run_dir, "truth")
+    last = truth["t"] >= scn.duration_s - 1.0
+    result.final_speed_m_s = float(np.abs(truth["v"][last]).max())
     if not keep:
         shutil.rmtree(run_dir, ignore_errors=True)
     return result

@@ -142,8 +142,8 @@ class _Near:
     def __init__(self, robot: str, t_s: float) -> None:
         self.last_near_s = {robot: t_s}
 
-    def near_since(self, name: str, t: float, window_s: float) -> bool:
-        return t - self.last_near_s.get(name, -math.inf) <= window_s
+    def near_since(self, name: str, t: float) -> bool:
+        return t - self.last_near_s.get(name, -math.inf) <= 1.0  # ContactWatchParams.hold_s
 
 
 @pytest.mark.parametrize("near_at", [45.0, 45.3])

@@ -127,7 +127,8 @@ def test_a_fault_anywhere_is_safe_and_decided_right(tmp_path: Path, case: Case) 
     result = run_case(case, tmp_path)
     assert result.status == "ok" and result.contacts == 0 and result.false_alarms == 0, result
     assert result.decision_ok, result
-    if result.stopped:  # safe, and says why
-        assert "no " in result.reason
+    if result.stopped:  # safe, at rest, and says which pair (or plan) could not be kept apart
+        assert result.final_speed_m_s is not None and result.final_speed_m_s < 0.02, result
+        assert result.reason.startswith(("no transition keeps", "no plan keeps")), result
     else:
         assert result.formation_ok, result
