@@ -106,7 +106,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         return EXIT_INVALID
     from twin.outputs.render import RenderError, gl_backend
     from twin.physics.validator import VALIDATOR_EVENTS
-    from twin.runner import composed_scene, run_scenario  # heavy imports only once the input is valid
+    from twin.run.runner import composed_scene, run_scenario  # heavy imports only once the input is valid
 
     try:  # scenes whose bodies overlap at t = 0 are bad input too, refused before any run writes
         for scn, path in loaded:
@@ -163,7 +163,7 @@ def _progress(label: str, total_s: float):  # noqa: ANN202 - tqdm or None
 
 def _cmd_plot(run_dir: Path) -> int:
     from twin.outputs.plots import make_plots
-    from twin.stations import trajectory_of
+    from twin.run.stations import trajectory_of
 
     try:
         scn, path = load_scenario(str(run_dir / "scenario.yaml"))

@@ -1,4 +1,4 @@
-"""The team executive's settings (the scenario's ``ftcc`` block, built in ``twin.stations``), the virtual
+"""The team executive's settings (the scenario's ``ftcc`` block, built in ``twin.run.stations``), the virtual
 faulty robot of thesis §5.4, and what the executive returns each period (:class:`Rewiring`).
 
 Imports only ``controllers``: a real lab builds the same objects from its own configuration.

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from twin.outputs.runlog import table_columns
-from twin.runner import run_scenario
+from twin.run.runner import run_scenario
 from twin.scenario import load_scenario
 
 D_MIN_M = 0.5

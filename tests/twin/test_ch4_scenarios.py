@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from twin.outputs.runlog import read_events
-from twin.runner import run_scenario
+from twin.run.runner import run_scenario
 from twin.scenario import load_scenario
 
 

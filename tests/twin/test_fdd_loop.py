@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from twin.outputs.runlog import read_events, table_columns
-from twin.runner import run_scenario
+from twin.run.runner import run_scenario
 from twin.scenario import load_scenario, scenario_dict
 
 

@@ -18,7 +18,7 @@ from twin.cli import EXIT_FAILED, main
 from twin.lab.mocap import MocapParams
 from twin.outputs.runlog import read_events, table_columns
 from twin.physics.plant import MujocoPlant
-from twin.runner import run_scenario
+from twin.run.runner import run_scenario
 from twin.scenario import load_scenario
 
 TABLES = ("truth", "mocap", "control", "motors")

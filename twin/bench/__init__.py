@@ -60,7 +60,7 @@ from twin.bench.pso import pso_figures
 from twin.outputs.render import measure_fps
 from twin.outputs.runlog import table_columns
 from twin.physics.scene import build_scene, compile_model
-from twin.runner import run_scenario
+from twin.run.runner import run_scenario
 from twin.scenario import load_scenario
 
 

@@ -19,9 +19,9 @@ from controllers.station.contract import (
     RobotStation,
     StationCommand,
 )
-from twin.runner import run_scenario
+from twin.run.runner import run_scenario
+from twin.run.stations import make_station
 from twin.scenario import RobotCfg, Scenario, load_scenario
-from twin.stations import make_station
 
 
 def _with_controller(scn: Scenario, **fields: Any) -> Scenario:

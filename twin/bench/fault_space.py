@@ -40,7 +40,7 @@ import numpy as np
 from controllers.decision import GAMMA_BAR
 from controllers.qgv import WHEELS
 from twin.outputs.runlog import read_events, table_columns
-from twin.runner import run_scenario
+from twin.run.runner import run_scenario
 from twin.scenario import Scenario, scenario_dict, scenario_path
 
 

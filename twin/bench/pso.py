@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from twin.outputs.runlog import read_events
-from twin.runner import run_scenario
+from twin.run.runner import run_scenario
 from twin.scenario import load_scenario
 
 

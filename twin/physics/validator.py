@@ -18,7 +18,7 @@ robots), for each robot:
 Each event is raised once per episode, when the condition starts to hold, and names the robot, the time and
 the quantity; an episode ends when the robot is back on its wheels, upright within half the tilt bound,
 inside the floor, or below its motors' top speed (the hysteresis keeps a robot pushed at about the limit
-from raising an event per exposure). A run with any of them has ``status: invalid`` (``twin.runner``). The
+from raising an event per exposure). A run with any of them has ``status: invalid`` (``twin.run.runner``). The
 kinematic plant has no contacts and cannot tip, so only the arena and speed checks apply to it.
 """
 

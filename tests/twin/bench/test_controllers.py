@@ -9,8 +9,8 @@ import pytest
 
 from twin.bench.controllers import _recorded_run, _replayed_step_us
 from twin.outputs.runlog import table_columns
+from twin.run.stations import make_station
 from twin.scenario import load_scenario
-from twin.stations import make_station
 
 
 def test_replayed_controller_reproduces_every_duty_of_the_run(tmp_path: Path) -> None:

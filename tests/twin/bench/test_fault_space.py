@@ -22,7 +22,7 @@ import pytest
 
 from twin.bench.fault_space import Case, run_case, scenario_for
 from twin.outputs.runlog import read_events
-from twin.runner import run_scenario
+from twin.run.runner import run_scenario
 from twin.scenario import Scenario, scenario_path
 
 

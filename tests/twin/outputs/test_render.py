@@ -32,7 +32,7 @@ from twin.outputs.overlay import caption_text
 from twin.outputs.render import RenderInputError, RenderOptions, check_render_input, measure_fps, render_run
 from twin.outputs.replay import frame_times
 from twin.outputs.runlog import table_columns
-from twin.runner import run_scenario
+from twin.run.runner import run_scenario
 from twin.scenario import load_scenario
 
 

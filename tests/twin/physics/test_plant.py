@@ -58,7 +58,7 @@ def test_dc_motor_steady_speed_is_the_motor_equation() -> None:
 def test_spin_in_place_yaw_rate_matches_eq_2_5(plant_kind: str, tmp_path) -> None:
     """Opposite duties: the body turns at r(ω_R − ω_L)/(2h) about q, which hardly moves."""
     from twin.outputs.runlog import table_columns
-    from twin.runner import run_scenario
+    from twin.run.runner import run_scenario
 
     scn, path = load_scenario("spin_in_place", {"plant": plant_kind})
     run_dir = run_scenario(scn, path, tmp_path).run_dir
@@ -77,7 +77,7 @@ def test_spin_in_place_yaw_rate_matches_eq_2_5(plant_kind: str, tmp_path) -> Non
 def test_straight_line_at_low_pwm_matches_the_unicycle(tmp_path) -> None:
     """Equal low duty: the physics robot drives straight at r·ω of its wheels, like the unicycle."""
     from twin.outputs.runlog import table_columns
-    from twin.runner import run_scenario
+    from twin.run.runner import run_scenario
 
     scn, path = load_scenario("openloop_step", {"duration_s": 4.0})
     truth = table_columns(run_scenario(scn, path, tmp_path).run_dir, "truth", "leader")

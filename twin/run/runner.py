@@ -31,7 +31,6 @@ from twin.lab.mocap import MotionCapture
 from twin.lab.motor_driver import Fault, MotorDriver, MotorDriverParams
 from twin.lab.radio import RadioLink
 from twin.lab.rng import component_rng
-from twin.loop import FRAME_COLUMNS, MultiRateLoop, RobotChain
 from twin.outputs.metrics import compute_metrics
 from twin.outputs.runlog import RunLog
 from twin.physics.contacts import overlaps
@@ -39,8 +38,9 @@ from twin.physics.plant import KinematicPlant, MujocoPlant, Plant
 from twin.physics.rangefinder import RangeFinder
 from twin.physics.scene import build_scene, compile_model, save_scene
 from twin.physics.validator import VALIDATOR_EVENTS, RunValidator
+from twin.run.loop import FRAME_COLUMNS, MultiRateLoop, RobotChain
+from twin.run.stations import make_contact_watch, make_executive, make_station, trajectory_of
 from twin.scenario import FormationCfg, RobotCfg, Scenario, ScenarioError
-from twin.stations import make_contact_watch, make_executive, make_station, trajectory_of
 
 StationHook = Callable[[RobotCfg, RobotStation], RobotStation]
 """``run_scenario``'s ``station_hook``: (the robot's scenario entry, its station) → the station to run."""
