@@ -107,10 +107,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from twin.outputs.render import RenderError, gl_backend
     from twin.physics.validator import VALIDATOR_EVENTS
     from twin.run.runner import composed_scene, run_scenario  # heavy imports only once the input is valid
+    from twin.run.stations import check_controllers
 
-    try:  # scenes whose bodies overlap at t = 0 are bad input too, refused before any run writes
+    try:  # scenes whose bodies overlap at t = 0, and plug-ins that cannot be found, are bad input too
         for scn, path in loaded:
             composed_scene(scn, path)
+            check_controllers(scn, path)
     except ScenarioError as e:
         print(f"error: {e}", file=sys.stderr)
         return EXIT_INVALID
@@ -126,6 +128,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
         progress = _progress(scn.id, scn.duration_s)
         try:
             outcome = run_scenario(scn, path, args.out, progress, video=args.video, plots=args.plots)
+        except ScenarioError as e:  # a plug-in controller that cannot be built: nothing was written
+            print(f"error: {e}", file=sys.stderr)
+            status = max(status, EXIT_INVALID)
+            continue
         except RenderError as e:
             print(f"error: {scn.id}: {e}", file=sys.stderr)
             status = EXIT_FAILED

@@ -171,6 +171,9 @@ class ControlStep:
     estimate: tuple[float, float, float] | None = None
     """The station's newest pose estimate (x [m], y [m], yaw [rad]), None before the first: what the team
     executive knows of where the robot is."""
+    transmit: bool = True
+    """False: nothing goes over the radio this period (an external ground station's commands go out as
+    they arrive, not at the twin's control ticks); ``duty`` is then what the robot was last sent."""
 
 
 # ------------------------------------------------------------------------------ executive → station

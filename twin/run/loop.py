@@ -29,6 +29,18 @@ Order within a tick (fixed, so every period sees consistent data):
    the plant's ``ctrl``. With zero radio delay, a command computed in step 3 is applied in step 4 of the
    same tick.
 
+Two more things happen when asked for. The robots' **firmware watchdog** (``watchdog_s``): a robot whose
+radio delivered no command for that long stops its motors (duty 0, a ``watchdog_stop`` event) until the
+next command arrives. And a **world outside the process** (:class:`LoopIO`, ``twin serve``): the frames
+are then processed at every exposure, so each sample goes out the moment it reaches the ground station;
+before each control period the outside sees every robot's encoder readings (and, in lock-step, answers
+with its commands); at every tick the commands that arrived since the last are sent over the radio; and
+before each advance the outside may hold the simulation (to pace it to the wall clock).
+
+A station's step that takes longer than the control period is an overrun (counted in ``metrics.json``);
+for a robot whose chain has ``deadline`` the late command is not sent (a ``deadline_missed`` event), as
+the lab's fixed-rate loop would drop it.
+
 At the end of the run (or when the physics diverges, or a station raises or commands a non-finite duty: a
 ``run_failed`` event, with the station's traceback) the frames still in the buffer are processed too.
 """
@@ -46,18 +58,21 @@ import numpy as np
 
 from controllers.qgv import WHEELS
 from controllers.station.contact_watch import ContactWatch
-from controllers.station.contract import CONTROL_COLUMNS, ControlStep, LeaderBroadcast, RangeScan, RobotStation
+from controllers.station.contract import (
+    CONTROL_COLUMNS,
+    ControlStep,
+    LeaderBroadcast,
+    RangeScan,
+)
 from controllers.station.team import TeamExecutive
 from controllers.station.team_settings import Rewiring
-from twin.lab.encoders import Encoders
 from twin.lab.mocap import MotionCapture
-from twin.lab.motor_driver import MotorDriver
-from twin.lab.radio import RadioLink
 from twin.outputs.runlog import RunLog
 from twin.physics.contacts import Episode
 from twin.physics.plant import PhysicsDiverged, Plant, decode_frames
 from twin.physics.rangefinder import RangeFinder
 from twin.physics.validator import RunValidator
+from twin.run.chain import LoopIO, RobotChain
 
 #: Columns of the tables logged at every motion-capture frame (one row per robot), in order.
 FRAME_COLUMNS: dict[str, list[str]] = {
@@ -86,19 +101,6 @@ class StationFailed(RuntimeError):
 
 
 @dataclass
-class RobotChain:
-    """One robot's lab chain: ground station → radio → motor driver, and its wheel encoders."""
-
-    name: str
-    station: RobotStation
-    radio: RadioLink
-    driver: MotorDriver
-    encoders: Encoders
-    leader: int | None = None  # row of the robot whose broadcast this one follows
-    team_link: RadioLink | None = None  # the leader → this robot broadcast link
-
-
-@dataclass
 class LoopResult:
     ticks: int
     sim_time_s: float
@@ -106,6 +108,7 @@ class LoopResult:
     failed: str | None
     solve_us: list[float]
     step_us: list[float]
+    overruns: int
 
 
 class MultiRateLoop:
@@ -124,12 +127,16 @@ class MultiRateLoop:
         executive: TeamExecutive | None = None,
         validator: RunValidator | None = None,
         contact_watch: ContactWatch | None = None,
+        watchdog_s: float | None = None,
+        io: LoopIO | None = None,
     ) -> None:
         self.plant, self.robots, self.mocap, self.log = plant, robots, mocap, log
         self.rangefinder = rangefinder
         self.executive = executive
         self.contact_watch = contact_watch
         self.validator = validator
+        self.io = io
+        self.control_period_s = control_period_s
         self._t_end = 0.0
         self._rewire()
         self.dt = plant.dt
@@ -148,6 +155,10 @@ class MultiRateLoop:
         self._step_us: list[float] = []  # wall time of each robot's controller step (µs)
         self._held = np.array([r.radio.held for r in robots])  # duty each robot's receiver holds
         self._gamma = np.array([r.driver.gamma_true(0.0) for r in robots])  # switched at fault ticks
+        self._overruns = 0
+        self.n_watchdog = None if watchdog_s is None else max(1, round(watchdog_s / self.dt))
+        self._last_rx = np.zeros(len(robots), dtype=np.int64)  # tick of each robot's newest command
+        self._stopped = np.ones(len(robots), dtype=bool)  # at rest by the watchdog (or never commanded)
 
     def _rewire(self) -> None:
         """Who broadcasts to whom, from each chain's ``leader`` (re-read after the executive's rewiring)."""
@@ -170,7 +181,9 @@ class MultiRateLoop:
         nxt = next((f for f in self._fault_ticks if f > tick), None)
         if nxt is not None:
             candidates.append(nxt)
-        return min(candidates)
+        if self.n_watchdog is not None and not self._stopped.all():
+            candidates.append(int(self._last_rx[~self._stopped].min()) + self.n_watchdog)
+        return min(c for c in candidates if c > tick)
 
     def _schedule(self, t_arrival: float | None) -> None:
         if t_arrival is not None:
@@ -184,6 +197,8 @@ class MultiRateLoop:
             self._handle(tick, t_prev)
             while tick < self.n_end:
                 nxt = self._next_tick(tick)
+                if self.io is not None:
+                    self.io.pace(self._t(nxt))
                 self.plant.advance(nxt - tick)
                 t_prev, tick = self._t(tick), nxt
                 self._handle(tick, t_prev)
@@ -197,7 +212,8 @@ class MultiRateLoop:
         self._process_frames(self._t_end)  # what was exposed after the last control tick
         for ep in self.plant.open_episodes():
             self._log_episode(ep)
-        return LoopResult(tick, self._t(tick), wallclock.perf_counter() - start, failed, self._solve_us, self._step_us)
+        wall = wallclock.perf_counter() - start
+        return LoopResult(tick, self._t(tick), wall, failed, self._solve_us, self._step_us, self._overruns)
 
     def _handle(self, tick: int, t_prev: float) -> None:
         t = self._t(tick)
@@ -205,9 +221,14 @@ class MultiRateLoop:
             self._switch_faults(t_prev, t)
         if tick % self.n_mocap == 0:
             self._capture(t)
+            if self.io is not None:
+                self._process_frames(t)  # every sample goes out as it reaches the ground station
         if tick % self.n_ctrl == 0 and tick < self.n_end:
             self._process_frames(t)
             self._control(t)
+        if self.io is not None:
+            for i, duty in self.io.commands(t):
+                self._schedule(self.robots[i].radio.send(t, duty))
         self._deliver_radio(t)
 
     def _switch_faults(self, t_prev: float, t: float) -> None:
@@ -283,6 +304,8 @@ class MultiRateLoop:
         samples = self.mocap.deliver(t)
         if not samples:
             return
+        if self.io is not None:
+            self.io.on_mocap(samples)
         for s in samples:
             self.robots[s.robot].station.on_measurement(s)
         self.log.append(
@@ -305,23 +328,34 @@ class MultiRateLoop:
         scans = None if self.rangefinder is None else self.rangefinder.scan(self.plant.geometry_data())
         rows: dict[str, list[Any]] = {}
         steps: dict[str, ControlStep] = {}
+        readings = [r.encoders.read(t, angles[i]) for i, r in enumerate(self.robots)]
+        speeds = [r.encoders.speed(c, t) for r, c in zip(self.robots, readings)]
+        if self.io is not None:
+            self.io.before_control(t, np.array(readings), np.array(speeds))
         for i, r in enumerate(self.robots):
             if r.team_link is not None and (msg := r.team_link.deliver(t)) is not None:
                 r.station.on_team_message(LeaderBroadcast.from_array(msg))
             if scans is not None:
                 r.station.on_range(RangeScan(*scans[i].tolist()))
-            counts = r.encoders.read(t, angles[i])
-            speed = r.encoders.speed(counts, t)
+            counts, speed = readings[i], speeds[i]
             start = wallclock.perf_counter()
             try:
                 out = r.station.step(t, counts, speed)
             except Exception as e:  # a station's bug ends the run as a failure, with its traceback in the log
                 raise StationFailed(r.name, f"{type(e).__name__}: {e}", traceback.format_exc()) from e
-            self._step_us.append((wallclock.perf_counter() - start) * 1e6)
-            if not (len(out.duty) == 2 and math.isfinite(out.duty[0]) and math.isfinite(out.duty[1])):
+            step_s = wallclock.perf_counter() - start
+            self._step_us.append(step_s * 1e6)
+            duty = np.asarray(out.duty, dtype=float).reshape(-1)
+            if not (len(duty) == 2 and math.isfinite(duty[0]) and math.isfinite(duty[1])):
                 raise StationFailed(r.name, f"duty {out.duty!r} is not two finite numbers", "")
             steps[r.name] = out
-            arrival = r.radio.send(t, out.duty)
+            sent = out.transmit
+            if step_s > self.control_period_s:
+                self._overruns += 1
+                if r.deadline:
+                    sent = False
+                    self.log.event(t, "deadline_missed", robot=r.name, step_s=step_s)
+            arrival = r.radio.send(t, duty) if sent else None
             self._schedule(arrival)
             if out.solve_us is not None:
                 self._solve_us.append(out.solve_us)
@@ -336,9 +370,10 @@ class MultiRateLoop:
             row = {
                 "t": t,
                 "robot": r.name,
-                "duty_left": out.duty[0],
-                "duty_right": out.duty[1],
-                "radio_lost": arrival is None,
+                "duty_left": duty[0],
+                "duty_right": duty[1],
+                "sent": sent,
+                "radio_lost": sent and arrival is None,
                 "encoder_left": counts[0],
                 "encoder_right": counts[1],
                 "encoder_speed_left": speed[0],
@@ -368,11 +403,18 @@ class MultiRateLoop:
             self._rewire()
 
     def _deliver_radio(self, t: float) -> None:
+        tick = round(t / self.dt)
         for i, r in enumerate(self.robots):
             duty = r.radio.deliver(t)
             if duty is not None:
                 self._held[i] = duty
                 self.plant.set_volts(i, r.driver.volts(duty, t))
+                self._last_rx[i], self._stopped[i] = tick, False
+            elif self.n_watchdog is not None and not self._stopped[i] and tick - self._last_rx[i] >= self.n_watchdog:
+                self._stopped[i] = True
+                self._held[i] = 0.0
+                self.plant.set_volts(i, r.driver.volts(self._held[i], t))
+                self.log.event(t, "watchdog_stop", robot=r.name, last_command_s=self._t(int(self._last_rx[i])))
 
 
 def _last_axis(columns: dict[str, np.ndarray], keys: list[str]) -> np.ndarray:

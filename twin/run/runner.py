@@ -38,9 +38,10 @@ from twin.physics.plant import KinematicPlant, MujocoPlant, Plant
 from twin.physics.rangefinder import RangeFinder
 from twin.physics.scene import build_scene, compile_model, save_scene
 from twin.physics.validator import VALIDATOR_EVENTS, RunValidator
-from twin.run.loop import FRAME_COLUMNS, MultiRateLoop, RobotChain
+from twin.run.chain import LoopIO, RobotChain
+from twin.run.loop import FRAME_COLUMNS, MultiRateLoop
 from twin.run.stations import make_contact_watch, make_executive, make_station, trajectory_of
-from twin.scenario import FormationCfg, RobotCfg, Scenario, ScenarioError
+from twin.scenario import FormationCfg, PythonCfg, RobotCfg, Scenario, ScenarioError
 
 StationHook = Callable[[RobotCfg, RobotStation], RobotStation]
 """``run_scenario``'s ``station_hook``: (the robot's scenario entry, its station) → the station to run."""
@@ -117,12 +118,21 @@ def run_scenario(
     video: bool = False,
     station_hook: StationHook | None = None,
     plots: bool = True,
+    io: LoopIO | None = None,
+    stations: dict[str, RobotStation] | None = None,
 ) -> RunOutcome:
     """Run ``scn`` into ``out_root/<id>/`` and return its metrics; with ``video``, render ``video.mp4``
     from the logs at the end (also of a failed run, up to its failure). ``station_hook(robot, station)``
-    returns the station the loop uses for that robot (``twin bench`` wraps them to record their inputs)."""
+    returns the station the loop uses for that robot (``twin bench`` wraps them to record their inputs);
+    ``stations`` gives the station of some robots instead of the scenario (``twin serve``: the external
+    ones), and ``io`` the world outside the process that the loop serves (``twin.run.chain.LoopIO``).
+    A plug-in controller that cannot be built raises ``ScenarioError`` before anything is written."""
     hook = station_hook or (lambda _robot, station: station)
     spec, model = composed_scene(scn, scenario_file)  # refuses an impossible start before anything is written
+    given = stations or {}
+    built = {
+        r.name: hook(r, given[r.name] if r.name in given else make_station(r, scn, scenario_file)) for r in scn.robots
+    }
     run_dir = Path(out_root) / scn.id
     _prepare_dir(run_dir)
     (run_dir / "scenario.yaml").write_text(yaml.safe_dump(resolved_scenario(scn), sort_keys=False))
@@ -130,7 +140,7 @@ def run_scenario(
     chains = [
         RobotChain(
             name=r.name,
-            station=hook(r, make_station(r, scn, scenario_file)),
+            station=built[r.name],
             radio=RadioLink(scn.radio_params(), component_rng(scn.seed, f"radio/{r.name}")),
             driver=MotorDriver(MotorDriverParams(), _faults(scn, r.name)),
             encoders=Encoders(EncoderParams()),
@@ -142,6 +152,7 @@ def run_scenario(
                 component_rng(scn.seed, f"team/{r.name}"),
                 initial_payload=np.zeros(LEADER_BROADCAST_WIDTH),
             ),
+            deadline=isinstance(r.controller, PythonCfg) and r.controller.deadline,
         )
         for r in scn.robots
     ]
@@ -164,6 +175,8 @@ def run_scenario(
         executive,
         validator,
         watch,
+        scn.watchdog_s,
+        io,
     )
     try:
         result = loop.run()
@@ -188,8 +201,10 @@ def run_scenario(
         metrics["mpc_solve_us_p99"] = float(np.percentile(result.solve_us, 99))
     if executive is not None:
         metrics.update(executive.wall_metrics)
-    if result.step_us:
-        metrics["control_step_us_median"] = float(np.median(result.step_us))  # per robot and period
+    if result.step_us:  # per robot and period
+        metrics["control_step_us_median"] = float(np.median(result.step_us))
+        metrics["control_step_us_max"] = float(np.max(result.step_us))
+    metrics["control_overruns"] = result.overruns
     formations = {
         r.name: (r.controller.leader, r.controller.distance_m, math.radians(r.controller.angle_deg))
         for r in scn.robots

@@ -23,6 +23,7 @@ from controllers.nonlinear_formation import NonlinearFormationController, Nonlin
 from controllers.openloop import Chirp, DutyProgram, DutyReplay
 from controllers.qgv import DriverModel, MotorModel
 from controllers.station.contact_watch import ContactWatch, ContactWatchParams
+from controllers.station.contract import RobotStation
 from controllers.station.moving_reconfiguration import TransitionParams
 from controllers.station.planned_reconfiguration import PlanningParams
 from controllers.station.robot import DutyStation, Tracker, TrackingStation
@@ -31,14 +32,17 @@ from controllers.station.team_settings import ExecutiveParams, VirtualFault
 from controllers.tracking import TrackerParams, TrajectoryTracker
 from controllers.trajectory import Circle, Lissajous, Polyline, Trajectory
 from twin.outputs.runlog import table_columns
+from twin.run.plugins import load_factory, plugin_station
 from twin.scenario import (
     CircleCfg,
     ControllerCfg,
+    ExternalCfg,
     FormationCfg,
     FTCCCfg,
     LissajousCfg,
     OpenLoopCfg,
     PolylineCfg,
+    PythonCfg,
     ReplayCfg,
     RobotCfg,
     Scenario,
@@ -71,7 +75,8 @@ def make_trajectory(cfg: TrajectoryCfg) -> Trajectory:
 
 def trajectory_of(cfg: ControllerCfg) -> Trajectory | None:
     """The reference a controller tracks (for metrics and plots), or None for open-loop controllers."""
-    return make_trajectory(cfg.trajectory) if isinstance(cfg, TrackingCfg) else None
+    reference = cfg.trajectory if isinstance(cfg, TrackingCfg | PythonCfg | ExternalCfg) else None
+    return None if reference is None else make_trajectory(reference)
 
 
 def _tracker(cfg: TrackingCfg | FormationCfg, scn: Scenario, trajectory: Trajectory) -> Tracker:
@@ -145,9 +150,18 @@ def load_replay(cfg: ReplayCfg, robot: str, scenario_file: Path) -> DutyReplay:
         ) from None
 
 
-def make_station(robot: RobotCfg, scn: Scenario, scenario_file: Path) -> TrackingStation | DutyStation:
-    """The ground-station software of one robot of ``scn``."""
+def make_station(robot: RobotCfg, scn: Scenario, scenario_file: Path) -> RobotStation:
+    """The ground-station software of one robot of ``scn`` (``ScenarioError`` for a plug-in that cannot be
+    built, and for an ``external`` robot: only ``twin serve`` gives it a ground station)."""
     c = robot.controller
+    key = f"robots.{scn.robot_names.index(robot.name)}.controller"
+    if isinstance(c, PythonCfg):
+        return plugin_station(c, scenario_file, key)
+    if isinstance(c, ExternalCfg):
+        raise ScenarioError(
+            f"{scenario_file}: {key}.type: value 'external': this robot's ground station runs outside the twin; "
+            "serve the scenario (twin serve) for it to connect"
+        )
     Ts = scn.timing.control_period_s
     if isinstance(c, (TrackingCfg, FormationCfg)):
         formation: FormationTrajectory | None = None
@@ -163,6 +177,17 @@ def make_station(robot: RobotCfg, scn: Scenario, scenario_file: Path) -> Trackin
     if isinstance(c, OpenLoopCfg):
         return DutyStation(_program(c))
     return DutyStation(load_replay(c, robot.name, scenario_file))
+
+
+def check_controllers(scn: Scenario, scenario_file: Path, external_ok: bool = False) -> None:
+    """Refuse (``ScenarioError``) a plug-in whose factory cannot be found and, unless ``external_ok``
+    (``twin serve``), an external robot, before a run writes anything (the factories are not called)."""
+    for i, r in enumerate(scn.robots):
+        c = r.controller
+        if isinstance(c, PythonCfg):
+            load_factory(c, scenario_file, f"robots.{i}.controller")
+        elif isinstance(c, ExternalCfg) and not external_ok:
+            make_station(r, scn, scenario_file)  # raises, naming the robot
 
 
 def make_contact_watch(scn: Scenario) -> ContactWatch | None:

@@ -4,7 +4,7 @@ obstacles (validated by pydantic, ``extra="forbid"``; SI units, radians unless t
 from __future__ import annotations
 
 import math
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
@@ -236,7 +236,37 @@ class ReplayCfg(_Strict):
     robot: str | None = None
 
 
-ControllerCfg = Annotated[TrackingCfg | FormationCfg | OpenLoopCfg | ReplayCfg, Field(discriminator="type")]
+FACTORY_PATTERN = r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*:[A-Za-z_][A-Za-z0-9_]*$"
+"""``module:callable``, the module dotted (``pkg.mod:make``)."""
+
+
+class PythonCfg(_Strict):
+    """Your own controller (``docs/plugins.md``): ``factory`` names ``module:callable``, the module found
+    next to the scenario file first, then on the Python path; ``callable(params)`` returns an object with the
+    ground-station contract's methods (``controllers.station.contract``; ``step`` at least). With
+    ``deadline`` a step that takes longer than the control period is dropped, as the lab's 20 Hz loop
+    would drop it (wall-clock dependent: such a run is not reproducible). ``trajectory``, if given, is the
+    reference the controller is asked to follow, for the tracking metrics and plots only."""
+
+    type: Literal["python"]
+    factory: str = Field(pattern=FACTORY_PATTERN)
+    params: dict[str, Any] = Field(default_factory=dict)
+    deadline: bool = False
+    trajectory: TrajectoryCfg | None = None
+
+
+class ExternalCfg(_Strict):
+    """A robot driven by a ground station outside the twin, over the lab's network interfaces (``twin serve``,
+    ``docs/serve.md``): OptiTrack's NatNet stream out, PWM duty over UDP in. ``trajectory``: as for
+    :class:`PythonCfg`, for the metrics and plots only."""
+
+    type: Literal["external"]
+    trajectory: TrajectoryCfg | None = None
+
+
+ControllerCfg = Annotated[
+    TrackingCfg | FormationCfg | OpenLoopCfg | ReplayCfg | PythonCfg | ExternalCfg, Field(discriminator="type")
+]
 
 
 # ---------------------------------------------------------------------------------------------- robots

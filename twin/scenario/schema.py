@@ -19,9 +19,11 @@ from twin.scenario.arenas import floor
 from twin.scenario.robots import (
     MAX_REFERENCE_SPEED_M_S,
     MAX_TIME_S,
+    ExternalCfg,
     FaultCfg,
     FormationCfg,
     ObstacleCfg,
+    PythonCfg,
     RobotCfg,
     Time,
     TrackingCfg,
@@ -142,6 +144,9 @@ class Scenario(_Strict):
     faults: list[FaultCfg] = Field(default_factory=list)
     obstacles: list[ObstacleCfg] = Field(default_factory=list)
     ftcc: FTCCCfg | None = None
+    # the robots' firmware: no command received over the radio for this long [s] → motors stop (duty 0)
+    # until the next one; none: no watchdog (twin serve arms one, docs/serve.md)
+    watchdog_s: float | None = Field(default=None, gt=0, le=MAX_TIME_S)
     metrics: MetricsCfg = MetricsCfg()
     notes: str | None = None
 
@@ -161,6 +166,11 @@ class Scenario(_Strict):
                     f"robots.{i}.controller.leader: {c.leader!r} is not another robot of the scenario "
                     f"({', '.join(names)})"
                 )
+            if isinstance(c, FormationCfg) and isinstance(self.robots[names.index(c.leader)].controller, ExternalCfg):
+                raise ValueError(
+                    f"robots.{i}.controller.leader: {c.leader!r} is driven by an external ground station, whose "
+                    "team link the twin does not carry: make this follower external too"
+                )
         if self.ftcc is not None:
             self._check_ftcc(self.ftcc, names)
         obstacle_names = [o.name for o in self.obstacles]
@@ -176,6 +186,7 @@ class Scenario(_Strict):
             "radio.delay_s": radio.delay_s,
             "team_link.delay_s": self.team_link_params().delay_s,
             "mocap.rate_hz (as a period)": 1.0 / mocap.rate_hz,
+            **({} if self.watchdog_s is None else {"watchdog_s": self.watchdog_s}),
         }
         for key, value in checks.items():
             ensure_multiple(value, dt, key)
@@ -199,7 +210,7 @@ class Scenario(_Strict):
         for i, r in enumerate(self.robots):
             on_floor(f"robots.{i}.start", [(r.start.x_m, r.start.y_m)])
             c = r.controller
-            if isinstance(c, TrackingCfg):
+            if isinstance(c, TrackingCfg | PythonCfg | ExternalCfg) and c.trajectory is not None:
                 on_floor(f"robots.{i}.controller.trajectory", c.trajectory.extremes_m())
             elif isinstance(c, FormationCfg):
                 within(f"robots.{i}.controller.distance_m", c.distance_m)
