@@ -6,6 +6,8 @@
     twin plot RUN_DIR
     twin render RUN_DIR [--camera team|top|chase[:ROBOT]|NAME] [--size WxH] [--fps N] [--codec C]
              [--quality standard|high] [--out FILE]
+    twin serve SCENARIO [--external ROBOT ...] [--clock realtime|lockstep] [--host H] [--command-port BASE]
+               [--natnet-command-port P] [--natnet-data-port P] [--up y|z] [--allow HOST ...] [--out DIR] ...
     twin bench [--out FILE]
 
 Exit codes: 0 success; 2 invalid input (the message names the file, the field and the value, and nothing
@@ -18,6 +20,7 @@ import argparse
 import json
 import sys
 from pathlib import Path
+from typing import Any
 
 from twin.scenario import ScenarioError, list_scenarios, load_scenario
 
@@ -75,9 +78,78 @@ def _parser() -> argparse.ArgumentParser:
     render.add_argument("--codec", default="h264", help="h264 (default) or vp9")
     render.add_argument("--quality", default="standard", help="standard (default) or high (MSAA, shadows)")
     render.add_argument("--out", type=Path, help="output file (default RUN_DIR/video.mp4)")
+    _serve_parser(sub)
     bench = sub.add_parser("bench", help="performance figures: a table on stdout, JSON to --out")
     bench.add_argument("--out", type=Path, default=Path("bench.json"))
     return p
+
+
+def _serve_parser(sub: Any) -> None:
+    s = sub.add_parser(
+        "serve",
+        help="run a scenario behind the lab's interfaces: NatNet out, UDP commands in (docs/serve.md)",
+    )
+    s.add_argument("scenario", metavar="SCENARIO", help="scenario id (twin list) or YAML file")
+    s.add_argument(
+        "--external", nargs="+", default=[], metavar="ROBOT", help="robots driven from outside (besides type: external)"
+    )
+    s.add_argument("--clock", choices=("realtime", "lockstep"), default="realtime", help="default realtime")
+    s.add_argument("--host", default="127.0.0.1", help="address every socket binds (default 127.0.0.1)")
+    s.add_argument("--command-port", type=int, default=18000, metavar="BASE", help="robot i at BASE + i (0: free)")
+    s.add_argument("--natnet-command-port", type=int, default=1510, metavar="P", help="default 1510 (0: free)")
+    s.add_argument("--natnet-data-port", type=int, default=1511, metavar="P", help="default 1511 (0: free)")
+    s.add_argument("--up", choices=("y", "z"), default="y", help="NatNet frame: y (Motive's default) or z")
+    s.add_argument("--allow", nargs="+", metavar="HOST", help="hosts whose commands are accepted (default: --host)")
+    s.add_argument("--connect-timeout", type=float, default=60.0, metavar="S", help="wait for ground stations")
+    s.add_argument("--wait", type=float, default=5.0, metavar="S", help="lockstep: wall time to wait for a command")
+    s.add_argument("--watchdog", type=float, default=None, metavar="S", help="firmware watchdog (default 0.5 s)")
+    s.add_argument("--out", type=Path, default=Path("runs"), help="output root (default runs/)")
+    s.add_argument("--seed", type=int)
+    s.add_argument("--sensors", choices=("ideal", "lab"))
+    s.add_argument("--duration", type=float, dest="duration_s", metavar="S")
+    s.add_argument("--plots", action=argparse.BooleanOptionalAction, default=False, help="draw plots (default no)")
+
+
+def _cmd_serve(args: argparse.Namespace) -> int:
+    overrides = {"seed": args.seed, "sensors": args.sensors, "duration_s": args.duration_s}
+    from twin.serve import DEFAULT_WATCHDOG_S, serve_scenario, with_external
+    from twin.serve.server import ServeOptions
+
+    try:
+        scn, path = load_scenario(args.scenario, overrides)
+        scn = with_external(scn, path, args.external, args.watchdog or DEFAULT_WATCHDOG_S)
+    except ScenarioError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return EXIT_INVALID
+    options = ServeOptions(
+        host=args.host,
+        natnet_command_port=args.natnet_command_port,
+        natnet_data_port=args.natnet_data_port,
+        command_port_base=args.command_port,
+        clock=args.clock,
+        up=args.up,
+        allowed_hosts=tuple(args.allow or [args.host]),
+        connect_timeout_s=args.connect_timeout,
+        wait_s=args.wait,
+    )
+
+    def ready(endpoints: dict[str, Any]) -> None:
+        print(json.dumps({"ready": endpoints}), flush=True)
+
+    try:
+        outcome = serve_scenario(scn, path, args.out, options, ready, plots=args.plots)
+    except ScenarioError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return EXIT_INVALID
+    except OSError as e:  # a port in use, an address not on this machine
+        print(f"error: {scn.id}: cannot listen on {args.host}: {e}", file=sys.stderr)
+        return EXIT_FAILED
+    m = outcome.metrics
+    print(f"{scn.id}: {m['status']} → {outcome.run_dir}", flush=True)
+    if outcome.failed:
+        print(f"error: {scn.id}: {m['status']}: {m.get('failure', '')}", file=sys.stderr)
+        return EXIT_FAILED
+    return EXIT_OK
 
 
 def _version() -> str:
@@ -222,6 +294,8 @@ def main(argv: list[str] | None = None) -> int:
         return _cmd_plot(args.run_dir)
     if args.command == "render":
         return _cmd_render(args)
+    if args.command == "serve":
+        return _cmd_serve(args)
     return _cmd_bench(args.out)
 
 

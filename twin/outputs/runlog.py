@@ -157,6 +157,7 @@ class RunLog:
     ) -> None:
         """``frame_columns`` names the tables written frame-wise (:class:`FrameTable`) and their columns."""
         self.run_dir = run_dir
+        self._flush = (flush_rows, flush_interval_s)
         self.tables: dict[str, Table] = {}
         for name in TABLES:
             path = run_dir / f"{name}.parquet"
@@ -173,6 +174,10 @@ class RunLog:
         frames.append_frames(t, values)
 
     def append(self, table: str, block: dict[str, Any]) -> None:
+        """Append rows to ``table``; a table other than the run's own (``TABLES``) is created on first use
+        (``commands``, a served run's received commands)."""
+        if table not in self.tables:
+            self.tables[table] = Table(self.run_dir / f"{table}.parquet", *self._flush)
         self.tables[table].append(block)
 
     def event(self, t: float, type_: str, **fields: Any) -> None:

@@ -12,6 +12,7 @@ from controllers.station.contract import PoseSample, RobotStation
 from twin.lab.encoders import Encoders
 from twin.lab.motor_driver import MotorDriver
 from twin.lab.radio import RadioLink
+from twin.outputs.runlog import RunLog
 
 
 @dataclass
@@ -30,6 +31,12 @@ class RobotChain:
 
 class LoopIO(Protocol):
     """The world outside the twin's process that the loop serves (module docstring; ``twin.serve``)."""
+
+    def start(self, log: RunLog) -> None:
+        """Before the first tick (may block until the outside is there); ``log`` is the run's."""
+
+    def metrics(self) -> dict[str, object]:
+        """Figures for ``metrics.json`` at the end of the run."""
 
     def on_mocap(self, samples: list[PoseSample]) -> None:
         """Samples that have just reached the ground station, in arrival order (at every exposure tick)."""

@@ -194,6 +194,8 @@ class MultiRateLoop:
         start = wallclock.perf_counter()
         tick, t_prev, failed = 0, -1.0, None
         try:
+            if self.io is not None:
+                self.io.start(self.log)
             self._handle(tick, t_prev)
             while tick < self.n_end:
                 nxt = self._next_tick(tick)

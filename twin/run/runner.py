@@ -201,6 +201,8 @@ def run_scenario(
         metrics["mpc_solve_us_p99"] = float(np.percentile(result.solve_us, 99))
     if executive is not None:
         metrics.update(executive.wall_metrics)
+    if io is not None:
+        metrics.update(io.metrics())
     if result.step_us:  # per robot and period
         metrics["control_step_us_median"] = float(np.median(result.step_us))
         metrics["control_step_us_max"] = float(np.max(result.step_us))

@@ -8,6 +8,7 @@ The public names are re-exported here: ``from twin.scenario import Scenario, loa
 from twin.scenario.files import (
     SCENARIO_DIR,
     ScenarioError,
+    format_validation_error,
     list_scenarios,
     load_scenario,
     resolve_relative,
@@ -72,6 +73,7 @@ __all__ = [
     "TrajectoryCfg",
     "VirtualFaultCfg",
     "ensure_multiple",
+    "format_validation_error",
     "list_scenarios",
     "load_scenario",
     "resolve_relative",

@@ -38,7 +38,7 @@ def scenario_path(ref: str) -> Path:
     return candidate
 
 
-def _format_validation_error(path: Path, err: ValidationError) -> str:
+def format_validation_error(path: Path, err: ValidationError) -> str:
     """One line per error: the file, the field path and the value. A model's own cross-field check names its
     fields and values in its message, so the model's whole input is not repeated."""
     lines = []
@@ -77,7 +77,7 @@ def load_scenario(ref: str, overrides: dict[str, Any] | None = None) -> tuple[Sc
     try:
         scn = Scenario.model_validate(raw)
     except ValidationError as e:
-        raise ScenarioError(_format_validation_error(path, e)) from None
+        raise ScenarioError(format_validation_error(path, e)) from None
     _check_files(scn, path)
     return scn, path
 

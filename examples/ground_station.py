@@ -1,0 +1,123 @@
+"""An external ground station for ``twin serve``: a separate program that drives one robot over the lab's
+network interfaces, as it would drive the real QGV.
+
+- Poses come from the NatNet stream, read with the ``natnet`` package from PyPI (an independent NatNet
+  client, not the twin's code), unicast, Y-up as Motive sends them (``--up z`` for a Z-up stream).
+- The controller is the project's own FL + LMPC station (``controllers.station``), built from the
+  scenario's entry for the robot exactly as ``twin run`` builds it (``twin.run.stations``, which does not
+  import the simulator).
+- PWM duty goes out over UDP as two little-endian float64 to the robot's command port; the robot answers
+  each command with its telemetry (six float64: t, encoder counts, wheel speeds, battery volts).
+
+Lock-step (``twin serve --clock lockstep``): each telemetry datagram opens a control period; the station
+steps on the poses received so far and that telemetry, and the duty goes back. Real time (``--clock
+realtime``): the station steps on its own 20 Hz clock with the newest telemetry.
+
+    twin serve ch3_sim1_infinity --external leader --clock lockstep &
+    python examples/ground_station.py ch3_sim1_infinity --robot leader --clock lockstep
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import socket
+import struct
+import sys
+import time
+
+import numpy as np
+from natnet import DataFrame, NatNetClient
+
+from controllers.station.contract import PoseSample
+from twin.run.stations import make_station
+from twin.scenario import load_scenario
+
+COMMAND = struct.Struct("<2d")
+TELEMETRY = struct.Struct("<6d")
+NANOSECONDS = 1e9  # the twin's NatNet clock: frame stamps are nanoseconds (server info, docs/serve.md)
+
+
+def twin_pose(pos: tuple[float, ...], rot: tuple[float, ...], up: str) -> tuple[float, float, float, float]:
+    """(x, y, z, yaw) in the twin's Z-up world from a NatNet position and quaternion (qx, qy, qz, qw)."""
+    qx, qy, qz, qw = rot
+    if up == "y":  # Motive's Y-up: X = x, Y = z, Z = −y
+        x, y, z = pos[0], -pos[2], pos[1]
+        qx, qy, qz = qx, -qz, qy
+    else:
+        x, y, z = pos
+    yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+    return x, y, z, yaw
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("scenario", help="the scenario the robot's controller comes from (id or YAML)")
+    p.add_argument("--robot", required=True)
+    p.add_argument("--host", default="127.0.0.1")
+    p.add_argument("--natnet-port", type=int, default=1510, help="the server's NatNet command port")
+    p.add_argument("--command-port", type=int, default=18000, help="BASE: robot i listens at BASE + i")
+    p.add_argument("--robot-port", type=int, help="this robot's command port (default BASE + its row)")
+    p.add_argument("--clock", choices=("realtime", "lockstep"), default="realtime")
+    p.add_argument("--up", choices=("y", "z"), default="y")
+    p.add_argument("--duration", type=float, help="simulated seconds (as given to twin serve)")
+    p.add_argument("--timeout", type=float, default=10.0, help="give up after this long without telemetry [s]")
+    args = p.parse_args(argv)
+
+    scn, path = load_scenario(args.scenario, {"duration_s": args.duration})
+    row = scn.robot_names.index(args.robot)
+    station = make_station(scn.robots[row], scn, path)
+    period = scn.timing.control_period_s
+    body_id = row + 1  # the twin names rigid body row + 1 after the robot (model definitions)
+
+    def on_frame(frame: DataFrame) -> None:
+        for rb in frame.rigid_bodies:
+            if rb.id_num != body_id:
+                continue
+            valid = bool(rb.tracking_valid)
+            x, y, z, yaw = twin_pose(rb.pos, rb.rot, args.up) if valid else (math.nan,) * 4
+            t_arrival = frame.suffix.stamp_transmit / NANOSECONDS
+            station.on_measurement(
+                PoseSample(row, frame.suffix.timestamp, t_arrival, x, y, z, yaw, valid, rb.marker_error)
+            )
+
+    client = NatNetClient(
+        server_ip_address=args.host, local_ip_address=args.host, command_port=args.natnet_port, use_multicast=False
+    )
+    client.on_data_frame_received_event.handlers.append(on_frame)
+    link = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    link.settimeout(args.timeout)
+    robot_addr = (args.host, args.robot_port or args.command_port + row)
+    steps = 0
+    with client:  # connect: server info received
+        link.sendto(COMMAND.pack(0.0, 0.0), robot_addr)  # names this station the robot's peer
+        telemetry = np.array(TELEMETRY.unpack(link.recvfrom(64)[0]))
+        wall0, sim0 = time.monotonic(), telemetry[0]
+        heard = wall0
+        while time.monotonic() - heard < args.timeout:
+            client.update_sync()  # every NatNet frame received so far reaches the station
+            t = telemetry[0] if args.clock == "lockstep" else sim0 + time.monotonic() - wall0
+            out = station.step(float(t), telemetry[1:3], telemetry[3:5])
+            link.sendto(COMMAND.pack(*np.asarray(out.duty, dtype=float)), robot_addr)
+            steps += 1
+            if t + period >= scn.duration_s - 1e-9:
+                break
+            if args.clock == "lockstep":
+                telemetry = np.array(TELEMETRY.unpack(link.recvfrom(64)[0]))
+                heard = time.monotonic()
+                continue
+            time.sleep(max(0.0, wall0 + steps * period - time.monotonic()))
+            link.setblocking(False)
+            try:
+                while True:  # the newest of the answers to this station's commands
+                    telemetry = np.array(TELEMETRY.unpack(link.recvfrom(64)[0]))
+                    heard = time.monotonic()
+            except BlockingIOError:
+                pass
+            link.settimeout(args.timeout)
+    print(f"{args.robot}: {steps} commands sent", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
