@@ -103,6 +103,9 @@ def _serve_parser(sub: Any) -> None:
     s.add_argument("--connect-timeout", type=float, default=60.0, metavar="S", help="wait for ground stations")
     s.add_argument("--wait", type=float, default=5.0, metavar="S", help="lockstep: wall time to wait for a command")
     s.add_argument("--watchdog", type=float, default=None, metavar="S", help="firmware watchdog (default 0.5 s)")
+    s.add_argument(
+        "--foxglove", type=int, nargs="?", const=8765, metavar="PORT", help="live view: a Foxglove server (8765)"
+    )
     s.add_argument("--out", type=Path, default=Path("runs"), help="output root (default runs/)")
     s.add_argument("--seed", type=int)
     s.add_argument("--sensors", choices=("ideal", "lab"))
@@ -131,6 +134,7 @@ def _cmd_serve(args: argparse.Namespace) -> int:
         allowed_hosts=tuple(args.allow or [args.host]),
         connect_timeout_s=args.connect_timeout,
         wait_s=args.wait,
+        foxglove_port=args.foxglove,
     )
 
     def ready(endpoints: dict[str, Any]) -> None:
@@ -141,8 +145,8 @@ def _cmd_serve(args: argparse.Namespace) -> int:
     except ScenarioError as e:
         print(f"error: {e}", file=sys.stderr)
         return EXIT_INVALID
-    except OSError as e:  # a port in use, an address not on this machine
-        print(f"error: {scn.id}: cannot listen on {args.host}: {e}", file=sys.stderr)
+    except (OSError, RuntimeError) as e:  # a port in use, an address not on this machine, no foxglove-sdk
+        print(f"error: {scn.id}: cannot serve on {args.host}: {e}", file=sys.stderr)
         return EXIT_FAILED
     m = outcome.metrics
     print(f"{scn.id}: {m['status']} → {outcome.run_dir}", flush=True)

@@ -44,6 +44,7 @@ from controllers.station.contract import (
 from twin.outputs.runlog import RunLog
 from twin.run.loop import StationFailed
 from twin.serve.command_link import CommandLink, Received
+from twin.serve.live import LiveView
 from twin.serve.natnet import NatNetServer, Up
 
 Clock = Literal["realtime", "lockstep"]
@@ -62,6 +63,7 @@ class ServeOptions:
     allowed_hosts: tuple[str, ...] = ("127.0.0.1",)
     connect_timeout_s: float = 60.0
     wait_s: float = 5.0
+    foxglove_port: int | None = None  # the live view's WebSocket port (None: no live view)
 
 
 class ExternalStation:
@@ -97,6 +99,7 @@ class ServeIO:
     def __init__(self, names: list[str], external: list[int], options: ServeOptions, battery_v: float) -> None:
         self.names, self.external, self.options, self.battery_v = names, external, options, battery_v
         self.log: RunLog | None = None
+        self.live: LiveView | None = None
         self.natnet = NatNetServer(
             names, options.host, options.natnet_command_port, options.natnet_data_port, options.up
         )
@@ -108,6 +111,12 @@ class ServeIO:
         except OSError:
             self.close()
             raise
+        if options.foxglove_port is not None:
+            try:
+                self.live = LiveView(names, options.host, options.foxglove_port)
+            except Exception:
+                self.close()
+                raise
         self.selector = selectors.DefaultSelector()
         self.selector.register(self.natnet.command, selectors.EVENT_READ)
         for link in self.links.values():
@@ -132,6 +141,7 @@ class ServeIO:
             "natnet": {"host": p.host, "command_port": p.command_port, "data_port": p.data_port},
             "robots": {self.names[row]: {"host": link.host, "port": link.port} for row, link in self.links.items()},
             "clock": self.options.clock,
+            **({} if self.live is None else {"foxglove": {"host": self.options.host, "port": self.live.port}}),
         }
 
     def start(self, log: RunLog) -> None:
@@ -151,12 +161,16 @@ class ServeIO:
     # -------------------------------------------------------------------------------------- the loop's IO
     def on_mocap(self, samples: list[PoseSample]) -> None:
         self.natnet.poll()
+        if self.live is not None:
+            self.live.samples(samples)
         for _, frame in groupby(samples, key=lambda s: s.t_capture):
             self.natnet.send(self.natnet.frames_sent, list(frame))  # frames numbered from 0 in exposure order
 
     def before_control(self, t: float, counts: np.ndarray, speeds: np.ndarray) -> None:
         for row in self.external:
             self._telemetry[row] = np.array([t, *counts[row], *speeds[row], self.battery_v], dtype=float)
+            if self.live is not None:
+                self.live.telemetry(t, row, self._telemetry[row])
         if self.options.clock != "lockstep":
             return
         for row, link in self.links.items():
@@ -217,6 +231,8 @@ class ServeIO:
                     "clipped": [cmd.clipped],
                 },
             )
+        if self.live is not None:
+            self.live.duty(t, row, cmd.duty)
         if self.options.clock == "lockstep":
             self._pending[row] = cmd.duty
         else:
@@ -248,3 +264,5 @@ class ServeIO:
         self.natnet.close()
         for link in self.links.values():
             link.close()
+        if self.live is not None:
+            self.live.close()

@@ -213,3 +213,44 @@ def test_twin_run_refuses_an_external_robot(tmp_path: Path, capsys) -> None:
     assert main(["run", str(path), "--out", str(tmp_path / "runs")]) == EXIT_INVALID
     assert "robots.0.controller.type: value 'external'" in capsys.readouterr().err
     assert not (tmp_path / "runs").exists()
+
+
+def test_the_live_view_streams_every_optitrack_sample_to_a_foxglove_client(tmp_path: Path, serve) -> None:
+    """A Foxglove WebSocket client subscribed before the run starts gets one PoseInFrame per sample,
+    stamped with its arrival time (ns of simulated time)."""
+    from websockets.exceptions import ConnectionClosed
+    from websockets.sync.client import connect
+
+    served = serve(
+        "ch3_sim1_infinity", "--external", "leader", "--clock", "lockstep", "--duration", "1", "--foxglove", "0"
+    )
+    port = served.endpoints["foxglove"]["port"]
+    with connect(f"ws://{HOST}:{port}", subprotocols=["foxglove.sdk.v1"], open_timeout=20) as ws:
+        channels = {}
+        while "/optitrack/leader" not in channels:
+            message = json.loads(ws.recv(timeout=20))
+            if message["op"] == "advertise":
+                channels.update({c["topic"]: c for c in message["channels"]})
+        assert {"/tf", "/duty/leader", "/telemetry/leader"} <= set(channels)
+        assert channels["/optitrack/leader"]["schemaName"] == "foxglove.PoseInFrame"
+        subscribe = [{"id": 1, "channelId": channels["/optitrack/leader"]["id"]}]
+        ws.send(json.dumps({"op": "subscribe", "subscriptions": subscribe}))
+        time.sleep(0.5)  # the subscription is in before the run starts
+        link, robot = _link(), (HOST, served.robot_port("leader"))
+        link.sendto(COMMAND.pack(0.0, 0.0), robot)
+        for _ in range(20):
+            link.recvfrom(64)
+            link.sendto(COMMAND.pack(0.2, 0.2), robot)
+        code, _, err = served.finish()
+        assert code == 0, err
+        stamps = []
+        while True:
+            try:
+                data = ws.recv(timeout=2)
+            except (TimeoutError, ConnectionClosed):  # the server stops with the run
+                break
+            if isinstance(data, bytes) and data[0] == 0x01:  # message data: op, subscription, log time, payload
+                assert struct.unpack_from("<I", data, 1)[0] == 1
+                stamps.append(struct.unpack_from("<Q", data, 5)[0])
+    mocap = table_columns(tmp_path / "served" / "ch3_sim1_infinity", "mocap", "leader")
+    assert stamps == [round(t * 1e9) for t in mocap["t"][mocap["valid"]]]
