@@ -3,9 +3,10 @@
 The loop (``twin.run.loop``) runs the scenario as ``twin run`` does; this module is its :class:`LoopIO`:
 
 - every OptiTrack sample goes out as a NatNet frame the moment it reaches the ground station
-  (``twin.serve.natnet``), for every robot of the scenario;
+  (``twin.serve.natnet``), for every robot of the scenario, and to the live view if asked for
+  (``twin.serve.live``);
 - each external robot has its command port (``twin.serve.command_link``); its station in the loop
-  (:class:`ExternalStation`) is what arrives there.
+  (:class:`ExternalCommands`) is what arrives there.
 
 Clocks (``docs/serve.md``):
 
@@ -32,15 +33,8 @@ from typing import Literal
 
 import numpy as np
 
-from controllers.station.contract import (
-    ControlFields,
-    ControlStep,
-    HoldDiagnosis,
-    LeaderBroadcast,
-    PoseSample,
-    RangeScan,
-    StationCommand,
-)
+from controllers.station.contract import ControlFields, ControlStep, PoseSample
+from controllers.station.plugin import PluginStation
 from twin.outputs.runlog import RunLog
 from twin.run.loop import StationFailed
 from twin.serve.command_link import CommandLink, Received
@@ -66,31 +60,17 @@ class ServeOptions:
     foxglove_port: int | None = None  # the live view's WebSocket port (None: no live view)
 
 
-class ExternalStation:
-    """The loop's station of an external robot: what its command port received (module docstring)."""
+class ExternalCommands:
+    """The loop's controller of an external robot: what its command port received (module docstring).
+    Behind :class:`PluginStation` it takes no sample (the outside gets them as NatNet frames), tells no
+    follower anything and refuses the team executive's orders."""
 
     def __init__(self, io: ServeIO, row: int) -> None:
         self.io, self.row = io, row
 
-    def on_measurement(self, s: PoseSample) -> None:
-        pass  # the ground station outside receives every sample as a NatNet frame
-
-    def on_range(self, scan: RangeScan) -> None:
-        pass
-
-    def on_team_message(self, message: LeaderBroadcast) -> None:
-        pass
-
-    def broadcast(self, t: float) -> LeaderBroadcast | None:
-        return None
-
     def step(self, t: float, encoder_counts: np.ndarray, encoder_speed: np.ndarray) -> ControlStep:
         duty, fresh = self.io.take_command(self.row)
         return ControlStep(duty, ControlFields(mpc_status="external"), transmit=fresh)
-
-    def command(self, order: StationCommand) -> None:
-        if not isinstance(order, HoldDiagnosis):
-            raise TypeError(f"an external ground station takes no order from the twin ({order!r})")
 
 
 class ServeIO:
@@ -131,8 +111,8 @@ class ServeIO:
         self.missed = 0
 
     # ------------------------------------------------------------------------------------------- set-up
-    def stations(self) -> dict[str, ExternalStation]:
-        return {self.names[row]: ExternalStation(self, row) for row in self.external}
+    def stations(self) -> dict[str, PluginStation]:
+        return {self.names[row]: PluginStation(ExternalCommands(self, row)) for row in self.external}
 
     def endpoints(self) -> dict[str, object]:
         """Where everything listens (printed by ``twin serve`` once bound)."""
