@@ -116,13 +116,23 @@ class MotionCapture:
         params: sensor parameters (e.g. ``PROFILES["lab"]``).
         n_robots: number of rigid bodies (one per robot, row order of the pose arrays).
         rng: the component's generator (``component_rng(seed, "mocap")``).
+        pivot_offsets_m: (N, 2) where each rigid body's pivot really is relative to the robot's q, in the
+            robot frame (x forward, y left) [m]: a calibration error; the stream reports that point as q.
+            None: every pivot at q.
     """
 
-    def __init__(self, params: MocapParams, n_robots: int, rng: np.random.Generator) -> None:
+    def __init__(
+        self, params: MocapParams, n_robots: int, rng: np.random.Generator, pivot_offsets_m: np.ndarray | None = None
+    ) -> None:
         if n_robots < 1:
             raise ValueError(f"MotionCapture: n_robots must be >= 1, got {n_robots!r}")
         self.params = params
         self.n_robots = int(n_robots)
+        self._offsets = (
+            None if pivot_offsets_m is None else np.asarray(pivot_offsets_m, dtype=float).reshape(n_robots, 2)
+        )
+        if self._offsets is not None and not self._offsets.any():
+            self._offsets = None
         self._rng = rng
         self._lost = np.zeros(self.n_robots, dtype=bool)
         self._queue: deque[PoseSample] = deque()
@@ -179,6 +189,10 @@ class MotionCapture:
         self._lost = state
 
         meas = truth.copy()
+        if self._offsets is not None:  # the rigid body's pivot, rotated with the robot
+            c, s = np.cos(truth[..., 3]), np.sin(truth[..., 3])
+            meas[..., 0] += c * self._offsets[:, 0] - s * self._offsets[:, 1]
+            meas[..., 1] += s * self._offsets[:, 0] + c * self._offsets[:, 1]
         meas[..., :3] += p.pos_noise_std_m * noise[..., :3]
         meas[..., 3] = wrap_angles(truth[..., 3] + p.yaw_noise_std_rad * noise[..., 3])
         meas[lost] = np.nan

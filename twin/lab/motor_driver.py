@@ -11,12 +11,13 @@ Signal path for each wheel (wheel order ``(left, right)``), in this order:
 2. quantisation to the nearest multiple of ``duty_resolution`` (never beyond ``max_duty``);
 3. deadband: a quantised ``|duty| < deadband_duty`` gives 0; outside the band the duty passes
    unchanged (a neutral-band driver, no offset compensation);
-4. duty -> volts: ``E = duty * battery_v``;
+4. duty -> volts: ``E = duty * V_s`` with the supply ``V_s = battery_v - internal_resistance_ohm * I_batt``
+   (``I_batt = sum(duty_i * I_i)``; a stiff ``battery_v`` with the nominal 0 Ω);
 5. the faults active at time t, applied to the volts in order of onset (ties: list order):
 
    - ``loss_of_effectiveness``: ``E <- (1 - gamma) * E`` (thesis eq. 4.9, ``u_F = (1 - gamma) u``,
      acting on the motor input as the thesis's FDD model assumes);
-   - ``stuck``: ``E <- stuck_duty * battery_v`` whatever the command (a frozen driver output);
+   - ``stuck``: ``E <- stuck_duty * V_s`` whatever the command (a frozen driver output);
    - ``outage``: ``E <- 0`` (open circuit / disconnected motor).
 
 A fault is active for ``t_start_s <= t < t_end_s`` (``t_end_s=None``: until the end of the run).
@@ -65,10 +66,17 @@ class MotorDriverParams:
     deadband_duty: float = DEADBAND_DUTY
     duty_resolution: float = 1.0 / 1000.0
     max_duty: float = 1.0
+    internal_resistance_ohm: float = 0.0
+    """The battery's internal resistance R_int [Ω]: the supply the H-bridge switches is E − R_int·I_batt,
+    I_batt = Σ d_i·I_i (each motor's current through its duty). 0: a stiff supply (the nominal robot)."""
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.battery_v) and self.battery_v > 0.0):
             raise ValueError(f"MotorDriverParams.battery_v must be > 0 V, got {self.battery_v!r}")
+        if not (math.isfinite(self.internal_resistance_ohm) and self.internal_resistance_ohm >= 0.0):
+            raise ValueError(
+                f"MotorDriverParams.internal_resistance_ohm must be ≥ 0, got {self.internal_resistance_ohm!r}"
+            )
         if not (math.isfinite(self.max_duty) and 0.0 < self.max_duty <= 1.0):
             raise ValueError(f"MotorDriverParams.max_duty must be in (0, 1], got {self.max_duty!r}")
         if not (math.isfinite(self.deadband_duty) and 0.0 <= self.deadband_duty < self.max_duty):
@@ -157,13 +165,23 @@ class MotorDriver:
             d = np.clip(np.round(d / p.duty_resolution), -top, top) * p.duty_resolution
         return np.where(np.abs(d) < p.deadband_duty, 0.0, d)
 
-    def volts(self, duty: np.ndarray, t: float) -> np.ndarray:
+    def supply_v(self, duty: np.ndarray, current_a: np.ndarray | None) -> float:
+        """The battery's terminal voltage [V] while the driver passes ``current_a`` (A, per motor) at
+        ``duty``: E − R_int·Σ d_i·I_i (regeneration, d·I < 0, raises it)."""
+        p = self.params
+        if p.internal_resistance_ohm == 0.0 or current_a is None:
+            return p.battery_v
+        d = self._clean_duty(np.asarray(duty, dtype=float))
+        return p.battery_v - p.internal_resistance_ohm * float(np.dot(d, current_a))
+
+    def volts(self, duty: np.ndarray, t: float, current_a: np.ndarray | None = None) -> np.ndarray:
         """Terminal voltage of each motor (V), shape (2,), for a duty command at time ``t`` (s).
 
         Args:
             duty: commanded PWM duty per wheel ``(left, right)``, dimensionless, nominally in
                 [-1, 1]; positive drives the wheel forward.
             t: run time (s) at which the command is applied (selects the active faults).
+            current_a: the motors' present currents [A], for the battery's sag (:meth:`supply_v`).
 
         Raises:
             ValueError: if ``duty`` is not a finite array of shape (2,).
@@ -171,14 +189,15 @@ class MotorDriver:
         d = np.asarray(duty, dtype=float)
         if d.shape != (2,) or not np.all(np.isfinite(d)):
             raise ValueError(f"MotorDriver.volts: duty must be finite with shape (2,), got {duty!r}")
-        e = self._clean_duty(d) * self.params.battery_v
+        supply = self.supply_v(d, current_a)
+        e = self._clean_duty(d) * supply
         for f in self.faults:
             if not f.active(t):
                 continue
             if f.kind == "loss_of_effectiveness":
                 e[f.wheel] *= 1.0 - f.gamma
             elif f.kind == "stuck":
-                e[f.wheel] = f.stuck_duty * self.params.battery_v
+                e[f.wheel] = f.stuck_duty * supply
             else:  # outage
                 e[f.wheel] = 0.0
         return e

@@ -19,7 +19,8 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from twin.scenario import ObstacleCfg, Scenario
+from twin.physics.hardware import apply_hardware
+from twin.scenario import HardwareCfg, ObstacleCfg, Scenario
 from twin.scenario.arenas import ARENA_FILES
 
 MODELS_DIR = Path(__file__).resolve().parents[2] / "models"
@@ -37,6 +38,8 @@ class RobotPlacement:
     x_m: float
     y_m: float
     yaw_rad: float
+    hardware: HardwareCfg | None = None
+    """The robot's true hardware (None: the nominal robot file as it is)."""
 
 
 def yaw_quat(yaw: float) -> np.ndarray:
@@ -44,15 +47,15 @@ def yaw_quat(yaw: float) -> np.ndarray:
     return np.array([math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)])
 
 
-def _robot_spec(tyre_floor_friction: float | None = None) -> mujoco.MjSpec:
-    """A fresh robot spec (one per attachment) with absolute mesh paths, so a saved scene reloads."""
+def _robot_spec(hardware: HardwareCfg | None) -> mujoco.MjSpec:
+    """A fresh robot spec (one per attachment) with absolute mesh paths, so a saved scene reloads, and the
+    robot's hardware written in (``twin.physics.hardware``)."""
     spec = mujoco.MjSpec.from_file(str(ROBOT_FILE))
     mesh_dir = (ROBOT_FILE.parent / spec.meshdir).resolve()
     for mesh in spec.meshes:
         mesh.file = str(mesh_dir / mesh.file)
-    if tyre_floor_friction is not None:  # the tyres have contact priority: their friction is the contact's
-        for wheel in ("left_wheel_geom", "right_wheel_geom"):
-            spec.geom(wheel).friction[0] = tyre_floor_friction
+    if hardware is not None:
+        apply_hardware(spec, hardware)
     return spec
 
 
@@ -65,14 +68,18 @@ def build_spec(
 ) -> mujoco.MjSpec:
     """Compose the scene: arena + robots (prefix ``name/``) + obstacles (prefix ``obstacle/``).
 
-    ``tyre_floor_friction`` overrides the drive tyres' sliding friction coefficient (the robot's contact
-    geoms have priority over the floor, so their coefficient is the contact's).
+    ``tyre_floor_friction`` sets the drive tyres' sliding friction coefficient of the robots placed without
+    their own hardware (the robot's contact geoms have priority over the floor, so their coefficient is the
+    contact's).
     """
     spec = mujoco.MjSpec.from_file(str(ARENA_FILES[arena]))
     spec.option.timestep = physics_dt_s
     for r in robots:
         frame = spec.worldbody.add_frame(pos=[r.x_m, r.y_m, 0.0], quat=yaw_quat(r.yaw_rad))
-        spec.attach(_robot_spec(tyre_floor_friction), frame=frame, prefix=f"{r.name}/")
+        hardware = r.hardware
+        if hardware is None and tyre_floor_friction is not None:
+            hardware = HardwareCfg(tyre_friction=(tyre_floor_friction, tyre_floor_friction))
+        spec.attach(_robot_spec(hardware), frame=frame, prefix=f"{r.name}/")
     for o in obstacles:
         _add_obstacle(spec, o)
     return spec
@@ -98,8 +105,13 @@ def _add_obstacle(spec: mujoco.MjSpec, o: ObstacleCfg) -> None:
 
 def build_scene(scn: Scenario) -> mujoco.MjSpec:
     """The scene of a validated scenario."""
-    placements = [RobotPlacement(r.name, r.start.x_m, r.start.y_m, r.start.heading_rad) for r in scn.robots]
-    return build_spec(scn.arena, placements, scn.obstacles, scn.timing.physics_dt_s, scn.tyre_floor_friction)
+    placements = []
+    for r in scn.robots:
+        hw = scn.hardware_of(r.name)
+        placements.append(
+            RobotPlacement(r.name, r.start.x_m, r.start.y_m, r.start.heading_rad, None if hw.nominal else hw)
+        )
+    return build_spec(scn.arena, placements, scn.obstacles, scn.timing.physics_dt_s)
 
 
 def compile_model(spec: mujoco.MjSpec) -> mujoco.MjModel:

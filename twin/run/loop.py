@@ -13,7 +13,9 @@ Order within a tick (fixed, so every period sees consistent data):
 2. **exposure**: at every motion-capture period the plant's raw state (and, for rendering, the whole
    scene's ``qpos`` and mocap poses) is copied into a frame buffer (a few µs) with which robots stand on
    their wheels; collision episodes that begin become ``collision`` events, those that end
-   ``collision_end`` events with their severity (``twin.physics.contacts``);
+   ``collision_end`` events with their severity (``twin.physics.contacts``); where a robot's battery has
+   an internal resistance, its motors' volts are re-applied with the supply's sag at this exposure's
+   currents (the sag follows the current at 100 Hz);
 3. **control** (every control period): the frames exposed since the last control tick are decoded,
    logged (``truth``, ``motors``), validated (``twin.physics.validator``: airborne, flipped, out of the
    arena, too fast) and measured by the OptiTrack (noise, dropouts, latency); every
@@ -69,7 +71,7 @@ from controllers.station.team_settings import Rewiring
 from twin.lab.mocap import MotionCapture
 from twin.outputs.runlog import RunLog
 from twin.physics.contacts import Episode
-from twin.physics.plant import PhysicsDiverged, Plant, decode_frames
+from twin.physics.plant import FRAME_LAYOUT, PhysicsDiverged, Plant, decode_frames
 from twin.physics.rangefinder import RangeFinder
 from twin.physics.validator import RunValidator
 from twin.run.chain import LoopIO, RobotChain
@@ -156,6 +158,8 @@ class MultiRateLoop:
         self._held = np.array([r.radio.held for r in robots])  # duty each robot's receiver holds
         self._gamma = np.array([r.driver.gamma_true(0.0) for r in robots])  # switched at fault ticks
         self._overruns = 0
+        self._sagging = [i for i, r in enumerate(robots) if r.driver.params.internal_resistance_ohm > 0.0]
+        self._currents = np.zeros((len(robots), 2))  # the motors' currents at the newest exposure [A]
         self.n_watchdog = None if watchdog_s is None else max(1, round(watchdog_s / self.dt))
         self._last_rx = np.zeros(len(robots), dtype=np.int64)  # tick of each robot's newest command
         self._stopped = np.ones(len(robots), dtype=bool)  # at rest by the watchdog (or never commanded)
@@ -245,14 +249,18 @@ class MultiRateLoop:
                     gamma=f.gamma,
                     stuck_duty=f.stuck_duty,
                 )
-            self.plant.set_volts(i, r.driver.volts(self._held[i], t))
+            self.plant.set_volts(i, r.driver.volts(self._held[i], t, self._currents[i]))
             self._gamma[i] = r.driver.gamma_true(t)
 
     def _capture(self, t: float) -> None:
         """Expose a frame: copy the plant's raw state (decoded, logged, measured and validated in batches
         later); collision episodes that begin or end here become events."""
         contacts = self.plant.contacts(t)
-        self._frames.append((t, self.plant.frame(), self._held.copy(), self._gamma.copy(), contacts.on_floor))
+        frame = self.plant.frame()
+        self._frames.append((t, frame, self._held.copy(), self._gamma.copy(), contacts.on_floor))
+        self._currents = frame[:, FRAME_LAYOUT["current"]]
+        for i in self._sagging:  # the battery's terminal voltage follows the current it delivers
+            self.plant.set_volts(i, self.robots[i].driver.volts(self._held[i], t, self._currents[i]))
         state = self.plant.scene_state()
         if state is not None:
             self._states.append(state)
@@ -410,7 +418,7 @@ class MultiRateLoop:
             duty = r.radio.deliver(t)
             if duty is not None:
                 self._held[i] = duty
-                self.plant.set_volts(i, r.driver.volts(duty, t))
+                self.plant.set_volts(i, r.driver.volts(duty, t, self._currents[i]))
                 self._last_rx[i], self._stopped[i] = tick, False
             elif self.n_watchdog is not None and not self._stopped[i] and tick - self._last_rx[i] >= self.n_watchdog:
                 self._stopped[i] = True

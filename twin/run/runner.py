@@ -64,6 +64,8 @@ def resolved_scenario(scn: Scenario) -> dict[str, Any]:
     raw["mocap"] = dataclasses.asdict(scn.mocap_params())
     raw["radio"] = dataclasses.asdict(scn.radio_params())
     raw["team_link"] = dataclasses.asdict(scn.team_link_params())
+    for robot in raw["robots"]:
+        robot["hardware"] = scn.hardware_of(robot["name"]).model_dump(mode="json")
     return raw
 
 
@@ -137,13 +139,19 @@ def run_scenario(
     _prepare_dir(run_dir)
     (run_dir / "scenario.yaml").write_text(yaml.safe_dump(resolved_scenario(scn), sort_keys=False))
     plant = build_plant(scn, spec, model, run_dir)
+    hw = {r.name: scn.hardware_of(r.name) for r in scn.robots}
     chains = [
         RobotChain(
             name=r.name,
             station=built[r.name],
             radio=RadioLink(scn.radio_params(), component_rng(scn.seed, f"radio/{r.name}")),
-            driver=MotorDriver(MotorDriverParams(), _faults(scn, r.name)),
-            encoders=Encoders(EncoderParams()),
+            driver=MotorDriver(
+                MotorDriverParams(
+                    battery_v=hw[r.name].battery_v, internal_resistance_ohm=hw[r.name].battery_internal_resistance_ohm
+                ),
+                _faults(scn, r.name),
+            ),
+            encoders=Encoders(EncoderParams(counts_per_rev=hw[r.name].encoder_counts_per_rev)),
             leader=None if (lead := scn.leader_of(r.name)) is None else scn.robot_names.index(lead),
             team_link=None
             if lead is None
@@ -158,7 +166,8 @@ def run_scenario(
     ]
     avoiding = [r for r in scn.robots if getattr(r.controller, "avoidance", False)]
     rangefinder = RangeFinder(plant.model, scn.robot_names) if avoiding else None
-    mocap = MotionCapture(scn.mocap_params(), len(chains), component_rng(scn.seed, "mocap"))
+    pivots = np.array([hw[r.name].mocap_offset_m for r in scn.robots])
+    mocap = MotionCapture(scn.mocap_params(), len(chains), component_rng(scn.seed, "mocap"), pivots)
     log = RunLog(run_dir, scn.robot_names, FRAME_COLUMNS)
     watch = make_contact_watch(scn)
     executive = make_executive(scn, watch)

@@ -15,6 +15,7 @@ from twin.scenario.files import (
     scenario_dict,
     scenario_path,
 )
+from twin.scenario.hardware import HardwareCfg
 from twin.scenario.robots import (
     ChirpCfg,
     CircleCfg,
@@ -55,6 +56,7 @@ __all__ = [
     "FTCCCfg",
     "FaultCfg",
     "FormationCfg",
+    "HardwareCfg",
     "LissajousCfg",
     "MetricsCfg",
     "MocapOverrides",

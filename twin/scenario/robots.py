@@ -7,11 +7,13 @@ import math
 from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import Field, field_validator, model_validator
 
 from controllers.low_level import InverseMotorMap, check_speed_limits
 from controllers.qgv import HALF_AXLE_M, WHEEL_RADIUS_M, DriverModel, MotorModel, Wheel
 from controllers.trajectory import Polyline
+from twin.scenario.hardware import HardwareCfg
+from twin.scenario.strict import Strict
 
 Duty = Annotated[float, Field(ge=-1.0, le=1.0)]
 MAX_TIME_S = 3600.0
@@ -26,8 +28,7 @@ for it, and far beyond it the feedforward overflows."""
 Vec2 = tuple[float, float]
 
 
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)  # NaN and ±inf are bad input
+_Strict = Strict
 
 
 # --------------------------------------------------------------------------------------------- poses
@@ -274,6 +275,9 @@ class RobotCfg(_Strict):
     name: str = Field(pattern=r"^[a-z][a-z0-9_]*$")
     start: Pose
     controller: ControllerCfg
+    # the twin's true robot where it differs from the nominal QGV, over the scenario's ``hardware`` default
+    # (twin.scenario.hardware); the ground station never sees it
+    hardware: HardwareCfg | None = None
 
 
 class FaultCfg(_Strict):

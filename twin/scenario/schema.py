@@ -16,6 +16,7 @@ from twin.lab.mocap import MocapParams
 from twin.lab.radio import PROFILES as RADIO_PROFILES
 from twin.lab.radio import RadioParams
 from twin.scenario.arenas import floor
+from twin.scenario.hardware import HardwareCfg, merged
 from twin.scenario.robots import (
     MAX_REFERENCE_SPEED_M_S,
     MAX_TIME_S,
@@ -140,6 +141,9 @@ class Scenario(_Strict):
     radio: RadioOverrides = RadioOverrides()
     # the leader's state broadcast to its followers (defaults: the same profile as the command radio)
     team_link: RadioOverrides = RadioOverrides()
+    # the team's true hardware where it differs from the nominal QGV; a robot's own ``hardware`` overrides it
+    # key by key (twin.scenario.hardware)
+    hardware: HardwareCfg | None = None
     robots: list[RobotCfg] = Field(min_length=1)
     faults: list[FaultCfg] = Field(default_factory=list)
     obstacles: list[ObstacleCfg] = Field(default_factory=list)
@@ -281,6 +285,11 @@ class Scenario(_Strict):
     def team_link_params(self) -> RadioParams:
         """The leader → follower broadcast link: the same profile, with the ``team_link`` overrides."""
         return dataclasses.replace(RADIO_PROFILES[self.sensors], **self.team_link.model_dump(exclude_none=True))
+
+    def hardware_of(self, robot: str) -> HardwareCfg:
+        """The robot's resolved hardware: nominal, then ``tyre_floor_friction``, the team's, its own."""
+        own = next(r.hardware for r in self.robots if r.name == robot)
+        return merged(self.hardware, own, self.tyre_floor_friction)
 
     def leader_of(self, robot: str) -> str | None:
         """The robot whose broadcast ``robot`` follows, or None."""
