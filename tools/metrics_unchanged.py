@@ -8,7 +8,7 @@ aside, is identical before and after on the same seed.
 ``snapshot`` runs ``twin run`` for every scenario id of the tree (``twin list``) in that tree's own code
 (``--tree`` defaults to this checkout; ``check`` makes a throw-away ``git worktree`` of REF) and writes
 {scenario id: metrics without timing keys}. ``compare`` prints every key that differs and exits 1 if any
-does. Wall-clock keys (``wall_s``, ``real_time_factor``, ``*_us_*``, ``pso_compute_s``) are left out: they
+does. Wall-clock keys (``wall_s``, ``real_time_factor``, ``*_us_*``, ``pso_compute_s``, ``control_overruns``) are left out: they
 are measurements of the machine, not of the run.
 """
 
@@ -26,7 +26,7 @@ from pathlib import Path
 from typing import Any
 
 ROOT = Path(__file__).resolve().parent.parent
-TIMING_KEYS = {"wall_s", "real_time_factor", "pso_compute_s"}
+TIMING_KEYS = {"wall_s", "real_time_factor", "pso_compute_s", "control_overruns"}
 
 
 def _is_timing(key: str) -> bool:

@@ -23,6 +23,7 @@ changing a probability does not shift the stream of later packets.
 
 from __future__ import annotations
 
+import bisect
 import math
 from collections import deque
 from dataclasses import dataclass
@@ -110,8 +111,9 @@ class RadioLink:
         """Newest payload received so far (a copy); ``initial_payload`` until the first arrival."""
         return self._held.copy()
 
-    def send(self, t: float, payload: ArrayLike) -> float | None:
-        """Transmit ``payload`` at time ``t`` (s).
+    def send(self, t: float, payload: ArrayLike, extra_delay_s: float = 0.0, drop: bool = False) -> float | None:
+        """Transmit ``payload`` at time ``t`` (s); ``extra_delay_s`` [s] more than the link's delay (a
+        stalled sender), or ``drop`` it (an outage). The link's random draws are the same either way.
 
         Returns:
             The arrival time ``t + delay_s`` (s) for the loop to schedule a :meth:`deliver`, or
@@ -130,10 +132,13 @@ class RadioLink:
         p = self.params
         u_state, u_loss = self._rng.random(2)
         self._bad = (u_state >= p.p_bad_to_good) if self._bad else (u_state < p.p_good_to_bad)
-        if self._bad or u_loss < p.loss_prob:
+        if drop or self._bad or u_loss < p.loss_prob:
             return None
-        t_arrival = t + p.delay_s
-        self._queue.append((t_arrival, data))
+        t_arrival = t + p.delay_s + extra_delay_s
+        if self._queue and self._queue[-1][0] > t_arrival:  # overtakes a delayed packet: keep arrival order
+            bisect.insort(self._queue, (t_arrival, data), key=lambda packet: packet[0])
+        else:
+            self._queue.append((t_arrival, data))
         return t_arrival
 
     def deliver(self, t: float) -> np.ndarray | None:

@@ -27,6 +27,23 @@ import pyarrow.parquet as pq
 
 TABLES = ("truth", "mocap", "control", "motors", "state")
 
+#: Columns of the tables logged at every motion-capture frame (one row per robot), in order.
+FRAME_COLUMNS: dict[str, list[str]] = {
+    "truth": ["x", "y", "z", "yaw", "vx", "vy", "v", "wz", "wheel_speed_left", "wheel_speed_right"],
+    "motors": [
+        "duty_left",
+        "duty_right",
+        "volts_left",
+        "volts_right",
+        "current_left",
+        "current_right",
+        "wheel_speed_left",
+        "wheel_speed_right",
+        "gamma_true_left",
+        "gamma_true_right",
+    ],
+}
+
 
 class Table:
     """A column-buffered table written as numbered Parquet parts in a dataset directory."""

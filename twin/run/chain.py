@@ -12,6 +12,7 @@ from controllers.station.contract import PoseSample, RobotStation
 from twin.lab.encoders import Encoders
 from twin.lab.motor_driver import MotorDriver
 from twin.lab.radio import RadioLink
+from twin.lab.sensor_faults import RobotFaults
 from twin.outputs.runlog import RunLog
 
 
@@ -27,6 +28,7 @@ class RobotChain:
     leader: int | None = None  # row of the robot whose broadcast this one follows
     team_link: RadioLink | None = None  # the leader → this robot broadcast link
     deadline: bool = False  # a step longer than the control period is not sent
+    faults: RobotFaults | None = None  # sensor and link faults (encoders, OptiTrack, radio)
 
 
 class LoopIO(Protocol):
@@ -41,9 +43,9 @@ class LoopIO(Protocol):
     def on_mocap(self, samples: list[PoseSample]) -> None:
         """Samples that have just reached the ground station, in arrival order (at every exposure tick)."""
 
-    def before_control(self, t: float, counts: np.ndarray, speeds: np.ndarray) -> None:
-        """Every robot's encoder counts and speeds [rad/s] (N, 2) read for the period starting at t [s],
-        before any station steps."""
+    def before_control(self, t: float, counts: np.ndarray, speeds: np.ndarray, supply_v: np.ndarray) -> None:
+        """Every robot's encoder counts and speeds [rad/s] (N, 2) read for the period starting at t [s], and
+        its battery's terminal voltage [V] (N,), before any station steps."""
 
     def commands(self, t: float) -> list[tuple[int, np.ndarray]]:
         """(robot row, duty) that arrived since the last tick, to send over the radio at t [s]."""

@@ -69,29 +69,12 @@ from controllers.station.contract import (
 from controllers.station.team import TeamExecutive
 from controllers.station.team_settings import Rewiring
 from twin.lab.mocap import MotionCapture
-from twin.outputs.runlog import RunLog
+from twin.outputs.runlog import FRAME_COLUMNS, RunLog
 from twin.physics.contacts import Episode
 from twin.physics.plant import FRAME_LAYOUT, PhysicsDiverged, Plant, decode_frames
 from twin.physics.rangefinder import RangeFinder
 from twin.physics.validator import RunValidator
 from twin.run.chain import LoopIO, RobotChain
-
-#: Columns of the tables logged at every motion-capture frame (one row per robot), in order.
-FRAME_COLUMNS: dict[str, list[str]] = {
-    "truth": ["x", "y", "z", "yaw", "vx", "vy", "v", "wz", "wheel_speed_left", "wheel_speed_right"],
-    "motors": [
-        "duty_left",
-        "duty_right",
-        "volts_left",
-        "volts_right",
-        "current_left",
-        "current_right",
-        "wheel_speed_left",
-        "wheel_speed_right",
-        "gamma_true_left",
-        "gamma_true_right",
-    ],
-}
 
 
 class StationFailed(RuntimeError):
@@ -149,7 +132,8 @@ class MultiRateLoop:
         self._index = {name: i for i, name in enumerate(self.names)}
         self.progress = progress
         self._arrivals: list[int] = []  # heap of ticks at which a radio packet arrives
-        self._fault_ticks = sorted({round(t / self.dt) for r in robots for t in r.driver.fault_times()})
+        times = [t for r in robots for t in r.driver.fault_times() + (r.faults.times() if r.faults else [])]
+        self._fault_ticks = sorted({round(t / self.dt) for t in times})
         self._was_valid = np.ones(len(robots), dtype=bool)
         self._frames: list[tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []  # exposed, unprocessed
         self._states: list[np.ndarray] = []  # the scene's qpos + mocap_pos at the same exposures (rendering)
@@ -234,7 +218,7 @@ class MultiRateLoop:
             self._control(t)
         if self.io is not None:
             for i, duty in self.io.commands(t):
-                self._schedule(self.robots[i].radio.send(t, duty))
+                self._schedule(self._send(self.robots[i], t, duty))
         self._deliver_radio(t)
 
     def _switch_faults(self, t_prev: float, t: float) -> None:
@@ -251,6 +235,10 @@ class MultiRateLoop:
                 )
             self.plant.set_volts(i, r.driver.volts(self._held[i], t, self._currents[i]))
             self._gamma[i] = r.driver.gamma_true(t)
+            for sf in r.faults.onsets(t_prev, t) if r.faults else []:
+                event = "link_fault" if sf.kind in ("radio_outage", "station_delay") else "sensor_fault"
+                wheel = None if sf.wheel is None else WHEELS[sf.wheel]
+                self.log.event(t, event, robot=r.name, kind=sf.kind, wheel=wheel, t_end_s=sf.t_end_s)
 
     def _capture(self, t: float) -> None:
         """Expose a frame: copy the plant's raw state (decoded, logged, measured and validated in batches
@@ -303,6 +291,8 @@ class MultiRateLoop:
                 for t_event, kind, fields in self.validator.check(times, d, np.array([f[4] for f in self._frames])):
                     self.log.event(t_event, kind, **fields)
             for s in self.mocap.capture_frames(times, _last_axis(d, ["x", "y", "z", "yaw"])):
+                if (faults := self.robots[s.robot].faults) is not None:
+                    faults.corrupt(s)  # occlusion, pose bias: what reaches the ground station
                 if self._was_valid[s.robot] and not s.valid:
                     self.log.event(s.t_capture, "mocap_dropout", robot=self.names[s.robot])
                 self._was_valid[s.robot] = s.valid
@@ -338,10 +328,11 @@ class MultiRateLoop:
         scans = None if self.rangefinder is None else self.rangefinder.scan(self.plant.geometry_data())
         rows: dict[str, list[Any]] = {}
         steps: dict[str, ControlStep] = {}
-        readings = [r.encoders.read(t, angles[i]) for i, r in enumerate(self.robots)]
+        readings = [self._encoders(r, t, angles[i]) for i, r in enumerate(self.robots)]
         speeds = [r.encoders.speed(c, t) for r, c in zip(self.robots, readings)]
         if self.io is not None:
-            self.io.before_control(t, np.array(readings), np.array(speeds))
+            supply = [r.driver.supply_v(self._held[i], self._currents[i]) for i, r in enumerate(self.robots)]
+            self.io.before_control(t, np.array(readings), np.array(speeds), np.array(supply))
         for i, r in enumerate(self.robots):
             if r.team_link is not None and (msg := r.team_link.deliver(t)) is not None:
                 r.station.on_team_message(LeaderBroadcast.from_array(msg))
@@ -365,7 +356,7 @@ class MultiRateLoop:
                 if r.deadline:
                     sent = False
                     self.log.event(t, "deadline_missed", robot=r.name, step_s=step_s)
-            arrival = r.radio.send(t, duty) if sent else None
+            arrival = self._send(r, t, duty) if sent else None
             self._schedule(arrival)
             if out.solve_us is not None:
                 self._solve_us.append(out.solve_us)
@@ -400,6 +391,19 @@ class MultiRateLoop:
             self._apply(t, self.executive.after_control(t, steps))
         if self.progress is not None:
             self.progress.update(self.n_ctrl * self.dt)
+
+    @staticmethod
+    def _encoders(r: RobotChain, t: float, angles: np.ndarray) -> np.ndarray:
+        counts = r.encoders.read(t, angles)
+        return counts if r.faults is None else r.faults.encoders(t, counts)
+
+    @staticmethod
+    def _send(r: RobotChain, t: float, duty: np.ndarray) -> float | None:
+        """A command over the robot's radio at t, through its link faults: its arrival time, or None."""
+        if r.faults is None:
+            return r.radio.send(t, duty)
+        lost, extra_delay_s = r.faults.radio(t)
+        return r.radio.send(t, duty, extra_delay_s, lost)
 
     def _apply(self, t: float, rewiring: Rewiring) -> None:
         """Log the executive's events, send its orders to the stations and re-wire the team links."""

@@ -18,7 +18,7 @@ import shutil
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import mujoco
 import numpy as np
@@ -28,18 +28,19 @@ from controllers.qgv import WHEELS
 from controllers.station.contract import LEADER_BROADCAST_WIDTH, RobotStation
 from twin.lab.encoders import EncoderParams, Encoders
 from twin.lab.mocap import MotionCapture
-from twin.lab.motor_driver import Fault, MotorDriver, MotorDriverParams
+from twin.lab.motor_driver import Fault, FaultKind, MotorDriver, MotorDriverParams
 from twin.lab.radio import RadioLink
 from twin.lab.rng import component_rng
+from twin.lab.sensor_faults import RobotFaults, SensorFault
 from twin.outputs.metrics import compute_metrics
-from twin.outputs.runlog import RunLog
+from twin.outputs.runlog import FRAME_COLUMNS, RunLog
 from twin.physics.contacts import overlaps
 from twin.physics.plant import KinematicPlant, MujocoPlant, Plant
 from twin.physics.rangefinder import RangeFinder
 from twin.physics.scene import build_scene, compile_model, save_scene
 from twin.physics.validator import VALIDATOR_EVENTS, RunValidator
 from twin.run.chain import LoopIO, RobotChain
-from twin.run.loop import FRAME_COLUMNS, MultiRateLoop
+from twin.run.loop import MultiRateLoop
 from twin.run.stations import make_contact_watch, make_executive, make_station, trajectory_of
 from twin.scenario import FormationCfg, PythonCfg, RobotCfg, Scenario, ScenarioError
 
@@ -70,18 +71,38 @@ def resolved_scenario(scn: Scenario) -> dict[str, Any]:
 
 
 def _faults(scn: Scenario, robot: str) -> list[Fault]:
+    """The robot's actuator faults, for its motor driver."""
     return [
         Fault(
             wheel=WHEELS.index(f.wheel),
             t_start_s=f.t_s,
-            kind=f.kind,
+            kind=cast(FaultKind, f.kind),
             gamma=f.gamma,
             stuck_duty=f.stuck_duty,
             t_end_s=f.t_end_s,
         )
         for f in scn.faults
-        if f.robot == robot
+        if f.robot == robot and f.actuator and f.wheel is not None
     ]
+
+
+def _sensor_faults(scn: Scenario, robot: str) -> RobotFaults | None:
+    """The robot's sensor and link faults (None without any)."""
+    faults = [
+        SensorFault(
+            kind=f.kind,
+            t_start_s=f.t_s,
+            t_end_s=f.t_end_s,
+            wheel=None if f.wheel is None else WHEELS.index(f.wheel),
+            prob=f.prob,
+            offset_m=f.offset_m,
+            offset_yaw_rad=math.radians(f.offset_yaw_deg),
+            delay_s=f.delay_s,
+        )
+        for f in scn.faults
+        if f.robot == robot and not f.actuator
+    ]
+    return RobotFaults(faults, component_rng(scn.seed, f"sensor_faults/{robot}")) if faults else None
 
 
 def _prepare_dir(run_dir: Path) -> None:
@@ -161,6 +182,7 @@ def run_scenario(
                 initial_payload=np.zeros(LEADER_BROADCAST_WIDTH),
             ),
             deadline=isinstance(r.controller, PythonCfg) and r.controller.deadline,
+            faults=_sensor_faults(scn, r.name),
         )
         for r in scn.robots
     ]

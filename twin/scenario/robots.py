@@ -280,22 +280,60 @@ class RobotCfg(_Strict):
     hardware: HardwareCfg | None = None
 
 
+ACTUATOR_FAULTS = ("loss_of_effectiveness", "stuck", "outage")
+"""On one wheel's motor driver (eq. 4.9 for loss of effectiveness): ``twin.lab.motor_driver``."""
+SENSOR_FAULTS = ("encoder_dropout", "encoder_freeze", "marker_occlusion", "pose_bias")
+LINK_FAULTS = ("radio_outage", "station_delay")
+"""Sensor and link faults (thesis §6.2's future work; ``twin.lab.sensor_faults``)."""
+
+
 class FaultCfg(_Strict):
-    """Actuator fault on one wheel's motor driver (eq. 4.9 for loss of effectiveness)."""
+    """A fault of one robot from ``t_s`` [s] to ``t_end_s`` (none: to the end of the run).
+
+    Actuator faults, on ``wheel``'s motor driver: ``loss_of_effectiveness`` (``gamma``), ``stuck`` (at
+    ``stuck_duty``), ``outage``. Sensor faults: ``encoder_dropout`` (``wheel``'s encoder loses each
+    reading with probability ``prob``: the ground station gets the previous count), ``encoder_freeze``
+    (its count stays as it was at ``t_s``), ``marker_occlusion`` (the rigid body is lost: every sample
+    invalid), ``pose_bias`` (every sample offset by ``offset_m`` in the world frame and
+    ``offset_yaw_deg``; a jump is a bias that does not end). Link faults: ``radio_outage`` (every command
+    packet lost; the firmware watchdog, if any, stops the robot), ``station_delay`` (the ground station
+    stalls: its commands leave ``delay_s`` late)."""
 
     robot: str
-    wheel: Wheel
+    wheel: Wheel | None = None
     t_s: Time
-    kind: Literal["loss_of_effectiveness", "stuck", "outage"]
+    kind: Literal[
+        "loss_of_effectiveness",
+        "stuck",
+        "outage",
+        "encoder_dropout",
+        "encoder_freeze",
+        "marker_occlusion",
+        "pose_bias",
+        "radio_outage",
+        "station_delay",
+    ]
     gamma: float = Field(default=0.0, ge=0, le=1)
     stuck_duty: Duty = 0.0
+    prob: float = Field(default=1.0, gt=0, le=1)
+    offset_m: tuple[float, float] = (0.0, 0.0)
+    offset_yaw_deg: float = Field(default=0.0, ge=-180.0, le=180.0)
+    delay_s: float = Field(default=0.0, ge=0, le=10.0)
     t_end_s: Time | None = None
 
     @model_validator(mode="after")
     def _ends_after_it_starts(self) -> FaultCfg:
         if self.t_end_s is not None and self.t_end_s <= self.t_s:
             raise ValueError(f"t_end_s ({self.t_end_s}) must be after t_s ({self.t_s})")
+        if self.wheel is None and (self.kind in ACTUATOR_FAULTS or self.kind.startswith("encoder_")):
+            raise ValueError(f"wheel: a {self.kind} fault needs the wheel (left or right)")
+        if self.kind == "pose_bias" and max(map(abs, self.offset_m)) > 5.0:
+            raise ValueError(f"offset_m: {self.offset_m} m is beyond any marker mix-up (|offset| ≤ 5 m)")
         return self
+
+    @property
+    def actuator(self) -> bool:
+        return self.kind in ACTUATOR_FAULTS
 
 
 class ObstacleCfg(_Strict):

@@ -13,7 +13,6 @@ from typing import Any
 
 from pydantic import ValidationError
 
-from twin.lab.motor_driver import MotorDriverParams
 from twin.run.runner import RunOutcome, run_scenario
 from twin.run.stations import check_controllers
 from twin.scenario import ExternalCfg, Scenario, ScenarioError, TrackingCfg, format_validation_error
@@ -62,7 +61,7 @@ def serve_scenario(
             f"{scenario_file}: robots: no robot has controller type 'external' (name some with --external ROBOT)"
         )
     check_controllers(scn, scenario_file, external_ok=True)
-    io = ServeIO(scn.robot_names, external, options, MotorDriverParams().battery_v)
+    io = ServeIO(scn.robot_names, external, options, [scn.hardware_of(n).battery_v for n in scn.robot_names])
     try:
         on_ready(io.endpoints())
         return run_scenario(scn, scenario_file, out_root, progress, plots=plots, io=io, stations=dict(io.stations()))

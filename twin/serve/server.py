@@ -76,8 +76,9 @@ class ExternalCommands:
 class ServeIO:
     """The served run's outside world (module docstring): NatNet out, command ports in, the clock."""
 
-    def __init__(self, names: list[str], external: list[int], options: ServeOptions, battery_v: float) -> None:
-        self.names, self.external, self.options, self.battery_v = names, external, options, battery_v
+    def __init__(self, names: list[str], external: list[int], options: ServeOptions, battery_v: list[float]) -> None:
+        """``battery_v``: each robot's open-circuit battery voltage [V], its telemetry before t = 0."""
+        self.names, self.external, self.options = names, external, options
         self.log: RunLog | None = None
         self.live: LiveView | None = None
         self.natnet = NatNetServer(
@@ -104,7 +105,7 @@ class ServeIO:
         self._held = {row: np.zeros(2) for row in external}
         self._pending: dict[int, np.ndarray] = {}  # lockstep: the command of the coming period
         self._inbox: list[tuple[int, np.ndarray]] = []  # realtime: arrived, not yet sent over the radio
-        self._telemetry = {row: np.array([0.0, 0.0, 0.0, 0.0, 0.0, battery_v]) for row in external}
+        self._telemetry = {row: np.array([0.0, 0.0, 0.0, 0.0, 0.0, battery_v[row]]) for row in external}
         self._wall0 = 0.0
         self._lags: list[float] = []
         self._receipts: dict[int, list[float]] = {row: [] for row in external}
@@ -146,9 +147,9 @@ class ServeIO:
         for _, frame in groupby(samples, key=lambda s: s.t_capture):
             self.natnet.send(self.natnet.frames_sent, list(frame))  # frames numbered from 0 in exposure order
 
-    def before_control(self, t: float, counts: np.ndarray, speeds: np.ndarray) -> None:
+    def before_control(self, t: float, counts: np.ndarray, speeds: np.ndarray, supply_v: np.ndarray) -> None:
         for row in self.external:
-            self._telemetry[row] = np.array([t, *counts[row], *speeds[row], self.battery_v], dtype=float)
+            self._telemetry[row] = np.array([t, *counts[row], *speeds[row], supply_v[row]], dtype=float)
             if self.live is not None:
                 self.live.telemetry(t, row, self._telemetry[row])
         if self.options.clock != "lockstep":
