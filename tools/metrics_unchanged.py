@@ -8,8 +8,8 @@ aside, is identical before and after on the same seed.
 ``snapshot`` runs ``twin run`` for every scenario id of the tree (``twin list``) in that tree's own code
 (``--tree`` defaults to this checkout; ``check`` makes a throw-away ``git worktree`` of REF) and writes
 {scenario id: metrics without timing keys}. ``compare`` prints every key that differs and exits 1 if any
-does. Wall-clock keys (``wall_s``, ``real_time_factor``, ``*_us_*``, ``pso_compute_s``, ``control_overruns``) are left out: they
-are measurements of the machine, not of the run.
+does. Wall-clock keys (``wall_s``, ``real_time_factor``, ``*_us_*``, ``pso_compute_s``, ``control_overruns``)
+are left out: they are measurements of the machine, not of the run.
 """
 
 from __future__ import annotations

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 from typing import Any
@@ -79,6 +80,7 @@ def _parser() -> argparse.ArgumentParser:
     render.add_argument("--quality", default="standard", help="standard (default) or high (MSAA, shadows)")
     render.add_argument("--out", type=Path, help="output file (default RUN_DIR/video.mp4)")
     _serve_parser(sub)
+    _sweep_parser(sub)
     bench = sub.add_parser("bench", help="performance figures: a table on stdout, JSON to --out")
     bench.add_argument("--out", type=Path, default=Path("bench.json"))
     return p
@@ -111,6 +113,61 @@ def _serve_parser(sub: Any) -> None:
     s.add_argument("--sensors", choices=("ideal", "lab"))
     s.add_argument("--duration", type=float, dest="duration_s", metavar="S")
     s.add_argument("--plots", action=argparse.BooleanOptionalAction, default=False, help="draw plots (default no)")
+
+
+def _sweep_parser(sub: Any) -> None:
+    s = sub.add_parser("sweep", help="a robustness campaign: many runs with varied values (docs/sweep.md)")
+    s.add_argument("scenario", metavar="SCENARIO", help="scenario id (twin list) or YAML file")
+    s.add_argument("--samples", type=int, required=True, metavar="N")
+    s.add_argument(
+        "--vary", nargs="+", default=[], metavar="KEY=DIST", help="e.g. robots.*.hardware.mass_kg=uniform(10.3,12.5)"
+    )
+    s.add_argument("--seed", type=int, default=0, help="the campaign seed (samples and run seeds derive from it)")
+    s.add_argument("--sampler", choices=("sobol", "lhs"), default="sobol", help="scipy.stats.qmc engine")
+    s.add_argument("--duration", type=float, dest="duration_s", metavar="S", help="simulated seconds of each run")
+    s.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="parallel runs (default: the cores)")
+    s.add_argument("--backend", choices=("local", "ray"), default="local")
+    s.add_argument("--address", help="Ray: the cluster to join (default: start a local one on 127.0.0.1)")
+    s.add_argument("--out", type=Path, default=Path("sweep"), help="campaign folder (default sweep/)")
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from twin.sweep.campaign import SUMMARY, SweepArgs, run_sweep
+    from twin.sweep.report import write_report
+
+    sweep = SweepArgs(
+        args.scenario,
+        tuple(args.vary),
+        args.samples,
+        args.seed,
+        args.sampler,
+        args.duration_s,
+        args.out,
+        args.workers,
+        args.backend,
+        args.address,
+    )
+    try:
+        scn, _ = load_scenario(args.scenario)
+        bar = _progress(f"sweep {scn.id}", float(args.samples))
+        done = [0]
+
+        def progress(n: int, total: int) -> None:
+            if bar is not None:
+                bar.update(n - done[0])
+            done[0] = n
+
+        rows = run_sweep(sweep, progress)
+    except ScenarioError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return EXIT_INVALID
+    figures = write_report(rows, sweep.campaign(), list(scn.acceptance), args.out / "report.html")
+    low, high = figures["pass_rate_ci95"]
+    print(
+        f"{scn.id}: {figures['samples']} samples → {args.out / SUMMARY}, {args.out / 'report.html'}; "
+        f"passed {figures['passed']} ({figures['pass_rate']:.1%}, 95 % CI {low:.1%}–{high:.1%})"
+    )
+    return EXIT_OK
 
 
 def _cmd_serve(args: argparse.Namespace) -> int:
@@ -300,6 +357,8 @@ def main(argv: list[str] | None = None) -> int:
         return _cmd_render(args)
     if args.command == "serve":
         return _cmd_serve(args)
+    if args.command == "sweep":
+        return _cmd_sweep(args)
     return _cmd_bench(args.out)
 
 

@@ -348,3 +348,20 @@ def _final_observable(t: np.ndarray, control: dict[str, np.ndarray], side: str, 
     if not driven.any():
         return plain
     return driven & (t >= t[driven][-1] - window_s + TIME_TOL_S)
+
+
+def acceptance(metrics: dict[str, Any], criteria: dict[str, Any]) -> dict[str, bool]:
+    """``acceptance.<metric>`` for each criterion (an object with ``min`` / ``max``, either None) and
+    ``acceptance_passed``: the run's status is ``ok`` and every criterion holds. A metric the run does not
+    have, or that is not a finite number, fails its criterion."""
+    out: dict[str, bool] = {}
+    for key, c in criteria.items():
+        value = metrics.get(key)
+        ok = isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+        if ok and c.min is not None:
+            ok = value >= c.min
+        if ok and c.max is not None:
+            ok = value <= c.max
+        out[f"acceptance.{key}"] = bool(ok)
+    out["acceptance_passed"] = metrics.get("status") == "ok" and all(out.values())
+    return out

@@ -32,7 +32,7 @@ from twin.lab.motor_driver import Fault, FaultKind, MotorDriver, MotorDriverPara
 from twin.lab.radio import RadioLink
 from twin.lab.rng import component_rng
 from twin.lab.sensor_faults import RobotFaults, SensorFault
-from twin.outputs.metrics import compute_metrics
+from twin.outputs.metrics import acceptance, compute_metrics
 from twin.outputs.runlog import FRAME_COLUMNS, RunLog
 from twin.physics.contacts import overlaps
 from twin.physics.plant import KinematicPlant, MujocoPlant, Plant
@@ -257,6 +257,8 @@ def run_scenario(
     )
     if metrics["status"] == "ok" and any(metrics[kind] for kind in VALIDATOR_EVENTS):
         metrics["status"] = "invalid"  # the run finished, but what it shows is not physics
+    if scn.acceptance:
+        metrics.update(acceptance(metrics, scn.acceptance))
     (run_dir / "metrics.json").write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
     if plots:  # imported here: matplotlib, OpenCV and the renderer cost seconds a run without them never needs
         from twin.outputs.plots import make_plots

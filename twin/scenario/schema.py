@@ -107,6 +107,22 @@ class FTCCCfg(_Strict):
     virtual_fault: VirtualFaultCfg | None = None
 
 
+class CriterionCfg(_Strict):
+    """An acceptance criterion on one metric of ``metrics.json``: ``min`` ≤ value ≤ ``max`` (either may be
+    omitted, not both)."""
+
+    min: float | None = None
+    max: float | None = None
+
+    @model_validator(mode="after")
+    def _bounded(self) -> CriterionCfg:
+        if self.min is None and self.max is None:
+            raise ValueError("give min, max or both")
+        if self.min is not None and self.max is not None and self.min > self.max:
+            raise ValueError(f"min ({self.min}) is above max ({self.max})")
+        return self
+
+
 class TimingCfg(_Strict):
     physics_dt_s: float = Field(default=0.001, gt=0, le=0.01)
     control_period_s: float = Field(default=0.05, gt=0, le=MAX_TIME_S)
@@ -152,6 +168,9 @@ class Scenario(_Strict):
     # until the next one; none: no watchdog (twin serve arms one, docs/serve.md)
     watchdog_s: float | None = Field(default=None, gt=0, le=MAX_TIME_S)
     metrics: MetricsCfg = MetricsCfg()
+    # what a run must show to pass: {metric of metrics.json: {min, max}}; twin run reports acceptance.<metric>
+    # and acceptance_passed, twin sweep the pass rate (a metric a run does not have fails its criterion)
+    acceptance: dict[str, CriterionCfg] = Field(default_factory=dict)
     notes: str | None = None
 
     @model_validator(mode="after")
