@@ -6,6 +6,13 @@ floor (any plane) is not an entity, and a robot's contact with the floor is not 
 *episode* between two entities starts at the first exposure where any of their geoms touch and ends at the
 first exposure where none do; its severity is the largest normal contact force [N] and the deepest
 penetration [m] MuJoCo reported for the pair at the exposures in between.
+
+Between exposures every physics step is watched too, with no Python per step: the scene's contact sensors
+(``twin.physics.scene.add_contact_sensors``, one per robot–entity pair, each with a history of the steps
+since the last exposure) are read at each exposure. A contact that began and ended between two exposures
+is an episode of its own (``t_start`` its first step in contact, ``t_end`` one step after its last, its
+severity from the sensor: the largest-force contact's normal force and penetration); an episode that is
+still in contact at the exposure starts at its first step in contact.
 """
 
 from __future__ import annotations
@@ -15,7 +22,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from twin.physics.scene import OBSTACLE_PREFIX
+from twin.physics.scene import CONTACT_SENSOR_PREFIX, OBSTACLE_PREFIX
 
 WHEEL_GEOMS = ("left_wheel_geom", "right_wheel_geom", "caster_wheel_geom")
 """A robot's geoms that roll on the floor (model card): a robot none of whose wheels touch it is airborne."""
@@ -80,6 +87,54 @@ class ContactMonitor:
         self._n = len(robot_names)
         self._open: dict[tuple[int, int], Episode] = {}
         self._force = np.zeros(6)
+        self._dt = float(model.opt.timestep)
+        self._t_last = -np.inf
+        self._sensor_pairs, self._times, self._values = self._history_index(model, robot_names, entity)
+
+    def _history_index(
+        self, model: mujoco.MjModel, robot_names: list[str], entity: list[str | None]
+    ) -> tuple[list[tuple[int, int]], np.ndarray, np.ndarray]:
+        """Each contact sensor's entity pair and the indices of its history's times (S, n) and values (S, n,
+        dim) in ``mjData.history`` (layout: 2 header numbers, n times, n·dim values)."""
+        pairs, times, values = [], [], []
+        for s in range(model.nsensor):
+            name = model.sensor(s).name
+            if not name.startswith(CONTACT_SENSOR_PREFIX):
+                continue
+            a, b = name.removeprefix(CONTACT_SENSOR_PREFIX).split("|")
+            other = b if b in robot_names else entity[model.geom(b).id]
+            ia, ib = self._names.index(a), self._names.index(str(other))
+            n, dim, adr = int(model.sensor_history[s, 0]), int(model.sensor_dim[s]), int(model.sensor_historyadr[s])
+            pairs.append((min(ia, ib), max(ia, ib)))
+            times.append(adr + 2 + np.arange(n))
+            values.append(adr + 2 + n + np.arange(n * dim).reshape(n, dim))
+        if not pairs:
+            return [], np.zeros((0, 0), dtype=int), np.zeros((0, 0, 0), dtype=int)
+        return pairs, np.array(times), np.array(values)
+
+    def _on_grid(self, t: float) -> float:
+        """A history timestamp (MuJoCo's accumulated time) on the tick grid, as the loop writes times."""
+        return round(round(float(t) / self._dt) * self._dt, 9)
+
+    def _between(self, data: mujoco.MjData, t: float) -> dict[tuple[int, int], tuple[float, float, float, float]]:
+        """Pairs in contact at a physics step since the last exposure: (first step [s], last step [s], largest
+        normal force [N], deepest penetration [m])."""
+        if not self._sensor_pairs:
+            return {}
+        h = data.history
+        times, values = h[self._times], h[self._values]
+        hit = (values[..., 0] > 0) & (times >= self._t_last - 1e-9) & (times < t - 1e-9)
+        out: dict[tuple[int, int], tuple[float, float, float, float]] = {}
+        for s in np.flatnonzero(hit.any(axis=1)).tolist():
+            k = hit[s]
+            first, last = self._on_grid(times[s][k].min()), self._on_grid(times[s][k].max())
+            force, depth = float(values[s][k, 1].max()), float((-values[s][k, 4]).max())
+            key = self._sensor_pairs[s]
+            if key in out:
+                f0, l0, fo, de = out[key]
+                first, last, force, depth = min(first, f0), max(last, l0), max(force, fo), max(depth, de)
+            out[key] = (first, last, force, depth)
+        return out
 
     def update(self, data: mujoco.MjData, t: float) -> ContactReport:
         """The contacts of ``data`` at exposure time t [s]. Plain Python over the contact list: a team has a few
@@ -95,7 +150,9 @@ class ContactMonitor:
                     on_floor[r] = True
             elif ea != eb:
                 pair.append(k)
-        if not self._open and not pair:
+        between = self._between(data, t)
+        self._t_last = t
+        if not self._open and not pair and not between:
             return ContactReport([], [], np.array(on_floor))
         now: dict[tuple[int, int], tuple[float, float]] = {}
         for k in pair:
@@ -106,15 +163,20 @@ class ContactMonitor:
             f, d = now.get(key, (0.0, 0.0))
             now[key] = (max(f, force), max(d, depth))
         new = sorted(set(now) - set(self._open))
-        started = [Episode(self._names[a], self._names[b], t) for a, b in new]
+        started = [Episode(self._names[a], self._names[b], between.get((a, b), (t,))[0]) for a, b in new]
         self._open.update(zip(new, started))
+        brief = [  # began and ended between two exposures
+            Episode(self._names[a], self._names[b], first, round(last + self._dt, 9), force, depth)
+            for (a, b), (first, last, force, depth) in sorted(between.items())
+            if (a, b) not in now and (a, b) not in self._open
+        ]
         for key, (force, depth) in now.items():
             ep = self._open[key]
             ep.max_force_n, ep.max_depth_m = max(ep.max_force_n, force), max(ep.max_depth_m, depth)
         ended = [self._open.pop(key) for key in sorted(set(self._open) - set(now))]
         for ep in ended:
             ep.t_end = t
-        return ContactReport(started, ended, np.array(on_floor))
+        return ContactReport(started + brief, ended + brief, np.array(on_floor))
 
     def still_open(self) -> list[Episode]:
         """The episodes in progress (at the end of a run), in pair order."""

@@ -103,6 +103,48 @@ def _add_obstacle(spec: mujoco.MjSpec, o: ObstacleCfg) -> None:
     )
 
 
+CONTACT_SENSOR_PREFIX = "contact:"
+"""Name prefix of the per-step contact sensors (``contact:<entity a>|<geom or robot b>``)."""
+MAX_PAIR_SENSOR_ROBOTS = 12
+"""Teams up to this size get a contact sensor per entity pair; larger ones are watched at the exposures only
+(the sensors scan every contact at every step: N² of them would cost more than the physics)."""
+_FOUND_FORCE_DIST = (1 << int(mujoco.mjtConDataField.mjCONDATA_FOUND)) | (
+    1 << int(mujoco.mjtConDataField.mjCONDATA_FORCE)
+)
+_FOUND_FORCE_DIST |= 1 << int(mujoco.mjtConDataField.mjCONDATA_DIST)
+_MAXFORCE = 2  # the contact sensor's "maxforce" reduction: its slot holds the pair's largest-force contact
+
+
+def add_contact_sensors(spec: mujoco.MjSpec, robots: Sequence[str], nsample: int) -> None:
+    """One MuJoCo contact sensor per pair of a robot and another robot, an obstacle or a wall (``found``,
+    the contact force and penetration of the pair's largest-force contact), each with a history of
+    ``nsample`` physics steps: read at every exposure, they show contacts that begin and end between two
+    exposures, with no Python per step (``twin.physics.contacts``)."""
+    if len(robots) > MAX_PAIR_SENSOR_ROBOTS:
+        return
+    prefixes = tuple(f"{r}/" for r in robots)
+    others = [  # walls and obstacles: every named geom but the floor and the robots' own
+        g.name
+        for g in spec.geoms
+        if g.name and g.type != mujoco.mjtGeom.mjGEOM_PLANE and not g.name.startswith(prefixes)
+    ]
+    targets: list[tuple[str, mujoco.mjtObj, str]] = []
+    for i, a in enumerate(robots):
+        targets += [(a, mujoco.mjtObj.mjOBJ_XBODY, f"{b}/base") for b in robots[i + 1 :]]
+        targets += [(a, mujoco.mjtObj.mjOBJ_GEOM, g) for g in others]
+    for a, reftype, ref in targets:
+        spec.add_sensor(
+            name=f"{CONTACT_SENSOR_PREFIX}{a}|{ref.removesuffix('/base')}",
+            type=mujoco.mjtSensor.mjSENS_CONTACT,
+            objtype=mujoco.mjtObj.mjOBJ_XBODY,
+            objname=f"{a}/base",
+            reftype=reftype,
+            refname=ref,
+            intprm=[_FOUND_FORCE_DIST, _MAXFORCE, 1],
+            nsample=nsample,
+        )
+
+
 def build_scene(scn: Scenario) -> mujoco.MjSpec:
     """The scene of a validated scenario."""
     placements = []
@@ -111,7 +153,11 @@ def build_scene(scn: Scenario) -> mujoco.MjSpec:
         placements.append(
             RobotPlacement(r.name, r.start.x_m, r.start.y_m, r.start.heading_rad, None if hw.nominal else hw)
         )
-    return build_spec(scn.arena, placements, scn.obstacles, scn.timing.physics_dt_s)
+    spec = build_spec(scn.arena, placements, scn.obstacles, scn.timing.physics_dt_s)
+    if scn.plant == "mujoco":
+        steps = round(1.0 / (scn.mocap_params().rate_hz * scn.timing.physics_dt_s))
+        add_contact_sensors(spec, scn.robot_names, steps)
+    return spec
 
 
 def compile_model(spec: mujoco.MjSpec) -> mujoco.MjModel:

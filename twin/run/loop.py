@@ -253,7 +253,7 @@ class MultiRateLoop:
         if state is not None:
             self._states.append(state)
         for ep in contacts.started:
-            self.log.event(t, "collision", a=ep.a, b=ep.b)
+            self.log.event(ep.t_start, "collision", a=ep.a, b=ep.b)  # its first physics step in contact
         for ep in contacts.ended:
             self._log_episode(ep)
 

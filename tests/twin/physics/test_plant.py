@@ -145,3 +145,32 @@ def test_tyre_friction_override_reaches_the_contact() -> None:
 
     assert slip_ratio(0.3) > 0.10
     assert slip_ratio(None) < slip_ratio(0.3)
+
+
+def test_a_contact_lasting_a_single_millisecond_is_counted() -> None:
+    """A box that touches the robot's chassis for one 1 ms physics step between two 10 ms exposures: the
+    exposure after it sees no contact, the per-step contact sensors do (one episode of 1 ms)."""
+    from twin.physics.contacts import ContactMonitor
+    from twin.physics.scene import add_contact_sensors
+    from twin.scenario import ObstacleCfg
+
+    box = ObstacleCfg(name="box", center_m=(3.0, 0.0), velocity_m_s=(0.1, 0.0))
+    spec = build_spec("lab", [RobotPlacement("leader", 0.0, 0.0, 0.0)], [box])
+    add_contact_sensors(spec, ["leader"], nsample=10)
+    model = compile_model(spec)
+    data = mujoco.MjData(model)
+    monitor = ContactMonitor(model, ["leader"])
+    mocap = model.body("obstacle/box").mocapid[0]
+    away, touching = np.array([3.0, 0.0, 0.25]), np.array([0.10 + 0.5 - 0.002, 0.0, 0.25])  # 2 mm into the chassis
+    data.mocap_pos[mocap] = away
+    reports = []
+    for step in range(30):
+        data.mocap_pos[mocap] = touching if step == 13 else away
+        mujoco.mj_step(model, data)
+        if (step + 1) % 10 == 0:
+            assert data.ncon == 0 or all("obstacle" not in model.geom(int(g)).name for g in data.contact.geom.ravel())
+            reports.append(monitor.update(data, round(data.time, 9)))
+    assert [len(r.started) for r in reports] == [0, 1, 0] and [len(r.ended) for r in reports] == [0, 1, 0]
+    ep = reports[1].started[0]
+    assert (ep.a, ep.b) == ("leader", "obstacle/box") and ep.t_start == pytest.approx(0.013)
+    assert ep.t_end - ep.t_start == pytest.approx(0.001) and ep.max_force_n > 0 and ep.max_depth_m > 0
