@@ -14,3 +14,8 @@ robots:
       trajectory: {type: lissajous, center_m: [0.0, 0.0], amplitude_m: [0.7, 0.7], period_s: 30}
 metrics:
   tracking_from_s: 5
+# what a run must show to pass (twin run: acceptance.* in metrics.json; twin sweep: the pass rate). The bound
+# is 4× this build's nominal RMSE on seed 0 (7.3 mm): room for hardware spread, not for a broken tracker.
+acceptance:
+  tracking_rmse_m: {max: 0.03}
+  collisions: {max: 0}

@@ -163,10 +163,12 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         return EXIT_INVALID
     figures = write_report(rows, sweep.campaign(), list(scn.acceptance), args.out / "report.html")
     low, high = figures["pass_rate_ci95"]
-    print(
-        f"{scn.id}: {figures['samples']} samples → {args.out / SUMMARY}, {args.out / 'report.html'}; "
+    verdict = (
         f"passed {figures['passed']} ({figures['pass_rate']:.1%}, 95 % CI {low:.1%}–{high:.1%})"
+        if scn.acceptance
+        else "no acceptance criteria in the scenario"
     )
+    print(f"{scn.id}: {figures['samples']} samples → {args.out / SUMMARY}, {args.out / 'report.html'}; {verdict}")
     return EXIT_OK
 
 

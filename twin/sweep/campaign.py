@@ -183,6 +183,8 @@ def _column(values: list[Any]) -> pa.Array:
     present = [v for v in values if v is not None]
     if all(isinstance(v, bool) for v in present):
         return pa.array(values, type=pa.bool_())
+    if all(isinstance(v, int) and not isinstance(v, bool) for v in present):
+        return pa.array(values, type=pa.int64())
     if all(isinstance(v, int | float) and not isinstance(v, bool) for v in present):
         return pa.array([None if v is None else float(v) for v in values], type=pa.float64())
     return pa.array(

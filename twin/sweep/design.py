@@ -18,6 +18,7 @@ from __future__ import annotations
 import copy
 import math
 import re
+import warnings
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -161,7 +162,9 @@ class Design:
             if self.sampler == "sobol"
             else qmc.LatinHypercube(d, seed=self.seed)
         )
-        return engine.random(self.samples)
+        with warnings.catch_warnings():  # any N (a power of two keeps Sobol's balance: docs/sweep.md)
+            warnings.simplefilter("ignore", UserWarning)
+            return engine.random(self.samples)
 
     def values(self) -> list[dict[str, Any]]:
         """Each sample's varied values, by expanded key."""
