@@ -11,6 +11,7 @@ The lab experiments' diagnosis (issue 5): γ̂ within 0.02 of the truth from 2 s
 
 from __future__ import annotations
 
+import itertools
 import math
 from pathlib import Path
 
@@ -57,6 +58,26 @@ def test_sim2_severe_fault_reassigns_by_the_hungarian_algorithm(tmp_path: Path) 
     for f in ("f1", "f3", "f4"):
         assert m[f"formation_distance_error_after_m.{f}"] <= 0.05
     assert any(e["type"] == "reconfiguration_done" for e in events)
+
+
+def test_sim2_faulty_leader_hands_over_and_the_rest_are_reassigned_by_the_hungarian_algorithm(tmp_path: Path) -> None:
+    """§6.2's open case: the leader fails under the optimal assignment. F1 takes the lead (label order), the
+    other three solve the assignment to the diamond in F1's frame (the cheapest: F3 → S1, F2 → S2, F4 → S3
+    from where they stand), hold it within 5 cm, and nobody touches."""
+    m, events = _run(tmp_path, "ch4_sim2_hungarian_leader")
+    decision = _assert_diagnosed(events, "leader", "left", 0.85, 45.0, 0.05)
+    assert decision["decision"] == "reassign" and decision["leader_after"] == "f1" and m["leader_after"] == "f1"
+    (assignment,) = [e for e in events if e["type"] == "assignment"]
+    cost = np.array(assignment["cost_m"])
+    brute = min(sum(cost[i, p[i]] for i in range(3)) for p in itertools.permutations(range(3)))
+    chosen = [assignment["cost_rows"].index(f) for f in ("f2", "f3", "f4")]
+    labels = [int(assignment["labels"][f][1:]) - 1 for f in ("f2", "f3", "f4")]
+    assert sum(cost[r, c] for r, c in zip(chosen, labels)) == pytest.approx(brute)  # optimal, as brute force
+    assert m["assignment"] == {"f2": "S2", "f3": "S1", "f4": "S3"} and m["false_alarms"] == 0
+    assert m["collisions"] == 0 and m["min_robot_distance_m"] > 0.5
+    for f in ("f2", "f3", "f4"):
+        assert m[f"formation_distance_error_after_m.{f}"] <= 0.05
+    assert any(e["type"] == "reconfiguration_done" and e["robot"] == "f1" for e in events)
 
 
 def test_sim3_non_severe_fault_slows_the_whole_team(tmp_path: Path) -> None:
