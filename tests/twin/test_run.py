@@ -19,7 +19,7 @@ from twin.lab.mocap import MocapParams
 from twin.outputs.runlog import read_events, table_columns
 from twin.physics.plant import MujocoPlant
 from twin.run.runner import run_scenario
-from twin.scenario import load_scenario
+from twin.scenario import Scenario, load_scenario, scenario_dict, scenario_path
 
 TABLES = ("truth", "mocap", "control", "motors")
 
@@ -224,3 +224,16 @@ def test_replaying_a_runs_pwm_reproduces_its_trajectory(tmp_path: Path, write_sc
     gap = np.hypot(a["x"] - b["x"], a["y"] - b["y"]).max()
     assert gap < 1e-9
     assert np.ptp(a["x"]) > 0.5  # the robot really went somewhere
+
+
+def test_a_fault_off_the_tick_grid_acts_and_is_logged_at_the_next_tick(tmp_path: Path) -> None:
+    """A campaign draws fault times anywhere: 3.1234 s acts from the 1 ms tick at 3.124 s, with its event."""
+    raw = scenario_dict("openloop_step")
+    raw.update(
+        duration_s=4.0, faults=[{"robot": raw["robots"][0]["name"], "wheel": "left", "t_s": 3.1234, "kind": "outage"}]
+    )
+    outcome = run_scenario(Scenario.model_validate(raw), scenario_path("openloop_step"), tmp_path, plots=False)
+    injected = [e for e in read_events(outcome.run_dir) if e["type"] == "fault_injected"]
+    assert [e["t"] for e in injected] == [3.124]
+    motors = table_columns(outcome.run_dir, "motors", raw["robots"][0]["name"])
+    assert np.all(motors["volts_left"][motors["t"] > 3.124] == 0.0)

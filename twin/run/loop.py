@@ -133,7 +133,8 @@ class MultiRateLoop:
         self.progress = progress
         self._arrivals: list[int] = []  # heap of ticks at which a radio packet arrives
         times = [t for r in robots for t in r.driver.fault_times() + (r.faults.times() if r.faults else [])]
-        self._fault_ticks = sorted({round(t / self.dt) for t in times})
+        # a fault acts from the first tick at or after its time (times off the tick grid round up)
+        self._fault_ticks = sorted({math.ceil(t / self.dt - 1e-9) for t in times})
         self._was_valid = np.ones(len(robots), dtype=bool)
         self._frames: list[tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []  # exposed, unprocessed
         self._states: list[np.ndarray] = []  # the scene's qpos + mocap_pos at the same exposures (rendering)

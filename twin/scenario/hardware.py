@@ -31,7 +31,7 @@ from __future__ import annotations
 
 from typing import Annotated, Any
 
-from pydantic import Field, model_validator
+from pydantic import Field, field_validator, model_validator
 
 from controllers.qgv import BATTERY_V, CASTER_SWIVEL_DAMPING_NM_S, ENCODER_COUNTS_PER_WHEEL_REV, MASS_KG, MotorModel
 from twin.scenario.strict import Strict
@@ -65,6 +65,12 @@ class HardwareCfg(Strict):
     caster_swivel_damping_nm_s: float = Field(default=CASTER_SWIVEL_DAMPING_NM_S, ge=0.0, le=1.0)
     encoder_counts_per_rev: float = Field(default=ENCODER_COUNTS_PER_WHEEL_REV, ge=100.0, le=1e7)
     mocap_offset_m: tuple[MarkerOffset, MarkerOffset] = (0.0, 0.0)
+
+    @field_validator("motor_resistance_ohm", "motor_torque_constant_nm_per_a", "tyre_friction", mode="before")
+    @classmethod
+    def _both_wheels(cls, v: Any) -> Any:
+        """One number for a per-wheel pair means both wheels (``twin sweep`` draws one per robot)."""
+        return (v, v) if isinstance(v, int | float) and not isinstance(v, bool) else v
 
     @model_validator(mode="after")
     def _payload_on_board(self) -> HardwareCfg:
