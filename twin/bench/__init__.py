@@ -41,6 +41,8 @@ compare. Each figure is the median of ``repeats`` interleaved repetitions.
   ``controllers.pso`` (via ``reconfiguration.plan``), by pyswarms' GlobalBestPSO (from its own and
   from our initial swarm) and by scipy's differential_evolution on the same objective and budget, one
   run each (``_pso_figures``; pyswarms is skipped with a note when it is not installed).
+- ``sweep_1_worker_s``, ``sweep_2_workers_s``, ``sweep_speedup_2_workers``: one campaign on one and on two
+  workers (``twin.bench.sweep``).
 """
 
 from __future__ import annotations
@@ -57,6 +59,7 @@ import numpy as np
 
 from twin.bench.controllers import controller_figures
 from twin.bench.pso import pso_figures
+from twin.bench.sweep import sweep_figures
 from twin.outputs.render import measure_fps
 from twin.outputs.runlog import table_columns
 from twin.physics.scene import build_scene, compile_model
@@ -107,6 +110,7 @@ def run_bench(repeats: int = 3) -> dict[str, Any]:
         video = measure_fps(outcome.run_dir)
         controllers = controller_figures(Path(tmp), repeats)
         pso = pso_figures(Path(tmp))
+        sweep = sweep_figures(Path(tmp))
     loop_s, bare_s, kin_s = float(np.median(loops)), float(np.median(bares)), float(np.median(kin))
     results: dict[str, Any] = {
         "ch3_sim1_infinity_rtf": duration / loop_s,
@@ -120,6 +124,7 @@ def run_bench(repeats: int = 3) -> dict[str, Any]:
         **controllers,
         **pso,
         **video,
+        **sweep,
         "repeats": repeats,
     }
     _print_table(results)
@@ -136,6 +141,7 @@ _TARGETS = {
     "nmpc_over_lmpc_step": "≥ 50",
     "nmpc_over_lmpc_solve": "≥ 50",
     "pso_compute_s": "≤ 0.3",
+    "sweep_speedup_2_workers": "≥ 1.8",
 }
 
 

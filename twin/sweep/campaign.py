@@ -7,7 +7,9 @@ written last: a sample with it is complete, and a sweep started again with the s
 per sample: ``sample``, ``seed``, ``value.<key>`` for each varied key, ``error`` (a sample whose values
 are not a valid scenario), and every key of its ``metrics.json`` (lists and mappings as JSON text).
 
-Workers run :func:`run_sample` in their own process (``spawn``: no MuJoCo state crosses a fork); with Ray,
+Workers run :func:`run_sample` in their own process, forked from a fork server that imported the runner
+once (no MuJoCo state and no threads in it, so a worker starts in milliseconds; ``spawn`` where there is no
+fork server, on Windows: ``twin bench``'s ``sweep_speedup_2_workers`` went from 1.63 to 1.88); with Ray,
 as tasks of one CPU each on the cluster at ``address`` (``ray.init(address=…)``), or on a local cluster
 started for the campaign on the loopback address. Either way a sample's run depends only on its scenario
 and seed, so the summary is the same for any backend and worker count (wall-clock keys aside).
@@ -21,6 +23,7 @@ import os
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, field
+from multiprocessing.context import BaseContext
 from pathlib import Path
 from typing import Any, Literal
 
@@ -145,7 +148,13 @@ def _tasks(design: Design, raw: dict[str, Any], path: str, out: Path) -> dict[in
 def _run_local(todo: list[tuple[Any, ...]], args: SweepArgs):  # noqa: ANN202 - a generator of rows
     if not todo:
         return
-    context = multiprocessing.get_context("spawn")
+    context: BaseContext
+    if "forkserver" in multiprocessing.get_all_start_methods():
+        server = multiprocessing.get_context("forkserver")
+        server.set_forkserver_preload(["twin.run.runner"])  # imported once; each worker forks from it
+        context = server
+    else:  # Windows
+        context = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(max_workers=max(1, args.workers), mp_context=context) as pool:
         for future in as_completed([pool.submit(run_sample, *task) for task in todo]):
             yield future.result()
