@@ -148,3 +148,9 @@ def test_the_report_gives_the_pass_rate_with_its_wilson_interval(tmp_path: Path)
     page = (tmp_path / "r.html").read_text()
     assert "30 / 40 passed" in page and page.count("<img") >= 2
     assert json.dumps(figures)
+
+
+@pytest.mark.parametrize("path", sorted((Path(__file__).resolve().parents[3] / "campaigns").glob("*.yaml")), ids=str)
+def test_the_campaign_scenarios_load_with_their_acceptance_criteria(path: Path) -> None:
+    scn, _ = load_scenario(str(path))
+    assert set(scn.acceptance) == {"false_alarms", "collisions"} and scn.robots and scn.ftcc is not None
