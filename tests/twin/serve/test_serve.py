@@ -254,3 +254,31 @@ def test_the_live_view_streams_every_optitrack_sample_to_a_foxglove_client(tmp_p
                 stamps.append(struct.unpack_from("<Q", data, 5)[0])
     mocap = table_columns(tmp_path / "served" / "ch3_sim1_infinity", "mocap", "leader")
     assert stamps == [round(t * 1e9) for t in mocap["t"][mocap["valid"]]]
+
+
+def test_no_ground_station_within_the_connect_timeout_fails_the_run_with_its_logs(tmp_path: Path, capsys) -> None:
+    args = ["serve", "ch3_sim1_infinity", "--external", "leader", "--connect-timeout", "0.5", "--command-port", "0"]
+    args += ["--natnet-command-port", "0", "--natnet-data-port", "0", "--out", str(tmp_path)]
+    assert main(args) == 1
+    (failed,) = [e for e in read_events(tmp_path / "ch3_sim1_infinity") if e["type"] == "run_failed"]
+    assert failed["robot"] == "leader" and "no ground station within 0.5 s" in failed["reason"]
+    assert "no ground station" in capsys.readouterr().err
+
+
+def test_lockstep_goes_on_without_a_late_command_and_the_watchdog_stops_the_robot(tmp_path: Path, serve) -> None:
+    """A client that says hello, commands 10 periods and falls silent: each later period waits --wait, keeps
+    the last command (counted) and the firmware watchdog stops the robot 0.3 s after the last one arrived."""
+    args = ("--external", "leader", "--clock", "lockstep", "--duration", "2", "--wait", "0.1", "--watchdog", "0.3")
+    served = serve("ch3_sim1_infinity", *args)
+    link, robot = _link(), (HOST, served.robot_port("leader"))
+    link.sendto(COMMAND.pack(0.0, 0.0), robot)
+    for _ in range(10):
+        link.recvfrom(64)
+        link.sendto(COMMAND.pack(0.4, 0.4), robot)
+    code, _, err = served.finish()
+    assert code == 0, err
+    run_dir = tmp_path / "served" / "ch3_sim1_infinity"
+    m = json.loads((run_dir / "metrics.json").read_text())
+    assert m["commands_missed"] == 30  # 40 periods of 2 s, the first 10 commanded
+    (stop,) = [e for e in read_events(run_dir) if e["type"] == "watchdog_stop"]
+    assert stop["last_command_s"] == pytest.approx(0.45) and stop["t"] == pytest.approx(0.75)
