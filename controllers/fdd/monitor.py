@@ -67,10 +67,15 @@ class MonitorParams:
     """Detection off for this long [s] after γ̂ left the physical range."""
     diagnosis_samples: int = 60
     """Observable samples whose median γ̂ is the diagnosis (0: the filter's own γ̂)."""
+    baseline_samples: int = 0
+    """Self-calibration (0: off, the thesis's absolute γ̂): the median γ̂ of each motor over its first this
+    many observable samples is the robot's own healthy drive γ̂₀ (a battery, winding or gearbox that is not
+    the nominal one looks like a small γ); from then on the detector and the diagnosis see the loss
+    relative to it, 1 − (1 − γ̂)/(1 − γ̂₀), and nothing is detected before (gate ``baseline``)."""
 
     def __post_init__(self) -> None:
-        if self.diagnosis_samples < 0:
-            raise ValueError("diagnosis_samples must be >= 0")
+        if self.diagnosis_samples < 0 or self.baseline_samples < 0:
+            raise ValueError("diagnosis_samples and baseline_samples must be >= 0")
         if self.filter not in ("tskf", "askf"):
             raise ValueError(f"filter must be 'tskf' or 'askf', got {self.filter!r}")
 
@@ -145,6 +150,9 @@ class DriveFaultMonitor:
         self._t_unmodelled = -np.inf  # last slip or caster misalignment [s]
         self._unmodelled = ""  # which of the two
         self._contact_until = -np.inf  # detection off until then [s] (``hold``)
+        self._baseline: list[list[float]] = [[], []]  # observable γ̂ while learning the healthy drive
+        self.gamma_baseline: np.ndarray | None = None
+        """γ̂₀ per motor once learnt (``MonitorParams.baseline_samples``), None before (or when off)."""
         self.gate = ""
         """The gate that closed detection in the last step (class docstring)."""
 
@@ -187,6 +195,9 @@ class DriveFaultMonitor:
         )
         self.gate = next((name for name, closed in gates if closed), "")
         valid = np.full(2, not self.gate)
+        gamma = self._relative(gamma, driven & valid)
+        if p.baseline_samples and self.gamma_baseline is None:  # still learning the robot's own drive
+            self.gate, valid = self.gate or "baseline", np.zeros(2, dtype=bool)
         self.observable = gate = driven & valid
         sign = np.sign(u)
         hold = valid & (sign != 0) & ((self._run_sign == 0) | (sign == self._run_sign))
@@ -207,6 +218,21 @@ class DriveFaultMonitor:
             if self._window[i]:
                 self._diagnosis[i] = float(np.median(self._window[i]))
         return self._diagnosis.copy(), new
+
+    def _relative(self, gamma: np.ndarray, usable: np.ndarray) -> np.ndarray:
+        """The loss relative to the robot's own healthy drive (``MonitorParams.baseline_samples``), learnt
+        from the first observable samples; γ̂ itself while self-calibration is off or still learning."""
+        n = self.params.baseline_samples
+        if n == 0:
+            return gamma
+        if self.gamma_baseline is None:
+            for i in range(2):
+                if usable[i] and len(self._baseline[i]) < n:
+                    self._baseline[i].append(float(gamma[i]))
+            if min(len(b) for b in self._baseline) >= n:
+                self.gamma_baseline = np.array([np.median(b) for b in self._baseline])
+            return gamma
+        return 1.0 - (1.0 - gamma) / (1.0 - self.gamma_baseline)
 
     def _slip(self, wheel_speed: np.ndarray, pose: tuple[float, float, float] | None) -> float:
         """Largest disagreement [m/s] between wheel odometry (eqs. 2.5–2.6) and the pose estimate at t − Ts.

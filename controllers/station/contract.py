@@ -148,7 +148,7 @@ class ControlFields(NamedTuple):
     gamma_tskf_right: float = math.nan
     fdd_gate: str = ""
     """The FDD gate that kept this period from the detector (``DriveFaultMonitor.gate``: contact, slip,
-    caster, range, startup), "" if none did."""
+    caster, range, startup, baseline), "" if none did."""
 
 
 CONTROL_COLUMNS: tuple[str, ...] = ControlFields._fields

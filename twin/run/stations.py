@@ -172,7 +172,8 @@ def make_station(robot: RobotCfg, scn: Scenario, scenario_file: Path) -> RobotSt
         else:
             trajectory = make_trajectory(c.trajectory)
         avoidance = ImpedanceAvoidance(Ts=Ts) if c.avoidance else None
-        fdd = DriveFaultMonitor(MotorModel(), Ts, MonitorParams(filter=c.fdd_filter)) if c.fdd else None
+        monitor = MonitorParams(filter=c.fdd_filter, baseline_samples=c.fdd_baseline_samples)
+        fdd = DriveFaultMonitor(MotorModel(), Ts, monitor) if c.fdd else None
         return TrackingStation(_tracker(c, scn, trajectory), Ts, avoidance, formation, fdd)
     if isinstance(c, OpenLoopCfg):
         return DutyStation(_program(c))

@@ -145,6 +145,9 @@ class _TrackerCfg(_Strict):
     # thesis's two-stage filter (tskf, eqs. 4.16–4.33) or the augmented-state one (askf, filterpy)
     fdd: bool = False
     fdd_filter: Literal["tskf", "askf"] = "tskf"
+    # self-calibration of the FDD (controllers.fdd.monitor.MonitorParams.baseline_samples): the robot's own
+    # healthy drive learnt over this many observable samples, faults judged relative to it; 0: off
+    fdd_baseline_samples: int = Field(default=0, ge=0, le=2000)
 
     @model_validator(mode="after")
     def _horizons(self) -> _TrackerCfg:

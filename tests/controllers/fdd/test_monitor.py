@@ -171,3 +171,38 @@ def test_a_hold_gates_detection_and_names_the_gate():
     assert gates[1.8] == "" and gates[4.0] == ""
     (t, wheel), *_ = detected
     assert wheel == 0 and 4.0 + (DETECTION_PERSISTENCE_STEPS - 1) * TS - 1e-9 <= t <= 4.0 + 0.5
+
+
+def _weak_drive_data(weak: float, k_fault: int, gamma: float, n: int, seed: int = 3):
+    """As ``_drive_data`` for a robot whose left drive gives ``1 − weak`` of the nominal torque from the
+    start (a winding, battery or gearbox off the model), and loses ``gamma`` more of it at ``k_fault``."""
+    motor = MotorModel()
+    m = robot_drive_model(motor, TS, input_delay_s=INPUT_DELAY_S)
+    rng = np.random.default_rng(seed)
+    x, u_prev = np.zeros(6), np.zeros(2)
+    for k in range(n):
+        u = _turning_input(k)
+        effective = np.array([(1 - weak) * ((1 - gamma) if k >= k_fault else 1.0), 1.0])
+        load = wheel_load_torque(x[:2] / motor.gear_ratio)
+        x = m.A @ x + m.B @ (effective * u) + m.B_prev @ (effective * u_prev) + m.G @ load
+        u_prev = u
+        yield k * TS, u, (m.C @ x + rng.normal(0.0, 0.05, 2)) / motor.gear_ratio
+
+
+def test_self_calibration_takes_a_weak_healthy_drive_as_the_robots_own_and_still_finds_a_fault() -> None:
+    """A left drive 15 % weaker than the model: the absolute diagnosis calls it a fault (γ̂ ≈ 0.15 > 0.1);
+    with 40 samples of self-calibration it is the robot's baseline (no alarm), and a real γ = 0.5 later is
+    detected and diagnosed as 0.5 of what the robot had."""
+    plain = DriveFaultMonitor(MotorModel(), TS)
+    calibrated = DriveFaultMonitor(MotorModel(), TS, MonitorParams(baseline_samples=40))
+    alarms: dict[str, list[tuple[float, int]]] = {"plain": [], "calibrated": []}
+    diagnosis = []
+    for t, u, w in _weak_drive_data(0.15, k_fault=200, gamma=0.5, n=400):
+        alarms["plain"] += [(t, i) for i in plain.step(u, w, t)[1]]
+        g, new = calibrated.step(u, w, t)
+        alarms["calibrated"] += [(t, i) for i in new]
+        diagnosis.append(g)
+    assert alarms["plain"] and alarms["plain"][0][0] < 200 * TS  # the weak drive alone raised an alarm
+    assert calibrated.gamma_baseline is not None and calibrated.gamma_baseline[0] == pytest.approx(0.15, abs=0.02)
+    assert [i for _, i in alarms["calibrated"]] == [0] and 0 < alarms["calibrated"][0][0] - 200 * TS <= 0.6
+    assert np.mean(np.array(diagnosis)[260:, 0]) == pytest.approx(0.5, abs=0.02)
