@@ -18,6 +18,7 @@ import numpy as np
 from controllers.avoidance import ImpedanceAvoidance
 from controllers.command import TrackerOutput
 from controllers.fdd.monitor import DriveFaultMonitor
+from controllers.fdd.thesis_monitor import ThesisFaultMonitor
 from controllers.formation import FormationTrajectory
 from controllers.low_level import body_velocity
 from controllers.numerics import TIME_TOL_S
@@ -94,7 +95,7 @@ class TrackingStation:
         Ts_s: float,
         avoidance: ImpedanceAvoidance | None = None,
         formation: FormationTrajectory | None = None,
-        fdd: DriveFaultMonitor | None = None,
+        fdd: DriveFaultMonitor | ThesisFaultMonitor | None = None,
         driver: DriverModel | None = None,
     ) -> None:
         self.tracker = tracker

@@ -8,7 +8,7 @@ import pytest
 
 from twin.outputs.runlog import read_events, table_columns
 from twin.run.runner import run_scenario
-from twin.scenario import load_scenario, scenario_dict
+from twin.scenario import Scenario, load_scenario, scenario_dict, scenario_path
 
 
 def _run(
@@ -141,3 +141,18 @@ def test_the_augmented_state_filter_diagnoses_the_same_run_as_the_two_stage_one(
         assert abs(c_t[column] - c_a[column]).max() < 1e-8, column
     detections = [[(e["t"], e["wheel"]) for e in ev if e["type"] == "fault_detected"] for ev in (e_t, e_a)]
     assert detections[0] == detections[1] and [w for _, w in detections[0]] == ["right"]
+
+
+def test_the_thesis_literal_diagnosis_mistakes_a_healthy_robots_start_for_faults(tmp_path):
+    """``fdd_model: thesis`` (eq. 4.6's bare motor, no gates) on the lab team with no fault: the robot's
+    mass, which the bare motor model leaves out, makes every start look like a loss of effectiveness,
+    where the project's drive model raises nothing (the campaigns of docs/sweep.md measure both)."""
+    alarms = {}
+    for model in ("drive", "thesis"):
+        raw = scenario_dict("ch4_exp1_severe")
+        raw.update(id=f"fdd_{model}", duration_s=4.0, faults=[])
+        for r in raw["robots"]:
+            r["controller"]["fdd_model"] = model
+        outcome = run_scenario(Scenario.model_validate(raw), scenario_path("ch4_exp1_severe"), tmp_path, plots=False)
+        alarms[model] = outcome.metrics["false_alarms"]
+    assert alarms["drive"] == 0 and alarms["thesis"] >= 3  # at least one motor of each robot

@@ -268,16 +268,17 @@ def fdd_metrics(
     None if it never does. §4.4.2's "estimates the real value within 2 sec", read with a 0.02 tolerance.
     ``gamma_tskf_final``, ``gamma_tskf_ss_error``, ``gamma_tskf_settle_s``: the same for the two-stage
     filter's own per-period γ̂ (logged ``gamma_tskf_<side>``, eq. 4.18), before the diagnosis window.
-    ``false_alarms``: detections on motors with no injected fault of any kind. ``contact_gated_periods``:
+    ``false_alarms``: motors detected with no injected fault of any kind, or before their fault (the delay is
+    measured from the fault to the first detection after it). ``contact_gated_periods``:
     control periods the contact watch kept from the detectors (``fdd_gate`` = contact, every robot);
     ``contact_alarms``: alarms raised near contact and so decided on by nobody (``alarm_in_contact``).
     """
     out: dict[str, Any] = {}
     injected = {(e["robot"], e["wheel"]): e for e in events if e["type"] == "fault_injected"}
-    detected: dict[tuple[str, str], float] = {}
+    detected: dict[tuple[str, str], list[float]] = {}
     for e in events:
         if e["type"] == "fault_detected":
-            detected.setdefault((e["robot"], e["wheel"]), float(e["t"]))
+            detected.setdefault((e["robot"], e["wheel"]), []).append(float(e["t"]))
     any_fdd, false_alarms = False, 0
     for name in robot_names:
         control = table_columns(run_dir, "control", name)
@@ -291,11 +292,12 @@ def fdd_metrics(
             final = _final_observable(t, control, side, final_window_s)
             fault = injected.get((name, side))
             settle_from = None
-            if fault is None:
-                false_alarms += (name, side) in detected
-            elif fault["kind"] == "loss_of_effectiveness" and float(fault["t"]) <= t[-1]:
-                d = detected.get((name, side))
-                delays.append(None if d is None else d - float(fault["t"]))
+            times = detected.get((name, side), [])
+            t_fault = math.inf if fault is None else float(fault["t"])
+            false_alarms += any(d < t_fault - 1e-9 for d in times)  # no fault, or before it
+            if fault is not None and fault["kind"] == "loss_of_effectiveness" and t_fault <= t[-1]:
+                d = next((d for d in times if d >= t_fault - 1e-9), None)
+                delays.append(None if d is None else d - t_fault)
                 settle_from = float(fault["t"])
             for column, key in (("gamma_hat", "gamma"), ("gamma_tskf", "gamma_tskf")):
                 series = control.get(f"{column}_{side}")

@@ -14,6 +14,7 @@ import numpy as np
 
 from controllers.avoidance import ImpedanceAvoidance, ImpedanceParams
 from controllers.fdd.monitor import DriveFaultMonitor, MonitorParams
+from controllers.fdd.thesis_monitor import ThesisFaultMonitor
 from controllers.footprint import REACH_M
 from controllers.formation import FormationSlot, FormationTrajectory
 from controllers.ftcc import FTCCParams
@@ -173,7 +174,9 @@ def make_station(robot: RobotCfg, scn: Scenario, scenario_file: Path) -> RobotSt
             trajectory = make_trajectory(c.trajectory)
         avoidance = ImpedanceAvoidance(Ts=Ts) if c.avoidance else None
         monitor = MonitorParams(filter=c.fdd_filter, baseline_samples=c.fdd_baseline_samples)
-        fdd = DriveFaultMonitor(MotorModel(), Ts, monitor) if c.fdd else None
+        fdd: DriveFaultMonitor | ThesisFaultMonitor | None = None
+        if c.fdd:
+            fdd = (ThesisFaultMonitor if c.fdd_model == "thesis" else DriveFaultMonitor)(MotorModel(), Ts, monitor)
         return TrackingStation(_tracker(c, scn, trajectory), Ts, avoidance, formation, fdd)
     if isinstance(c, OpenLoopCfg):
         return DutyStation(_program(c))

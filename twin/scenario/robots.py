@@ -148,6 +148,9 @@ class _TrackerCfg(_Strict):
     # self-calibration of the FDD (controllers.fdd.monitor.MonitorParams.baseline_samples): the robot's own
     # healthy drive learnt over this many observable samples, faults judged relative to it; 0: off
     fdd_baseline_samples: int = Field(default=0, ge=0, le=2000)
+    # "drive": the project's diagnosis (drive model with the robot's loads, gates); "thesis": eq. 4.6's bare
+    # motor model and the two-stage filter, ungated (controllers.fdd.thesis_monitor), for comparison
+    fdd_model: Literal["drive", "thesis"] = "drive"
 
     @model_validator(mode="after")
     def _horizons(self) -> _TrackerCfg:

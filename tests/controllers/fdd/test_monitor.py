@@ -206,3 +206,30 @@ def test_self_calibration_takes_a_weak_healthy_drive_as_the_robots_own_and_still
     assert calibrated.gamma_baseline is not None and calibrated.gamma_baseline[0] == pytest.approx(0.15, abs=0.02)
     assert [i for _, i in alarms["calibrated"]] == [0] and 0 < alarms["calibrated"][0][0] - 200 * TS <= 0.6
     assert np.mean(np.array(diagnosis)[260:, 0]) == pytest.approx(0.5, abs=0.02)
+
+
+def test_the_thesis_literal_monitor_diagnoses_a_bare_motor() -> None:
+    """Eq. 4.6 + TSKF, ungated (``fdd_model: thesis``): on data from its own bare-motor model it finds
+    γ = 0.35 within 0.5 s and sizes it within 0.02, with no alarm before (on the robot, whose mass and
+    loads eq. 4.6 leaves out, it does not hold: ``tests/twin/test_fdd_loop.py``)."""
+    from scipy.signal import cont2discrete
+
+    from controllers.fdd.kalman import motor_model
+    from controllers.fdd.thesis_monitor import ThesisFaultMonitor
+
+    motor = MotorModel()
+    A_c, B_c, C = motor_model(motor)
+    A, B, *_ = cont2discrete((A_c, B_c, C, np.zeros((2, 2))), TS, method="zoh")  # scipy, independent of ours
+    thesis, x = ThesisFaultMonitor(motor, TS), np.zeros(4)
+    rng = np.random.default_rng(1)
+    detected, est = {}, []
+    for k in range(200):
+        u = _turning_input(k)
+        g = np.array([0.35, 0.0]) if k >= 100 else np.zeros(2)
+        x = A @ x + B @ ((1 - g) * u)
+        w = (C @ x + rng.normal(0.0, 0.05, 2)) / motor.gear_ratio
+        gamma, new = thesis.step(u, w, (k + 1) * TS)
+        detected.update({i: (k + 1) * TS for i in new})
+        est.append(gamma[0])
+    assert list(detected) == [0] and 0 < detected[0] - 100 * TS <= 0.5 + TS
+    assert abs(np.mean(est[140:]) - 0.35) < 0.02
