@@ -37,13 +37,15 @@ def figures(folder: Path) -> dict[str, object]:
     faulted = [r for r in rows if r.get("value.faults.0.gamma") is not None]
     if not faulted:
         return out
-    delays, errors, right, wrong_wheel = [], [], 0, 0
+    delays, errors, right, wrong_wheel, false_alarm_runs = [], [], 0, 0, 0
     for r in faulted:
         robot, wheel, gamma = r["value.faults.0.robot"], r["value.faults.0.wheel"], r["value.faults.0.gamma"]
         t_fault = r["value.faults.0.t_s"]
         events = read_events(next((folder / "runs" / f"{r['sample']:05d}").glob("*/events.jsonl")).parent)
         hits = [e for e in events if e["type"] == "fault_detected" and e["robot"] == robot and e["t"] >= t_fault]
         on_wheel = [e for e in hits if e["wheel"] == wheel]
+        detections = [e for e in events if e["type"] == "fault_detected"]
+        false_alarm_runs += any((e["robot"], e["wheel"]) != (robot, wheel) or e["t"] < t_fault for e in detections)
         delays.append(on_wheel[0]["t"] - t_fault if on_wheel else math.inf)
         decisions = [e for e in events if e["type"] == "decision" and e["robot"] == robot and e["t"] >= t_fault]
         decided = decisions[0] if decisions else None
@@ -66,6 +68,8 @@ def figures(folder: Path) -> dict[str, object]:
         }
         if errors
         else None,
+        "runs_with_false_alarm": false_alarm_runs,  # from the events: another motor, or before the fault
+        "false_alarm_rate_ci95": wilson(false_alarm_runs, len(faulted)),
         "right_decisions": right,
         "decided_on_the_other_wheel": wrong_wheel,
         "right_decision_rate_ci95": wilson(right, len(faulted)),

@@ -1,0 +1,49 @@
+id: fdd_lab_fault_free_thesis
+base: fdd_lab_fault_free.yaml
+description: 'Campaign scenario - the lab''s three-robot FDD team of ch4_exp1_severe with no fault, at full length,
+  for false-alarm rates under hardware spread, with the thesis-literal diagnosis (fdd_model: thesis)'
+notes: 'As fdd_lab_fault_free.yaml, every robot''s FDD the thesis''s own: eq. 4.6''s bare motor model, the two-stage
+  filter, no gates (controllers/fdd/thesis_monitor.py). The same --vary and --seed give the same hardware draws:
+  a paired comparison.'
+robots:
+- name: leader
+  start:
+    x_m: -0.19
+    y_m: -1.92
+    heading_deg: 0
+  controller:
+    type: trajectory_tracking
+    fdd: true
+    trajectory:
+      type: circle
+      center_m:
+      - -0.1
+      - -0.6
+      radius_m: 1.0
+      angular_rate_rad_s: 0.25
+      phase_rad: -1.5708
+    fdd_model: thesis
+- name: f1
+  start:
+    x_m: -0.69
+    y_m: -2.45
+    heading_deg: 0
+  controller:
+    type: formation
+    leader: leader
+    distance_m: 0.75
+    angle_deg: 225
+    fdd: true
+    fdd_model: thesis
+- name: f2
+  start:
+    x_m: -0.69
+    y_m: -1.474
+    heading_deg: 0
+  controller:
+    type: formation
+    leader: leader
+    distance_m: 0.75
+    angle_deg: 135
+    fdd: true
+    fdd_model: thesis
