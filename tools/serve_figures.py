@@ -6,8 +6,6 @@ test. Run from the repository root: ``.venv/bin/python tools/serve_figures.py [O
 from __future__ import annotations
 
 import json
-import math
-import random
 import socket
 import struct
 import subprocess
@@ -15,6 +13,8 @@ import sys
 import time
 from pathlib import Path
 from typing import Any
+
+from twin.serve.command_link import hostile_burst
 
 PY = sys.executable
 COMMAND = struct.Struct("<2d")
@@ -72,20 +72,9 @@ def load(out: Path, n: int = 10_000) -> dict[str, Any]:
     stranger.bind(("127.0.0.2", 0))
     link.sendto(COMMAND.pack(0.0, 0.0), robot)
     link.recvfrom(64)
-    rng = random.Random(7)
     start = time.monotonic()
-    for i in range(n):
-        kind = i % 5
-        if kind == 0:
-            stranger.sendto(COMMAND.pack(0.1, 0.1), robot)
-            continue
-        if kind == 1:
-            payload = COMMAND.pack(rng.choice([math.nan, math.inf, -math.inf]), 0.2)
-        elif kind == 2:
-            payload = COMMAND.pack(rng.uniform(-5, 5), rng.uniform(-5, 5))
-        else:
-            payload = rng.randbytes(rng.randrange(0, 41))
-        link.sendto(payload, robot)
+    for from_stranger, payload in hostile_burst(n):
+        (stranger if from_stranger else link).sendto(payload, robot)
     send_s = time.monotonic() - start
     time.sleep(0.3)
     link.sendto(COMMAND.pack(0.0, 0.0), robot)

@@ -15,10 +15,11 @@ every datagram (``SO_RXQ_OVFL``), so the counts add up to what was sent (``kerne
 from __future__ import annotations
 
 import math
+import random
 import socket
 import struct
 import sys
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -125,3 +126,21 @@ class CommandLink:
 
     def close(self) -> None:
         self.sock.close()
+
+
+def hostile_burst(n: int, seed: int = 7) -> Iterator[tuple[bool, bytes]]:
+    """A load test's datagrams for a command port: (from a host not allowed, payload) for each of ``n``.
+    In turn: a valid command from a stranger, a NaN or infinite duty, duties in ±5 (clipped), and two
+    random payloads of 0–40 bytes (most short or oversized). Used by ``tests/twin/serve`` and
+    ``tools/serve_figures.py``."""
+    rng = random.Random(seed)
+    for i in range(n):
+        kind = i % 5
+        if kind == 0:
+            yield True, COMMAND.pack(0.1, 0.1)
+        elif kind == 1:
+            yield False, COMMAND.pack(rng.choice([math.nan, math.inf, -math.inf]), 0.2)
+        elif kind == 2:
+            yield False, COMMAND.pack(rng.uniform(-5, 5), rng.uniform(-5, 5))
+        else:
+            yield False, rng.randbytes(rng.randrange(0, 41))

@@ -237,7 +237,8 @@ class ServeIO:
                 out[f"command_datagrams_{key}.{name}"] = n
             gaps = np.diff(self._receipts[row])
             if len(gaps):
-                out[f"command_rate_hz.{name}"] = float(1.0 / np.median(gaps)) if np.median(gaps) > 0 else 0.0
+                median = float(np.median(gaps))
+                out[f"command_rate_hz.{name}"] = 1.0 / median if median > 0 else 0.0
                 out[f"command_interval_s_max.{name}"] = float(gaps.max())
         return out
 

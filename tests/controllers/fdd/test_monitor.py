@@ -26,16 +26,16 @@ def _turning_input(k: int) -> np.ndarray:
     return np.array([5.0 + 1.5 * np.sin(0.4 * k * TS), 7.0 + 1.5 * np.cos(0.3 * k * TS)])
 
 
-def _drive_data(gamma_true: np.ndarray, k0: int, n: int, seed: int = 0, volts=_turning_input):
+def _drive_data(gamma_true: np.ndarray, k0: int, n: int, seed: int = 0, volts=_turning_input, gamma_at=None):
     """(t, u [V], wheel speed [rad/s]) from the monitor's own model (delay, load, period mean) with the
-    input ``volts(k)`` (default ``_turning_input``) and γ stepping at k0."""
+    input ``volts(k)`` (default ``_turning_input``) and γ stepping at k0, or ``gamma_at(k)`` if given."""
     motor = MotorModel()
     m = robot_drive_model(motor, TS, input_delay_s=INPUT_DELAY_S)
     rng = np.random.default_rng(seed)
     x, u_prev = np.zeros(6), np.zeros(2)
     for k in range(n):
         u = volts(k)
-        g = gamma_true if k >= k0 else np.zeros(2)
+        g = gamma_at(k) if gamma_at is not None else gamma_true if k >= k0 else np.zeros(2)
         load = wheel_load_torque(x[:2] / motor.gear_ratio)
         x = m.A @ x + m.B @ ((1 - g) * u) + m.B_prev @ ((1 - g) * u_prev) + m.G @ load
         u_prev = u
@@ -174,19 +174,13 @@ def test_a_hold_gates_detection_and_names_the_gate():
 
 
 def _weak_drive_data(weak: float, k_fault: int, gamma: float, n: int, seed: int = 3):
-    """As ``_drive_data`` for a robot whose left drive gives ``1 − weak`` of the nominal torque from the
-    start (a winding, battery or gearbox off the model), and loses ``gamma`` more of it at ``k_fault``."""
-    motor = MotorModel()
-    m = robot_drive_model(motor, TS, input_delay_s=INPUT_DELAY_S)
-    rng = np.random.default_rng(seed)
-    x, u_prev = np.zeros(6), np.zeros(2)
-    for k in range(n):
-        u = _turning_input(k)
-        effective = np.array([(1 - weak) * ((1 - gamma) if k >= k_fault else 1.0), 1.0])
-        load = wheel_load_torque(x[:2] / motor.gear_ratio)
-        x = m.A @ x + m.B @ (effective * u) + m.B_prev @ (effective * u_prev) + m.G @ load
-        u_prev = u
-        yield k * TS, u, (m.C @ x + rng.normal(0.0, 0.05, 2)) / motor.gear_ratio
+    """``_drive_data`` for a robot whose left drive gives ``1 − weak`` of the nominal torque from the start
+    (a winding, battery or gearbox off the model) and loses ``gamma`` more of it at ``k_fault``."""
+
+    def gamma_at(k: int) -> np.ndarray:
+        return np.array([1.0 - (1.0 - weak) * ((1.0 - gamma) if k >= k_fault else 1.0), 0.0])
+
+    return _drive_data(np.zeros(2), 0, n, seed=seed, gamma_at=gamma_at)
 
 
 def test_self_calibration_takes_a_weak_healthy_drive_as_the_robots_own_and_still_finds_a_fault() -> None:

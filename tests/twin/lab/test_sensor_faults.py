@@ -75,8 +75,9 @@ FAULTS = {
 
 
 def _lab_run(tmp_path: Path, fault: dict, **fields) -> Path:
+    """The lab ∞ run with ``fault`` on seed 1: the bounds below were set on seed 0's runs, accepted here."""
     raw = scenario_dict("ch3_exp1_infinity")
-    raw.update(duration_s=12.0, faults=[{"robot": "leader", "t_s": 4.0, "t_end_s": 5.0, **fault}], **fields)
+    raw.update(duration_s=12.0, seed=1, faults=[{"robot": "leader", "t_s": 4.0, "t_end_s": 5.0, **fault}], **fields)
     outcome = run_scenario(Scenario.model_validate(raw), scenario_path("ch3_exp1_infinity"), tmp_path, plots=False)
     assert outcome.metrics["status"] == "ok"
     return outcome.run_dir
@@ -85,7 +86,7 @@ def _lab_run(tmp_path: Path, fault: dict, **fields) -> Path:
 @pytest.mark.parametrize("kind", sorted(FAULTS))
 def test_each_sensor_and_link_fault_is_survived_in_closed_loop(tmp_path: Path, kind: str) -> None:
     """The lab ∞ run with the fault from 4 to 5 s: logged, visible where it acts, and 4 s after it the
-    tracking error is back to the fault-free run's (under 2 cm)."""
+    tracking error is back to the fault-free run's (under 2 cm; seed 0, where it was set: 1.5 cm; seed 1: 1.4 cm)."""
     run_dir = _lab_run(tmp_path, {"kind": kind, **FAULTS[kind]})
     events = [e for e in read_events(run_dir) if e["type"] in ("sensor_fault", "link_fault")]
     assert [(e["t"], e["kind"], e["t_end_s"]) for e in events] == [(4.0, kind, 5.0)]

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 import math
-import random
 import socket
 import struct
 import subprocess
@@ -22,6 +21,7 @@ from twin.cli import EXIT_INVALID, main
 from twin.outputs.runlog import read_events, table_columns
 from twin.run.runner import run_scenario
 from twin.scenario import load_scenario
+from twin.serve.command_link import hostile_burst
 
 from .conftest import HOST
 
@@ -50,6 +50,16 @@ def _link() -> socket.socket:
     s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     s.settimeout(20)
     return s
+
+
+def _lockstep_client(served, periods: int, duty: float) -> None:
+    """A lock-step ground station for the leader: hello, then ``periods`` commands of ``duty`` on both
+    wheels, each answering the telemetry that opens its period; then silence."""
+    link, robot = _link(), (HOST, served.robot_port("leader"))
+    link.sendto(COMMAND.pack(0.0, 0.0), robot)
+    for _ in range(periods):
+        link.recvfrom(64)
+        link.sendto(COMMAND.pack(duty, duty), robot)
 
 
 def test_lockstep_commands_over_udp_move_the_robot_as_in_process_and_the_poses_are_the_logged_ones(
@@ -160,22 +170,10 @@ def test_ten_thousand_bad_and_random_datagrams_are_counted_and_none_stops_the_se
     stranger.bind(("127.0.0.2", 0))
     link.sendto(COMMAND.pack(0.0, 0.0), robot)
     link.recvfrom(64)
-    rng = random.Random(7)
     sent = {"stranger": 0, "other": 0}
-    for i in range(10_000):
-        kind = i % 5
-        if kind == 0:
-            stranger.sendto(COMMAND.pack(0.1, 0.1), robot)
-            sent["stranger"] += 1
-            continue
-        if kind == 1:
-            payload = COMMAND.pack(rng.choice([math.nan, math.inf, -math.inf]), 0.2)
-        elif kind == 2:
-            payload = COMMAND.pack(rng.uniform(-5, 5), rng.uniform(-5, 5))
-        else:
-            payload = rng.randbytes(rng.randrange(0, 41))
-        link.sendto(payload, robot)
-        sent["other"] += 1
+    for from_stranger, payload in hostile_burst(10_000):
+        (stranger if from_stranger else link).sendto(payload, robot)
+        sent["stranger" if from_stranger else "other"] += 1
     time.sleep(0.3)
     link.sendto(COMMAND.pack(0.0, 0.0), robot)  # the last word: the robot stops; carries the kernel's count
     code, _, err = served.finish()
@@ -236,11 +234,7 @@ def test_the_live_view_streams_every_optitrack_sample_to_a_foxglove_client(tmp_p
         subscribe = [{"id": 1, "channelId": channels["/optitrack/leader"]["id"]}]
         ws.send(json.dumps({"op": "subscribe", "subscriptions": subscribe}))
         time.sleep(0.5)  # the subscription is in before the run starts
-        link, robot = _link(), (HOST, served.robot_port("leader"))
-        link.sendto(COMMAND.pack(0.0, 0.0), robot)
-        for _ in range(20):
-            link.recvfrom(64)
-            link.sendto(COMMAND.pack(0.2, 0.2), robot)
+        _lockstep_client(served, 20, 0.2)
         code, _, err = served.finish()
         assert code == 0, err
         stamps = []
@@ -270,11 +264,7 @@ def test_lockstep_goes_on_without_a_late_command_and_the_watchdog_stops_the_robo
     the last command (counted) and the firmware watchdog stops the robot 0.3 s after the last one arrived."""
     args = ("--external", "leader", "--clock", "lockstep", "--duration", "2", "--wait", "0.1", "--watchdog", "0.3")
     served = serve("ch3_sim1_infinity", *args)
-    link, robot = _link(), (HOST, served.robot_port("leader"))
-    link.sendto(COMMAND.pack(0.0, 0.0), robot)
-    for _ in range(10):
-        link.recvfrom(64)
-        link.sendto(COMMAND.pack(0.4, 0.4), robot)
+    _lockstep_client(served, 10, 0.4)
     code, _, err = served.finish()
     assert code == 0, err
     run_dir = tmp_path / "served" / "ch3_sim1_infinity"
