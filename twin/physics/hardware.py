@@ -32,7 +32,9 @@ def apply_hardware(spec: mujoco.MjSpec, hw: HardwareCfg) -> None:
         base.inertia = np.asarray(base.inertia) * scale
     if hw.payload_kg > 0.0:
         i = 0.4 * hw.payload_kg * PAYLOAD_RADIUS_M**2
-        base.add_body(name="payload", pos=list(hw.payload_offset_m), mass=hw.payload_kg, inertia=[i, i, i])
+        payload = base.add_body(name="payload", pos=list(hw.payload_offset_m), mass=hw.payload_kg, inertia=[i, i, i])
+        payload.ipos = [0.0, 0.0, 0.0]  # its mass at the body's origin (left unset, the compiler put it at 2 × pos)
+        payload.explicitinertial = True
     for k, wheel in enumerate(WHEELS):
         joint = spec.joint(f"{wheel}_wheel")
         joint.frictionloss = hw.wheel_coulomb_friction_nm

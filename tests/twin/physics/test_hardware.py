@@ -80,11 +80,6 @@ def _launch(mass_kg: float, volts: float = 3.0) -> tuple[float, float]:
     return measured, force / m_eff
 
 
-def robot_mass_kg_of_wheels(model: mujoco.MjModel) -> float:
-    """Mass [kg] outside the base's subtree: none (every body hangs from the base)."""
-    return float(model.body_subtreemass[1] - model.body_subtreemass[model.body("base").id])
-
-
 def robot_mass_kg_of(model: mujoco.MjModel) -> float:
     return float(model.body_subtreemass[model.body("leader/base").id])
 
@@ -96,18 +91,27 @@ def test_a_heavier_robot_accelerates_less_as_f_equals_m_a() -> None:
     assert heavy[0] < nominal[0]  # less than by the mass ratio: slower, the motors draw more current
 
 
-def test_mass_and_payload_set_the_robot_and_its_centre_of_mass() -> None:
+def _com(hw: HardwareCfg) -> tuple[float, np.ndarray]:
+    """(total mass [kg], centre of mass [m] relative to q at rest) of the robot with ``hw``."""
     spec = mujoco.MjSpec.from_file(str(ROBOT_FILE))
     for mesh in spec.meshes:
         mesh.file = str((ROBOT_FILE.parent / spec.meshdir / mesh.file).resolve())
-    apply_hardware(spec, HardwareCfg(mass_kg=13.0, payload_kg=2.0, payload_offset_m=(-0.2, 0.0, 0.2)))
-    assert robot_mass_kg(spec) == pytest.approx(15.0)
+    apply_hardware(spec, hw)
     model = spec.compile()
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
     base = model.body("base").id
-    assert model.body_subtreemass[base] == pytest.approx(15.0 - robot_mass_kg_of_wheels(model))
-    assert data.subtree_com[base][0] < -0.11  # moved back from the nominal 0.110 m behind q
+    return robot_mass_kg(spec), data.subtree_com[base] - data.xpos[base]
+
+
+def test_mass_and_payload_set_the_robot_and_its_centre_of_mass() -> None:
+    """A 2 kg payload 0.2 m behind and 0.2 m above q on a 13 kg robot: 15 kg, and the centre of mass moves
+    to the mass-weighted mean of the robot's and the payload's (the lever rule)."""
+    mass, com = _com(HardwareCfg(mass_kg=13.0, payload_kg=2.0, payload_offset_m=(-0.2, 0.0, 0.2)))
+    bare_mass, bare_com = _com(HardwareCfg(mass_kg=13.0))
+    assert (mass, bare_mass) == (pytest.approx(15.0), pytest.approx(13.0))
+    expected = (13.0 * bare_com + 2.0 * np.array([-0.2, 0.0, 0.2])) / 15.0
+    assert com == pytest.approx(expected, abs=1e-9)
 
 
 def test_the_battery_sags_with_the_current_it_delivers() -> None:

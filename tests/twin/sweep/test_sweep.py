@@ -3,7 +3,6 @@ backends agreeing row for row, acceptance criteria in runs and the report's pass
 
 from __future__ import annotations
 
-import json
 import os
 import signal
 import subprocess
@@ -147,7 +146,6 @@ def test_the_report_gives_the_pass_rate_with_its_wilson_interval(tmp_path: Path)
     assert figures["spearman"]["tracking_rmse_m ~ value.x"] == pytest.approx(1.0)
     page = (tmp_path / "r.html").read_text()
     assert "30 / 40 passed" in page and page.count("<img") >= 2
-    assert json.dumps(figures)
 
 
 @pytest.mark.parametrize("path", sorted((Path(__file__).resolve().parents[3] / "campaigns").glob("*.yaml")), ids=str)
