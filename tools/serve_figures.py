@@ -14,7 +14,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from twin.serve.command_link import hostile_burst
+from twin.real.serve.command_link import hostile_burst
 
 PY = sys.executable
 COMMAND = struct.Struct("<2d")

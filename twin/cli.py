@@ -174,8 +174,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
 def _cmd_serve(args: argparse.Namespace) -> int:
     overrides = {"seed": args.seed, "sensors": args.sensors, "duration_s": args.duration_s}
-    from twin.serve import DEFAULT_WATCHDOG_S, serve_scenario, with_external
-    from twin.serve.server import ServeOptions
+    from twin.real.serve import DEFAULT_WATCHDOG_S, serve_scenario, with_external
+    from twin.real.serve.server import ServeOptions
 
     try:
         scn, path = load_scenario(args.scenario, overrides)

@@ -32,7 +32,7 @@ class RobotChain:
 
 
 class LoopIO(Protocol):
-    """The world outside the twin's process that the loop serves (module docstring; ``twin.serve``)."""
+    """The world outside the twin's process that the loop serves (module docstring; ``twin.real.serve``)."""
 
     def start(self, log: RunLog) -> None:
         """Before the first tick (may block until the outside is there); ``log`` is the run's."""

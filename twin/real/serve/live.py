@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from controllers.station.contract import PoseSample
-from twin.serve.command_link import TELEMETRY_FIELDS
+from twin.real.serve.command_link import TELEMETRY_FIELDS
 
 
 def _ns(t: float) -> int:

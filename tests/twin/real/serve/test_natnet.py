@@ -13,7 +13,7 @@ from natnet.server_info import ServerInfo
 from natnet.version import Version
 
 from controllers.station.contract import PoseSample
-from twin.serve.natnet import (
+from twin.real.serve.natnet import (
     CLOCK_HZ,
     NAT_FRAMEOFDATA,
     NAT_MODELDEF,

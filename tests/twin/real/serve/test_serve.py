@@ -21,11 +21,11 @@ from twin.cli import EXIT_INVALID, main
 from twin.outputs.runlog import read_events, table_columns
 from twin.run.runner import run_scenario
 from twin.scenario import load_scenario
-from twin.serve.command_link import hostile_burst
+from twin.real.serve.command_link import hostile_burst
 
 from .conftest import HOST
 
-ROOT = Path(__file__).resolve().parents[3]
+ROOT = Path(__file__).resolve().parents[4]
 COMMAND, TELEMETRY = struct.Struct("<2d"), struct.Struct("<6d")
 
 

@@ -3,9 +3,9 @@
 The loop (``twin.run.loop``) runs the scenario as ``twin run`` does; this module is its :class:`LoopIO`:
 
 - every OptiTrack sample goes out as a NatNet frame the moment it reaches the ground station
-  (``twin.serve.natnet``), for every robot of the scenario, and to the live view if asked for
-  (``twin.serve.live``);
-- each external robot has its command port (``twin.serve.command_link``); its station in the loop
+  (``twin.real.serve.natnet``), for every robot of the scenario, and to the live view if asked for
+  (``twin.real.serve.live``);
+- each external robot has its command port (``twin.real.serve.command_link``); its station in the loop
   (:class:`ExternalCommands`) is what arrives there.
 
 Clocks (``docs/serve.md``):
@@ -37,9 +37,9 @@ from controllers.station.contract import ControlFields, ControlStep, PoseSample
 from controllers.station.plugin import PluginStation
 from twin.outputs.runlog import RunLog
 from twin.run.loop import StationFailed
-from twin.serve.command_link import CommandLink, Received
-from twin.serve.live import LiveView
-from twin.serve.natnet import NatNetServer, Up
+from twin.real.serve.command_link import CommandLink, Received
+from twin.real.serve.live import LiveView
+from twin.real.serve.natnet import NatNetServer, Up
 
 Clock = Literal["realtime", "lockstep"]
 

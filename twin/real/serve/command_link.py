@@ -3,7 +3,7 @@
 A command is one datagram of exactly two little-endian float64, ``[duty_left, duty_right]``, no header.
 Each accepted command is answered to its sender with the robot's telemetry, six little-endian float64
 ``[t_s, encoder_left_counts, encoder_right_counts, wheel_speed_left_rad_s, wheel_speed_right_rad_s,
-battery_v]`` (when it is sent depends on the clock: ``twin.serve.server``).
+battery_v]`` (when it is sent depends on the clock: ``twin.real.serve.server``).
 
 Nothing a peer sends can crash the server or reach a motor unchecked. A datagram is dropped and counted
 when it comes from a host not allowed (``unknown_peer``), is shorter or longer than 16 bytes (``short``,
@@ -131,7 +131,7 @@ class CommandLink:
 def hostile_burst(n: int, seed: int = 7) -> Iterator[tuple[bool, bytes]]:
     """A load test's datagrams for a command port: (from a host not allowed, payload) for each of ``n``.
     In turn: a valid command from a stranger, a NaN or infinite duty, duties in ±5 (clipped), and two
-    random payloads of 0–40 bytes (most short or oversized). Used by ``tests/twin/serve`` and
+    random payloads of 0–40 bytes (most short or oversized). Used by ``tests/twin/real/serve`` and
     ``tools/serve_figures.py``."""
     rng = random.Random(seed)
     for i in range(n):
