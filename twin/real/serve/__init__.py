@@ -13,10 +13,10 @@ from typing import Any
 
 from pydantic import ValidationError
 
+from twin.real.serve.server import ServeIO, ServeOptions
 from twin.run.runner import RunOutcome, run_scenario
 from twin.run.stations import check_controllers
 from twin.scenario import ExternalCfg, Scenario, ScenarioError, TrackingCfg, format_validation_error
-from twin.real.serve.server import ServeIO, ServeOptions
 
 DEFAULT_WATCHDOG_S = 0.5
 """The robots' firmware watchdog in a served run when the scenario sets none [s] (assumption: ten

@@ -36,10 +36,10 @@ import numpy as np
 from controllers.station.contract import ControlFields, ControlStep, PoseSample
 from controllers.station.plugin import PluginStation
 from twin.outputs.runlog import RunLog
-from twin.run.loop import StationFailed
 from twin.real.serve.command_link import CommandLink, Received
 from twin.real.serve.live import LiveView
 from twin.real.serve.natnet import NatNetServer, Up
+from twin.run.loop import StationFailed
 
 Clock = Literal["realtime", "lockstep"]
 

@@ -19,9 +19,9 @@ from natnet import NatNetClient
 
 from twin.cli import EXIT_INVALID, main
 from twin.outputs.runlog import read_events, table_columns
+from twin.real.serve.command_link import hostile_burst
 from twin.run.runner import run_scenario
 from twin.scenario import load_scenario
-from twin.real.serve.command_link import hostile_burst
 
 from .conftest import HOST
 
