@@ -9,6 +9,7 @@
     twin serve SCENARIO [--external ROBOT ...] [--clock realtime|lockstep] [--host H] [--command-port BASE]
                [--natnet-command-port P] [--natnet-data-port P] [--up y|z] [--allow HOST ...] [--out DIR] ...
     twin bench [--out FILE]
+    twin import | compare | export ...   (sim-to-real: twin.real.cli)
 
 Exit codes: 0 success; 2 invalid input (the message names the file, the field and the value, and nothing
 is written); 1 a run failed (e.g. the physics diverged): its logs are kept and the failure is an event.
@@ -23,6 +24,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from twin.real import cli as real_cli
 from twin.scenario import ScenarioError, list_scenarios, load_scenario
 
 EXIT_OK, EXIT_FAILED, EXIT_INVALID = 0, 1, 2
@@ -81,6 +83,7 @@ def _parser() -> argparse.ArgumentParser:
     render.add_argument("--out", type=Path, help="output file (default RUN_DIR/video.mp4)")
     _serve_parser(sub)
     _sweep_parser(sub)
+    real_cli.add_commands(sub)
     bench = sub.add_parser("bench", help="performance figures: a table on stdout, JSON to --out")
     bench.add_argument("--out", type=Path, default=Path("bench.json"))
     return p
@@ -361,6 +364,8 @@ def main(argv: list[str] | None = None) -> int:
         return _cmd_serve(args)
     if args.command == "sweep":
         return _cmd_sweep(args)
+    if args.command in real_cli.COMMANDS:
+        return real_cli.run_command(args)
     return _cmd_bench(args.out)
 
 

@@ -127,8 +127,13 @@ def _check_files(scn: Scenario, path: Path) -> None:
 
 
 def resolve_relative(ref: str, scenario_file: Path) -> Path:
+    """A path a scenario names: absolute as is; relative against the scenario file's folder, or, where
+    nothing is there, against the working directory."""
     p = Path(ref)
-    return p if p.is_absolute() or p.exists() else (scenario_file.parent / p)
+    if p.is_absolute():
+        return p
+    beside = scenario_file.parent / p
+    return beside if beside.exists() or not p.exists() else p
 
 
 def list_scenarios() -> list[tuple[str, str]]:

@@ -33,11 +33,9 @@ class LiveView:
     """The Foxglove server and its channels (module docstring); ``port`` 0 takes a free one."""
 
     def __init__(self, names: Sequence[str], host: str, port: int) -> None:
-        try:
-            import foxglove
-            from foxglove import channels, messages
-        except ImportError as e:  # the optional extra
-            raise RuntimeError("--foxglove needs foxglove-sdk: pip install -e '.[serve]'") from e
+        import foxglove
+        from foxglove import channels, messages
+
         self._m = messages
         self.server = foxglove.start_server(name="QGV digital twin", host=host, port=port)
         self.port = int(self.server.port)

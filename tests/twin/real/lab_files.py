@@ -1,0 +1,160 @@
+"""Real-lab files written the way their tools write them, from the formats' documentation, for tests.
+
+- :func:`write_motive_csv`: Motive's CSV export, version 1.23 (OptiTrack, "Data Export: CSV"): the
+  metadata line, a blank line, the Type / Name / ID rows (label in the second cell), the component row
+  (Rotation, Position, Mean Marker Error), the ``Frame,Time (Seconds),X,Y,Z,W…`` axis row, then one row per
+  frame with blank cells where a body was not tracked. Y-up (Motive's default): the twin's (x, y, z) is
+  Motive's (x, z, −y) and a heading ψ about z is a rotation ψ about Motive's Y. One loose marker is added
+  (a reader must skip it).
+- :func:`write_mat_v4`: a MAT version 4 file (MathWorks, "MAT-File Format", Level 4): per matrix a
+  20-byte header of five little-endian int32 (type MOPT = 0000: little-endian IEEE, double, full numeric;
+  rows; columns; imaginary flag 0; name length with its NUL), the name, then the values column by column.
+  QUARC's To Host File block writes such a matrix with time in row 0 and one signal per row.
+- :func:`write_ros2_poses`, :func:`write_foxglove_json_poses`: MCAP pose streams, ROS 2
+  ``geometry_msgs/msg/PoseStamped`` (CDR, its message definition concatenated as ``ros2 bag`` records
+  it) and Foxglove ``foxglove.PoseInFrame`` in JSON, through the MCAP project's writers.
+"""
+
+from __future__ import annotations
+
+import json
+import struct
+from pathlib import Path
+
+import numpy as np
+from mcap.writer import Writer
+from mcap_ros2.writer import Writer as Ros2Writer
+
+from twin.outputs.runlog import table_columns
+
+MOTIVE_SCALE = {"Meters": 1.0, "Millimeters": 1000.0}
+
+
+def write_motive_csv(run_dir: Path, path: Path, bodies: dict[str, str], units: str = "Millimeters") -> None:
+    """The run's ``mocap.parquet`` as a Motive take: ``bodies`` maps a robot to its rigid body's name."""
+    scale = MOTIVE_SCALE[units]
+    cols = {r: table_columns(run_dir, "mocap", r) for r in bodies}
+    t = next(iter(cols.values()))["t_capture"]
+    rate = 1.0 / float(np.median(np.diff(t)))
+    meta = [
+        ("Format Version", "1.23"),
+        ("Take Name", "Take 2026-12-17 03.14.15 PM"),
+        ("Take Notes", ""),
+        ("Capture Frame Rate", f"{rate:.6f}"),
+        ("Export Frame Rate", f"{rate:.6f}"),
+        ("Capture Start Time", "2026-12-17 03.14.15.000 PM"),
+        ("Total Frames in Take", str(len(t))),
+        ("Total Exported Frames", str(len(t))),
+        ("Rotation Type", "Quaternion"),
+        ("Length Units", units),
+        ("Coordinate Space", "Global"),
+    ]
+    types, names, ids, comps, axes = ["", "Type"], ["", "Name"], ["", "ID"], ["", ""], ["Frame", "Time (Seconds)"]
+    for k, body in enumerate(bodies.values()):
+        entries = [("Rotation", a) for a in "XYZW"] + [("Position", a) for a in "XYZ"] + [("Mean Marker Error", "")]
+        for comp, axis in entries:
+            types.append("Rigid Body")
+            names.append(body)
+            ids.append(str(k + 1))
+            comps.append(comp)
+            axes.append(axis)
+    for axis in "XYZ":
+        types.append("Marker")
+        names.append("Unlabeled 1000")
+        ids.append("1000")
+        comps.append("Position")
+        axes.append(axis)
+    lines = [",".join(x for kv in meta for x in kv), "", *(",".join(r) for r in (types, names, ids, comps, axes))]
+    for i, ti in enumerate(t):
+        row = [str(i), f"{ti:.6f}"]
+        for robot in bodies:
+            c = cols[robot]
+            if not c["valid"][i]:
+                row += [""] * 8
+                continue
+            x, y, z, yaw = (float(c[k][i]) for k in ("x", "y", "z", "yaw"))
+            row += [f"{v:.6f}" for v in (0.0, np.sin(yaw / 2), 0.0, np.cos(yaw / 2))]
+            row += [f"{v * scale:.6f}" for v in (x, z, -y)]
+            row.append(f"{0.0002 * scale:.6f}")
+        row += [f"{v:.6f}" for v in (100.0, 5.0, -40.0)]
+        lines.append(",".join(row))
+    path.write_text("\r\n".join(lines) + "\r\n")
+
+
+def write_mat_v4(path: Path, variables: dict[str, np.ndarray]) -> None:
+    """Level-4 MAT file of 2-D float64 matrices."""
+    with open(path, "wb") as f:
+        for name, m in variables.items():
+            m = np.asarray(m, dtype="<f8")
+            f.write(struct.pack("<5i", 0, m.shape[0], m.shape[1], 0, len(name) + 1))
+            f.write(name.encode("ascii") + b"\0")
+            f.write(m.tobytes(order="F"))
+
+
+def quarc_drive_matrix(run_dir: Path, robot: str, clock_shift_s: float) -> np.ndarray:
+    """A To Host File matrix of a run's robot: time (the run's + ``clock_shift_s``), duty left/right,
+    encoder counts left/right, one column per control period."""
+    c = table_columns(run_dir, "control", robot)
+    return np.vstack([c["t"] + clock_shift_s, c["duty_left"], c["duty_right"], c["encoder_left"], c["encoder_right"]])
+
+
+_RULE = "=" * 80
+POSE_STAMPED_MSGDEF = "\n".join(
+    [
+        "std_msgs/Header header",
+        "geometry_msgs/Pose pose",
+        _RULE,
+        "MSG: std_msgs/Header",
+        "builtin_interfaces/Time stamp",
+        "string frame_id",
+        _RULE,
+        "MSG: geometry_msgs/Pose",
+        "Point position",
+        "Quaternion orientation",
+        _RULE,
+        "MSG: geometry_msgs/Point",
+        "float64 x",
+        "float64 y",
+        "float64 z",
+        _RULE,
+        "MSG: geometry_msgs/Quaternion",
+        "float64 x 0",
+        "float64 y 0",
+        "float64 z 0",
+        "float64 w 1",
+    ]
+)
+
+
+def _pose_dict(x: float, y: float, yaw: float) -> dict:
+    quat = {"x": 0.0, "y": 0.0, "z": float(np.sin(yaw / 2)), "w": float(np.cos(yaw / 2))}
+    return {"position": {"x": float(x), "y": float(y), "z": 0.078}, "orientation": quat}
+
+
+def write_ros2_poses(path: Path, topic: str, t: np.ndarray, x: np.ndarray, y: np.ndarray, yaw: np.ndarray) -> None:
+    """PoseStamped messages stamped at ``t`` [s], logged 5 ms later (a relay's latency)."""
+    with open(path, "wb") as f:
+        w = Ros2Writer(f)
+        schema = w.register_msgdef("geometry_msgs/msg/PoseStamped", POSE_STAMPED_MSGDEF)
+        for ti, xi, yi, psi in zip(t, x, y, yaw):
+            ns = int(round(ti * 1e9))
+            stamp = {"sec": ns // 10**9, "nanosec": ns % 10**9}
+            msg = {"header": {"stamp": stamp, "frame_id": "world"}, "pose": _pose_dict(xi, yi, psi)}
+            w.write_message(topic, schema, msg, log_time=ns + 5_000_000, publish_time=ns)
+        w.finish()
+
+
+def write_foxglove_json_poses(
+    path: Path, topic: str, t: np.ndarray, x: np.ndarray, y: np.ndarray, yaw: np.ndarray
+) -> None:
+    """foxglove.PoseInFrame messages in JSON with their timestamps at ``t`` [s]."""
+    with open(path, "wb") as f:
+        w = Writer(f)
+        w.start()
+        channel = w.register_channel(topic, "json", w.register_schema("foxglove.PoseInFrame", "jsonschema", b"{}"))
+        for ti, xi, yi, psi in zip(t, x, y, yaw):
+            ns = int(round(ti * 1e9))
+            body = {"timestamp": {"sec": ns // 10**9, "nsec": ns % 10**9}, "frame_id": "world"}
+            body["pose"] = _pose_dict(xi, yi, psi)
+            w.add_message(channel, log_time=ns, data=json.dumps(body).encode(), publish_time=ns)
+        w.finish()

@@ -1,0 +1,85 @@
+"""The sim-to-real commands of the ``twin`` command line (``docs/sim_to_real.md``):
+
+twin import FILE [FILE ...] --out RUN_DIR [--format F [F ...]] [--map ROBOT=NAME ...]
+            [--rows ROBOT.FIELD=ROW ...] [--mat-variable V] [--up y|z] [--robot NAME]
+            [--clock-offset S] [--counts-per-rev N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+EXIT_OK, EXIT_INVALID = 0, 2
+
+
+def add_commands(sub: argparse._SubParsersAction) -> None:
+    imp = sub.add_parser("import", help="real lab logs (Motive CSV, QUARC MAT, CSV, MCAP) → a run directory")
+    imp.add_argument("files", type=Path, nargs="+", metavar="FILE")
+    imp.add_argument("--out", type=Path, required=True, help="the run directory to write (new or empty)")
+    imp.add_argument(
+        "--format", nargs="+", choices=["motive-csv", "quarc-mat", "csv", "mcap"], help="one per file, or one for all"
+    )
+    imp.add_argument(
+        "--map", nargs="+", default=[], metavar="ROBOT=NAME", help="which rigid body or topic is which robot"
+    )
+    imp.add_argument(
+        "--rows", nargs="+", default=[], metavar="ROBOT.FIELD=ROW", help="QUARC MAT: e.g. leader.duty_left=1"
+    )
+    imp.add_argument("--mat-variable", help="QUARC MAT: the matrix to read (default: the file's only one)")
+    imp.add_argument("--up", choices=["y", "z"], help="the capture's up axis (default y for Motive, else z)")
+    imp.add_argument("--robot", default="leader", help="the robot of a CSV without a robot column")
+    imp.add_argument("--clock-offset", type=float, metavar="S", help="drive log time + S = capture time")
+    imp.add_argument("--counts-per-rev", type=float, help="encoder counts per wheel revolution (default: nominal)")
+
+
+COMMANDS = ("import",)
+
+
+def _pairs(values: list[str], option: str) -> list[tuple[str, str]]:
+    out = []
+    for v in values:
+        key, sep, value = v.partition("=")
+        if not sep or not key or not value:
+            raise ValueError(f"{option}: value {v!r}: expected KEY=VALUE")
+        out.append((key.strip(), value.strip()))
+    return out
+
+
+def _cmd_import(args: argparse.Namespace) -> int:
+    from twin.real.formats.tracks import LogFormatError
+    from twin.real.importer import ImportOptions, import_run
+
+    try:
+        rows: dict[str, dict[str, int]] = {}
+        for key, value in _pairs(args.rows, "--rows"):
+            robot, dot, fld = key.partition(".")
+            if not dot or not value.isdigit():
+                raise ValueError(f"--rows: value {key}={value!r}: expected ROBOT.FIELD=ROW (a row number)")
+            rows.setdefault(robot, {})[fld] = int(value)
+        options = ImportOptions(
+            formats=list(args.format or []),
+            names={name: robot for robot, name in _pairs(args.map, "--map")},
+            rows=rows,
+            mat_variable=args.mat_variable,
+            up=args.up,
+            robot=args.robot,
+            clock_offset_s=args.clock_offset,
+        )
+        if args.counts_per_rev is not None:
+            options.counts_per_rev = args.counts_per_rev
+        source = import_run(args.files, args.out, options)
+    except (LogFormatError, ValueError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return EXIT_INVALID
+    for robot, p in source["poses"].items():
+        print(f"{robot}: {p['frames']} frames ({p['valid']} valid) from {p['source']}")
+    for src, off in source["clock_offsets"].items():
+        print(f"{src}: clock offset {off['offset_s']:+.3f} s ({off['method']})")
+    print(args.out)
+    return EXIT_OK
+
+
+def run_command(args: argparse.Namespace) -> int:
+    return _cmd_import(args)
