@@ -3,6 +3,7 @@
 twin import FILE [FILE ...] --out RUN_DIR [--format F [F ...]] [--map ROBOT=NAME ...]
             [--rows ROBOT.FIELD=ROW ...] [--mat-variable V] [--up y|z] [--robot NAME]
             [--clock-offset S] [--counts-per-rev N]
+twin compare REFERENCE CANDIDATE [CANDIDATE ...] --out DIR [--align se2|none] [--time-offset S]
 """
 
 from __future__ import annotations
@@ -33,8 +34,15 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     imp.add_argument("--clock-offset", type=float, metavar="S", help="drive log time + S = capture time")
     imp.add_argument("--counts-per-rev", type=float, help="encoder counts per wheel revolution (default: nominal)")
 
+    cmp = sub.add_parser("compare", help="the gap between runs: time offset, alignment, APE, RPE, path shape")
+    cmp.add_argument("reference", type=Path, help="a run directory (e.g. a real run from twin import)")
+    cmp.add_argument("candidates", type=Path, nargs="+", metavar="CANDIDATE", help="run directories to compare")
+    cmp.add_argument("--out", type=Path, required=True, help="folder for compare.json, plots and report.html")
+    cmp.add_argument("--align", choices=["se2", "none"], default="se2", help="planar alignment (default se2)")
+    cmp.add_argument("--time-offset", type=float, metavar="S", help="candidate time + S = reference time")
 
-COMMANDS = ("import",)
+
+COMMANDS = ("import", "compare")
 
 
 def _pairs(values: list[str], option: str) -> list[tuple[str, str]]:
@@ -81,5 +89,29 @@ def _cmd_import(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_compare(args: argparse.Namespace) -> int:
+    from twin.real.compare import CompareError, compare_runs
+    from twin.real.compare_report import write_outputs
+
+    results, assoc = [], []
+    try:
+        for run in [args.reference, *args.candidates]:
+            if not (run / "truth.parquet").is_dir():
+                raise CompareError(f"{run}: not a run directory (no truth.parquet)")
+        for cand in args.candidates:
+            res, paths = compare_runs(args.reference, cand, args.align, args.time_offset)
+            results.append(res)
+            assoc.append(paths)
+    except CompareError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return EXIT_INVALID
+    write_outputs(args.out, results, assoc)
+    for res in results:
+        off = res["time_offset"]["offset_s"]
+        print(f"{res['candidate']}: APE RMSE {res['ape_rmse_m']:.4f} m (time offset {off:+.3f} s)")
+    print(args.out / "report.html")
+    return EXIT_OK
+
+
 def run_command(args: argparse.Namespace) -> int:
-    return _cmd_import(args)
+    return _cmd_import(args) if args.command == "import" else _cmd_compare(args)
