@@ -4,6 +4,7 @@ twin import FILE [FILE ...] --out RUN_DIR [--format F [F ...]] [--map ROBOT=NAME
             [--rows ROBOT.FIELD=ROW ...] [--mat-variable V] [--up y|z] [--robot NAME]
             [--clock-offset S] [--counts-per-rev N]
 twin compare REFERENCE CANDIDATE [CANDIDATE ...] --out DIR [--align se2|none] [--time-offset S]
+twin export RUN_DIR --mcap FILE
 """
 
 from __future__ import annotations
@@ -41,8 +42,12 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     cmp.add_argument("--align", choices=["se2", "none"], default="se2", help="planar alignment (default se2)")
     cmp.add_argument("--time-offset", type=float, metavar="S", help="candidate time + S = reference time")
 
+    exp = sub.add_parser("export", help="a run as an MCAP file (Foxglove, Lichtblick, PlotJuggler)")
+    exp.add_argument("run_dir", type=Path)
+    exp.add_argument("--mcap", type=Path, required=True, metavar="FILE", help="the MCAP file to write (new)")
 
-COMMANDS = ("import", "compare")
+
+COMMANDS = ("import", "compare", "export")
 
 
 def _pairs(values: list[str], option: str) -> list[tuple[str, str]]:
@@ -113,5 +118,18 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_export(args: argparse.Namespace) -> int:
+    from twin.real.mcap_export import ExportError, export_mcap
+
+    try:
+        counts = export_mcap(args.run_dir, args.mcap)
+    except ExportError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return EXIT_INVALID
+    print(f"{args.mcap}: {sum(counts.values())} messages on {len(counts)} topics")
+    return EXIT_OK
+
+
 def run_command(args: argparse.Namespace) -> int:
-    return _cmd_import(args) if args.command == "import" else _cmd_compare(args)
+    commands = {"import": _cmd_import, "compare": _cmd_compare, "export": _cmd_export}
+    return commands[args.command](args)

@@ -1,5 +1,5 @@
 """The live view of a served run (``twin serve --foxglove``): a Foxglove WebSocket server on loopback
-(``foxglove-sdk``, the ``serve`` extra) that Foxglove, Lichtblick or any Foxglove WebSocket client
+(``foxglove-sdk``) that Foxglove, Lichtblick or any Foxglove WebSocket client
 connects to.
 
 Channels, every message stamped with simulated time (log time and header stamp, ns):
@@ -9,8 +9,8 @@ Channels, every message stamped with simulated time (log time and header stamp, 
 - ``/duty/<robot>`` (JSON ``{"left", "right"}``): each command an external robot accepted;
 - ``/telemetry/<robot>`` (JSON, the command link's telemetry fields): each control period.
 
-The sim-to-real issue's MCAP export will carry the same robot channels; until it lands, this is what a
-served run shows.
+``twin export RUN --mcap FILE`` (``twin.real.mcap_export``) writes the same robot channels, and more, from
+a finished run's logs.
 """
 
 from __future__ import annotations
