@@ -5,6 +5,7 @@ twin import FILE [FILE ...] --out RUN_DIR [--format F [F ...]] [--map ROBOT=NAME
             [--clock-offset S] [--counts-per-rev N]
 twin compare REFERENCE CANDIDATE [CANDIDATE ...] --out DIR [--align se2|none] [--time-offset S]
 twin export RUN_DIR --mcap FILE
+twin identify RUN_DIR [RUN_DIR ...] --out calibration.yaml [--params KEY ...] [--robot NAME ...] [--report DIR]
 """
 
 from __future__ import annotations
@@ -46,8 +47,15 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     exp.add_argument("run_dir", type=Path)
     exp.add_argument("--mcap", type=Path, required=True, metavar="FILE", help="the MCAP file to write (new)")
 
+    idf = sub.add_parser("identify", help="fit the robots' hardware values from their logs → a calibration file")
+    idf.add_argument("runs", type=Path, nargs="+", metavar="RUN_DIR", help="run directories (e.g. from twin import)")
+    idf.add_argument("--out", type=Path, required=True, help="the calibration YAML to write")
+    idf.add_argument("--params", nargs="+", help="hardware keys to fit (default: docs/sim_to_real.md)")
+    idf.add_argument("--robot", nargs="+", help="robots to identify (default: every robot with a drive log)")
+    idf.add_argument("--report", type=Path, help="folder for mujoco.sysid's HTML report")
 
-COMMANDS = ("import", "compare", "export")
+
+COMMANDS = ("import", "compare", "export", "identify")
 
 
 def _pairs(values: list[str], option: str) -> list[tuple[str, str]]:
@@ -130,6 +138,45 @@ def _cmd_export(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_identify(args: argparse.Namespace) -> int:
+    from twin.outputs.runlog import table_columns
+    from twin.real.identify import DEFAULT_PARAMS, IdentifyError, identify, write_calibration
+
+    try:
+        for run in args.runs:
+            if not (run / "mocap.parquet").is_dir():
+                raise IdentifyError(f"{run}: not a run directory (no mocap.parquet)")
+        motors = table_columns(args.runs[0], "motors")
+        robots = args.robot or (list(dict.fromkeys(motors["robot"].tolist())) if motors else [])
+        if not robots:
+            raise IdentifyError(f"{args.runs[0]}: no robot has a drive log (motors.parquet)")
+        results = {}
+        for robot in robots:
+            if args.report is not None:
+                args.report.mkdir(parents=True, exist_ok=True)
+            report = None if args.report is None else args.report / f"{robot}.html"
+            results[robot] = identify(args.runs, robot, list(args.params or DEFAULT_PARAMS), report)
+    except IdentifyError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return EXIT_INVALID
+    write_calibration(args.out, results)
+    for robot, res in results.items():
+        for key, f in res["fitted"].items():
+            ci = f.get("ci95_segments", f["ci95"])
+            print(f"{robot}.{key} = {_show(f['value'])} ± {_show(ci)} ({f['method']})")
+        rmse = res["segment_rmse_m"]
+        print(
+            f"{robot}: {res['segments']} segments replayed, position RMSE nominal {1000 * rmse['nominal']:.2f} mm, "
+            f"calibrated {1000 * rmse['calibrated']:.2f} mm"
+        )
+    print(args.out)
+    return EXIT_OK
+
+
+def _show(v: object) -> str:
+    return ", ".join(f"{x:.5g}" for x in v) if isinstance(v, list) else f"{v:.5g}"
+
+
 def run_command(args: argparse.Namespace) -> int:
-    commands = {"import": _cmd_import, "compare": _cmd_compare, "export": _cmd_export}
+    commands = {"import": _cmd_import, "compare": _cmd_compare, "export": _cmd_export, "identify": _cmd_identify}
     return commands[args.command](args)

@@ -10,7 +10,7 @@ hidden folder renamed to ``--out`` at the end, so bad input leaves nothing behin
   run's truth (``plot``, ``render``, ``compare``) reads it;
 - ``control.parquet``: the drive log's duties and encoder counts (``encoder_speed_*`` from the counts, or
   the logged wheel speed), the station's columns NaN; ``motors.parquet`` when volts, currents or wheel
-  speeds were logged;
+  speeds were logged (held outputs moved to the twin's convention, ``HELD_OUTPUTS``);
 - ``scenario.yaml``: a replay of the imported PWM from each robot's first valid pose (``twin run
   DIR/scenario.yaml`` is the open-loop replay through the twin), ``source.json``: the files (with their
   SHA-256), formats, mappings, the clock offset of each drive log and how it was found.
@@ -44,7 +44,11 @@ from twin.real.formats.motive_csv import is_motive_csv, read_motive_csv
 from twin.real.formats.plain_csv import read_plain_csv
 from twin.real.formats.quarc_mat import read_quarc_mat
 from twin.real.formats.tracks import DriveTrack, LogFormatError, PoseTrack, Up
-from twin.real.timing import clock_offset
+from twin.real.timing import clock_offset, smoothed_derivative
+
+HELD_OUTPUTS = ("duty_left", "duty_right", "volts_left", "volts_right")
+"""Outputs held between samples: a logger (QUARC) writes the value applied from the sample on, the twin's
+``motors.parquet`` the value applied over the period that ends at the sample, so they move one sample."""
 
 Format = Literal["motive-csv", "quarc-mat", "csv", "mcap"]
 FORMATS: tuple[Format, ...] = ("motive-csv", "quarc-mat", "csv", "mcap")
@@ -122,7 +126,7 @@ def forward_speed_of_poses(tr: PoseTrack) -> tuple[np.ndarray, np.ndarray]:
     t, x, y, yaw = tr.t[ok], tr.x[ok], tr.y[ok], tr.yaw[ok]
     if len(t) < 3:
         return t, np.zeros(len(t))
-    vx, vy = np.gradient(x, t), np.gradient(y, t)
+    vx, vy = smoothed_derivative(t, x), smoothed_derivative(t, y)
     return t, vx * np.cos(yaw) + vy * np.sin(yaw)
 
 
@@ -240,11 +244,10 @@ def _write(
         }
         control.append(block | {c: getattr(defaults, c) for c in CONTROL_COLUMNS})
         if any(k in s for k in ("volts_left", "current_left", "wheel_speed_left")):
-            motors.append(
-                {"t": t, "robot": d.robot}
-                | {c: s.get(c, nan) for c in FRAME_COLUMNS["motors"] if not c.startswith("gamma_true")}
-                | {"gamma_true_left": nan, "gamma_true_right": nan}
-            )
+            held = {c: s.get(c, nan) for c in FRAME_COLUMNS["motors"] if not c.startswith("gamma_true")}
+            for c in HELD_OUTPUTS:  # a logger's sample holds from its time on; the twin logs what was held until t
+                held[c] = np.concatenate([[np.nan], held[c][:-1]])
+            motors.append({"t": t, "robot": d.robot} | held | {"gamma_true_left": nan, "gamma_true_right": nan})
     for table in (mocap, truth, control, motors):
         table.flush()
 

@@ -38,6 +38,23 @@ def _uniform(t: np.ndarray, s: np.ndarray, dt: float) -> tuple[float, np.ndarray
     return float(grid[0]), np.interp(grid, t, s)
 
 
+DERIVATIVE_WINDOW = 21
+"""Samples of the local quadratic fit that differentiates a captured position (0.2 s at 100 Hz): a plain
+difference of 1 mm-noise positions 10 ms apart has ≈ 0.14 m/s of noise, the fit ≈ 3 mm/s."""
+
+
+def smoothed_derivative(t: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """d(values)/dt along axis 0 by a Savitzky–Golay quadratic fit (samples taken as evenly spaced at their
+    median period; gaps of a few lost frames shift it by a fraction of the window)."""
+    from scipy.signal import savgol_filter
+
+    n = len(t)
+    if n < 5:
+        return np.gradient(values, t, axis=0)
+    window = min(DERIVATIVE_WINDOW, n - (1 - n % 2))
+    return savgol_filter(values, window, 2, deriv=1, delta=float(np.median(np.diff(t))), axis=0)
+
+
 def _pearson_by_lag(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Pearson's correlation of a[n + lag] with b[n] over the samples both have, for every lag of
     ``correlation_lags(len(a), len(b))``, and the count of those samples (each sum by FFT)."""

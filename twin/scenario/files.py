@@ -74,12 +74,46 @@ def load_scenario(ref: str, overrides: dict[str, Any] | None = None) -> tuple[Sc
     path = scenario_path(ref)
     raw = _read_raw(path, ())
     raw = {**raw, **{k: v for k, v in (overrides or {}).items() if v is not None}}
+    raw = _apply_calibration(raw, path)
     try:
         scn = Scenario.model_validate(raw)
     except ValidationError as e:
         raise ScenarioError(format_validation_error(path, e)) from None
     _check_files(scn, path)
     return scn, path
+
+
+def _apply_calibration(raw: dict[str, Any], path: Path) -> dict[str, Any]:
+    """``calibration: FILE`` (written by ``twin identify``): each robot it names gets its ``hardware`` values
+    over the scenario's own (team default, then the robot's); the key itself is replaced by a note."""
+    if "calibration" not in raw:
+        return raw
+    raw = dict(raw)
+    ref = raw.pop("calibration")
+    if not isinstance(ref, str):
+        raise ScenarioError(f"{path}: calibration: value {_short(ref)}: expected the path of a calibration file")
+    file = resolve_relative(ref, path)
+    try:
+        cal = yaml.safe_load(file.read_text(encoding="utf-8"))
+    except (OSError, yaml.YAMLError) as e:
+        raise ScenarioError(f"{path}: calibration: value {ref!r}: cannot be read ({e})") from None
+    robots = cal.get("robots") if isinstance(cal, dict) else None
+    if not isinstance(robots, dict):
+        raise ScenarioError(f"{path}: calibration: value {ref!r}: no 'robots' mapping (a twin identify file)")
+    entries = [dict(r) if isinstance(r, dict) else r for r in raw.get("robots", [])]
+    names = [r.get("name") if isinstance(r, dict) else None for r in entries]
+    for name, body in robots.items():
+        if name not in names:
+            raise ScenarioError(f"{path}: calibration: value {ref!r}: robot {name!r} is not in the scenario")
+        hardware = body.get("hardware") if isinstance(body, dict) else None
+        if not isinstance(hardware, dict):
+            raise ScenarioError(f"{path}: calibration: value {ref!r}: robots.{name}.hardware: expected a mapping")
+        robot = entries[names.index(name)]
+        robot["hardware"] = {**(raw.get("hardware") or {}), **(robot.get("hardware") or {}), **hardware}
+    raw["robots"] = entries
+    note = f"hardware of {', '.join(robots)} calibrated from {file}"
+    raw["notes"] = f"{raw['notes']} {note}" if raw.get("notes") else note
+    return raw
 
 
 def scenario_dict(ref: str) -> dict[str, Any]:

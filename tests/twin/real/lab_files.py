@@ -158,3 +158,15 @@ def write_foxglove_json_poses(
             body["pose"] = _pose_dict(xi, yi, psi)
             w.add_message(channel, log_time=ns, data=json.dumps(body).encode(), publish_time=ns)
         w.finish()
+
+
+def quarc_robot_matrix(run_dir: Path, robot: str) -> tuple[np.ndarray, dict[str, int]]:
+    """The robot side's To Host File matrix at 100 Hz, and its rows: time, the held duties and terminal
+    volts (QUARC holds a sample's value from its time on, where the twin's ``motors.parquet`` logs the
+    value held over the period that ends at the sample: one sample earlier), armature currents and wheel
+    speeds (instantaneous)."""
+    m = table_columns(run_dir, "motors", robot)
+    held = ("duty_left", "duty_right", "volts_left", "volts_right")
+    instant = ("current_left", "current_right", "wheel_speed_left", "wheel_speed_right")
+    rows = [m["t"][:-1]] + [m[k][1:] for k in held] + [m[k][:-1] for k in instant]
+    return np.vstack(rows), {k: i + 1 for i, k in enumerate(held + instant)}

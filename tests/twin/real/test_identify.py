@@ -1,0 +1,100 @@
+"""``twin identify``: on a "real" log made by the twin with hidden hardware (not the nominal values, another
+seed, the lab's sensors) and written as a Motive take and a QUARC MAT file, every fitted value is recovered
+within its interval, and the calibrated twin replays the log's segments at least 5× closer than the
+nominal twin; a scenario applies the file with ``calibration:``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from twin.cli import EXIT_INVALID, EXIT_OK, main
+from twin.scenario import load_scenario
+
+from .lab_files import quarc_robot_matrix, write_mat_v4, write_motive_csv
+
+ETA = 0.86
+HIDDEN = {
+    "mass_kg": 12.6,
+    "battery_v": 11.5,
+    "battery_internal_resistance_ohm": 0.08,
+    "gear_efficiency": ETA,
+    "wheel_coulomb_friction_nm": 0.03,
+}
+TRUE = {  # what the fit can see: the twin's drive carries η as R/η (docs/decisions.md)
+    "mass_kg": 12.6,
+    "battery_v": 11.5,
+    "battery_internal_resistance_ohm": 0.08,
+    "motor_resistance_ohm": [2.06 / ETA] * 2,
+    "motor_torque_constant_nm_per_a": [0.0235] * 2,
+    "wheel_coulomb_friction_nm": 0.03,
+}
+PREFIT_MODEL_ERROR = 0.01
+"""Relative allowance beyond the least-squares interval for the drive pre-fit: its volts are held over a
+10 ms period while currents and speeds are samples at its ends (measured bias here: ≤ 0.6 % on R)."""
+
+
+@pytest.fixture(scope="module")
+def imported(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    from twin.run.runner import run_scenario
+
+    root = tmp_path_factory.mktemp("ident")
+    raw = yaml.safe_load(Path("scenarios/ch3_exp1_infinity.yaml").read_text())
+    raw.update(id="lab_take", seed=11, hardware=HIDDEN)
+    (root / "real.yaml").write_text(yaml.safe_dump(raw))
+    scn, p = load_scenario(str(root / "real.yaml"))
+    real = run_scenario(scn, p, root / "runs", plots=False).run_dir
+    write_motive_csv(real, root / "take.csv", {"leader": "QGV1"})
+    matrix, rows = quarc_robot_matrix(real, "leader")
+    write_mat_v4(root / "robot.mat", {"hiq": matrix})
+    out = root / "imported"
+    args = ["import", str(root / "take.csv"), str(root / "robot.mat"), "--map", "leader=QGV1", "--out", str(out)]
+    assert main([*args, "--rows", *(f"leader.{k}={v}" for k, v in rows.items())]) == EXIT_OK
+    return out
+
+
+def test_identification_recovers_the_hidden_hardware_and_closes_the_gap(imported: Path, tmp_path: Path) -> None:
+    cal = tmp_path / "calibration.yaml"
+    assert main(["identify", str(imported), "--out", str(cal)]) == EXIT_OK
+    res = yaml.safe_load(cal.read_text())["robots"]["leader"]
+    for key, truth in TRUE.items():
+        f = res["fitted"][key]
+        value, truth_ = np.atleast_1d(f["value"]), np.atleast_1d(truth)
+        if "ci95_segments" in f:  # the whole-robot fit: its segment-clustered interval
+            bound = np.atleast_1d(f["ci95_segments"])
+        else:
+            bound = np.atleast_1d(f["ci95"]) + PREFIT_MODEL_ERROR * np.abs(truth_)
+        assert np.all(np.abs(value - truth_) <= bound), (key, value, truth_, bound)
+    assert res["hardware"]["gear_efficiency"] == 1.0
+    rmse = res["segment_rmse_m"]
+    assert rmse["nominal"] >= 5 * rmse["calibrated"], rmse
+    scn_file = tmp_path / "calibrated.yaml"
+    raw = yaml.safe_load(Path("scenarios/ch3_exp1_infinity.yaml").read_text())
+    scn_file.write_text(yaml.safe_dump(raw | {"calibration": "calibration.yaml"}))
+    scn, _ = load_scenario(str(scn_file))
+    hw = scn.hardware_of("leader")
+    assert hw.mass_kg == pytest.approx(res["hardware"]["mass_kg"])
+    assert hw.motor_resistance_ohm == pytest.approx(tuple(res["hardware"]["motor_resistance_ohm"]))
+
+
+def test_what_identification_cannot_do_is_refused(
+    imported: Path, tmp_path: Path, capsys: pytest.CaptureFixture
+) -> None:
+    out = tmp_path / "c.yaml"
+    assert main(["identify", str(imported), "--params", "gear_efficiency", "--out", str(out)]) == EXIT_INVALID
+    assert "only as R/η" in capsys.readouterr().err
+    assert main(["identify", str(tmp_path), "--out", str(out)]) == EXIT_INVALID
+    assert "not a run directory" in capsys.readouterr().err
+    scn_file = tmp_path / "s.yaml"
+    scn_file.write_text(
+        yaml.safe_dump(
+            {**yaml.safe_load(Path("scenarios/ch3_sim1_infinity.yaml").read_text()), "calibration": "x.yaml"}
+        )
+    )
+    (tmp_path / "x.yaml").write_text(yaml.safe_dump({"robots": {"f9": {"hardware": {"mass_kg": 12.0}}}}))
+    assert main(["run", str(scn_file), "--out", str(tmp_path / "runs")]) == EXIT_INVALID
+    assert "robot 'f9' is not in the scenario" in capsys.readouterr().err
+    assert not out.exists() and not (tmp_path / "runs").exists()

@@ -1,0 +1,80 @@
+"""The fast linear least-squares pre-fit of the drive, where volts, currents and wheel speeds are logged.
+
+Two linear models, each fitted by ordinary least squares (``numpy.linalg.lstsq``) with its 95 % interval
+from the parameter covariance s²(AᵀA)⁻¹ and Student's t:
+
+- **armature**, per motor (eq. 4.3 at the 100 Hz log, L·di/dt negligible: L/R ≈ 0.1 ms):
+  V = R·i + K·N·ω → the winding's resistance R [Ω] and the motor constant K [N·m/A = V·s/rad];
+- **battery** (the driver's supply, eq. of ``twin.lab.motor_driver``): V/d = E − R_int·Σ d·i over both
+  motors → the open-circuit voltage E [V] and internal resistance R_int [Ω], from samples with |d| >
+  ``MIN_DUTY`` (away from the deadband).
+
+Each volts sample is what was held over the period ending at it (the twin's convention,
+``twin.real.importer.HELD_OUTPUTS``), so currents and speeds are taken at the period's midpoint, and
+only periods without a new command in them count.
+
+The twin's drive carries a gearbox efficiency η only through the winding, as R/η (``docs/decisions.md``):
+what the armature fit measures is that effective R/η, and no log of this drive can tell R from η. The
+calibration writes it as ``motor_resistance_ohm`` with ``gear_efficiency`` 1.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import stats
+
+from controllers.qgv import GEAR_RATIO, WHEELS
+
+MIN_DUTY = 0.15
+MIN_WHEEL_SPEED = 0.5
+"""[rad/s]: slower samples carry little back-EMF information."""
+
+
+def _ols(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Coefficients and their 95 % half-widths."""
+    coef, *_ = np.linalg.lstsq(a, b, rcond=None)
+    dof = max(len(b) - a.shape[1], 1)
+    s2 = float(np.sum((b - a @ coef) ** 2)) / dof
+    cov = s2 * np.linalg.inv(a.T @ a)
+    return coef, stats.t.ppf(0.975, dof) * np.sqrt(np.diag(cov))
+
+
+def _mid(x: np.ndarray) -> np.ndarray:
+    return 0.5 * (x[1:] + x[:-1])
+
+
+def drive_prefit(motors: dict[str, np.ndarray], gear_ratio: float = GEAR_RATIO) -> dict[str, dict]:
+    """``{key: {value, ci95, samples}}`` for ``motor_resistance_ohm`` and ``motor_torque_constant_nm_per_a``
+    (per wheel, lists), ``battery_v`` and ``battery_internal_resistance_ohm``; empty if not logged."""
+    need = [f"{k}_{w}" for k in ("volts", "current", "wheel_speed", "duty") for w in WHEELS]
+    if not motors or any(k not in motors or not np.isfinite(motors[k]).any() for k in need):
+        return {}
+    v = {w: motors[f"volts_{w}"][1:] for w in WHEELS}
+    i = {w: _mid(motors[f"current_{w}"]) for w in WHEELS}
+    om = {w: _mid(motors[f"wheel_speed_{w}"]) for w in WHEELS}
+    d = {w: motors[f"duty_{w}"][1:] for w in WHEELS}
+    # a period in which a new command arrived held two voltages, of which the log shows the last
+    steady = np.logical_and.reduce([motors[f"duty_{w}"][1:] == motors[f"duty_{w}"][:-1] for w in WHEELS])
+    out: dict[str, dict] = {"motor_resistance_ohm": {}, "motor_torque_constant_nm_per_a": {}}
+    res, kt, res_ci, kt_ci, counts = [], [], [], [], []
+    for w in WHEELS:
+        ok = steady & np.isfinite(v[w]) & np.isfinite(i[w]) & np.isfinite(om[w]) & (np.abs(om[w]) > MIN_WHEEL_SPEED)
+        coef, ci = _ols(np.column_stack([i[w][ok], gear_ratio * om[w][ok]]), v[w][ok])
+        res.append(float(coef[0]))
+        kt.append(float(coef[1]))
+        res_ci.append(float(ci[0]))
+        kt_ci.append(float(ci[1]))
+        counts.append(int(ok.sum()))
+    out["motor_resistance_ohm"] = {"value": res, "ci95": res_ci, "samples": counts}
+    out["motor_torque_constant_nm_per_a"] = {"value": kt, "ci95": kt_ci, "samples": counts}
+    load = sum(d[w] * i[w] for w in WHEELS)
+    rows, rhs = [], []
+    for w in WHEELS:
+        ok = steady & np.isfinite(v[w]) & np.isfinite(load) & (np.abs(d[w]) > MIN_DUTY)
+        rows.append(np.column_stack([np.ones(ok.sum()), -load[ok]]))
+        rhs.append(v[w][ok] / d[w][ok])
+    coef, ci = _ols(np.vstack(rows), np.concatenate(rhs))
+    n = int(sum(len(r) for r in rhs))
+    out["battery_v"] = {"value": float(coef[0]), "ci95": float(ci[0]), "samples": n}
+    out["battery_internal_resistance_ohm"] = {"value": max(float(coef[1]), 0.0), "ci95": float(ci[1]), "samples": n}
+    return out
