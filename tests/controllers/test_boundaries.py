@@ -1,6 +1,6 @@
-"""Package boundaries: every module of ``controllers`` imports with ``twin`` and ``mujoco`` unimportable, and
-``twin.lab`` (the lab-chain blocks) with ``mujoco`` unimportable; no module over 450 lines and at most ten
-entries at the top of ``twin/`` (the layout of issue 12)."""
+"""Package boundaries: every module of ``controllers`` imports with ``twin`` and ``mujoco`` unimportable,
+``twin.lab`` (the lab-chain blocks) with ``mujoco`` unimportable, and none of them nor ``twin`` with a GPL
+package; no module over 450 lines and at most ten entries at the top of ``twin/`` (the layout of issue 12)."""
 
 from __future__ import annotations
 
@@ -28,7 +28,14 @@ def _import_all(package: str, blocked: tuple[str, ...]) -> subprocess.CompletedP
     return subprocess.run([sys.executable, "-c", script], cwd=ROOT, capture_output=True, text=True, timeout=120)
 
 
-@pytest.mark.parametrize(("package", "blocked"), [("controllers", ("twin", "mujoco")), ("twin.lab", ("mujoco",))])
+GPL = ("evo",)
+"""GPL packages: test-only references (twin compare is tested against evo), never imported by the project."""
+
+
+@pytest.mark.parametrize(
+    ("package", "blocked"),
+    [("controllers", ("twin", "mujoco", *GPL)), ("twin.lab", ("mujoco", *GPL)), ("twin", GPL)],
+)
 def test_package_imports_without_what_it_must_not_use(package: str, blocked: tuple[str, ...]) -> None:
     proc = _import_all(package, blocked)
     assert proc.returncode == 0, proc.stderr

@@ -6,6 +6,7 @@ twin import FILE [FILE ...] --out RUN_DIR [--format F [F ...]] [--map ROBOT=NAME
 twin compare REFERENCE CANDIDATE [CANDIDATE ...] --out DIR [--align se2|none] [--time-offset S]
 twin export RUN_DIR --mcap FILE
 twin identify RUN_DIR [RUN_DIR ...] --out calibration.yaml [--params KEY ...] [--robot NAME ...] [--report DIR]
+twin gap REAL_RUN --scenario ID --out DIR
 """
 
 from __future__ import annotations
@@ -54,8 +55,13 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     idf.add_argument("--robot", nargs="+", help="robots to identify (default: every robot with a drive log)")
     idf.add_argument("--report", type=Path, help="folder for mujoco.sysid's HTML report")
 
+    gap = sub.add_parser("gap", help="the whole chain: nominal twin vs real, identification, calibrated twin vs real")
+    gap.add_argument("real_run", type=Path, help="a real run imported with twin import")
+    gap.add_argument("--scenario", required=True, help="the scenario the real run executed (id or YAML)")
+    gap.add_argument("--out", type=Path, required=True, help="folder for calibration.yaml, runs, gap.json, report")
 
-COMMANDS = ("import", "compare", "export", "identify")
+
+COMMANDS = ("import", "compare", "export", "identify", "gap")
 
 
 def _pairs(values: list[str], option: str) -> list[tuple[str, str]]:
@@ -177,6 +183,32 @@ def _show(v: object) -> str:
     return ", ".join(f"{x:.5g}" for x in v) if isinstance(v, list) else f"{v:.5g}"
 
 
+def _cmd_gap(args: argparse.Namespace) -> int:
+    from twin.real.gap import gap_report
+    from twin.real.identify import IdentifyError
+    from twin.scenario import ScenarioError, scenario_path
+
+    try:
+        scenario_path(args.scenario)
+        gap = gap_report(args.real_run, args.scenario, args.out)
+    except (IdentifyError, ScenarioError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return EXIT_INVALID
+    for robot, ident in gap["identification"].items():
+        rmse = ident["segment_rmse_m"]
+        print(f"{robot}: segment replay {1000 * rmse['nominal']:.2f} mm nominal → {1000 * rmse['calibrated']:.2f} mm")
+    for name, ape in gap["ape_rmse_m"].items():
+        print(f"{name}: APE RMSE {ape:.4f} m")
+    print(args.out / "report.html")
+    return EXIT_OK
+
+
 def run_command(args: argparse.Namespace) -> int:
-    commands = {"import": _cmd_import, "compare": _cmd_compare, "export": _cmd_export, "identify": _cmd_identify}
+    commands = {
+        "import": _cmd_import,
+        "compare": _cmd_compare,
+        "export": _cmd_export,
+        "identify": _cmd_identify,
+        "gap": _cmd_gap,
+    }
     return commands[args.command](args)

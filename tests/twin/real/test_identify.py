@@ -5,6 +5,7 @@ nominal twin; a scenario applies the file with ``calibration:``."""
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -98,3 +99,16 @@ def test_what_identification_cannot_do_is_refused(
     assert main(["run", str(scn_file), "--out", str(tmp_path / "runs")]) == EXIT_INVALID
     assert "robot 'f9' is not in the scenario" in capsys.readouterr().err
     assert not out.exists() and not (tmp_path / "runs").exists()
+
+
+def test_twin_gap_runs_the_whole_chain(imported: Path, tmp_path: Path) -> None:
+    out = tmp_path / "gap"
+    assert main(["gap", str(imported), "--scenario", "ch3_exp1_infinity", "--out", str(out)]) == EXIT_OK
+    gap = json.loads((out / "gap.json").read_text())
+    rmse = gap["identification"]["leader"]["segment_rmse_m"]
+    assert rmse["nominal"] >= 5 * rmse["calibrated"]
+    ape = gap["ape_rmse_m"]
+    assert ape["replay_calibrated"] < ape["replay_nominal"]  # the same PWM, open loop, on the fitted robot
+    assert set(ape) == {"replay_nominal", "replay_calibrated", "rerun_nominal", "rerun_calibrated"}
+    for f in ("calibration.yaml", "report.html", "compare/report.html", "compare/paths.png"):
+        assert (out / f).exists()
