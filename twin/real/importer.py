@@ -5,14 +5,15 @@ hidden folder renamed to ``--out`` at the end, so bad input leaves nothing behin
 
 - ``mocap.parquet``: every capture frame of every rigid body, ``valid`` false (pose NaN) where it was not
   tracked; ``t`` = ``t_capture`` (the log's own time, from its first frame; a real log has no arrival time);
-- ``truth.parquet``: the valid frames with velocities by central differences. A real run has no ground
-  truth: the motion capture is the best estimate of the robot's pose, so every command that reads a
-  run's truth (``plot``, ``render``, ``compare``) reads it;
+- ``truth.parquet``: the valid frames with velocities by a local quadratic fit and the wheel speeds that
+  motion implies without slip. A real run has no ground truth: the motion capture is the best estimate of
+  the robot's pose, so every command that reads a run's truth (``plot``, ``render``, ``compare``) reads it;
 - ``control.parquet``: the drive log's duties and encoder counts (``encoder_speed_*`` from the counts, or
   the logged wheel speed), the station's columns NaN; ``motors.parquet`` when volts, currents or wheel
   speeds were logged (held outputs moved to the twin's convention, ``HELD_OUTPUTS``);
 - ``scenario.yaml``: a replay of the imported PWM from each robot's first valid pose (``twin run
-  DIR/scenario.yaml`` is the open-loop replay through the twin), ``source.json``: the files (with their
+  DIR/scenario.yaml`` is the open-loop replay through the twin) and its ``scene.xml`` (for ``twin render``),
+  ``source.json``: the files (with their
   SHA-256), formats, mappings, the clock offset of each drive log and how it was found.
 
 A drive log has its own clock. Its offset to the motion capture's is found by cross-correlating the
@@ -36,15 +37,17 @@ from typing import Literal
 import numpy as np
 import yaml
 
-from controllers.qgv import ENCODER_COUNTS_PER_WHEEL_REV, WHEEL_RADIUS_M
+from controllers.qgv import ENCODER_COUNTS_PER_WHEEL_REV, HALF_AXLE_M, WHEEL_RADIUS_M
 from controllers.station.contract import CONTROL_COLUMNS, ControlFields
 from twin.outputs.runlog import FRAME_COLUMNS, Table
+from twin.physics.scene import build_scene, save_scene
 from twin.real.formats.mcap_poses import read_mcap_poses
 from twin.real.formats.motive_csv import is_motive_csv, read_motive_csv
 from twin.real.formats.plain_csv import read_plain_csv
 from twin.real.formats.quarc_mat import read_quarc_mat
 from twin.real.formats.tracks import DriveTrack, LogFormatError, PoseTrack, Up
 from twin.real.timing import clock_offset, smoothed_derivative
+from twin.scenario import load_scenario
 
 HELD_OUTPUTS = ("duty_left", "duty_right", "volts_left", "volts_right")
 """Outputs held between samples: a logger (QUARC) writes the value applied from the sample on, the twin's
@@ -176,7 +179,8 @@ def import_run(files: list[Path], out: Path, options: ImportOptions) -> dict:
         raise LogFormatError(out, "--out", "exists and is not empty: choose a new run directory")
     poses, drives = read_logs(files, options)
     offsets = drive_offsets(poses, drives, options)
-    t0 = min(float(p.t[0]) for p in poses)
+    # the run's time 0: the first sample of any log, on the capture's clock (no negative times)
+    t0 = min([float(p.t[0]) for p in poses] + [float(d.t[0]) + offsets[d.source]["offset_s"] for d in drives])
     source = {
         "files": [{"path": str(p.resolve()), "sha256": hashlib.sha256(p.read_bytes()).hexdigest()} for p in files],
         "formats": [str(f) for f in options.formats] or "inferred",
@@ -196,6 +200,8 @@ def import_run(files: list[Path], out: Path, options: ImportOptions) -> dict:
         (tmp / "source.json").write_text(json.dumps(source, indent=2) + "\n")
         (tmp / "events.jsonl").write_text("")
         (tmp / "scenario.yaml").write_text(yaml.safe_dump(_replay_scenario(out, poses, drives, t0), sort_keys=False))
+        scn, _ = load_scenario(str(tmp / "scenario.yaml"))
+        save_scene(build_scene(scn), tmp / "scene.xml")  # what twin render poses from truth.parquet
         if out.exists():
             out.rmdir()
         os.replace(tmp, out)
@@ -217,11 +223,13 @@ def _write(
         ok = p.valid
         if ok.sum() >= 3:
             tv = t[ok]
-            vx, vy = np.gradient(p.x[ok], tv), np.gradient(p.y[ok], tv)
+            vx, vy = smoothed_derivative(tv, p.x[ok]), smoothed_derivative(tv, p.y[ok])
             yaw = p.yaw[ok]
-            wz = np.gradient(np.unwrap(yaw), tv)
-            nan = np.full(len(tv), np.nan)
-            cols = [p.x[ok], p.y[ok], p.z[ok], yaw, vx, vy, vx * np.cos(yaw) + vy * np.sin(yaw), wz, nan, nan]
+            wz = smoothed_derivative(tv, np.unwrap(yaw))
+            v = vx * np.cos(yaw) + vy * np.sin(yaw)
+            # the wheel speeds this motion implies without slip (eqs. 2.5–2.6 inverted)
+            wheels = [(v - HALF_AXLE_M * wz) / WHEEL_RADIUS_M, (v + HALF_AXLE_M * wz) / WHEEL_RADIUS_M]
+            cols = [p.x[ok], p.y[ok], p.z[ok], yaw, vx, vy, v, wz, *wheels]
             truth.append({"t": tv, "robot": p.robot} | dict(zip(FRAME_COLUMNS["truth"], cols)))
     control, motors = Table(run / "control.parquet"), Table(run / "motors.parquet")
     defaults = ControlFields()

@@ -74,6 +74,8 @@ def export_mcap(run_dir: Path, path: Path) -> dict[str, int]:
 
     def put(channel: Any, t: float, msg: Any) -> None:
         """Queue ``msg`` on ``channel`` at simulated time t; written in time order at the end."""
+        if t < 0:
+            raise ExportError(f"{run_dir}: {channel.topic()}: time {t!r} s is before the run's start (MCAP has none)")
         queue.append((_ns(t), len(queue), channel, msg))
         counts[channel.topic()] = counts.get(channel.topic(), 0) + 1
 

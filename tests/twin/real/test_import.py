@@ -114,6 +114,11 @@ def test_the_imported_run_replays_its_pwm_through_the_twin_from_the_first_measur
     assert moved > 1.0
     travelled = np.hypot(np.diff(sim["x"]), np.diff(sim["y"])).sum()
     assert travelled == pytest.approx(moved, rel=0.15)  # the same PWM drives the nominal twin as far
+    import mujoco
+
+    assert mujoco.MjModel.from_xml_path(str(out / "scene.xml")).nq == 3 * 11  # for twin render
+    assert main(["plot", str(out)]) == EXIT_OK
+    assert (out / "plots" / "trajectory.png").exists()
 
 
 def test_plain_csv_and_mcap_pose_streams_are_read(real_run: Path, tmp_path: Path) -> None:
