@@ -19,7 +19,9 @@ layer) applies before the next period. It holds no reference to any station or t
 The executive owns the mission: the reference the current leader tracks, which it re-times, translates or
 pauses. Events: ``decision`` (with G, H, T for a re-assignment), ``assignment`` (slots, labels, cost
 matrix), ``reconfiguration`` (the PSO plan) and ``reconfiguration_done`` once every healthy follower is
-within ``done_tolerance_m`` of its reference (with PSO: at the plan's end, with each follower's error).
+within ``done_tolerance_m`` of its reference (with PSO: at the plan's end, with each follower's error), or
+``reconfiguration_failed`` with each one's residual if that has not happened ``done_timeout_s`` after the
+slot ramps (``controllers.station.completion``).
 """
 
 from __future__ import annotations
@@ -37,6 +39,7 @@ from controllers.formation import FormationSlot
 from controllers.ftcc import Chooser, FTCCSupervisor, ParkingPath, TeamPlan
 from controllers.numerics import TIME_TOL_S
 from controllers.qgv import WHEELS
+from controllers.station.completion import CompletionWatch
 from controllers.station.contact_watch import ContactWatch
 from controllers.station.contract import (
     Accommodate,
@@ -91,8 +94,7 @@ class TeamExecutive:
             slots[self.virtual.robot] = FormationSlot.from_offset(self.virtual.slot_m)
             team = [team[0], *sorted([*team[1:], self.virtual.robot])]
         self.ftcc = FTCCSupervisor(team, slots, params.ftcc)
-        self._pending_done: float | None = None  # decision time of a re-assignment not yet completed
-        self._done_after = -math.inf  # and when its last slot ramp ends [s]
+        self._completion = CompletionWatch(params.done_tolerance_m, params.done_timeout_s)
         self._choices: dict[int, Transition] = {}  # the transition found for the option ``choose`` picked
         self._pso: PlannedReconfiguration | None = None
         self._speed_factor = 1.0  # the re-coordination already applied to the mission
@@ -113,7 +115,7 @@ class TeamExecutive:
             elif detected or self.ftcc.diagnosing(name):
                 gamma = np.array([step.fields.gamma_hat_left, step.fields.gamma_hat_right])
                 self.ftcc.observe(name, t, gamma, detected)
-        if not self.ftcc.deciding and self._pso is None and self._pending_done is None:
+        if not self.ftcc.deciding and self._pso is None and not self._completion.pending:
             return out  # the usual period: nothing to decide, execute or check
         poses: dict[str, Pose] = {n: s.estimate for n, s in steps.items() if s.estimate is not None}
         if self._virtual_reported and self.virtual is not None:
@@ -123,7 +125,9 @@ class TeamExecutive:
             self._apply(plan, t, poses, steps, out)
         if self._pso is not None:
             self._pso_step(t, poses, out)
-        self._check_done(t, steps, out)
+        errors = {n: _reference_error_m(steps[n]) if n in steps else None for n in self.ftcc.slots}
+        if (verdict := self._completion.check(t, self.ftcc.leader, errors)) is not None:
+            out.events.append(verdict)
         return out
 
     def _in_contact(self, name: str, t: float) -> bool:
@@ -261,7 +265,7 @@ class TeamExecutive:
                     self._park(plan, t, poses[plan.faulty], goal, out)
                 out.follows.update(dict.fromkeys(plan.slots, plan.leader))
                 out.commands.extend((n, KeepSlot(slot, choice.transitions[n])) for n, slot in plan.slots.items())
-                self._pending_done, self._done_after = t, choice.end_s
+                self._completion.start(t, choice.end_s)
             else:
                 self._halt(plan, t, steps, out, choice)
         if self.virtual is not None and plan.faulty == self.virtual.robot:
@@ -400,7 +404,7 @@ class TeamExecutive:
             paused = self._mission
             assert isinstance(paused, Paused)
             self._track(out, self._pso.plan.leader, Paused(paused.base, paused.t_stop, paused.ramp_s, t_resume=t))
-            self._pending_done, self._done_after = plan_t, t  # done once every follower holds its new slot
+            self._completion.start(plan_t, t)  # done once every follower holds its new slot
             self._pso = None
             if self._deferred_speed is not None:
                 self._recoordinate(out, self._leader, t, self._deferred_speed)
@@ -409,22 +413,6 @@ class TeamExecutive:
             self._pso = None
             self._stopped = True
         out.events.extend(report.events)
-
-    def _check_done(self, t: float, steps: Mapping[str, ControlStep], out: Rewiring) -> None:
-        """After a re-assignment (from the next period on: the steps before it tracked the old slots)."""
-        if self._pending_done is None or t <= self._pending_done or t < self._done_after - TIME_TOL_S:
-            return
-        errors = [_reference_error_m(steps[n]) for n in self.ftcc.slots if n in steps]
-        if len(errors) < len(self.ftcc.slots) or any(e is None or e > self.params.done_tolerance_m for e in errors):
-            return
-        t0, self._pending_done = self._pending_done, None
-        out.events.append(
-            (
-                "reconfiguration_done",
-                self.ftcc.leader,
-                {"duration_s": t - t0, "max_error_m": max((e for e in errors if e is not None), default=0.0)},
-            )
-        )
 
 
 def _braking(step: ControlStep, t: float, ramp_s: float) -> Trajectory:

@@ -42,6 +42,8 @@ class ExecutiveParams:
     """Zero duty from this long [s] after the parking reference has arrived (assumption: settling)."""
     done_tolerance_m: float = 0.1
     """Every healthy follower this close to its reference [m]: the re-assignment is done."""
+    done_timeout_s: float = 60.0
+    """Not done this long [s] after the slot ramps end: ``reconfiguration_failed`` with the residuals."""
     reconfiguration: Literal["formation", "pso"] = "formation"
     transition: TransitionParams = field(default_factory=TransitionParams)
     """``formation``: the checked transition on the move (``controllers.station.moving_reconfiguration``)."""

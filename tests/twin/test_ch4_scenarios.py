@@ -133,6 +133,27 @@ def test_lab_experiments(tmp_path: Path, scenario: str, gamma: float, decision: 
         assert m["speed_ratio_after.leader"] == pytest.approx(d["speed_factor"], abs=0.05)
 
 
+def test_a_reassignment_that_never_reaches_its_tolerance_fails_with_the_residuals(tmp_path: Path) -> None:
+    """ch4_exp1_severe's re-assignment with a 1 mm tolerance the lab's sensors cannot hold: after the slot
+    ramps and 3 s more, ``reconfiguration_failed`` names each follower's residual, and no
+    ``reconfiguration_done`` is claimed."""
+    import yaml
+
+    from twin.scenario import scenario_dict
+
+    raw = scenario_dict("ch4_exp1_severe")
+    raw["ftcc"] |= {"done_tolerance_m": 0.001, "done_timeout_s": 3.0}
+    path = tmp_path / "tight.yaml"
+    path.write_text(yaml.safe_dump(raw))
+    _, events = _run(tmp_path, str(path))
+    assert not [e for e in events if e["type"] == "reconfiguration_done"]
+    (failed,) = [e for e in events if e["type"] == "reconfiguration_failed"]
+    assert failed["team"] == "in formation" and set(failed["residual_m"]) == {"f1"}
+    assert failed["max_error_m"] == failed["residual_m"]["f1"] > 0.001
+    decision = _decisions(events)[0]
+    assert failed["t"] - decision["t"] >= 3.0
+
+
 def test_ch5_sim_reconfigures_along_minimum_time_paths(tmp_path: Path) -> None:
     """§5.3 (issue 6): after the Hungarian assignment the followers track CPTD + PSO paths planned with
     D = 0.5 m; executed through the drive chain they keep D (tolerance 5 cm: tracking lag of the planned

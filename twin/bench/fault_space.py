@@ -185,7 +185,8 @@ def score(case: Case, metrics: dict[str, Any], events: list[dict[str, Any]], scn
         and decisions[0]["decision"] == expected
         and abs(float(decisions[0]["gamma_hat"]) - case.gamma) <= GAMMA_TOL
     )
-    failed = [e for e in events if e["type"] == "reconfiguration_failed"]
+    # the team stopped (no safe transition); a re-assignment that only missed its tolerance is not formation_ok
+    failed = [e for e in events if e["type"] == "reconfiguration_failed" and e.get("team") == "stopped"]
     # the followers of the formation in force after the decision (``twin.outputs.metrics.ftcc_metrics``)
     errors = [v for k, v in metrics.items() if k.startswith("formation_distance_error_after_m.")]
     angles = [v for k, v in metrics.items() if k.startswith("formation_angle_error_after_deg.")]

@@ -36,7 +36,7 @@ CAPTIONS = {
     "reassignment": "reassignment",
     "reconfiguration_executed": "planned paths executed",
     "reconfiguration_done": "reconfiguration done",
-    "reconfiguration_failed": "no safe transition: team stopped",
+    "reconfiguration_failed": "reconfiguration failed",
     "alarm_in_contact": "alarm in contact: dismissed",
     "collision": "collision",
     "run_failed": "run failed",

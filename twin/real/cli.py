@@ -175,6 +175,12 @@ def _cmd_identify(args: argparse.Namespace) -> int:
             f"{robot}: {res['segments']} segments replayed, position RMSE nominal {1000 * rmse['nominal']:.2f} mm, "
             f"calibrated {1000 * rmse['calibrated']:.2f} mm"
         )
+        if rmse["calibrated"] > 0.8 * rmse["nominal"]:
+            print(
+                f"warning: {robot}: the calibrated robot replays its logs barely better than the nominal one: the "
+                "values asked for (--params) cannot explain them, so their intervals mean little",
+                file=sys.stderr,
+            )
     print(args.out)
     return EXIT_OK
 

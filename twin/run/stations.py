@@ -227,6 +227,7 @@ def make_executive(scn: Scenario, contact: ContactWatch | None = None) -> TeamEx
         park_distance_m=cfg.park_distance_m,
         park_speed_m_s=cfg.park_speed_m_s,
         done_tolerance_m=cfg.done_tolerance_m,
+        done_timeout_s=cfg.done_timeout_s,
         reconfiguration=cfg.reconfiguration,
         transition=_transition(scn, cfg),
         avoidance_range_m=ImpedanceParams().d_max_m

@@ -87,6 +87,8 @@ class FTCCCfg(_Strict):
     park_distance_m: float = Field(default=1.0, ge=0)
     park_speed_m_s: float = Field(default=0.1, gt=0)
     done_tolerance_m: float = Field(default=0.1, gt=0)
+    # not within that this long [s] after the slot ramps end: reconfiguration_failed with each residual
+    done_timeout_s: float = Field(default=60.0, gt=0, le=MAX_TIME_S)
     # how the healthy followers reach their new slots: "formation" (the formation controller drives them
     # there) or "pso" (chapter 5: the team stops, CPTD + PSO plans minimum-time paths, the followers track
     # them, then the formation controller takes over and the leader resumes)
