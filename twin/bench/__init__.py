@@ -34,7 +34,10 @@ compare. Each figure is the median of ``repeats`` interleaved repetitions.
   for a leader and 0, 4, 19 followers (kinematic plant: the plant does not enter the control cost).
 - ``render_fps_<size>``, ``encode_fps_<size>``, ``render_encode_fps_<size>`` (640x480, 1280x720): video
   frames per wall second drawn from that run's logs, encoded, and both together (``twin.outputs.render``; one
-  pass of 150 frames each, default video options).
+  pass of 150 frames each, default video options); ``bare_renderer_fps_<size>``: a bare ``mujoco.Renderer``
+  loop over the same scene and states (pose, ``mj_forward``, ``update_scene``, ``render``), and
+  ``render_over_bare_renderer`` = ``render_encode_fps_640x480`` / ``bare_renderer_fps_640x480``: how close
+  ``twin render`` comes to the renderer's own limit.
 - ``pso_compute_s``, ``pso_iterations``, ``pso_T_s``, ``pso_dt_s``, ``pso_feasible``, ``pso_min_distance_m``,
   ``pyswarms_*``, ``pyswarms_seeded_*``, ``de_*``, ``pso_speedup_vs_pyswarms``,
   ``pso_speedup_vs_pyswarms_seeded``, ``pso_speedup_vs_de``: the ch5_sim reconfiguration solved by
@@ -124,6 +127,7 @@ def run_bench(repeats: int = 3) -> dict[str, Any]:
         **controllers,
         **pso,
         **video,
+        "render_over_bare_renderer": video["render_encode_fps_640x480"] / video["bare_renderer_fps_640x480"],
         **sweep,
         "repeats": repeats,
     }
@@ -138,6 +142,7 @@ _TARGETS = {
     "kinematic_over_physics_loop": "≤ 0.1",
     "osqp_update_solve_us_median": "≤ 50",
     "render_encode_fps_640x480": "≥ 100",
+    "render_over_bare_renderer": "≥ 0.9",
     "nmpc_over_lmpc_step": "≥ 50",
     "nmpc_over_lmpc_solve": "≥ 50",
     "pso_compute_s": "≤ 0.3",

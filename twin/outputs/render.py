@@ -338,7 +338,29 @@ def _bench_task(p: dict[str, Any]) -> dict[str, float]:
                     for img in src.frames(n):
                         enc.write(img)
                 results[f"render_encode_fps_{size}"] = frames / (time.perf_counter() - start)
+            results[f"bare_renderer_fps_{size}"] = _bare_fps(src, frames)
     return results
+
+
+def _bare_fps(src: FrameSource, frames: int) -> float:
+    """Frames per wall second of a bare ``mujoco.Renderer`` loop over the same scene, size and states: pose,
+    ``mj_forward``, ``update_scene`` from a fixed free camera, ``render``; no decoration, overlay or
+    encoding (the renderer's limit ``twin render`` is measured against)."""
+    r, m, d = src.replay, src.model, src.data
+    renderer = mujoco.Renderer(m, src.options.height, src.options.width)
+    try:
+        camera = mujoco.MjvCamera()
+        mujoco.mjv_defaultFreeCamera(m, camera)
+        start = time.perf_counter()
+        for k in range(frames):
+            d.qpos[:] = r.qpos[k]
+            d.mocap_pos[:] = r.mocap_pos[k]
+            mujoco.mj_forward(m, d)
+            renderer.update_scene(d, camera=camera)
+            renderer.render()
+        return frames / (time.perf_counter() - start)
+    finally:
+        renderer.close()
 
 
 def _worker(argv: list[str]) -> int:
