@@ -71,7 +71,7 @@ def fit_whole_robot(
         start = getattr(base, key)
         start = float(start[0] if isinstance(start, tuple) else start)
         params.add(sysid.Parameter(key, nominal=start, min_value=lo, max_value=hi))
-    params.move_off_bounds() if hasattr(params, "move_off_bounds") else None
+    params.move_off_bounds()  # a value that starts at its bound (a friction of 0) can stall the solver there
     dt = model0.opt.timestep
     states, controls, sensors = [], [], []
     for s in segments:
