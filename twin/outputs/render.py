@@ -168,7 +168,8 @@ def render_run(run_dir: Path, options: RenderOptions = RenderOptions(), out: Pat
 def measure_fps(run_dir: Path, sizes: tuple[str, ...] = ("640x480", "1280x720"), frames: int = 150) -> dict[str, float]:
     """Frames per wall second of rendering alone, encoding alone and both together, at each size.
 
-    Keys ``render_fps_<size>``, ``encode_fps_<size>``, ``render_encode_fps_<size>``; ``frames`` frames of
+    Keys ``render_fps_<size>``, ``encode_fps_<size>``, ``render_encode_fps_<size>``, and
+    ``bare_renderer_fps_<size>`` (a bare ``mujoco.Renderer`` loop over the same states); ``frames`` frames of
     the run in ``run_dir`` with the default options otherwise (team camera, 30 fps, h264, standard quality).
     """
     check_render_input(run_dir, RenderOptions())

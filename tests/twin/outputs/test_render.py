@@ -315,7 +315,12 @@ def test_bad_render_input_is_refused_before_rendering(tmp_path: Path, cli_video:
 
 def test_render_speed_is_measured(cli_video: tuple[Path, str]) -> None:
     figures = measure_fps(cli_video[0], sizes=("640x480",), frames=20)
-    assert set(figures) == {"render_fps_640x480", "encode_fps_640x480", "render_encode_fps_640x480"}
+    assert set(figures) == {
+        "render_fps_640x480",
+        "encode_fps_640x480",
+        "render_encode_fps_640x480",
+        "bare_renderer_fps_640x480",
+    }
     assert all(v > 0 for v in figures.values())
 
 
