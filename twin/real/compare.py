@@ -32,6 +32,8 @@ from typing import Literal
 
 import numpy as np
 
+from controllers.numerics import wrap_angles
+from twin.outputs.replay import latest_at
 from twin.outputs.runlog import read_events, table_columns
 from twin.real.timing import clock_offset
 
@@ -91,14 +93,10 @@ def transform(pose: np.ndarray, theta: float, shift: np.ndarray) -> np.ndarray:
     return np.column_stack([xy, pose[:, 2] + theta])
 
 
-def wrap(a: np.ndarray) -> np.ndarray:
-    return (np.asarray(a) + math.pi) % (2 * math.pi) - math.pi
-
-
 def ape(ref: np.ndarray, est: np.ndarray) -> dict[str, float]:
     """Absolute errors of associated (n × 3) poses."""
     e = np.hypot(*(est[:, :2] - ref[:, :2]).T)
-    yaw = np.degrees(wrap(est[:, 2] - ref[:, 2]))
+    yaw = np.degrees(wrap_angles(est[:, 2] - ref[:, 2]))
     return {
         "trans_rmse_m": float(np.sqrt(np.mean(e**2))),
         "trans_mean_m": float(e.mean()),
@@ -128,7 +126,7 @@ def _relative(p: np.ndarray, i: np.ndarray, j: np.ndarray) -> np.ndarray:
     """SE(2) P_i⁻¹ P_j for index arrays: (m × 3) translation in frame i and angle."""
     d = p[j, :2] - p[i, :2]
     c, s = np.cos(p[i, 2]), np.sin(p[i, 2])
-    return np.column_stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1], wrap(p[j, 2] - p[i, 2])])
+    return np.column_stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1], wrap_angles(p[j, 2] - p[i, 2])])
 
 
 def rpe(ref: np.ndarray, est: np.ndarray, pairs: list[tuple[int, int]]) -> dict[str, float]:
@@ -140,7 +138,7 @@ def rpe(ref: np.ndarray, est: np.ndarray, pairs: list[tuple[int, int]]) -> dict[
     c, s = np.cos(q[:, 2]), np.sin(q[:, 2])
     d = p[:, :2] - q[:, :2]
     et = np.column_stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]])
-    er = np.degrees(wrap(p[:, 2] - q[:, 2]))
+    er = np.degrees(wrap_angles(p[:, 2] - q[:, 2]))
     return {
         "trans_rmse_m": float(np.sqrt(np.mean(np.sum(et**2, axis=1)))),
         "rot_rmse_deg": float(np.sqrt(np.mean(er**2))),
@@ -165,13 +163,7 @@ def frechet_m(a: np.ndarray, b: np.ndarray) -> float:
 def interpolate_pose(track: Track, t: np.ndarray) -> np.ndarray:
     yaw = np.unwrap(track.pose[:, 2])
     cols = [np.interp(t, track.t, track.pose[:, k]) for k in (0, 1)]
-    return np.column_stack([*cols, wrap(np.interp(t, track.t, yaw))])
-
-
-def _held(t_src: np.ndarray, v: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """Zero-order hold: the last sample at or before each t (NaN before the first)."""
-    k = np.searchsorted(t_src, t, side="right") - 1
-    return np.where(k >= 0, v[np.clip(k, 0, None)], np.nan)
+    return np.column_stack([*cols, wrap_angles(np.interp(t, track.t, yaw))])
 
 
 def residuals(ref_dir: Path, cand_dir: Path, robot: str, offset_s: float) -> dict[str, dict[str, float]]:
@@ -184,7 +176,8 @@ def residuals(ref_dir: Path, cand_dir: Path, robot: str, offset_s: float) -> dic
             tb = b["t"] + offset_s
             ok = np.isfinite(b[name])
             if name.startswith("duty"):
-                got = _held(tb[ok], b[name][ok], a["t"])
+                got = b[name][ok][latest_at(tb[ok], a["t"])]  # zero-order hold, as the robot holds it
+                got[a["t"] < tb[ok][0]] = np.nan
             else:
                 got = np.interp(a["t"], tb[ok], b[name][ok], left=np.nan, right=np.nan)
             d = got - a[name]

@@ -124,7 +124,7 @@ def read_logs(files: list[Path], options: ImportOptions) -> tuple[list[PoseTrack
 
 
 def forward_speed_of_poses(tr: PoseTrack) -> tuple[np.ndarray, np.ndarray]:
-    """(t, v) [s, m/s] at the valid frames: the position's central difference along the heading."""
+    """(t, v) [s, m/s] at the valid frames: the position's derivative (a local quadratic fit) along the heading."""
     ok = tr.valid
     t, x, y, yaw = tr.t[ok], tr.x[ok], tr.y[ok], tr.yaw[ok]
     if len(t) < 3:

@@ -49,7 +49,13 @@ def identify(runs: list[Path], robot: str, params: list[str], report: Path | Non
     """Fit ``params`` of ``robot`` from ``runs``: ``{hardware, fitted, segment_rmse_m, runs}``."""
     _check(params)
     motors = [table_columns(r, "motors", robot) for r in runs]
-    merged = {k: np.concatenate([m[k] for m in motors if m]) for k in motors[0]} if all(motors) else {}
+    # one table of every run's drive log, a NaN sample between runs so no pre-fit period spans two of them
+    gap = {k: np.array([np.nan]) for k in motors[0]}
+    merged = (
+        {k: np.concatenate([x for m in motors for x in (m[k], gap[k])]) for k in motors[0] if k != "robot"}
+        if all(motors)
+        else {}
+    )
     pre = drive_prefit(merged)
     asked_pre = [k for k in params if k in PREFIT]
     if asked_pre and not pre:
