@@ -156,8 +156,8 @@ class MotorDriver:
             if f.kind == "stuck" and abs(f.stuck_duty) > params.max_duty:
                 raise ValueError(f"Fault.stuck_duty={f.stuck_duty!r} exceeds max_duty={params.max_duty!r}")
 
-    def _clean_duty(self, duty: np.ndarray) -> np.ndarray:
-        """Saturation, quantisation and deadband of a (2,) duty command (steps 1-3)."""
+    def applied_duty(self, duty: np.ndarray) -> np.ndarray:
+        """Saturation, quantisation and deadband of duty commands (steps 1-3), any shape."""
         p = self.params
         d = np.clip(duty, -p.max_duty, p.max_duty)
         if p.duty_resolution > 0.0:
@@ -171,7 +171,7 @@ class MotorDriver:
         p = self.params
         if p.internal_resistance_ohm == 0.0 or current_a is None:
             return p.battery_v
-        d = self._clean_duty(np.asarray(duty, dtype=float))
+        d = self.applied_duty(np.asarray(duty, dtype=float))
         return p.battery_v - p.internal_resistance_ohm * float(np.dot(d, current_a))
 
     def volts(self, duty: np.ndarray, t: float, current_a: np.ndarray | None = None) -> np.ndarray:
@@ -190,7 +190,7 @@ class MotorDriver:
         if d.shape != (2,) or not np.all(np.isfinite(d)):
             raise ValueError(f"MotorDriver.volts: duty must be finite with shape (2,), got {duty!r}")
         supply = self.supply_v(d, current_a)
-        e = self._clean_duty(d) * supply
+        e = self.applied_duty(d) * supply
         for f in self.faults:
             if not f.active(t):
                 continue

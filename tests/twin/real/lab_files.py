@@ -24,14 +24,18 @@ from pathlib import Path
 import numpy as np
 from mcap.writer import Writer
 from mcap_ros2.writer import Writer as Ros2Writer
+from scipy.spatial.transform import Rotation
 
 from twin.outputs.runlog import table_columns
 
 MOTIVE_SCALE = {"Meters": 1.0, "Millimeters": 1000.0}
 
 
-def write_motive_csv(run_dir: Path, path: Path, bodies: dict[str, str], units: str = "Millimeters") -> None:
-    """The run's ``mocap.parquet`` as a Motive take: ``bodies`` maps a robot to its rigid body's name."""
+def write_motive_csv(
+    run_dir: Path, path: Path, bodies: dict[str, str], units: str = "Millimeters", rotation: str = "Quaternion"
+) -> None:
+    """The run's ``mocap.parquet`` as a Motive take: ``bodies`` maps a robot to its rigid body's name;
+    ``rotation``: ``Quaternion`` or an Euler order such as ``ZXY`` (degrees, Motive's ``Rotation Type``)."""
     scale = MOTIVE_SCALE[units]
     cols = {r: table_columns(run_dir, "mocap", r) for r in bodies}
     t = next(iter(cols.values()))["t_capture"]
@@ -45,13 +49,17 @@ def write_motive_csv(run_dir: Path, path: Path, bodies: dict[str, str], units: s
         ("Capture Start Time", "2026-12-17 03.14.15.000 PM"),
         ("Total Frames in Take", str(len(t))),
         ("Total Exported Frames", str(len(t))),
-        ("Rotation Type", "Quaternion"),
+        ("Rotation Type", rotation),
         ("Length Units", units),
         ("Coordinate Space", "Global"),
     ]
     types, names, ids, comps, axes = ["", "Type"], ["", "Name"], ["", "ID"], ["", ""], ["Frame", "Time (Seconds)"]
     for k, body in enumerate(bodies.values()):
-        entries = [("Rotation", a) for a in "XYZW"] + [("Position", a) for a in "XYZ"] + [("Mean Marker Error", "")]
+        entries = (
+            [("Rotation", a) for a in ("XYZW" if rotation == "Quaternion" else "XYZ")]
+            + [("Position", a) for a in "XYZ"]
+            + [("Mean Marker Error", "")]
+        )
         for comp, axis in entries:
             types.append("Rigid Body")
             names.append(body)
@@ -70,10 +78,14 @@ def write_motive_csv(run_dir: Path, path: Path, bodies: dict[str, str], units: s
         for robot in bodies:
             c = cols[robot]
             if not c["valid"][i]:
-                row += [""] * 8
+                row += [""] * (8 if rotation == "Quaternion" else 7)
                 continue
             x, y, z, yaw = (float(c[k][i]) for k in ("x", "y", "z", "yaw"))
-            row += [f"{v:.6f}" for v in (0.0, np.sin(yaw / 2), 0.0, np.cos(yaw / 2))]
+            quat = (0.0, np.sin(yaw / 2), 0.0, np.cos(yaw / 2))  # about Motive's up axis, Y
+            if rotation != "Quaternion":
+                angles = Rotation.from_quat(quat).as_euler(rotation, degrees=True)
+                quat = tuple(angles[rotation.index(a)] for a in "XYZ")
+            row += [f"{v:.6f}" for v in quat]
             row += [f"{v * scale:.6f}" for v in (x, z, -y)]
             row.append(f"{0.0002 * scale:.6f}")
         row += [f"{v:.6f}" for v in (100.0, 5.0, -40.0)]

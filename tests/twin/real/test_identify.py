@@ -34,17 +34,19 @@ TRUE = {  # what the fit can see: the twin's drive carries η as R/η (docs/deci
     "wheel_coulomb_friction_nm": 0.03,
 }
 PREFIT_MODEL_ERROR = 0.01
-"""Relative allowance beyond the least-squares interval for the drive pre-fit: its volts are held over a
-10 ms period while currents and speeds are samples at its ends (measured bias here: ≤ 0.6 % on R)."""
+"""Relative allowance beyond the least-squares interval for the drive pre-fit's armature: its volts are
+held over a 10 ms period while currents and speeds are samples at its ends, and the twin's current lags
+its wheel speed by one 1 ms physics step (measured bias: ≤ 0.75 % on R, seeds 11, 23, 37 and 53)."""
+TUNED_SEED, UNTUNED_SEED = 11, 53
+"""The pre-fit's pairing and the whole-robot fit's segments were chosen on seed 11's take (and the pre-fit
+checked on 23 and 37); seed 53's take was used by nothing but this acceptance."""
 
 
-@pytest.fixture(scope="module")
-def imported(tmp_path_factory: pytest.TempPathFactory) -> Path:
+def _import_take(root: Path, seed: int) -> Path:
     from twin.run.runner import run_scenario
 
-    root = tmp_path_factory.mktemp("ident")
     raw = yaml.safe_load(Path("scenarios/ch3_exp1_infinity.yaml").read_text())
-    raw.update(id="lab_take", seed=11, hardware=HIDDEN)
+    raw.update(id="lab_take", seed=seed, hardware=HIDDEN)
     (root / "real.yaml").write_text(yaml.safe_dump(raw))
     scn, p = load_scenario(str(root / "real.yaml"))
     real = run_scenario(scn, p, root / "runs", plots=False).run_dir
@@ -57,9 +59,18 @@ def imported(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return out
 
 
-def test_identification_recovers_the_hidden_hardware_and_closes_the_gap(imported: Path, tmp_path: Path) -> None:
+@pytest.fixture(scope="module")
+def imported(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return _import_take(tmp_path_factory.mktemp("ident"), TUNED_SEED)
+
+
+@pytest.mark.parametrize("seed", [TUNED_SEED, UNTUNED_SEED])
+def test_identification_recovers_the_hidden_hardware_and_closes_the_gap(
+    seed: int, imported: Path, tmp_path: Path
+) -> None:
+    take = imported if seed == TUNED_SEED else _import_take(tmp_path, seed)
     cal = tmp_path / "calibration.yaml"
-    assert main(["identify", str(imported), "--out", str(cal)]) == EXIT_OK
+    assert main(["identify", str(take), "--out", str(cal)]) == EXIT_OK
     res = yaml.safe_load(cal.read_text())["robots"]["leader"]
     for key, truth in TRUE.items():
         f = res["fitted"][key]

@@ -97,6 +97,19 @@ def test_a_motive_take_and_a_quarc_log_round_trip_to_the_truth(
     np.testing.assert_allclose(got["encoder_speed_left"][1:], ref["encoder_speed_left"][1:], rtol=1e-9, atol=1e-9)
 
 
+@pytest.mark.parametrize("order", ["XYZ", "ZXY"])
+def test_a_take_exported_with_euler_angles_gives_the_same_headings(order: str, real_run: Path, tmp_path: Path) -> None:
+    take = tmp_path / "euler.csv"
+    write_motive_csv(real_run, take, {"leader": "QGV_L"}, units="Meters", rotation=order)
+    code, out = _import(tmp_path, str(take), "--map", "leader=QGV_L")
+    assert code == EXIT_OK
+    ref, got = table_columns(real_run, "mocap", "leader"), table_columns(out, "mocap", "leader")
+    ok = ref["valid"]
+    dyaw = np.angle(np.exp(1j * (got["yaw"][ok] - ref["yaw"][ok])))
+    assert np.abs(dyaw).max() < 1e-7  # degrees to 6 decimals: 1.7e-8 rad
+    np.testing.assert_allclose(got["x"][ok], ref["x"][ok], atol=1e-6)  # metres to 6 decimals
+
+
 def test_the_imported_run_replays_its_pwm_through_the_twin_from_the_first_measured_pose(
     lab_files: tuple[Path, Path], tmp_path: Path
 ) -> None:

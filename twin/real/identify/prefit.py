@@ -5,13 +5,19 @@ from the parameter covariance s²(AᵀA)⁻¹ and Student's t:
 
 - **armature**, per motor (eq. 4.3 at the 100 Hz log, L·di/dt negligible: L/R ≈ 0.1 ms):
   V = R·i + K·N·ω → the winding's resistance R [Ω] and the motor constant K [N·m/A = V·s/rad];
-- **battery** (the driver's supply, eq. of ``twin.lab.motor_driver``): V/d = E − R_int·Σ d·i over both
-  motors → the open-circuit voltage E [V] and internal resistance R_int [Ω], from samples with |d| >
-  ``MIN_DUTY`` (away from the deadband).
+- **battery** (the driver's supply, step 4 of ``twin.lab.motor_driver``): V = a·(E − R_int·Σ a·i) over
+  both motors, with a the duty the driver applies (the logged command saturated, quantised to the PWM's
+  resolution and through the deadband, ``MotorDriver.applied_duty``) → the open-circuit voltage E [V] and
+  internal resistance R_int [Ω], from samples with |d| > ``MIN_DUTY``.
 
 Each volts sample is what was held over the period ending at it (the twin's convention,
-``twin.real.importer.HELD_OUTPUTS``), so currents and speeds are taken at the period's midpoint, and
-only periods without a new command in them count.
+``twin.real.importer.HELD_OUTPUTS``), and only periods without a new command in them count. The armature
+fit takes currents and speeds at the period's midpoint; the battery fit takes the currents at its start,
+because the twin's driver sets the supply's sag once a period, at the motion capture's exposure, from the
+currents then (``twin.run.loop``). Against the midpoint, that pairing and the PWM's quantisation (its
+1/1000 step is 5.75 mV at 11.5 V, as large as the sag itself) took the fitted R_int from 0.0787–0.0862 Ω
+on three seeds to 0.0800 Ω; a real driver's sag follows the current continuously, which the 10 ms period
+makes a difference of the current's change over half a period.
 
 The twin's drive carries a gearbox efficiency η only through the winding, as R/η (``docs/decisions.md``):
 what the armature fit measures is that effective R/η, and no log of this drive can tell R from η. The
@@ -24,6 +30,7 @@ import numpy as np
 from scipy import stats
 
 from controllers.qgv import GEAR_RATIO, WHEELS
+from twin.lab.motor_driver import MotorDriver, MotorDriverParams
 
 MIN_DUTY = 0.15
 MIN_WHEEL_SPEED = 0.5
@@ -43,15 +50,21 @@ def _mid(x: np.ndarray) -> np.ndarray:
     return 0.5 * (x[1:] + x[:-1])
 
 
-def drive_prefit(motors: dict[str, np.ndarray], gear_ratio: float = GEAR_RATIO) -> dict[str, dict]:
+def drive_prefit(
+    motors: dict[str, np.ndarray], gear_ratio: float = GEAR_RATIO, driver: MotorDriverParams | None = None
+) -> dict[str, dict]:
     """``{key: {value, ci95, samples}}`` for ``motor_resistance_ohm`` and ``motor_torque_constant_nm_per_a``
-    (per wheel, lists), ``battery_v`` and ``battery_internal_resistance_ohm``; empty if not logged."""
+    (per wheel, lists), ``battery_v`` and ``battery_internal_resistance_ohm``; empty if not logged.
+    ``driver``: the PWM's saturation, resolution and deadband (default: the twin's driver)."""
     need = [f"{k}_{w}" for k in ("volts", "current", "wheel_speed", "duty") for w in WHEELS]
     if not motors or any(k not in motors or not np.isfinite(motors[k]).any() for k in need):
         return {}
     v = {w: motors[f"volts_{w}"][1:] for w in WHEELS}
     i = {w: _mid(motors[f"current_{w}"]) for w in WHEELS}
     om = {w: _mid(motors[f"wheel_speed_{w}"]) for w in WHEELS}
+    applied = MotorDriver(driver or MotorDriverParams()).applied_duty
+    a = {w: applied(np.nan_to_num(motors[f"duty_{w}"][1:])) for w in WHEELS}
+    i_start = {w: motors[f"current_{w}"][:-1] for w in WHEELS}
     d = {w: motors[f"duty_{w}"][1:] for w in WHEELS}
     # a period in which a new command arrived held two voltages, of which the log shows the last
     steady = np.logical_and.reduce([motors[f"duty_{w}"][1:] == motors[f"duty_{w}"][:-1] for w in WHEELS])
@@ -67,12 +80,12 @@ def drive_prefit(motors: dict[str, np.ndarray], gear_ratio: float = GEAR_RATIO) 
         counts.append(int(ok.sum()))
     out["motor_resistance_ohm"] = {"value": res, "ci95": res_ci, "samples": counts}
     out["motor_torque_constant_nm_per_a"] = {"value": kt, "ci95": kt_ci, "samples": counts}
-    load = sum(d[w] * i[w] for w in WHEELS)
+    load = sum(a[w] * i_start[w] for w in WHEELS)
     rows, rhs = [], []
     for w in WHEELS:
-        ok = steady & np.isfinite(v[w]) & np.isfinite(load) & (np.abs(d[w]) > MIN_DUTY)
-        rows.append(np.column_stack([np.ones(ok.sum()), -load[ok]]))
-        rhs.append(v[w][ok] / d[w][ok])
+        ok = steady & np.isfinite(v[w]) & np.isfinite(load) & np.isfinite(d[w]) & (np.abs(d[w]) > MIN_DUTY)
+        rows.append(np.column_stack([a[w][ok], -a[w][ok] * load[ok]]))
+        rhs.append(v[w][ok])
     coef, ci = _ols(np.vstack(rows), np.concatenate(rhs))
     n = int(sum(len(r) for r in rhs))
     out["battery_v"] = {"value": float(coef[0]), "ci95": float(ci[0]), "samples": n}
