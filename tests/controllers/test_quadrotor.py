@@ -1,0 +1,98 @@
+"""The quadrotor's flight control (``controllers.quadrotor``) flying ``models/uav`` in MuJoCo at 200 Hz: it
+takes off and hovers at a commanded height within 1 cm, steps 5 m sideways and settles within 2 % (0.1 m)
+in 7 s without overshoot, turns to a commanded yaw, and keeps every rotor command within [0, 7 N] and the
+tilt within its limit when a far set-point and a half-turn saturate it; the mixer realises a feasible
+wrench exactly and gives up yaw before roll and pitch."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+from controllers.quadrotor import FlightState, QuadrotorController, QuadrotorParams
+
+SCENE = Path(__file__).resolve().parents[2] / "models" / "uav" / "scene.xml"
+CONTROL_PERIOD_S = 0.005
+
+
+def _fly(
+    data: mujoco.MjData, model: mujoco.MjModel, ctl: QuadrotorController, ref: list[float], seconds: float, yaw=0.0
+) -> np.ndarray:
+    """Fly toward ``ref`` for ``seconds``: rows of t, x, y, z, tilt [rad], yaw [rad], four rotor commands."""
+    rot, rows = np.zeros(9), []
+    substeps = round(CONTROL_PERIOD_S / model.opt.timestep)
+    for _ in range(round(seconds / CONTROL_PERIOD_S)):
+        mujoco.mju_quat2Mat(rot, data.qpos[3:7])
+        r = rot.reshape(3, 3)
+        s = FlightState(data.qpos[:3].copy(), data.qvel[:3].copy(), r.copy(), data.qvel[3:6].copy())
+        data.ctrl[:] = ctl(s, np.array(ref), yaw)
+        mujoco.mj_step(model, data, nstep=substeps)
+        tilt, heading = np.arccos(np.clip(r[2, 2], -1, 1)), np.arctan2(r[1, 0], r[0, 0])
+        rows.append([data.time, *data.qpos[:3], tilt, heading, *data.ctrl])
+    assert not any(w.number for w in data.warning)
+    return np.array(rows)
+
+
+@pytest.fixture
+def sim() -> tuple[mujoco.MjModel, mujoco.MjData, QuadrotorController]:
+    model = mujoco.MjModel.from_xml_path(str(SCENE))
+    return model, mujoco.MjData(model), QuadrotorController()
+
+
+def test_takes_off_and_hovers_at_the_commanded_height(sim) -> None:
+    model, data, ctl = sim
+    log = _fly(data, model, ctl, [0.0, 0.0, 3.0], 10.0)
+    after = log[log[:, 0] >= 8.0]
+    assert np.abs(after[:, 3] - 3.0).max() < 0.01
+    assert np.abs(after[:, 1:3]).max() < 0.01
+    assert log[:, 3].max() < 3.05  # no overshoot past 5 cm
+
+
+def test_steps_five_metres_and_settles_within_two_percent_in_seven_seconds(sim) -> None:
+    model, data, ctl = sim
+    _fly(data, model, ctl, [0.0, 0.0, 3.0], 8.0)
+    t0 = data.time
+    log = _fly(data, model, ctl, [5.0, 0.0, 3.0], 12.0)
+    err = np.linalg.norm(log[:, 1:4] - [5.0, 0.0, 3.0], axis=1)
+    outside = log[err > 0.1, 0]
+    assert outside.max() - t0 <= 7.0
+    assert log[:, 1].max() < 5.05
+    assert err[-1] < 0.005
+
+
+def test_turns_to_a_commanded_yaw(sim) -> None:
+    model, data, ctl = sim
+    _fly(data, model, ctl, [0.0, 0.0, 2.0], 6.0)
+    log = _fly(data, model, ctl, [0.0, 0.0, 2.0], 6.0, yaw=1.5)
+    assert log[-1, 5] == pytest.approx(1.5, abs=0.01)
+    assert np.abs(log[:, 3] - 2.0).max() < 0.05  # the height holds while the small yaw authority saturates
+
+
+def test_saturation_keeps_rotor_commands_in_range_and_the_tilt_bounded(sim) -> None:
+    model, data, ctl = sim
+    _fly(data, model, ctl, [0.0, 0.0, 2.0], 5.0)
+    log = _fly(data, model, ctl, [30.0, -20.0, 12.0], 40.0, yaw=np.pi - 0.01)
+    thrust = log[:, 6:]
+    assert thrust.min() >= 0.0 and thrust.max() <= QuadrotorParams().max_thrust_n
+    assert np.isclose(thrust, QuadrotorParams().max_thrust_n).any() or np.isclose(thrust, 0).any()  # saturated
+    assert log[:, 4].max() < ctl.gains.max_tilt_rad + 0.05
+    np.testing.assert_allclose(log[-1, 1:4], [30.0, -20.0, 12.0], atol=0.02)
+    speed = np.linalg.norm(np.diff(log[:, 1:4], axis=0), axis=1) / CONTROL_PERIOD_S
+    assert speed.max() < 2.0  # the clipped position error bounds the speed toward a far set-point
+
+
+def test_the_mixer_realises_a_feasible_wrench_and_gives_up_yaw_first() -> None:
+    ctl = QuadrotorController()
+    mixer, p = QuadrotorParams().mixer(), QuadrotorParams()
+    feasible = np.array([4 * p.hover_thrust_n, 0.2, -0.1, 0.05])
+    np.testing.assert_allclose(mixer @ ctl.rotor_thrusts(feasible), feasible, atol=1e-12)
+    too_much_yaw = np.array([4 * p.hover_thrust_n, 0.3, 0.0, 2.0])
+    t = ctl.rotor_thrusts(too_much_yaw)
+    got = mixer @ t
+    assert t.min() >= -1e-12 and t.max() <= p.max_thrust_n + 1e-12
+    np.testing.assert_allclose(got[:3], too_much_yaw[:3], atol=1e-12)  # thrust, roll and pitch kept
+    assert 0.0 < got[3] < too_much_yaw[3]
+    assert np.isclose(t, p.max_thrust_n).any() or np.isclose(t, 0.0).any()  # yaw scaled to the range's edge
