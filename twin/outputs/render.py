@@ -191,7 +191,7 @@ def _run_worker(task: str, payload: dict[str, Any], what: str) -> dict[str, Any]
     return json.loads(proc.stdout.strip().splitlines()[-1])
 
 
-def _tune_for_video(model: mujoco.MjModel, width: int, height: int, quality: str) -> None:
+def tune_for_rendering(model: mujoco.MjModel, width: int, height: int, quality: str) -> None:
     """Rendering-only changes to the loaded scene.xml (the file is not touched): an off-screen buffer large
     enough, a coarse rendering grid on planes (their lights are directional, so per-vertex lighting looks
     the same, and the arenas' 5 cm grid costs llvmpipe ~3 ms a frame), and the :data:`QUALITY` preset."""
@@ -212,7 +212,7 @@ class FrameSource:
     def __init__(self, run_dir: Path, options: RenderOptions) -> None:
         self.options = options
         self.model = mujoco.MjModel.from_xml_path(str(Path(run_dir) / "scene.xml"))
-        _tune_for_video(self.model, options.width, options.height, options.quality)
+        tune_for_rendering(self.model, options.width, options.height, options.quality)
         self.data = mujoco.MjData(self.model)
         self.replay = Replay.load(run_dir, self.model, options.fps)
         n, n_obstacles = len(self.replay.robots), len(self.replay.scenario.obstacles)

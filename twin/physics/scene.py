@@ -25,6 +25,7 @@ from twin.scenario.arenas import ARENA_FILES
 
 MODELS_DIR = Path(__file__).resolve().parents[2] / "models"
 ROBOT_FILE = MODELS_DIR / "qgv" / "qgv.xml"
+UAV_FILE = MODELS_DIR / "uav" / "uav.xml"
 OBSTACLE_PREFIX = "obstacle/"
 MESH_DIR = "assets"
 """Folder of a saved scene's meshes, next to its ``scene.xml``."""
@@ -83,6 +84,13 @@ def build_spec(
     for o in obstacles:
         _add_obstacle(spec, o)
     return spec
+
+
+def add_uav(spec: mujoco.MjSpec, name: str, pos: Sequence[float], yaw_rad: float = 0.0) -> None:
+    """Attach ``models/uav/uav.xml`` as ``name/`` with its body origin (the centre of mass) at ``pos`` [m]
+    (0.085 m above a surface it stands on)."""
+    frame = spec.worldbody.add_frame(pos=[pos[0], pos[1], pos[2] - 0.085], quat=yaw_quat(yaw_rad))
+    spec.attach(mujoco.MjSpec.from_file(str(UAV_FILE)), frame=frame, prefix=f"{name}/")
 
 
 def _add_obstacle(spec: mujoco.MjSpec, o: ObstacleCfg) -> None:
