@@ -10,8 +10,9 @@ nothing of the simulated fire is read. Steps:
    twin's glowing front (about (255, 64, 0)) and leave out the QGV's orange trim (H ≈ 18) and the lab's
    brick obstacles (S ≈ 186), which the tests check;
 2. **decide**: a fire is seen when at least ``min_pixels`` remain;
-3. **locate**: the outer contours of the burning regions (``cv2.findContours``) and the centroid of all
-   burning pixels are cast as rays through a pinhole camera (``PinholeCamera``: MuJoCo's convention, the
+3. **locate**: the outer contours of the burning regions (``cv2.findContours``; without the pixels on the
+   image's edge, where the footprint and not the fire ends a region) and the centroid of all burning
+   pixels are cast as rays through a pinhole camera (``PinholeCamera``: MuJoCo's convention, the
    camera looks along its −z, x right, y up, vertical field of view ``fovy``) and intersected with the
    ground plane z = ``ground_z_m``: the world points a leader WMR fits the perimeter to.
 """
@@ -66,7 +67,7 @@ class FireDetection:
     centroid_m: np.ndarray
     """(2,) world x, y."""
     boundary_m: np.ndarray
-    """(n × 2) world x, y of the burning regions' outer contours."""
+    """(n × 2) world x, y of the burning regions' outer contours (none where the image's edge cuts them)."""
 
 
 def fire_mask(rgb: np.ndarray, seg: FireSegmentation = FireSegmentation()) -> np.ndarray:
@@ -104,6 +105,9 @@ def detect_fire(
     centroid = np.array([[cols.mean(), rows.mean()]])
     contours, _ = cv2.findContours(mask.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
     boundary = np.vstack([c.reshape(-1, 2) for c in contours]).astype(float)
+    h, w = mask.shape
+    inside = (boundary[:, 0] > 0) & (boundary[:, 0] < w - 1) & (boundary[:, 1] > 0) & (boundary[:, 1] < h - 1)
+    boundary = boundary[inside]  # where the image's edge cuts a fire, its contour is not the fire's
     return FireDetection(
         pixels=count,
         centroid_m=_on_ground(camera, centroid, cam_pos, cam_rot, ground_z_m)[0],

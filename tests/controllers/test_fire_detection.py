@@ -66,3 +66,12 @@ def test_speckle_below_the_pixel_count_is_ignored() -> None:
     assert not fire_mask(img).any()
     small = _image((255, 40, 0), (160, 120), (1, 1))
     assert detect_fire(small, CAMERA, np.array([0, 0, 10.0]), DOWN, FireSegmentation(min_pixels=12)) is None
+
+
+def test_where_the_image_edge_cuts_a_fire_its_contour_keeps_only_the_fires_own_edge() -> None:
+    img = _image((255, 40, 0), (300, 120), (60, 40))  # runs off the right edge
+    det = detect_fire(img, CAMERA, np.array([0, 0, 10.0]), DOWN)
+    assert det is not None
+    metres_per_px = 10.0 / CAMERA.focal_px
+    right_edge_y = -(319 + 0.5 - 160) * metres_per_px  # world y of the last column's centres
+    assert det.boundary_m[:, 1].min() > right_edge_y + 0.5 * metres_per_px
