@@ -7,9 +7,9 @@ tracking controller ("Geometric tracking control of a quadrotor UAV on SE(3)", C
 with the desired angular velocity taken as zero (the references here are slow: formation slots and
 perimeter points, not aggressive trajectories):
 
-- collective thrust f = (−k_x e_x − k_v e_v + m g e₃ + m ẍ_d) · R e₃ [N], with the position error e_x
-  clipped to ``max_position_error_m`` (a far set-point flies at a bounded speed) and the demanded
-  horizontal acceleration clipped to ``max_tilt_rad`` of tilt;
+- collective thrust f = (−k_x e_x − k_v e_v + m g e₃ + m ẍ_d) · R e₃ [N] (e_v = v − ẋ_d), with the
+  position error e_x clipped to ``max_position_error_m`` (a far set-point flies at a bounded speed) and
+  the demanded horizontal acceleration clipped to ``max_tilt_rad`` of tilt;
 - desired attitude R_d = [b₂ × b₃, b₂, b₃], b₃ along the demanded force, b₂ = b₃ × (cos ψ_d, sin ψ_d, 0)
   normalised (ψ_d the yaw reference);
 - body torques M = −k_R e_R − k_Ω Ω + Ω × JΩ, e_R = ½ (R_dᵀR − RᵀR_d)^∨.
@@ -104,15 +104,22 @@ class QuadrotorController:
         self._mix_inv = np.linalg.inv(self.params.mixer())
 
     def wrench(
-        self, s: FlightState, position_ref: np.ndarray, yaw_ref: float, accel_ref: np.ndarray | None = None
+        self,
+        s: FlightState,
+        position_ref: np.ndarray,
+        yaw_ref: float,
+        velocity_ref: np.ndarray | None = None,
+        accel_ref: np.ndarray | None = None,
     ) -> np.ndarray:
-        """[f, M_x, M_y, M_z]: collective thrust [N] and body torques [N·m] toward the references."""
+        """[f, M_x, M_y, M_z]: collective thrust [N] and body torques [N·m] toward the references (position
+        [m], yaw [rad], and where given velocity [m/s] and acceleration [m/s²] feed-forward)."""
         m = self.params.mass_kg
         e_x = s.position - position_ref
         norm = np.linalg.norm(e_x)
         if norm > self.gains.max_position_error_m:
             e_x = e_x * (self.gains.max_position_error_m / norm)
-        acc = -(self._kx * e_x + self._kv * s.velocity) / m + (0.0 if accel_ref is None else accel_ref)
+        e_v = s.velocity - (0.0 if velocity_ref is None else velocity_ref)
+        acc = -(self._kx * e_x + self._kv * e_v) / m + (0.0 if accel_ref is None else accel_ref)
         acc_z = max(acc[2] + GRAVITY_M_S2, 0.2 * GRAVITY_M_S2)  # never demand a free fall
         horizontal = np.hypot(acc[0], acc[1])
         limit = acc_z * np.tan(self.gains.max_tilt_rad)
@@ -145,7 +152,13 @@ class QuadrotorController:
         return np.clip(t, 0.0, top)
 
     def __call__(
-        self, s: FlightState, position_ref: np.ndarray, yaw_ref: float = 0.0, accel_ref: np.ndarray | None = None
+        self,
+        s: FlightState,
+        position_ref: np.ndarray,
+        yaw_ref: float = 0.0,
+        velocity_ref: np.ndarray | None = None,
+        accel_ref: np.ndarray | None = None,
     ) -> np.ndarray:
         """Rotor thrust commands [N] (the actuators' ctrl) for one control period."""
-        return self.rotor_thrusts(self.wrench(s, np.asarray(position_ref, dtype=float), yaw_ref, accel_ref))
+        ref = np.asarray(position_ref, dtype=float)
+        return self.rotor_thrusts(self.wrench(s, ref, yaw_ref, velocity_ref, accel_ref))

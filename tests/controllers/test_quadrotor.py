@@ -1,6 +1,7 @@
 """The quadrotor's flight control (``controllers.quadrotor``) flying ``models/uav`` in MuJoCo at 200 Hz: it
 takes off and hovers at a commanded height within 1 cm, steps 5 m sideways and settles within 2 % (0.1 m)
-in 7 s without overshoot, turns to a commanded yaw, and keeps every rotor command within [0, 7 N] and the
+in 7 s without overshoot, turns to a commanded yaw, tracks a circle at 1 m/s within 3 cm with its velocity and acceleration fed forward, and keeps every
+rotor command within [0, 7 N] and the
 tilt within its limit when a far set-point and a half-turn saturate it; the mixer realises a feasible
 wrench exactly and gives up yaw before roll and pitch."""
 
@@ -18,17 +19,17 @@ SCENE = Path(__file__).resolve().parents[2] / "models" / "uav" / "scene.xml"
 CONTROL_PERIOD_S = 0.005
 
 
-def _fly(
-    data: mujoco.MjData, model: mujoco.MjModel, ctl: QuadrotorController, ref: list[float], seconds: float, yaw=0.0
-) -> np.ndarray:
-    """Fly toward ``ref`` for ``seconds``: rows of t, x, y, z, tilt [rad], yaw [rad], four rotor commands."""
+def _fly(data: mujoco.MjData, model: mujoco.MjModel, ctl: QuadrotorController, ref, seconds: float, yaw=0.0):
+    """Fly toward ``ref`` (a point, or t → position, velocity, acceleration) for ``seconds``: rows of t, x, y,
+    z, tilt [rad], yaw [rad], four rotor commands."""
     rot, rows = np.zeros(9), []
     substeps = round(CONTROL_PERIOD_S / model.opt.timestep)
     for _ in range(round(seconds / CONTROL_PERIOD_S)):
         mujoco.mju_quat2Mat(rot, data.qpos[3:7])
         r = rot.reshape(3, 3)
         s = FlightState(data.qpos[:3].copy(), data.qvel[:3].copy(), r.copy(), data.qvel[3:6].copy())
-        data.ctrl[:] = ctl(s, np.array(ref), yaw)
+        p, v, a = ref(data.time) if callable(ref) else (np.array(ref), None, None)
+        data.ctrl[:] = ctl(s, p, yaw, v, a)
         mujoco.mj_step(model, data, nstep=substeps)
         tilt, heading = np.arccos(np.clip(r[2, 2], -1, 1)), np.arctan2(r[1, 0], r[0, 0])
         rows.append([data.time, *data.qpos[:3], tilt, heading, *data.ctrl])
@@ -96,3 +97,28 @@ def test_the_mixer_realises_a_feasible_wrench_and_gives_up_yaw_first() -> None:
     np.testing.assert_allclose(got[:3], too_much_yaw[:3], atol=1e-12)  # thrust, roll and pitch kept
     assert 0.0 < got[3] < too_much_yaw[3]
     assert np.isclose(t, p.max_thrust_n).any() or np.isclose(t, 0.0).any()  # yaw scaled to the range's edge
+
+
+def test_tracks_a_moving_reference_with_feed_forward(sim) -> None:
+    model, data, ctl = sim
+    radius, omega = 5.0, 0.2  # 1 m/s, as along a fire's perimeter
+
+    def circle(t: float, feed_forward: bool = True):
+        c, s = np.cos(omega * t), np.sin(omega * t)
+        p = np.array([radius * c, radius * s, 3.0])
+        v = radius * omega * np.array([-s, c, 0.0])
+        a = -radius * omega**2 * np.array([c, s, 0.0])
+        return (p, v, a) if feed_forward else (p, None, None)
+
+    data.qpos[:3] = [radius, 0.0, 3.0]
+    data.act[:] = QuadrotorParams().hover_thrust_n
+    log = _fly(data, model, ctl, circle, 40.0)
+    after = log[log[:, 0] >= 10.0]
+    ref = np.array([circle(t)[0] for t in after[:, 0]])
+    assert np.linalg.norm(after[:, 1:4] - ref, axis=1).max() < 0.03
+    mujoco.mj_resetData(model, data)
+    data.qpos[:3] = [radius, 0.0, 3.0]
+    data.act[:] = QuadrotorParams().hover_thrust_n
+    lagging = _fly(data, model, ctl, lambda t: circle(t, feed_forward=False), 40.0)
+    behind = lagging[lagging[:, 0] >= 10.0]
+    assert np.linalg.norm(behind[:, 1:4] - ref, axis=1).min() > 0.5  # a position loop alone trails by metres
