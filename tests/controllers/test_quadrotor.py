@@ -1,9 +1,9 @@
 """The quadrotor's flight control (``controllers.quadrotor``) flying ``models/uav`` in MuJoCo at 200 Hz: it
 takes off and hovers at a commanded height within 1 cm, steps 5 m sideways and settles within 2 % (0.1 m)
-in 7 s without overshoot, turns to a commanded yaw, tracks a circle at 1 m/s within 3 cm with its velocity and acceleration fed forward, and keeps every
-rotor command within [0, 7 N] and the
-tilt within its limit when a far set-point and a half-turn saturate it; the mixer realises a feasible
-wrench exactly and gives up yaw before roll and pitch."""
+in 7 s without overshoot, turns to a commanded yaw, tracks a circle at 1 m/s within 3 cm with its velocity
+and acceleration fed forward, and keeps every rotor command within [0, 7 N] and the tilt within its limit
+when a far set-point and a half-turn saturate it; the mixer realises a feasible wrench exactly and gives
+up yaw before roll and pitch."""
 
 from __future__ import annotations
 

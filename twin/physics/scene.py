@@ -86,6 +86,36 @@ def build_spec(
     return spec
 
 
+PAD_CENTRE_M = (-0.2, 0.0, 0.42)
+"""The landing pad's centre in a carrier's base frame [m]: over the electronics, above the arm."""
+PAD_HALF_SIZE_M = (0.22, 0.20, 0.004)
+PAD_MASS_KG = 0.4
+
+
+def pad_top_offset_m() -> np.ndarray:
+    """The pad's top centre in the carrier's base frame [m]."""
+    return np.array([PAD_CENTRE_M[0], PAD_CENTRE_M[1], PAD_CENTRE_M[2] + PAD_HALF_SIZE_M[2]])
+
+
+def add_landing_pad(spec: mujoco.MjSpec, robot: str) -> None:
+    """Mount a landing pad on robot ``robot``'s base (a carrier of a UAV, ``models/qgv/README.md``): a
+    0.44 × 0.40 m plate of 0.4 kg on a mast over the electronics block, its top 0.502 m above the floor."""
+    base = spec.body(f"{robot}/base")
+    pad = base.add_geom()
+    pad.name, pad.type = f"{robot}/pad", mujoco.mjtGeom.mjGEOM_BOX
+    pad.size, pad.pos, pad.mass = list(PAD_HALF_SIZE_M), list(PAD_CENTRE_M), PAD_MASS_KG
+    pad.contype = pad.conaffinity = 1
+    pad.friction = [1.0, 0.005, 0.0001]
+    pad.rgba = [0.85, 0.85, 0.80, 1.0]
+    mast = base.add_geom()
+    mast.name, mast.type = f"{robot}/pad_mast", mujoco.mjtGeom.mjGEOM_CYLINDER
+    bottom = 0.14  # the electronics block's top
+    mast.size = [0.015, (PAD_CENTRE_M[2] - bottom) / 2, 0.0]
+    mast.pos = [PAD_CENTRE_M[0], 0.0, (PAD_CENTRE_M[2] + bottom) / 2]
+    mast.contype = mast.conaffinity = 0
+    mast.density, mast.group, mast.rgba = 0.0, 2, [0.3, 0.3, 0.32, 1.0]
+
+
 def add_uav(spec: mujoco.MjSpec, name: str, pos: Sequence[float], yaw_rad: float = 0.0) -> None:
     """Attach ``models/uav/uav.xml`` as ``name/`` with its body origin (the centre of mass) at ``pos`` [m]
     (0.085 m above a surface it stands on)."""
