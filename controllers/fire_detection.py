@@ -10,11 +10,14 @@ nothing of the simulated fire is read. Steps:
    twin's glowing front (about (255, 64, 0)) and leave out the QGV's orange trim (H ≈ 18) and the lab's
    brick obstacles (S ≈ 186), which the tests check;
 2. **decide**: a fire is seen when at least ``min_pixels`` remain;
-3. **locate**: the outer contours of the burning regions (``cv2.findContours``; without the pixels on the
-   image's edge, where the footprint and not the fire ends a region) and the centroid of all burning
-   pixels are cast as rays through a pinhole camera (``PinholeCamera``: MuJoCo's convention, the
-   camera looks along its −z, x right, y up, vertical field of view ``fovy``) and intersected with the
-   ground plane z = ``ground_z_m``: the world points a leader WMR fits the perimeter to.
+3. **locate**: the fire's extent is the burning pixels with the dark burnt ground that touches them (V ≤
+   ``max_burnt_value``, connected components of both that hold a burning pixel: where the image's edge
+   cuts the front's ring, the ring alone would have its inner, burnt side in its outer contour); the outer
+   contours of that extent (``cv2.findContours``; without the pixels on the image's edge, where the
+   footprint and not the fire ends a region) and the centroid of the burning pixels are cast as rays
+   through a pinhole camera (``PinholeCamera``: MuJoCo's convention, the camera looks along its −z, x
+   right, y up, vertical field of view ``fovy``) and intersected with the ground plane z = ``ground_z_m``:
+   the world points a leader WMR fits the perimeter to.
 """
 
 from __future__ import annotations
@@ -57,6 +60,8 @@ class FireSegmentation:
     min_saturation: int = 200
     min_value: int = 220
     min_pixels: int = 12
+    max_burnt_value: int = 60
+    """Darker pixels that touch flames are the burnt ground behind the front (step 3)."""
 
 
 @dataclass(frozen=True)
@@ -77,6 +82,15 @@ def fire_mask(rgb: np.ndarray, seg: FireSegmentation = FireSegmentation()) -> np
     high = cv2.inRange(hsv, (180 - seg.max_hue, seg.min_saturation, seg.min_value), (180, 255, 255))
     mask = cv2.morphologyEx(cv2.bitwise_or(low, high), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
     return mask > 0
+
+
+def _extent(rgb: np.ndarray, flames: np.ndarray, seg: FireSegmentation) -> np.ndarray:
+    """uint8 mask of the burning pixels and the dark pixels connected to them (step 3)."""
+    value = cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2HSV)[..., 2]
+    both = (flames | (value <= seg.max_burnt_value)).astype(np.uint8)
+    _, labels = cv2.connectedComponents(both, connectivity=8)
+    burning = np.unique(labels[flames])
+    return np.isin(labels, burning[burning > 0]).astype(np.uint8)
 
 
 def _on_ground(
@@ -103,7 +117,7 @@ def detect_fire(
         return None
     rows, cols = np.nonzero(mask)
     centroid = np.array([[cols.mean(), rows.mean()]])
-    contours, _ = cv2.findContours(mask.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    contours, _ = cv2.findContours(_extent(rgb, mask, seg), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
     boundary = np.vstack([c.reshape(-1, 2) for c in contours]).astype(float)
     h, w = mask.shape
     inside = (boundary[:, 0] > 0) & (boundary[:, 0] < w - 1) & (boundary[:, 1] > 0) & (boundary[:, 1] < h - 1)

@@ -4,7 +4,8 @@ new formation reconfiguration based on calculating the fire spread model").
 
 1. **Ellipse of one moment** (:func:`fit_ellipse`): the detections' contour points on the ground
    (``controllers.fire_detection``) of the last ``window_s`` seconds, from any UAV, fitted by Fitzgibbon's
-   direct least-squares ellipse (``cv2.fitEllipseDirect``): centre, semi-axes, direction of the major axis.
+   direct least-squares ellipse (``cv2.fitEllipseDirect``): centre, semi-axes, direction of the major axis;
+   kept only if the points go round at least ``MIN_COVERAGE_SECTORS`` of its twelve 30° sectors.
 2. **The spread model's parameters** (:class:`SpreadEstimator`): under constant conditions the model of
    ``controllers.fire_spread`` grows every semi-axis linearly from the ignition time and moves the centre
    downwind at a constant rate. Straight-line least squares over the moments give the rates a_r, b_r and
@@ -31,6 +32,10 @@ from scipy.optimize import brentq
 from controllers.fire_spread import FireSpread, head_to_back, length_to_breadth
 
 MIN_POINTS = 6
+MIN_COVERAGE_SECTORS = 9
+"""Of the ellipse's 12 sectors of 30°, how many a moment's points must reach for its fit to count: an arc
+seen at a footprint's edge fits ellipses of almost any size (measured: the first estimate's ignition time
+off by 95 s when they counted)."""
 MAX_WIND_M_S = 40.0
 
 
@@ -54,6 +59,14 @@ def fit_ellipse(points_m: np.ndarray, t_s: float) -> EllipseFit | None:
         return None
     direction = math.radians(angle) + (0.0 if w >= h else math.pi / 2)  # angle is the first axis's (w)
     return EllipseFit(t_s, np.array([cx, cy]), max(w, h) / 2, min(w, h) / 2, direction % math.pi)
+
+
+def coverage_sectors(fit: EllipseFit, points_m: np.ndarray) -> int:
+    """How many of the fitted ellipse's twelve 30° sectors (of its parametric angle) hold points."""
+    u = np.array([math.cos(fit.major_dir_rad), math.sin(fit.major_dir_rad)])
+    d = np.asarray(points_m, dtype=float) - fit.centre_m
+    angle = np.arctan2(d @ np.array([-u[1], u[0]]) / fit.semi_minor_m, d @ u / fit.semi_major_m)
+    return int(len(np.unique(np.floor((angle + math.pi) / (math.pi / 6)).astype(int) % 12)))
 
 
 def _line(t: np.ndarray, y: np.ndarray) -> tuple[float, float]:
@@ -86,9 +99,11 @@ class SpreadEstimator:
         """Record one detection's contour points seen at t_s [s]; returns the ellipse of this moment."""
         self._points.append((t_s, np.asarray(boundary_m, dtype=float)))
         self._points = [(t, p) for t, p in self._points if t >= t_s - self.window_s]
-        fit = fit_ellipse(np.vstack([p for _, p in self._points]), t_s)
-        if fit is not None:
-            self.fits.append(fit)
+        points = np.vstack([p for _, p in self._points])
+        fit = fit_ellipse(points, t_s)
+        if fit is None or coverage_sectors(fit, points) < MIN_COVERAGE_SECTORS:
+            return None
+        self.fits.append(fit)
         return fit
 
     def spread(self) -> FireSpread | None:

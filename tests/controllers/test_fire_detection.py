@@ -75,3 +75,14 @@ def test_where_the_image_edge_cuts_a_fire_its_contour_keeps_only_the_fires_own_e
     metres_per_px = 10.0 / CAMERA.focal_px
     right_edge_y = -(319 + 0.5 - 160) * metres_per_px  # world y of the last column's centres
     assert det.boundary_m[:, 1].min() > right_edge_y + 0.5 * metres_per_px
+
+
+def test_a_ring_cut_by_the_image_edge_gives_the_fires_outer_edge_not_its_burnt_inside() -> None:
+    img = _image((255, 40, 0), (300, 120), (60, 40))  # the front, running off the right edge
+    cv2.ellipse(img, (300, 120), (50, 30), 0, 0, 360, (18, 15, 13), -1)  # the burnt ground inside it
+    det = detect_fire(img, CAMERA, np.array([0, 0, 10.0]), DOWN)
+    assert det is not None
+    metres_per_px = 10.0 / CAMERA.focal_px
+    d = (det.boundary_m - [metres_per_px * (120 - 120.5), -metres_per_px * (300.5 - 160)]) / metres_per_px
+    r = np.hypot(d[:, 0] / 40, d[:, 1] / 60)  # on the front's outer ellipse (40 px along x, 60 along y)
+    assert np.abs(r - 1).max() * 40 < 1.5

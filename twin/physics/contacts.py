@@ -28,13 +28,17 @@ WHEEL_GEOMS = ("left_wheel_geom", "right_wheel_geom", "caster_wheel_geom")
 """A robot's geoms that roll on the floor (model card): a robot none of whose wheels touch it is airborne."""
 
 
-def geom_entities(model: mujoco.MjModel, robot_names: list[str]) -> list[str | None]:
-    """Which entity each geom belongs to (module docstring); None for the floor."""
+def geom_entities(
+    model: mujoco.MjModel, robot_names: list[str], riders: dict[str, str] | None = None
+) -> list[str | None]:
+    """Which entity each geom belongs to (module docstring; a UAV of ``riders`` is one too); None for the
+    floor."""
     out: list[str | None] = []
+    owners = [*robot_names, *(riders or {})]
     for g in range(model.ngeom):
         name = model.geom(g).name
         body = model.body(model.geom_bodyid[g]).name
-        owner = next((r for r in robot_names if body.startswith(f"{r}/")), None)
+        owner = next((r for r in owners if body.startswith(f"{r}/")), None)
         if owner is not None:
             out.append(owner)
         elif name.startswith(OBSTACLE_PREFIX):
@@ -73,11 +77,15 @@ class ContactReport:
 class ContactMonitor:
     """Collision episodes and wheel-floor contact of a team, read from an ``MjData`` once per exposure."""
 
-    def __init__(self, model: mujoco.MjModel, robot_names: list[str]) -> None:
+    def __init__(self, model: mujoco.MjModel, robot_names: list[str], riders: dict[str, str] | None = None) -> None:
+        """``riders``: UAV → the robot that carries it; a UAV resting on its carrier is no collision."""
         self.model = model
-        entity = geom_entities(model, robot_names)
+        entity = geom_entities(model, robot_names, riders)
         names = sorted({e for e in entity if e is not None})
         self._names = names
+        self._riding = {
+            (names.index(a), names.index(b)) for u, c in (riders or {}).items() for a, b in ((u, c), (c, u))
+        }
         self._ids: list[int] = [-1 if e is None else names.index(e) for e in entity]
         wheel_robot = np.full(model.ngeom, -1)  # the robot whose wheel each geom is, −1 for any other geom
         for i, r in enumerate(robot_names):
@@ -148,7 +156,7 @@ class ContactMonitor:
                 r = wheel[b] if ea < 0 else wheel[a]
                 if r >= 0:
                     on_floor[r] = True
-            elif ea != eb:
+            elif ea != eb and (ea, eb) not in self._riding:
                 pair.append(k)
         between = self._between(data, t)
         self._t_last = t
@@ -198,12 +206,13 @@ OVERLAP_TOL_M = 1e-4
 """Penetration [m] below which geoms at rest count as touching, not overlapping (round-off of placement)."""
 
 
-def overlaps(model: mujoco.MjModel, robot_names: list[str]) -> list[Overlap]:
+def overlaps(model: mujoco.MjModel, robot_names: list[str], riders: dict[str, str] | None = None) -> list[Overlap]:
     """Entity pairs whose collision geoms intersect by more than :data:`OVERLAP_TOL_M` in the model's initial
-    configuration (MuJoCo's own collision detection), the deepest contact of each pair."""
+    configuration (MuJoCo's own collision detection), the deepest contact of each pair (a UAV of ``riders``
+    is an entity of its own)."""
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
-    entity = geom_entities(model, robot_names)
+    entity = geom_entities(model, robot_names, riders)
     deepest: dict[tuple[str, str], Overlap] = {}
     for k in range(data.ncon):
         c = data.contact[k]

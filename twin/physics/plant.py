@@ -183,7 +183,9 @@ class MujocoPlant(_FrameReadouts):
         model: mujoco.MjModel,
         robot_names: list[str],
         obstacles: Sequence[ObstacleCfg] = (),
+        riders: dict[str, str] | None = None,
     ) -> None:
+        """``riders``: UAVs and the robots that carry them (``twin.physics.contacts.ContactMonitor``)."""
         self.model = model
         self.data = mujoco.MjData(model)
         self.dt = float(model.opt.timestep)
@@ -202,7 +204,7 @@ class MujocoPlant(_FrameReadouts):
         self._moving = _moving_obstacles(model, obstacles)
         self._act_state = act_state
         self._frame = np.empty((self.n_robots, FRAME_WIDTH))
-        self._contacts = ContactMonitor(model, self.robot_names)
+        self._contacts = ContactMonitor(model, self.robot_names, riders)
         self._warnings = 0
         mujoco.mj_forward(model, self.data)
 

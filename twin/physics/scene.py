@@ -19,6 +19,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from controllers.uav_carrier import FOOT_DROP_M
 from twin.physics.hardware import apply_hardware
 from twin.scenario import HardwareCfg, ObstacleCfg, Scenario
 from twin.scenario.arenas import ARENA_FILES
@@ -26,6 +27,8 @@ from twin.scenario.arenas import ARENA_FILES
 MODELS_DIR = Path(__file__).resolve().parents[2] / "models"
 ROBOT_FILE = MODELS_DIR / "qgv" / "qgv.xml"
 UAV_FILE = MODELS_DIR / "uav" / "uav.xml"
+WHEEL_CENTRE_HEIGHT_M = 0.078
+"""A standing QGV's base frame above the floor (``models/qgv/README.md``)."""
 OBSTACLE_PREFIX = "obstacle/"
 MESH_DIR = "assets"
 """Folder of a saved scene's meshes, next to its ``scene.xml``."""
@@ -119,7 +122,7 @@ def add_landing_pad(spec: mujoco.MjSpec, robot: str) -> None:
 def add_uav(spec: mujoco.MjSpec, name: str, pos: Sequence[float], yaw_rad: float = 0.0) -> None:
     """Attach ``models/uav/uav.xml`` as ``name/`` with its body origin (the centre of mass) at ``pos`` [m]
     (0.085 m above a surface it stands on)."""
-    frame = spec.worldbody.add_frame(pos=[pos[0], pos[1], pos[2] - 0.085], quat=yaw_quat(yaw_rad))
+    frame = spec.worldbody.add_frame(pos=[pos[0], pos[1], pos[2] - FOOT_DROP_M], quat=yaw_quat(yaw_rad))
     spec.attach(mujoco.MjSpec.from_file(str(UAV_FILE)), frame=frame, prefix=f"{name}/")
 
 
@@ -153,14 +156,15 @@ _FOUND_FORCE_DIST |= 1 << int(mujoco.mjtConDataField.mjCONDATA_DIST)
 _MAXFORCE = 2  # the contact sensor's "maxforce" reduction: its slot holds the pair's largest-force contact
 
 
-def add_contact_sensors(spec: mujoco.MjSpec, robots: Sequence[str], nsample: int) -> None:
+def add_contact_sensors(spec: mujoco.MjSpec, robots: Sequence[str], nsample: int, uavs: Sequence[str] = ()) -> None:
     """One MuJoCo contact sensor per pair of a robot and another robot, an obstacle or a wall (``found``,
     the contact force and penetration of the pair's largest-force contact), each with a history of
     ``nsample`` physics steps: read at every exposure, they show contacts that begin and end between two
-    exposures, with no Python per step (``twin.physics.contacts``)."""
+    exposures, with no Python per step (``twin.physics.contacts``). The geoms of ``uavs`` are no walls:
+    their contacts are seen at the exposures."""
     if len(robots) > MAX_PAIR_SENSOR_ROBOTS:
         return
-    prefixes = tuple(f"{r}/" for r in robots)
+    prefixes = tuple(f"{r}/" for r in (*robots, *uavs))
     others = [  # walls and obstacles: every named geom but the floor and the robots' own
         g.name
         for g in spec.geoms
@@ -192,9 +196,23 @@ def build_scene(scn: Scenario) -> mujoco.MjSpec:
             RobotPlacement(r.name, r.start.x_m, r.start.y_m, r.start.heading_rad, None if hw.nominal else hw)
         )
     spec = build_spec(scn.arena, placements, scn.obstacles, scn.timing.physics_dt_s)
+    uavs = [] if scn.aerial is None else scn.aerial.uavs
+    fovy = 60.0 if scn.aerial is None else scn.aerial.camera.fovy_deg
+    for u in uavs:  # each UAV stands on its carrier's pad (the fire mission)
+        start = next(r.start for r in scn.robots if r.name == u.carrier)
+        add_landing_pad(spec, u.carrier)
+        c, s = math.cos(start.heading_rad), math.sin(start.heading_rad)
+        dx, dy, dz = pad_top_offset_m()
+        top = (start.x_m + c * dx - s * dy, start.y_m + s * dx + c * dy, WHEEL_CENTRE_HEIGHT_M + dz)
+        add_uav(spec, u.name, [top[0], top[1], top[2] + FOOT_DROP_M], start.heading_rad)
+        spec.camera(f"{u.name}/down").fovy = fovy
+    if scn.fire is not None:
+        from twin.physics.fire import add_fire
+
+        add_fire(spec)
     if scn.plant == "mujoco":
         steps = round(1.0 / (scn.mocap_params().rate_hz * scn.timing.physics_dt_s))
-        add_contact_sensors(spec, scn.robot_names, steps)
+        add_contact_sensors(spec, scn.robot_names, steps, [u.name for u in uavs])
     return spec
 
 

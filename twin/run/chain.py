@@ -1,5 +1,6 @@
-"""What the multi-rate loop (``twin.run.loop``) drives: each robot's lab chain, and the world outside the
-process that a served run answers to (:class:`LoopIO`, ``twin serve``)."""
+"""What the multi-rate loop (``twin.run.loop``) drives: each robot's lab chain, the world outside the
+process that a served run answers to (:class:`LoopIO`, ``twin serve``), and the UAVs the robots carry
+(:class:`AerialTeam`, ``twin.run.aerial``)."""
 
 from __future__ import annotations
 
@@ -52,3 +53,13 @@ class LoopIO(Protocol):
 
     def pace(self, t_next: float) -> None:
         """Return when the simulation may advance to t_next [s]."""
+
+
+class AerialTeam(Protocol):
+    """UAVs flown in the same physics (the fire mission): stepped every ``n_ticks`` physics steps, after the
+    tick's radio packets (step 4 of ``twin.run.loop``), with the plant's state as it is then."""
+
+    n_ticks: int
+
+    def step(self, t: float) -> None:
+        """Sense, decide and set the rotors' thrusts for the period starting at t [s]."""

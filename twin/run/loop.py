@@ -31,6 +31,7 @@ Order within a tick (fixed, so every period sees consistent data):
    the plant's ``ctrl``. With zero radio delay, a command computed in step 3 is applied in step 4 of the
    same tick.
 
+UAVs carried by the robots (:class:`twin.run.chain.AerialTeam`) step after the radio, at their own rate.
 Two more things happen when asked for. The robots' **firmware watchdog** (``watchdog_s``): a robot whose
 radio delivered no command for that long stops its motors (duty 0, a ``watchdog_stop`` event) until the
 next command arrives. And a **world outside the process** (:class:`LoopIO`, ``twin serve``): the frames
@@ -74,7 +75,7 @@ from twin.physics.contacts import Episode
 from twin.physics.plant import FRAME_LAYOUT, PhysicsDiverged, Plant, decode_frames
 from twin.physics.rangefinder import RangeFinder
 from twin.physics.validator import RunValidator
-from twin.run.chain import LoopIO, RobotChain
+from twin.run.chain import AerialTeam, LoopIO, RobotChain
 
 
 class StationFailed(RuntimeError):
@@ -114,8 +115,10 @@ class MultiRateLoop:
         contact_watch: ContactWatch | None = None,
         watchdog_s: float | None = None,
         io: LoopIO | None = None,
+        aerial: AerialTeam | None = None,
     ) -> None:
         self.plant, self.robots, self.mocap, self.log = plant, robots, mocap, log
+        self.aerial = aerial
         self.rangefinder = rangefinder
         self.executive = executive
         self.contact_watch = contact_watch
@@ -172,6 +175,8 @@ class MultiRateLoop:
             candidates.append(nxt)
         if self.n_watchdog is not None and not self._stopped.all():
             candidates.append(int(self._last_rx[~self._stopped].min()) + self.n_watchdog)
+        if self.aerial is not None:
+            candidates.append((tick // self.aerial.n_ticks + 1) * self.aerial.n_ticks)
         return min(c for c in candidates if c > tick)
 
     def _schedule(self, t_arrival: float | None) -> None:
@@ -221,6 +226,8 @@ class MultiRateLoop:
             for i, duty in self.io.commands(t):
                 self._schedule(self._send(self.robots[i], t, duty))
         self._deliver_radio(t)
+        if self.aerial is not None and tick % self.aerial.n_ticks == 0:
+            self.aerial.step(t)
 
     def _switch_faults(self, t_prev: float, t: float) -> None:
         for i, r in enumerate(self.robots):

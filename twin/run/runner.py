@@ -117,7 +117,7 @@ def composed_scene(scn: Scenario, scenario_file: Path) -> tuple[mujoco.MjSpec, m
     spec = build_scene(scn)
     model = compile_model(spec)
     if scn.plant == "mujoco":
-        for o in overlaps(model, scn.robot_names):
+        for o in overlaps(model, scn.robot_names, riders(scn)):
             raise ScenarioError(
                 f"{scenario_file}: robots: {o.a!r} and {o.b!r} overlap at t = 0 (bodies {o.body_a} and {o.body_b} "
                 f"intersect by {1000 * o.depth_m:.0f} mm): move the start poses apart"
@@ -130,7 +130,12 @@ def build_plant(scn: Scenario, spec: mujoco.MjSpec, model: mujoco.MjModel, run_d
     if scn.plant == "kinematic":
         starts = np.array([[r.start.x_m, r.start.y_m, r.start.heading_rad] for r in scn.robots])
         return KinematicPlant(model, scn.robot_names, starts, scn.obstacles)
-    return MujocoPlant(model, scn.robot_names, scn.obstacles)
+    return MujocoPlant(model, scn.robot_names, scn.obstacles, riders(scn))
+
+
+def riders(scn: Scenario) -> dict[str, str]:
+    """Each UAV and the robot that carries it (none without ``aerial``)."""
+    return {} if scn.aerial is None else {u.name: u.carrier for u in scn.aerial.uavs}
 
 
 def run_scenario(
@@ -194,6 +199,12 @@ def run_scenario(
     watch = make_contact_watch(scn)
     executive = make_executive(scn, watch)
     validator = RunValidator(plant.model, scn.robot_names, mocap.period_s, contacts=scn.plant == "mujoco")
+    aerial = None
+    if scn.aerial is not None:
+        from twin.run.aerial import UavTeam
+
+        assert isinstance(plant, MujocoPlant)
+        aerial = UavTeam(scn, plant, run_dir, log)
     loop = MultiRateLoop(
         plant,
         chains,
@@ -208,10 +219,13 @@ def run_scenario(
         watch,
         scn.watchdog_s,
         io,
+        aerial,
     )
     try:
         result = loop.run()
     finally:
+        if aerial is not None:
+            aerial.close()
         log.close()
     trajectories = {r.name: t for r in scn.robots if (t := trajectory_of(r.controller)) is not None}
     metrics: dict[str, Any] = {
@@ -255,6 +269,11 @@ def run_scenario(
             scn.metrics.after_decision_s,
         )
     )
+    if scn.aerial is not None:
+        from twin.outputs.fire_metrics import fire_metrics
+        from twin.run.aerial import fire_of
+
+        metrics.update(fire_metrics(run_dir, scn, fire_of(scn)))
     if metrics["status"] == "ok" and any(metrics[kind] for kind in VALIDATOR_EVENTS):
         metrics["status"] = "invalid"  # the run finished, but what it shows is not physics
     if scn.acceptance:

@@ -15,6 +15,7 @@ from twin.lab.mocap import PROFILES as MOCAP_PROFILES
 from twin.lab.mocap import MocapParams
 from twin.lab.radio import PROFILES as RADIO_PROFILES
 from twin.lab.radio import RadioParams
+from twin.scenario.aerial import AerialCfg, FireCfg
 from twin.scenario.arenas import floor
 from twin.scenario.hardware import HardwareCfg, merged
 from twin.scenario.robots import (
@@ -166,6 +167,9 @@ class Scenario(_Strict):
     faults: list[FaultCfg] = Field(default_factory=list)
     obstacles: list[ObstacleCfg] = Field(default_factory=list)
     ftcc: FTCCCfg | None = None
+    aerial: AerialCfg | None = None
+    """UAVs carried by the robots (the fire mission, ``twin.scenario.aerial``)."""
+    fire: FireCfg | None = None
     # the robots' firmware: no command received over the radio for this long [s] → motors stop (duty 0)
     # until the next one; none: no watchdog (twin serve arms one, docs/serve.md)
     watchdog_s: float | None = Field(default=None, gt=0, le=MAX_TIME_S)
@@ -198,6 +202,8 @@ class Scenario(_Strict):
                 )
         if self.ftcc is not None:
             self._check_ftcc(self.ftcc, names)
+        if self.aerial is not None:
+            self._check_aerial(self.aerial, names)
         obstacle_names = [o.name for o in self.obstacles]
         for i, name in enumerate(obstacle_names):
             if name in obstacle_names[:i]:
@@ -247,6 +253,20 @@ class Scenario(_Strict):
             if (v := self.ftcc.virtual_fault) is not None:
                 on_floor("ftcc.virtual_fault.parked_at_m", [v.parked_at_m])
                 within("ftcc.virtual_fault.slot_m", math.hypot(*v.slot_m))
+
+    def _check_aerial(self, aerial: AerialCfg, names: list[str]) -> None:
+        """UAVs fly on the physics plant, from robots of the scenario, on the tick grid; a fire to find."""
+        if self.plant != "mujoco":
+            raise ValueError(f"aerial: UAVs fly on the physics plant only (plant: {self.plant!r})")
+        if self.fire is None:
+            raise ValueError("aerial: the mission searches for a fire: give fire")
+        for i, u in enumerate(aerial.uavs):
+            if u.carrier not in names:
+                raise ValueError(f"aerial.uavs.{i}.carrier: {u.carrier!r} is not a robot of the scenario ({names})")
+            if u.name in names:
+                raise ValueError(f"aerial.uavs.{i}.name: {u.name!r} is already a robot's name")
+        ensure_multiple(1.0 / aerial.control_rate_hz, self.timing.physics_dt_s, "aerial.control_rate_hz (as a period)")
+        ensure_multiple(1.0 / aerial.camera.rate_hz, self.timing.physics_dt_s, "aerial.camera.rate_hz (as a period)")
 
     def _check_ftcc(self, ftcc: FTCCCfg, names: list[str]) -> None:
         """A star formation led by robots[0] (Algorithm 4.1), and a new formation for one robot fewer."""
