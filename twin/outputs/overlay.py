@@ -115,6 +115,13 @@ def caption_text(event: dict[str, Any]) -> str:
         detail = f"{f.get('a')} <-> {f.get('b')}"
     elif kind == "run_failed":
         detail = str(f.get("reason", ""))
+    elif kind == "fire_detected":
+        detail = f"by {f.get('uav')} at ({f['centroid_m'][0]:.1f}, {f['centroid_m'][1]:.1f}) m"
+    elif kind == "fire_estimate":
+        detail = (
+            f"wind {f['wind_m_s']:.2f} m/s to {f['wind_dir_deg']:.0f} deg, head fire {f['head_rate_m_s']:.3f} m/s, "
+            f"burnt {f['burnt_area_m2']:.0f} m2"
+        )
     else:
         robot = f.pop("robot", None)
         items = ", ".join(f"{k} = {v:.3g}" if isinstance(v, float) else f"{k} = {v}" for k, v in f.items())

@@ -74,6 +74,11 @@ def make_plots(run_dir: Path, scn: Scenario, trajectories: dict[str, Trajectory]
         written.append(_avoidance(out_dir, {r: table_columns(run_dir, "control", r) for r in avoiding}))
     if scn.obstacles:
         written.append(_obstacle_distance(out_dir, scn, truth))
+    if scn.aerial is not None:
+        from twin.outputs.fire_plots import make_fire_plots
+        from twin.physics.fire import fire_of
+
+        written += make_fire_plots(run_dir, scn, fire_of(scn))
     return written + make_fault_plots(run_dir, scn, truth)
 
 

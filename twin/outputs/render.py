@@ -30,6 +30,7 @@ import yaml
 from controllers.numerics import TIME_TOL_S
 from twin.outputs.cameras import CameraTrack, chase_camera, team_camera
 from twin.outputs.encoding import CODECS, VideoEncoder
+from twin.outputs.fire_video import FireScene
 from twin.outputs.gl import GLBackendError, RenderError, gl_backend, worker_env
 from twin.outputs.overlay import (
     D_MAX_M,
@@ -223,6 +224,7 @@ class FrameSource:
         self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = QUALITY[options.quality].shadow_map_px > 0
         self.geoms = UserGeoms(self.renderer.scene, options.height / 720)
         self.overlay = Overlay(self.replay, options.width, options.height, options.fps)
+        self.fire = FireScene.of(self.model, self.replay, options.width, options.height)
         self.camera, self.track = self._camera(options.camera)
         self._chassis = [self.model.material(f"{name}/chassis").id for name in self.replay.robots]
         self._obstacles = [self.model.geom(f"{OBSTACLE_PREFIX}{o.name}").id for o in self.replay.scenario.obstacles]
@@ -234,7 +236,10 @@ class FrameSource:
         kind, _, robot = spec.partition(":")
         r = self.replay
         if kind in ("team", "top"):
-            track = team_camera(r.t, r.pose[:, :, :2], float(self.model.vis.global_.fovy), top=kind == "top")
+            points = r.pose[:, :, :2]
+            if self.fire is not None:  # the UAVs and the fire in view too
+                points = np.concatenate([points, self.fire.framing_points()], axis=1)
+            track = team_camera(r.t, points, float(self.model.vis.global_.fovy), top=kind == "top")
         elif kind == "chase":
             track = chase_camera(r.t, r.pose[:, r.robots.index(robot or r.robots[0])])
         else:
@@ -256,6 +261,8 @@ class FrameSource:
         r, m, d = self.replay, self.model, self.data
         d.qpos[:] = r.qpos[k]
         d.mocap_pos[:] = r.mocap_pos[k]
+        if self.fire is not None:
+            self.fire.pose(k)
         mujoco.mj_forward(m, d)
         faulty = [k >= r.faulty_from.get(name, len(r.t)) for name in r.robots]
         for i, mat in enumerate(self._chassis):
@@ -267,9 +274,13 @@ class FrameSource:
             self.camera.elevation = self.track.elevation[k]
         self.renderer.update_scene(d, camera=self.camera)
         self._decorate(k, faulty)
+        if self.fire is not None:
+            self.fire.mark_uavs(k, self.geoms)
         img = self.renderer.render()
         scene = self.renderer.scene
         self.overlay.draw(img, k, mujoco.mjv_averageCamera(scene.camera[0], scene.camera[1]))
+        if self.fire is not None:
+            self.fire.draw_inset(img, d)
         return img
 
     def _decorate(self, k: int, faulty: list[bool]) -> None:
@@ -294,6 +305,8 @@ class FrameSource:
 
     def close(self) -> None:
         self.renderer.close()
+        if self.fire is not None:
+            self.fire.close()
 
     def __enter__(self) -> FrameSource:
         return self

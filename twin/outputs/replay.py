@@ -44,6 +44,12 @@ CAPTIONS = {
     "robot_flipped": "INVALID: robot flipped",
     "robot_left_arena": "INVALID: robot left the arena",
     "robot_overspeed": "INVALID: robot faster than its motors",
+    "uav_takeoff": "UAV takes off",
+    "search_start": "UAV team searches",
+    "fire_detected": "FIRE detected",
+    "fire_estimate": "leader WMR's fire estimate",
+    "uav_return": "UAV returns",
+    "uav_landed": "UAV landed",
 }
 
 MAX_SEGMENTS = 200  # per polyline (reference path, trail), after simplification

@@ -24,6 +24,7 @@ import mujoco
 import numpy as np
 
 from controllers.fire_spread import FireSpread
+from twin.scenario import Scenario
 
 FRONT, BURNT = "fire/front", "fire/burnt"
 FRONT_RGBA = (1.0, 0.08, 0.0, 1.0)
@@ -92,3 +93,11 @@ def fire_geoms(spread: FireSpread, t: float, front_width_m: float) -> FireGeoms:
         quat={FRONT: quat, BURNT: quat.copy()},
         rgba={FRONT: np.array(FRONT_RGBA) if lit else hidden, BURNT: np.array(BURNT_RGBA) if lit else hidden},
     )
+
+
+def fire_of(scn: Scenario) -> FireSpread:
+    """The scenario's fire (its ``fire`` block) as the spread model."""
+    f = scn.fire
+    if f is None:
+        raise ValueError(f"scenario {scn.id!r} has no fire")
+    return FireSpread(f.ignition_m, f.head_rate_m_s, f.wind_m_s, math.radians(f.wind_dir_deg), f.t_ignition_s)

@@ -168,7 +168,10 @@ def add_contact_sensors(spec: mujoco.MjSpec, robots: Sequence[str], nsample: int
     others = [  # walls and obstacles: every named geom but the floor and the robots' own
         g.name
         for g in spec.geoms
-        if g.name and g.type != mujoco.mjtGeom.mjGEOM_PLANE and not g.name.startswith(prefixes)
+        if g.name
+        and g.type != mujoco.mjtGeom.mjGEOM_PLANE
+        and (g.contype or g.conaffinity)  # a visual geom touches nothing
+        and not g.name.startswith(prefixes)
     ]
     targets: list[tuple[str, mujoco.mjtObj, str]] = []
     for i, a in enumerate(robots):
@@ -207,8 +210,16 @@ def build_scene(scn: Scenario) -> mujoco.MjSpec:
         add_uav(spec, u.name, [top[0], top[1], top[2] + FOOT_DROP_M], start.heading_rad)
         spec.camera(f"{u.name}/down").fovy = fovy
     if scn.fire is not None:
-        from twin.physics.fire import add_fire
+        from twin.physics.fire import add_fire, fire_of
+        from twin.physics.forest import add_forest, mission_tracks
 
+        centre, a, _ = fire_of(scn).ellipse(scn.duration_s)
+        leader = scn.robots[0].controller
+        corners = getattr(
+            getattr(leader, "trajectory", None), "corners_m", [(scn.robots[0].start.x_m, scn.robots[0].start.y_m)]
+        )
+        starts = [np.array([r.start.x_m, r.start.y_m]) for r in scn.robots]
+        add_forest(spec, mission_tracks(np.array(corners, dtype=float), starts), centre, a)
         add_fire(spec)
     if scn.plant == "mujoco":
         steps = round(1.0 / (scn.mocap_params().rate_hz * scn.timing.physics_dt_s))

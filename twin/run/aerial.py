@@ -23,24 +23,16 @@ import numpy as np
 
 from controllers.fire_detection import PinholeCamera, detect_fire
 from controllers.fire_mission import AIRBORNE, FireMission, MissionPlan, UavPhase, UavSpec, UavView
-from controllers.fire_spread import FireSpread
 from controllers.formation import FormationSlot
 from controllers.quadrotor import FlightState, QuadrotorController
 from twin.outputs.onboard_camera import OnboardCameras
 from twin.outputs.runlog import RunLog
-from twin.physics.fire import fire_geoms
+from twin.physics.fire import fire_geoms, fire_of
 from twin.physics.plant import MujocoPlant
 from twin.physics.scene import pad_top_offset_m
 from twin.scenario import Scenario
 
 LOG_PERIOD_S = 0.05
-
-
-def fire_of(scn: Scenario) -> FireSpread:
-    """The scenario's fire as the spread model (``fire`` block)."""
-    f = scn.fire
-    assert f is not None
-    return FireSpread(f.ignition_m, f.head_rate_m_s, f.wind_m_s, math.radians(f.wind_dir_deg), f.t_ignition_s)
 
 
 def mission_plan(scn: Scenario) -> tuple[MissionPlan, list[UavSpec]]:
@@ -98,7 +90,7 @@ class UavTeam:
         self.controllers = {n: QuadrotorController() for n in self.names}
         starts = {r.name: r.start.heading_rad for r in scn.robots}
         self._yaw = {u.name: float(starts[u.carrier]) for u in a.uavs}  # as they stand on the pads
-        self.fire = fire_of(scn)
+        self.fire = fire_of(scn)  # the world's fire: drawn for the cameras, never read by the mission
         self._front_m = scn.fire.front_width_m if scn.fire is not None else 0.5
         cam = a.camera
         self.pinhole = PinholeCamera(cam.width_px, cam.height_px, cam.fovy_deg)
@@ -175,4 +167,4 @@ class UavTeam:
         self.log.append("uav", block)
 
 
-__all__ = ["UavPhase", "UavTeam", "fire_of", "mission_plan"]
+__all__ = ["UavPhase", "UavTeam", "mission_plan"]

@@ -271,7 +271,7 @@ def run_scenario(
     )
     if scn.aerial is not None:
         from twin.outputs.fire_metrics import fire_metrics
-        from twin.run.aerial import fire_of
+        from twin.physics.fire import fire_of
 
         metrics.update(fire_metrics(run_dir, scn, fire_of(scn)))
     if metrics["status"] == "ok" and any(metrics[kind] for kind in VALIDATOR_EVENTS):
