@@ -3,7 +3,9 @@ formation, the first follower UAV sees the fire in its rendered images at 70 ± 
 spread model comes back from the detections, the UAVs follow the true perimeter within 0.25 m RMS, every
 UAV lands on its own carrier, nothing collides and MuJoCo never warns; the QGVs keep their formation
 within 0.1 m and 5° once settled; the video shows the fire and, in its inset, what the detecting UAV's
-camera saw.
+camera saw. The layout (take-off time, search leg) and the estimator's coverage gate were chosen on this
+run; ``ch3_sim5_fire_thesis_slots`` (the printed 0.5 m slot, a different geometry of the cameras) was not
+used for any choice and is accepted on the same bounds.
 
 The perimeter bound: a fit of the fire's contour sits about one pixel inside the true front (6–7 cm at 12–15
 m, measured on a still camera in ``tests/twin/outputs/test_onboard_camera.py`` and in this run), the flight
@@ -101,3 +103,19 @@ def test_the_video_shows_the_fire_and_the_detecting_uavs_camera(run) -> None:
     outside = circling.copy()
     outside[inset] = 0
     assert fire_mask(outside).sum() > 50  # and in the team camera's picture
+
+
+@pytest.fixture(scope="module")
+def untuned(tmp_path_factory: pytest.TempPathFactory) -> dict:
+    scn, path = load_scenario("ch3_sim5_fire_thesis_slots")
+    return run_scenario(scn, path, tmp_path_factory.mktemp("fire_thesis"), plots=False).metrics
+
+
+def test_the_thesis_slots_run_no_choice_was_made_on_meets_the_same_bounds(untuned: dict) -> None:
+    m = untuned
+    assert m["status"] == "ok" and m["collisions"] == 0 and m["uavs_landed"] == 3
+    assert m["fire_detected_s"] == pytest.approx(70.0, abs=10.0)
+    assert m["fire_wind_m_s_est"] == pytest.approx(2.0, abs=0.3)
+    assert m["fire_wind_dir_deg_est"] == pytest.approx(120.0, abs=3.0)
+    assert abs(m["burnt_area_error"]) < 0.1
+    assert all(m[f"perimeter_rms_m.{u}"] < 0.25 for u in ("uav1", "uav2", "uav3"))

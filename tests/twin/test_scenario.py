@@ -246,3 +246,46 @@ def test_yaml_alias_bomb_is_refused_without_expanding_it(tmp_path: Path, capsys)
     err = capsys.readouterr().err
     assert all(len(line) < 300 for line in err.splitlines()) and "i: value" in err
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        (lambda a: a["uavs"][1].update(carrier="f9"), "aerial.uavs.1.carrier: 'f9' is not a robot"),
+        (lambda a: a["uavs"][2].update(carrier="f1"), "already carries a UAV"),
+        (lambda a: a["uavs"][1].pop("distance_m"), "a slot needs both distance_m and angle_deg"),
+        (lambda a: [(u.pop("distance_m", None), u.pop("angle_deg", None)) for u in a["uavs"]], "exactly one UAV"),
+        (lambda a: a["uavs"][0].update(name="f1"), "aerial.uavs.0.name: 'f1' is already a robot's name"),
+        (lambda a: a.update(control_rate_hz=300.0), "aerial.control_rate_hz (as a period)"),
+        (
+            lambda a: a.update(search_path_m=[[12.0, -36.0], [12.0, -500.0]]),
+            "aerial.search_path_m: (12, -500) m is outside",
+        ),
+    ],
+    ids=[
+        "unknown carrier",
+        "two on one carrier",
+        "half a slot",
+        "no single leader",
+        "name taken",
+        "off the grid",
+        "off the floor",
+    ],
+)
+def test_a_bad_aerial_block_is_named(write_scenario, change, message: str) -> None:
+    raw = yaml.safe_load(scenario_path("ch3_sim5_fire").read_text())
+    change(raw["aerial"])
+    path = write_scenario(None, **raw)
+    with pytest.raises(ScenarioError, match="aerial") as err:
+        load_scenario(str(path))
+    assert message in str(err.value)
+
+
+def test_uavs_fly_on_the_physics_plant_and_need_a_fire(write_scenario) -> None:
+    for fields, message in (
+        ({"plant": "kinematic"}, "UAVs fly on the physics plant only"),
+        ({"fire": None}, "give fire"),
+    ):
+        raw = {**yaml.safe_load(scenario_path("ch3_sim5_fire").read_text()), **fields}
+        with pytest.raises(ScenarioError, match=message):
+            load_scenario(str(write_scenario(None, **raw)))

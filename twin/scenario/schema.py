@@ -247,6 +247,10 @@ class Scenario(_Strict):
                 within(f"robots.{i}.controller.distance_m", c.distance_m)
         for i, o in enumerate(self.obstacles):
             on_floor(f"obstacles.{i}.center_m", [o.center_m])
+        if self.aerial is not None:
+            on_floor("aerial.search_path_m", list(self.aerial.search_path_m))
+        if self.fire is not None:
+            on_floor("fire.ignition_m", [self.fire.ignition_m])
         if self.ftcc is not None:
             for k, slot in enumerate(self.ftcc_slots()):
                 within(f"ftcc.new_slots_m.{k}", math.hypot(*slot))

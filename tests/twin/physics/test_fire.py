@@ -50,3 +50,27 @@ def test_nothing_shows_before_ignition_and_nothing_collides(model: mujoco.MjMode
         g = model.geom(name)
         assert g.rgba[3] == 0.0
         assert g.contype[0] == 0 and g.conaffinity[0] == 0
+
+
+def test_the_forest_keeps_the_tracks_and_a_clearing_round_the_fire_and_touches_nothing() -> None:
+    from twin.physics.fire import fire_of
+    from twin.physics.forest import CLEAR_M, FIRE_CLEARING_M
+    from twin.physics.scene import build_scene
+    from twin.scenario import load_scenario
+
+    scn, _ = load_scenario("ch3_sim5_fire")
+    model = build_scene(scn).compile()
+    crowns = [
+        g
+        for g in range(model.ngeom)
+        if not model.geom(g).name and model.geom_type[g] == mujoco.mjtGeom.mjGEOM_ELLIPSOID
+    ]
+    assert len(crowns) > 50
+    assert all(model.geom_contype[g] == 0 and model.geom_conaffinity[g] == 0 for g in crowns)
+    xy = model.geom_pos[crowns, :2]
+    path = np.array(scn.robots[0].controller.trajectory.corners_m)
+    t = np.linspace(0, 1, 200)[:, None]
+    dense = np.vstack([a + t * (b - a) for a, b in zip(path[:-1], path[1:])])
+    assert np.hypot(*(xy[:, None] - dense[None]).transpose(2, 0, 1)).min() >= CLEAR_M
+    centre, a, _ = fire_of(scn).ellipse(scn.duration_s)
+    assert (np.hypot(*(xy - centre).T) - model.geom_size[crowns, 0]).min() >= a + FIRE_CLEARING_M
