@@ -13,6 +13,7 @@ import pytest
 from controllers.quadrotor import FlightState, QuadrotorController
 from controllers.uav_carrier import FlightReference, Landing, LandingPhase, TakeOff
 from twin.physics.scene import RobotPlacement, add_landing_pad, add_uav, build_spec, pad_top_offset_m
+from twin.run.aerial import carrier_pad, flight_state
 
 YAW0 = 0.3
 
@@ -36,17 +37,10 @@ class CarrierWorld:
 
     def pad(self) -> tuple[np.ndarray, np.ndarray]:
         """The pad's top centre [m] and its velocity [m/s] in the world."""
-        rot = self.d.xmat[self.base].reshape(3, 3)
-        arm = rot @ pad_top_offset_m()
-        v6 = np.zeros(6)
-        mujoco.mj_objectVelocity(self.m, self.d, mujoco.mjtObj.mjOBJ_BODY, self.base, v6, 0)
-        return self.d.xpos[self.base] + arm, v6[3:] + np.cross(v6[:3], arm)
+        return carrier_pad(self.m, self.d, self.base)
 
     def state(self) -> FlightState:
-        rot = np.zeros(9)
-        mujoco.mju_quat2Mat(rot, self.d.qpos[self.j + 3 : self.j + 7])
-        q, v, j, jv = self.d.qpos, self.d.qvel, self.j, self.jv
-        return FlightState(q[j : j + 3].copy(), v[jv : jv + 3].copy(), rot.reshape(3, 3), v[jv + 3 : jv + 6].copy())
+        return flight_state(self.d, self.j, self.jv)
 
     def step(self, ref: FlightReference) -> None:
         """One 5 ms control period."""

@@ -67,6 +67,22 @@ def mission_plan(scn: Scenario) -> tuple[MissionPlan, list[UavSpec]]:
     return plan, specs
 
 
+def carrier_pad(model: mujoco.MjModel, data: mujoco.MjData, base: int) -> tuple[np.ndarray, np.ndarray]:
+    """The landing pad's top centre [m] and its velocity [m/s], world, of the carrier whose base body is ``base``."""
+    arm = data.xmat[base].reshape(3, 3) @ pad_top_offset_m()
+    v6 = np.zeros(6)
+    mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, base, v6, 0)
+    return data.xpos[base] + arm, v6[3:] + np.cross(v6[:3], arm)
+
+
+def flight_state(data: mujoco.MjData, qposadr: int, dofadr: int) -> FlightState:
+    """A UAV's state from its free joint: position, world velocity, rotation, body angular velocity."""
+    q, v, j, k = data.qpos, data.qvel, qposadr, dofadr
+    rot = np.zeros(9)
+    mujoco.mju_quat2Mat(rot, q[j + 3 : j + 7])
+    return FlightState(q[j : j + 3].copy(), v[k : k + 3].copy(), rot.reshape(3, 3), v[k + 3 : k + 6].copy())
+
+
 class UavTeam:
     """Flies a scenario's UAVs in a run (module docstring); close it to stop its camera worker."""
 
@@ -95,30 +111,15 @@ class UavTeam:
         cam = a.camera
         self.pinhole = PinholeCamera(cam.width_px, cam.height_px, cam.fovy_deg)
         self.cameras = OnboardCameras(run_dir / "scene.xml", cam.width_px, cam.height_px)
-        self._rot = np.zeros(9)
 
     def close(self) -> None:
         self.cameras.close()
 
-    def _pad(self, i: int) -> tuple[np.ndarray, np.ndarray]:
-        b = self._carrier[i]
-        arm = self.d.xmat[b].reshape(3, 3) @ pad_top_offset_m()
-        v6 = np.zeros(6)
-        mujoco.mj_objectVelocity(self.m, self.d, mujoco.mjtObj.mjOBJ_BODY, b, v6, 0)
-        return self.d.xpos[b] + arm, v6[3:] + np.cross(v6[:3], arm)
-
-    def _state(self, i: int) -> FlightState:
-        q, v, j, k = self.d.qpos, self.d.qvel, self._qpos[i], self._dof[i]
-        mujoco.mju_quat2Mat(self._rot, q[j + 3 : j + 7])
-        return FlightState(
-            q[j : j + 3].copy(), v[k : k + 3].copy(), self._rot.reshape(3, 3).copy(), v[k + 3 : k + 6].copy()
-        )
-
     def step(self, t: float) -> None:
-        states = [self._state(i) for i in range(len(self.names))]
+        states = [flight_state(self.d, q, v) for q, v in zip(self._qpos, self._dof)]
         views = {}
         for i, (name, s) in enumerate(zip(self.names, states)):
-            pad, pad_v = self._pad(i)
+            pad, pad_v = carrier_pad(self.m, self.d, self._carrier[i])
             views[name] = UavView(s.position, s.velocity, pad, pad_v)
         if self._k % self._every_frame == 0:
             self._look(t)
@@ -167,4 +168,4 @@ class UavTeam:
         self.log.append("uav", block)
 
 
-__all__ = ["UavPhase", "UavTeam", "mission_plan"]
+__all__ = ["UavPhase", "UavTeam", "carrier_pad", "flight_state", "mission_plan"]
