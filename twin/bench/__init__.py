@@ -43,7 +43,9 @@ compare. Each figure is the median of ``repeats`` interleaved repetitions.
   ``pso_speedup_vs_pyswarms_seeded``, ``pso_speedup_vs_de``: the ch5_sim reconfiguration solved by
   ``controllers.pso`` (via ``reconfiguration.plan``), by pyswarms' GlobalBestPSO (from its own and
   from our initial swarm) and by scipy's differential_evolution on the same objective and budget, one
-  run each (``_pso_figures``; pyswarms is skipped with a note when it is not installed).
+  run each (``_pso_figures``; pyswarms is skipped with a note when it is not installed);
+  ``pso_T_over_best_peer`` and ``pso_speedup_vs_best_peer``: this PSO's final T over the best feasible
+  peer's, and the fastest peer's compute time over this PSO's (``twin.bench.pso.best_peer_figures``).
 - ``sweep_1_worker_s``, ``sweep_2_workers_s``, ``sweep_speedup_2_workers``: one campaign on one and on two
   workers (``twin.bench.sweep``).
 """
@@ -146,6 +148,8 @@ _TARGETS = {
     "nmpc_over_lmpc_step": "≥ 50",
     "nmpc_over_lmpc_solve": "≥ 50",
     "pso_compute_s": "≤ 0.3",
+    "pso_T_over_best_peer": "≤ 1.0",
+    "pso_speedup_vs_best_peer": "≥ 5",
     "sweep_speedup_2_workers": "≥ 1.8",
 }
 

@@ -191,4 +191,21 @@ def pso_figures(tmp: Path) -> dict[str, Any]:
         "de_reached_pso_cost": hit,
         "pso_speedup_vs_de": hit_s / pso_s if hit else math.inf,
     }
-    return out
+    return out | best_peer_figures(out)
+
+
+PEERS = ("pyswarms", "pyswarms_seeded", "de")
+
+
+def best_peer_figures(out: dict[str, Any]) -> dict[str, float]:
+    """Issue 17's two PSO targets against the peers that ran and ended feasible: this PSO's final T over the
+    best peer's (``pso_T_over_best_peer``, target ≤ 1) and the slowest-to-compute ratio, the fastest peer's
+    compute time over this PSO's (``pso_speedup_vs_best_peer``, target ≥ 5)."""
+    peers = [p for p in PEERS if f"{p}_T_s" in out and out[f"{p}_violation_s"] == 0.0]
+    if not peers or not out.get("pso_feasible"):
+        return {}
+    best = min(out[f"{p}_T_s"] for p in peers)
+    return {
+        "pso_T_over_best_peer": out["pso_T_s"] / best,
+        "pso_speedup_vs_best_peer": min(out[f"{p}_compute_s"] for p in peers) / out["pso_compute_s"],
+    }
