@@ -25,26 +25,27 @@ MARKER_RGBA = np.array([0.2, 0.8, 1.0, 0.35])
 class FireScene:
     """The fire and the UAVs of a replayed run (module docstring); close it to free the inset's renderer."""
 
-    def __init__(self, model: mujoco.MjModel, replay: Replay, width: int, height: int) -> None:
+    def __init__(self, model: mujoco.MjModel, replay: Replay, width: int) -> None:
+        """``width``: the picture's [px] (the inset is ``INSET_FRACTION`` of it, at the camera's 4:3)."""
         scn = replay.scenario
         assert scn.fire is not None
         self.model, self.replay = model, replay
         self.fire: FireSpread = fire_of(scn)
         self.front_m = scn.fire.front_width_m
-        uavs = [] if scn.aerial is None else [u.name for u in scn.aerial.uavs]
+        aerial = scn.aerial
+        uavs = [] if aerial is None else [u.name for u in aerial.uavs]
         self._uav_qpos = [model.joint(f"{u}/root").qposadr[0] for u in uavs]
         self.inset_camera: str | None = None
         self._inset: mujoco.Renderer | None = None
-        if uavs:
+        if aerial is not None:
             seen = next((e["uav"] for _, e in replay.events if e.get("type") == "fire_detected"), None)
-            self.inset_camera = f"{seen or scn.aerial.leader.name}/down"  # type: ignore[union-attr]
+            self.inset_camera = f"{seen or aerial.leader.name}/down"
             w = int(width * INSET_FRACTION) // 2 * 2
             self._inset = mujoco.Renderer(model, int(w * 3 / 4), w)
-            self._inset_data = mujoco.MjData(model)
 
     @classmethod
-    def of(cls, model: mujoco.MjModel, replay: Replay, width: int, height: int) -> FireScene | None:
-        return cls(model, replay, width, height) if replay.scenario.fire is not None else None
+    def of(cls, model: mujoco.MjModel, replay: Replay, width: int) -> FireScene | None:
+        return cls(model, replay, width) if replay.scenario.fire is not None else None
 
     def pose(self, k: int) -> None:
         """Draw the fire as it is at frame k (before the scene is updated)."""

@@ -224,7 +224,7 @@ class FrameSource:
         self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = QUALITY[options.quality].shadow_map_px > 0
         self.geoms = UserGeoms(self.renderer.scene, options.height / 720)
         self.overlay = Overlay(self.replay, options.width, options.height, options.fps)
-        self.fire = FireScene.of(self.model, self.replay, options.width, options.height)
+        self.fire = FireScene.of(self.model, self.replay, options.width)
         self.camera, self.track = self._camera(options.camera)
         self._chassis = [self.model.material(f"{name}/chassis").id for name in self.replay.robots]
         self._obstacles = [self.model.geom(f"{OBSTACLE_PREFIX}{o.name}").id for o in self.replay.scenario.obstacles]
