@@ -35,7 +35,6 @@ import numpy as np
 
 from controllers.fire_detection import FireDetection
 from controllers.fire_perimeter import PerimeterPath, SpreadEstimator
-from controllers.fire_spread import FireSpread
 from controllers.formation import FormationSlot, follower_reference
 from controllers.uav_carrier import FOOT_DROP_M, FlightReference, Landing, LandingPhase, TakeOff
 
@@ -114,8 +113,8 @@ class FireMission:
     plan: MissionPlan
     uavs: list[UavSpec]
     estimator: SpreadEstimator = field(default_factory=SpreadEstimator)
-    estimate: FireSpread | None = None
     path: PerimeterPath | None = None
+    """The perimeter path in force (its ``spread``: the leader WMR's latest estimate)."""
     events: list[tuple[float, str, dict[str, Any]]] = field(default_factory=list)
 
     def __post_init__(self) -> None:
@@ -194,7 +193,7 @@ class FireMission:
         path = PerimeterPath(
             estimate, t, n, phase0, self.plan.perimeter_speed_m_s, self.plan.perimeter_standoff_m, self.plan.altitude_m
         )
-        self.estimate, self._t_plan = estimate, t
+        self._t_plan = t
         _, a, b = estimate.ellipse(t)
         self.events.append(
             (

@@ -13,7 +13,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from controllers.quadrotor import FlightState, QuadrotorController, QuadrotorParams
+from controllers.quadrotor import QuadrotorController, QuadrotorParams
+from twin.run.aerial import flight_state
 
 SCENE = Path(__file__).resolve().parents[2] / "models" / "uav" / "scene.xml"
 CONTROL_PERIOD_S = 0.005
@@ -22,12 +23,11 @@ CONTROL_PERIOD_S = 0.005
 def _fly(data: mujoco.MjData, model: mujoco.MjModel, ctl: QuadrotorController, ref, seconds: float, yaw=0.0):
     """Fly toward ``ref`` (a point, or t → position, velocity, acceleration) for ``seconds``: rows of t, x, y,
     z, tilt [rad], yaw [rad], four rotor commands."""
-    rot, rows = np.zeros(9), []
+    rows = []
     substeps = round(CONTROL_PERIOD_S / model.opt.timestep)
     for _ in range(round(seconds / CONTROL_PERIOD_S)):
-        mujoco.mju_quat2Mat(rot, data.qpos[3:7])
-        r = rot.reshape(3, 3)
-        s = FlightState(data.qpos[:3].copy(), data.qvel[:3].copy(), r.copy(), data.qvel[3:6].copy())
+        s = flight_state(data, 0, 0)  # the scene's one free joint
+        r = s.rotation
         p, v, a = ref(data.time) if callable(ref) else (np.array(ref), None, None)
         data.ctrl[:] = ctl(s, p, yaw, v, a)
         mujoco.mj_step(model, data, nstep=substeps)

@@ -78,14 +78,8 @@ def test_hover_thrust_holds_the_weight_and_drag_torques_the_body_by_spin(scene: 
     assert data.qacc[2] == pytest.approx(0.0, abs=1e-9)
 
 
-def _uav_beside_a_qgv() -> mujoco.MjModel:
-    root = UAV_DIR.parents[1]
-    spec = mujoco.MjSpec.from_file(str(root / "models" / "arenas" / "field.xml"))
-    spec.attach(
-        mujoco.MjSpec.from_file(str(root / "models" / "qgv" / "qgv.xml")),
-        frame=spec.worldbody.add_frame(pos=[0, 0, 0]),
-        prefix="leader/",
-    )
+def _uav_beside_a_qgv(attach_robots) -> mujoco.MjModel:
+    spec = attach_robots("field", {"leader": (0.0, 0.0, 0.0)})  # the scene builder's incantation (conftest)
     spec.attach(
         mujoco.MjSpec.from_file(str(UAV_DIR / "uav.xml")),
         frame=spec.worldbody.add_frame(pos=[1.0, 0, 0]),
@@ -95,8 +89,8 @@ def _uav_beside_a_qgv() -> mujoco.MjModel:
 
 
 @pytest.mark.parametrize("where", ["scene", "field with a QGV"])
-def test_random_rotor_commands_run_without_warnings(where: str, scene: mujoco.MjModel) -> None:
-    model = scene if where == "scene" else _uav_beside_a_qgv()
+def test_random_rotor_commands_run_without_warnings(where: str, scene: mujoco.MjModel, attach_robots) -> None:
+    model = scene if where == "scene" else _uav_beside_a_qgv(attach_robots)
     data = mujoco.MjData(model)
     rotors = [model.actuator(f"{'' if where == 'scene' else 'uav1/'}rotor{i}").id for i in range(1, 5)]
     commands = np.random.default_rng(7).uniform(0.0, 1.5 * P.max_thrust_n, size=(50, 4))  # beyond the range too

@@ -7,10 +7,11 @@ camera saw. The layout (take-off time, search leg) and the estimator's coverage 
 run; ``ch3_sim5_fire_thesis_slots`` (the printed 0.5 m slot, a different geometry of the cameras) was not
 used for any choice and is accepted on the same bounds.
 
-The perimeter bound: a fit of the fire's contour sits about one pixel inside the true front (6–7 cm at 12–15
-m, measured on a still camera in ``tests/twin/outputs/test_onboard_camera.py`` and in this run), the flight
-controller tracks a 1 m/s path within 3 cm (``tests/controllers/test_quadrotor.py``), and the model's
-growth between two re-plans adds centimetres: 0.25 m leaves a factor of about two over their sum."""
+The perimeter bound: the detected contour lies within two pixels of the true front (asserted for a still
+camera in ``tests/twin/outputs/test_onboard_camera.py``; a pixel is 6–7 cm on the ground at 12–15 m), the
+flight controller tracks a 1 m/s path within 3 cm (``tests/controllers/test_quadrotor.py``), and the
+model's growth between two re-plans adds centimetres: 2 × 7 + 3 cm is 0.17 m, and 0.25 m leaves about half
+that again for the growth."""
 
 from __future__ import annotations
 

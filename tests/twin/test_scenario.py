@@ -257,6 +257,7 @@ def test_yaml_alias_bomb_is_refused_without_expanding_it(tmp_path: Path, capsys)
         (lambda a: [(u.pop("distance_m", None), u.pop("angle_deg", None)) for u in a["uavs"]], "exactly one UAV"),
         (lambda a: a["uavs"][0].update(name="f1"), "aerial.uavs.0.name: 'f1' is already a robot's name"),
         (lambda a: a.update(control_rate_hz=300.0), "aerial.control_rate_hz (as a period)"),
+        (lambda a: a.update(camera={"rate_hz": 40.0}, control_rate_hz=100.0), "does not divide the UAVs' control rate"),
         (
             lambda a: a.update(search_path_m=[[12.0, -36.0], [12.0, -500.0]]),
             "aerial.search_path_m: (12, -500) m is outside",
@@ -269,6 +270,7 @@ def test_yaml_alias_bomb_is_refused_without_expanding_it(tmp_path: Path, capsys)
         "no single leader",
         "name taken",
         "off the grid",
+        "camera off the control grid",
         "off the floor",
     ],
 )

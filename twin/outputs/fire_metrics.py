@@ -68,7 +68,7 @@ def fire_metrics(run_dir: Path, scn: Scenario, truth: FireSpread) -> dict[str, A
             errors_all += errors
     if errors_all:
         out["perimeter_rms_m"] = float(np.sqrt(np.mean(np.square(errors_all))))
-    out["uavs_landed"] = _landed_on_carriers(run_dir, scn)
+    out["uavs_landed"] = _landed_on_carriers(uav, table_columns(run_dir, "truth"), scn)
     estimates = [e for e in events if e["type"] == "fire_estimate"]
     if estimates:
         ratio = [e["burnt_area_m2"] / truth.burnt_area_m2(e["t"]) - 1.0 for e in estimates]
@@ -82,11 +82,10 @@ def fire_metrics(run_dir: Path, scn: Scenario, truth: FireSpread) -> dict[str, A
     return out
 
 
-def _landed_on_carriers(run_dir: Path, scn: Scenario) -> int:
-    """UAVs whose last logged pose rests on their own carrier's pad."""
+def _landed_on_carriers(uav: dict[str, np.ndarray], truth: dict[str, np.ndarray], scn: Scenario) -> int:
+    """UAVs whose last logged pose (``uav`` table) rests on their own carrier's pad (``truth`` table)."""
     a = scn.aerial
     assert a is not None
-    uav, truth = table_columns(run_dir, "uav"), table_columns(run_dir, "truth")
     landed = 0
     for u in a.uavs:
         rows = np.flatnonzero(uav["uav"] == u.name)

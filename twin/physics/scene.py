@@ -19,16 +19,15 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from controllers.qgv import WHEEL_RADIUS_M
 from controllers.uav_carrier import FOOT_DROP_M
 from twin.physics.hardware import apply_hardware
-from twin.scenario import HardwareCfg, ObstacleCfg, Scenario
+from twin.scenario import HardwareCfg, ObstacleCfg, PolylineCfg, Scenario
 from twin.scenario.arenas import ARENA_FILES
 
 MODELS_DIR = Path(__file__).resolve().parents[2] / "models"
 ROBOT_FILE = MODELS_DIR / "qgv" / "qgv.xml"
 UAV_FILE = MODELS_DIR / "uav" / "uav.xml"
-WHEEL_CENTRE_HEIGHT_M = 0.078
-"""A standing QGV's base frame above the floor (``models/qgv/README.md``)."""
 OBSTACLE_PREFIX = "obstacle/"
 MESH_DIR = "assets"
 """Folder of a saved scene's meshes, next to its ``scene.xml``."""
@@ -199,31 +198,29 @@ def build_scene(scn: Scenario) -> mujoco.MjSpec:
             RobotPlacement(r.name, r.start.x_m, r.start.y_m, r.start.heading_rad, None if hw.nominal else hw)
         )
     spec = build_spec(scn.arena, placements, scn.obstacles, scn.timing.physics_dt_s)
-    uavs = [] if scn.aerial is None else scn.aerial.uavs
-    fovy = 60.0 if scn.aerial is None else scn.aerial.camera.fovy_deg
-    for u in uavs:  # each UAV stands on its carrier's pad (the fire mission)
-        start = next(r.start for r in scn.robots if r.name == u.carrier)
-        add_landing_pad(spec, u.carrier)
-        c, s = math.cos(start.heading_rad), math.sin(start.heading_rad)
-        dx, dy, dz = pad_top_offset_m()
-        top = (start.x_m + c * dx - s * dy, start.y_m + s * dx + c * dy, WHEEL_CENTRE_HEIGHT_M + dz)
-        add_uav(spec, u.name, [top[0], top[1], top[2] + FOOT_DROP_M], start.heading_rad)
-        spec.camera(f"{u.name}/down").fovy = fovy
+    uavs = [] if scn.aerial is None else [u.name for u in scn.aerial.uavs]
+    if scn.aerial is not None:
+        for u in scn.aerial.uavs:  # each UAV stands on its carrier's pad (the fire mission)
+            start = next(r.start for r in scn.robots if r.name == u.carrier)
+            add_landing_pad(spec, u.carrier)
+            c, s = math.cos(start.heading_rad), math.sin(start.heading_rad)
+            dx, dy, dz = pad_top_offset_m()
+            top = (start.x_m + c * dx - s * dy, start.y_m + s * dx + c * dy, WHEEL_RADIUS_M + dz)  # q at axle height
+            add_uav(spec, u.name, [top[0], top[1], top[2] + FOOT_DROP_M], start.heading_rad)
+            spec.camera(f"{u.name}/down").fovy = scn.aerial.camera.fovy_deg
     if scn.fire is not None:
         from twin.physics.fire import add_fire, fire_of
         from twin.physics.forest import add_forest, mission_tracks
 
         centre, a, _ = fire_of(scn).ellipse(scn.duration_s)
-        leader = scn.robots[0].controller
-        corners = getattr(
-            getattr(leader, "trajectory", None), "corners_m", [(scn.robots[0].start.x_m, scn.robots[0].start.y_m)]
-        )
         starts = [np.array([r.start.x_m, r.start.y_m]) for r in scn.robots]
-        add_forest(spec, mission_tracks(np.array(corners, dtype=float), starts), centre, a)
+        trajectory = getattr(scn.robots[0].controller, "trajectory", None)
+        path = np.array(trajectory.corners_m) if isinstance(trajectory, PolylineCfg) else starts[0][None]
+        add_forest(spec, mission_tracks(path, starts), centre, a)
         add_fire(spec)
     if scn.plant == "mujoco":
         steps = round(1.0 / (scn.mocap_params().rate_hz * scn.timing.physics_dt_s))
-        add_contact_sensors(spec, scn.robot_names, steps, [u.name for u in uavs])
+        add_contact_sensors(spec, scn.robot_names, steps, uavs)
     return spec
 
 

@@ -107,7 +107,8 @@ class UavTeam:
         starts = {r.name: r.start.heading_rad for r in scn.robots}
         self._yaw = {u.name: float(starts[u.carrier]) for u in a.uavs}  # as they stand on the pads
         self.fire = fire_of(scn)  # the world's fire: drawn for the cameras, never read by the mission
-        self._front_m = scn.fire.front_width_m if scn.fire is not None else 0.5
+        assert scn.fire is not None  # fire_of refused a scenario without one
+        self._front_m = scn.fire.front_width_m
         cam = a.camera
         self.pinhole = PinholeCamera(cam.width_px, cam.height_px, cam.fovy_deg)
         self.cameras = OnboardCameras(run_dir / "scene.xml", cam.width_px, cam.height_px)

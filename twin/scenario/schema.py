@@ -271,6 +271,12 @@ class Scenario(_Strict):
                 raise ValueError(f"aerial.uavs.{i}.name: {u.name!r} is already a robot's name")
         ensure_multiple(1.0 / aerial.control_rate_hz, self.timing.physics_dt_s, "aerial.control_rate_hz (as a period)")
         ensure_multiple(1.0 / aerial.camera.rate_hz, self.timing.physics_dt_s, "aerial.camera.rate_hz (as a period)")
+        ratio = aerial.control_rate_hz / aerial.camera.rate_hz  # the cameras are read in a control period
+        if abs(ratio - round(ratio)) > 1e-9 * ratio or round(ratio) < 1:
+            raise ValueError(
+                f"aerial.camera.rate_hz: {aerial.camera.rate_hz:g} Hz does not divide the UAVs' control rate "
+                f"aerial.control_rate_hz ({aerial.control_rate_hz:g} Hz): a camera frame is taken in a control period"
+            )
 
     def _check_ftcc(self, ftcc: FTCCCfg, names: list[str]) -> None:
         """A star formation led by robots[0] (Algorithm 4.1), and a new formation for one robot fewer."""
