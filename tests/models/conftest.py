@@ -29,6 +29,22 @@ Volts = Callable[[float], Sequence[float]]
 """Voltage schedule: time (s) -> terminal voltages (V) of every actuator, in actuator order."""
 
 
+PHYSICS_STEPS_S = (0.001, 0.002)
+"""The robot file's physics step and the coarser one of large teams (``scenarios/scale_100.yaml``): the tests
+of the robot's behaviour (motor, wheel–floor contact, slip, caster) run at both."""
+
+
+@pytest.fixture(scope="session", params=PHYSICS_STEPS_S, ids=lambda dt: f"dt{dt * 1e3:g}ms")
+def physics_step_s(request: pytest.FixtureRequest) -> float:
+    """The physics step [s] a behaviour test's model is compiled with (each test runs at every step)."""
+    return float(request.param)
+
+
+def _compiled(spec: mujoco.MjSpec, timestep_s: float) -> mujoco.MjModel:
+    spec.option.timestep = timestep_s
+    return spec.compile()
+
+
 @pytest.fixture(scope="session")
 def model_paths() -> dict[str, Path]:
     """MJCF files by short name: "qgv" (robot), "scene" (robot on a floor), "lab" and "field" (arenas)."""
@@ -60,9 +76,9 @@ def qgv_model() -> mujoco.MjModel:
 
 
 @pytest.fixture(scope="session")
-def scene_model() -> mujoco.MjModel:
-    """scene.xml: one robot on the default floor."""
-    return mujoco.MjModel.from_xml_path(str(SCENE_XML))
+def scene_model(physics_step_s: float) -> mujoco.MjModel:
+    """scene.xml: one robot on the default floor, at the test's physics step."""
+    return _compiled(mujoco.MjSpec.from_file(str(SCENE_XML)), physics_step_s)
 
 
 def _held_spec() -> mujoco.MjSpec:
@@ -72,9 +88,10 @@ def _held_spec() -> mujoco.MjSpec:
 
 
 @pytest.fixture(scope="session")
-def held_robot() -> mujoco.MjModel:
-    """The robot with its base fixed in the air (free joint removed, no floor): wheels spin freely."""
-    return _held_spec().compile()
+def held_robot(physics_step_s: float) -> mujoco.MjModel:
+    """The robot with its base fixed in the air (free joint removed, no floor): wheels spin freely; at the
+    test's physics step."""
+    return _compiled(_held_spec(), physics_step_s)
 
 
 @pytest.fixture
@@ -82,16 +99,15 @@ def held_robot_with_timestep() -> Callable[[float], mujoco.MjModel]:
     """Factory: the held robot compiled with another physics timestep (s)."""
 
     def make(timestep_s: float) -> mujoco.MjModel:
-        spec = _held_spec()
-        spec.option.timestep = timestep_s
-        return spec.compile()
+        return _compiled(_held_spec(), timestep_s)
 
     return make
 
 
 @pytest.fixture
-def scene_with_floor() -> Callable[[float], mujoco.MjModel]:
-    """Factory: scene.xml whose floor imposes sliding friction ``mu`` on every contact with it.
+def scene_with_floor(physics_step_s: float) -> Callable[[float], mujoco.MjModel]:
+    """Factory: scene.xml whose floor imposes sliding friction ``mu`` on every contact with it, at the
+    test's physics step.
 
     The robot's collision geoms carry priority 1, so a floor overrides them with priority 2; it then
     also governs solref/solimp, which it copies from the tyre (the recipe in models/qgv/README.md)."""
@@ -102,7 +118,7 @@ def scene_with_floor() -> Callable[[float], mujoco.MjModel]:
         floor.priority = 2
         floor.friction = [mu, 0.005, 0.0001]
         floor.solref, floor.solimp = tyre.solref, tyre.solimp
-        return spec.compile()
+        return _compiled(spec, physics_step_s)
 
     return make
 
@@ -127,14 +143,15 @@ def attach_robots() -> Callable[[str, dict[str, Pose]], mujoco.MjSpec]:
 
 
 @pytest.fixture
-def one_robot() -> Callable[[str], tuple[mujoco.MjModel, str]]:
+def one_robot(physics_step_s: float) -> Callable[[str], tuple[mujoco.MjModel, str]]:
     """Factory: ``one_robot(scene)`` -> (model, robot name prefix) for scene in {"scene", "lab", "field"}:
-    scene.xml as it is, or an arena with one robot attached as ``leader/`` at (0, 0, 0.3 rad)."""
+    scene.xml as it is, or an arena with one robot attached as ``leader/`` at (0, 0, 0.3 rad); at the test's
+    physics step."""
 
     def make(scene: str) -> tuple[mujoco.MjModel, str]:
         if scene == "scene":
-            return mujoco.MjModel.from_xml_path(str(SCENE_XML)), ""
-        return attach(scene, {"leader": (0.0, 0.0, 0.3)}).compile(), "leader/"
+            return _compiled(mujoco.MjSpec.from_file(str(SCENE_XML)), physics_step_s), ""
+        return _compiled(attach(scene, {"leader": (0.0, 0.0, 0.3)}), physics_step_s), "leader/"
 
     return make
 

@@ -1,6 +1,7 @@
-"""Floor contact of the QGV: it stands level on three wheels, runs warning-free in every scene, rolls
-without slip under gentle commands, slips on full-voltage launches on a slippery floor, drives
-straight, and turns on the spot at the kinematic yaw rate within the tyre-scrub bound."""
+"""Floor contact of the QGV, at the robot file's 1 ms step and at the 2 ms of large teams (conftest): it stands
+level on three wheels, runs warning-free in every scene, rolls without slip under gentle commands, slips on
+full-voltage launches on a slippery floor, drives straight, turns on the spot at the kinematic yaw rate within
+the tyre-scrub bound, and drives at 2 ms as at 1 ms."""
 
 from __future__ import annotations
 
@@ -78,7 +79,7 @@ def test_gentle_ramp_does_not_slip(scene_model: mujoco.MjModel, run_drive) -> No
     log = run_drive(scene_model, lambda t: (min(2.0 * t, 6.0),) * 2, 4.0)  # 2 V/s up to 6 V
     rim = log.rim_speed_m_s(scene_model.geom("left_wheel_geom").size[0])
     moving = rim > 0.05
-    assert moving.sum() > 3000
+    assert moving.sum() * scene_model.opt.timestep > 3.0  # s of the 4 s ramp
     slip = np.abs(rim[moving] - log.v_forward_m_s[moving]) / rim[moving]
     assert slip.max() < 0.02
 
@@ -107,3 +108,21 @@ def test_spin_in_place_matches_kinematics_within_scrub_bound(scene_model: mujoco
     ratio = log.yaw_rate_rad_s[steady].mean() / predicted.mean()
     assert HALF_AXLE_M / (HALF_AXLE_M + c) <= ratio <= HALF_AXLE_M / (HALF_AXLE_M - c)
     assert np.abs(log.v_forward_m_s[steady]).max() < 0.02, "q stays put"
+
+
+def test_the_coarse_step_drives_as_the_files_step(scene_model: mujoco.MjModel, model_paths, run_drive) -> None:
+    """A swerving drive (3 ± 2 V antisymmetric at 0.5 Hz, 6 s, ≈ 0.3 m/s) at the test's step against the
+    robot file's own 1 ms step: forward speed within 1 cm/s and heading within 0.5° at every instant
+    (measured at 2 ms: 4.5 mm/s, 0.1°)."""
+
+    def volts(t: float) -> tuple[float, float]:
+        swerve = 2.0 * np.sin(np.pi * t)
+        return 3.0 + swerve, 3.0 - swerve
+
+    reference = run_drive(mujoco.MjModel.from_xml_path(str(model_paths["scene"])), volts, 6.0)
+    log = run_drive(scene_model, volts, 6.0)
+    t, t_ref = log.t_s + scene_model.opt.timestep, reference.t_s + 0.001  # a sample is the state after its step
+    v_ref = np.interp(t, t_ref, reference.v_forward_m_s)
+    yaw_ref = np.interp(t, t_ref, reference.yaw_rad)
+    assert np.abs(log.v_forward_m_s - v_ref).max() < 0.01
+    assert np.degrees(np.abs(log.yaw_rad - yaw_ref).max()) < 0.5

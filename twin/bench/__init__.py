@@ -30,8 +30,9 @@ compare. Each figure is the median of ``repeats`` interleaved repetitions.
   arithmetic hides it. ``lmpc_solve_us_median`` / ``nmpc_solve_us_median`` / ``nmpc_over_lmpc_solve``:
   the optimisation alone in the two runs (OSQP's update + solve of the LMPC's QP, eqs. 3.21–3.27; the
   IPOPT call of the NMPC); the rest of a step is the same Python for both.
-- ``control_us_per_robot_step.n1|n5|n20``: the distributed LMPC's control wall time per robot and period
-  for a leader and 0, 4, 19 followers (kinematic plant: the plant does not enter the control cost).
+- ``scale_100_rtf``, ``scale_100_physics_share``, ``control_us_per_robot_step.n1|n5|n20|n100`` and
+  ``control_cost_exponent``: 100 robots in real time, and how the control cost grows with the team
+  (``twin.bench.scale``).
 - ``render_fps_<size>``, ``encode_fps_<size>``, ``render_encode_fps_<size>`` (640x480, 1280x720): video
   frames per wall second drawn from that run's logs, encoded, and both together (``twin.outputs.render``; one
   pass of 150 frames each, default video options); ``bare_renderer_fps_<size>``: a bare ``mujoco.Renderer``
@@ -64,6 +65,7 @@ import numpy as np
 
 from twin.bench.controllers import controller_figures
 from twin.bench.pso import pso_figures
+from twin.bench.scale import scale_figures
 from twin.bench.sweep import sweep_figures
 from twin.outputs.render import measure_fps
 from twin.outputs.runlog import table_columns
@@ -116,6 +118,7 @@ def run_bench(repeats: int = 3) -> dict[str, Any]:
         controllers = controller_figures(Path(tmp), repeats)
         pso = pso_figures(Path(tmp))
         sweep = sweep_figures(Path(tmp))
+        scale = scale_figures(Path(tmp))
     loop_s, bare_s, kin_s = float(np.median(loops)), float(np.median(bares)), float(np.median(kin))
     results: dict[str, Any] = {
         "ch3_sim1_infinity_rtf": duration / loop_s,
@@ -131,6 +134,7 @@ def run_bench(repeats: int = 3) -> dict[str, Any]:
         **video,
         "render_over_bare_renderer": video["render_encode_fps_640x480"] / video["bare_renderer_fps_640x480"],
         **sweep,
+        **scale,
         "repeats": repeats,
     }
     _print_table(results)
@@ -151,6 +155,8 @@ _TARGETS = {
     "pso_T_over_best_peer": "≤ 1.0",
     "pso_speedup_vs_best_peer": "≥ 5",
     "sweep_speedup_2_workers": "≥ 1.8",
+    "scale_100_rtf": "≥ 1",
+    "control_cost_exponent": "≤ 1.1",
 }
 
 

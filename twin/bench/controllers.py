@@ -4,7 +4,6 @@ per robot-step for teams of 1, 5 and 20 (the package docstring lists the keys)."
 
 from __future__ import annotations
 
-import math
 import time
 from pathlib import Path
 from typing import Any
@@ -30,44 +29,6 @@ def _with_controller(scn: Scenario, **fields: Any) -> Scenario:
     for robot in raw["robots"]:
         robot["controller"].update(fields)
     return Scenario.model_validate(raw)
-
-
-def _team(n: int, duration_s: float = 5.0) -> Scenario:
-    """A leader on a 10 m circle in the open field and n − 1 followers in a V behind it (1.2 m rows,
-    slots at 150° and 210°), each starting on its slot: the distributed LMPC's cost per robot-step."""
-    leader = {
-        "name": "leader",
-        "start": {"x_m": 10.0, "y_m": 0.0, "heading_deg": 90.0},
-        "controller": {
-            "type": "trajectory_tracking",
-            "trajectory": {"type": "circle", "radius_m": 10.0, "angular_rate_rad_s": 0.03},
-        },
-    }
-    robots = [leader]
-    for k in range(1, n):
-        distance, angle = 1.2 * ((k + 1) // 2), 150.0 if k % 2 else 210.0
-        bearing = math.radians(90.0 + angle)
-        robots.append(
-            {
-                "name": f"f{k}",
-                "start": {
-                    "x_m": 10.0 + distance * math.cos(bearing),
-                    "y_m": distance * math.sin(bearing),
-                    "heading_deg": 90.0,
-                },
-                "controller": {"type": "formation", "distance_m": distance, "angle_deg": angle},
-            }
-        )
-    return Scenario.model_validate(
-        {
-            "id": f"team_{n}",
-            "description": "bench team",
-            "duration_s": duration_s,
-            "plant": "kinematic",
-            "arena": "field",
-            "robots": robots,
-        }
-    )
 
 
 class _RecordingStation:
@@ -141,7 +102,7 @@ def _recorded_run(scn: Scenario, path: Path, out_root: Path) -> tuple[dict[str, 
 def controller_figures(tmp: Path, repeats: int) -> dict[str, Any]:
     """FL + LMPC against the CasADi/IPOPT NMPC on ch3_sim1_infinity through the same physics twin (the
     controller steps replayed ``repeats`` times, interleaved, each a fresh controller: median of the
-    passes' medians), and the distributed LMPC's control wall time per robot-step for teams of 1, 5, 20."""
+    passes' medians)."""
     scn, path = load_scenario("ch3_sim1_infinity")
     runs = {"lmpc": (scn, *_recorded_run(scn, path, tmp / "lmpc"))}
     scn_n = _with_controller(scn, mpc="nonlinear")
@@ -165,8 +126,4 @@ def controller_figures(tmp: Path, repeats: int) -> dict[str, Any]:
         "lmpc_rmse_m": lmpc["tracking_rmse_m"],
         "nmpc_rmse_m": nmpc["tracking_rmse_m"],
     }
-    for n in (1, 5, 20):
-        out[f"control_us_per_robot_step.n{n}"] = run_scenario(_team(n), path, tmp / f"team{n}").metrics[
-            "control_step_us_median"
-        ]
     return out

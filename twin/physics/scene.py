@@ -50,10 +50,18 @@ def yaw_quat(yaw: float) -> np.ndarray:
     return np.array([math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)])
 
 
-def _robot_spec(hardware: HardwareCfg | None) -> mujoco.MjSpec:
+def _child_spec(path: Path, parent: mujoco.MjSpec) -> mujoco.MjSpec:
+    """A model file to attach to ``parent``, with the parent's physics step (``MjSpec.attach`` keeps the
+    parent's and warns about every child whose file says another)."""
+    spec = mujoco.MjSpec.from_file(str(path))
+    spec.option.timestep = parent.option.timestep
+    return spec
+
+
+def _robot_spec(hardware: HardwareCfg | None, parent: mujoco.MjSpec) -> mujoco.MjSpec:
     """A fresh robot spec (one per attachment) with absolute mesh paths, so a saved scene reloads, and the
     robot's hardware written in (``twin.physics.hardware``)."""
-    spec = mujoco.MjSpec.from_file(str(ROBOT_FILE))
+    spec = _child_spec(ROBOT_FILE, parent)
     mesh_dir = (ROBOT_FILE.parent / spec.meshdir).resolve()
     for mesh in spec.meshes:
         mesh.file = str(mesh_dir / mesh.file)
@@ -82,7 +90,7 @@ def build_spec(
         hardware = r.hardware
         if hardware is None and tyre_floor_friction is not None:
             hardware = HardwareCfg(tyre_friction=(tyre_floor_friction, tyre_floor_friction))
-        spec.attach(_robot_spec(hardware), frame=frame, prefix=f"{r.name}/")
+        spec.attach(_robot_spec(hardware, spec), frame=frame, prefix=f"{r.name}/")
     for o in obstacles:
         _add_obstacle(spec, o)
     return spec
@@ -122,7 +130,7 @@ def add_uav(spec: mujoco.MjSpec, name: str, pos: Sequence[float], yaw_rad: float
     """Attach ``models/uav/uav.xml`` as ``name/`` with its body origin (the centre of mass) at ``pos`` [m]
     (0.085 m above a surface it stands on)."""
     frame = spec.worldbody.add_frame(pos=[pos[0], pos[1], pos[2] - FOOT_DROP_M], quat=yaw_quat(yaw_rad))
-    spec.attach(mujoco.MjSpec.from_file(str(UAV_FILE)), frame=frame, prefix=f"{name}/")
+    spec.attach(_child_spec(UAV_FILE, spec), frame=frame, prefix=f"{name}/")
 
 
 def _add_obstacle(spec: mujoco.MjSpec, o: ObstacleCfg) -> None:
