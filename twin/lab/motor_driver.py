@@ -158,11 +158,11 @@ class MotorDriver:
 
     def applied_duty(self, duty: np.ndarray) -> np.ndarray:
         """Saturation, quantisation and deadband of duty commands (steps 1-3), any shape."""
-        p = self.params
-        d = np.clip(duty, -p.max_duty, p.max_duty)
+        p = self.params  # np.minimum/np.maximum: what np.clip computes, without its overhead on two values
+        d = np.minimum(np.maximum(duty, -p.max_duty), p.max_duty)
         if p.duty_resolution > 0.0:
             top = math.floor(p.max_duty / p.duty_resolution + 1e-9)
-            d = np.clip(np.round(d / p.duty_resolution), -top, top) * p.duty_resolution
+            d = np.minimum(np.maximum(np.round(d / p.duty_resolution), -top), top) * p.duty_resolution
         return np.where(np.abs(d) < p.deadband_duty, 0.0, d)
 
     def supply_v(self, duty: np.ndarray, current_a: np.ndarray | None) -> float:

@@ -26,6 +26,8 @@ import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 TABLES = ("truth", "mocap", "control", "motors", "state")
+WIDE_TABLES = {"state": "s"}
+"""Tables of one row per instant and many float columns, by name: their columns' prefix (:class:`WideTable`)."""
 
 #: Columns of the tables logged at every motion-capture frame (one row per robot), in order.
 FRAME_COLUMNS: dict[str, list[str]] = {
@@ -80,8 +82,7 @@ class Table:
         self._last_flush = time.monotonic()
         if self._rows == 0:
             return
-        sizes = np.asarray(self._sizes)
-        table = pa.table({k: _column(v, sizes) for k, v in self._cols.items()})
+        table = self._arrow(np.asarray(self._sizes))
         final = self.path / f"part-{self._parts:05d}.parquet"
         tmp = self.path / f".{final.name}.tmp"  # hidden: dataset discovery skips it
         pq.write_table(table, tmp)
@@ -90,6 +91,10 @@ class Table:
         self._cols = {k: [] for k in self._cols}
         self._sizes = []
         self._rows = 0
+
+    def _arrow(self, sizes: np.ndarray) -> pa.Table:
+        """The buffered blocks as one Arrow table (``sizes``: each block's rows)."""
+        return pa.table({k: _column(v, sizes) for k, v in self._cols.items()})
 
 
 def _column(values: list[Any], sizes: np.ndarray) -> np.ndarray:
@@ -127,6 +132,24 @@ class FrameTable(Table):
                 **{c: values[:, :, j].reshape(-1) for j, c in enumerate(self.columns)},
             }
         )
+
+
+class WideTable(Table):
+    """A table of ``t`` and many float columns ``<prefix>000``, ``<prefix>001``, … (the scene's state: one
+    per ``qpos`` entry), appended as (K, C) blocks: one array per block on the hot path, not C columns."""
+
+    def __init__(self, path: Path, prefix: str, flush_rows: int = 4000, flush_interval_s: float = 1.0) -> None:
+        super().__init__(path, flush_rows, flush_interval_s)
+        self.prefix = prefix
+
+    def append_rows(self, t: np.ndarray, values: np.ndarray) -> None:
+        """Append K rows: times (K,) [s] and values (K, C)."""
+        self.append({"t": t, "values": values})
+
+    def _arrow(self, sizes: np.ndarray) -> pa.Table:
+        values = np.concatenate(self._cols["values"])
+        columns = {f"{self.prefix}{j:03d}": values[:, j] for j in range(values.shape[1])}
+        return pa.table({"t": np.concatenate(self._cols["t"]), **columns})
 
 
 class EventLog:
@@ -180,6 +203,8 @@ class RunLog:
             path = run_dir / f"{name}.parquet"
             if name in frame_columns:
                 self.tables[name] = FrameTable(path, robots, frame_columns[name], flush_rows, flush_interval_s)
+            elif name in WIDE_TABLES:
+                self.tables[name] = WideTable(path, WIDE_TABLES[name], flush_rows, flush_interval_s)
             else:
                 self.tables[name] = Table(path, flush_rows, flush_interval_s)
         self.events = EventLog(run_dir / "events.jsonl")
@@ -189,6 +214,12 @@ class RunLog:
         if not isinstance(frames, FrameTable):
             raise KeyError(f"{table} is not a frame table")
         frames.append_frames(t, values)
+
+    def append_rows(self, table: str, t: np.ndarray, values: np.ndarray) -> None:
+        rows = self.tables[table]
+        if not isinstance(rows, WideTable):
+            raise KeyError(f"{table} is not a wide table")
+        rows.append_rows(t, values)
 
     def append(self, table: str, block: dict[str, Any]) -> None:
         """Append rows to ``table``; a table other than the run's own (``TABLES``) is created on first use

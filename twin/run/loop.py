@@ -306,8 +306,7 @@ class MultiRateLoop:
                 self._was_valid[s.robot] = s.valid
             self._frames.clear()
             if self._states:
-                states = np.array(self._states)
-                self.log.append("state", {"t": times, **{f"s{j:03d}": states[:, j] for j in range(states.shape[1])}})
+                self.log.append_rows("state", times, np.array(self._states))
                 self._states.clear()
         samples = self.mocap.deliver(t)
         if not samples:
@@ -334,7 +333,7 @@ class MultiRateLoop:
     def _control(self, t: float) -> None:
         angles = self.plant.wheel_angles()
         scans = None if self.rangefinder is None else self.rangefinder.scan(self.plant.geometry_data())
-        rows: dict[str, list[Any]] = {}
+        rows: list[tuple[Any, ...]] = []  # one per robot, in _CONTROL_TABLE's column order
         steps: dict[str, ControlStep] = {}
         readings = [self._encoders(r, t, angles[i]) for i, r in enumerate(self.robots)]
         speeds = [r.encoders.speed(c, t) for r, c in zip(self.robots, readings)]
@@ -376,22 +375,9 @@ class MultiRateLoop:
                     link = self.robots[j].team_link
                     assert link is not None, "a follower has a team link"
                     link.send(t, payload)
-            row = {
-                "t": t,
-                "robot": r.name,
-                "duty_left": duty[0],
-                "duty_right": duty[1],
-                "sent": sent,
-                "radio_lost": sent and arrival is None,
-                "encoder_left": counts[0],
-                "encoder_right": counts[1],
-                "encoder_speed_left": speed[0],
-                "encoder_speed_right": speed[1],
-                **dict(zip(CONTROL_COLUMNS, out.fields)),
-            }
-            for k, v in row.items():
-                rows.setdefault(k, []).append(v)
-        self.log.append("control", rows)
+            lost = sent and arrival is None
+            rows.append((t, r.name, duty[0], duty[1], sent, lost, *counts[:2], *speed[:2], *out.fields))
+        self.log.append("control", {k: list(column) for k, column in zip(_CONTROL_TABLE, zip(*rows), strict=True)})
         if self.contact_watch is not None:
             for robot, order in self.contact_watch.after_control(t, steps):
                 self.robots[self._index[robot]].station.command(order)
@@ -437,6 +423,13 @@ class MultiRateLoop:
                 self._held[i] = 0.0
                 self.plant.set_volts(i, r.driver.volts(self._held[i], t))
                 self.log.event(t, "watchdog_stop", robot=r.name, last_command_s=self._t(int(self._last_rx[i])))
+
+
+_CONTROL_TABLE = (
+    "t", "robot", "duty_left", "duty_right", "sent", "radio_lost", "encoder_left", "encoder_right",
+    "encoder_speed_left", "encoder_speed_right", *CONTROL_COLUMNS,
+)  # fmt: skip
+"""The control table's columns (docs/logs.md): the loop's, then the station's ``ControlStep.fields``."""
 
 
 def _last_axis(columns: dict[str, np.ndarray], keys: list[str]) -> np.ndarray:
