@@ -22,7 +22,7 @@ from controllers.avoidance import ImpedanceParams
 from controllers.trajectory import Trajectory
 from twin.outputs.fault_plots import make_fault_plots
 from twin.outputs.metrics import formation_errors, obstacle_distance, reference_positions
-from twin.outputs.plot_style import finish_map, finish_stack, plt, save
+from twin.outputs.plot_style import finish_map, finish_stack, legend, plt, save
 from twin.outputs.runlog import table_columns
 from twin.scenario import FormationCfg, Scenario
 
@@ -128,7 +128,7 @@ def _log_series(
     ax.set_ylabel(ylabel)
     ax.set_yscale("log")
     ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=8)
+    legend(ax, fontsize=8)
     return save(fig, path)
 
 
@@ -197,5 +197,5 @@ def _obstacle_distance(out_dir: Path, scn: Scenario, truth: dict) -> Path:
     ax.set_xlabel("t [s]")
     ax.set_ylabel("nearest obstacle [m]")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, ncol=2)
+    legend(ax, fontsize=8, ncol=2)
     return save(fig, out_dir / "obstacle_distance.png")

@@ -12,6 +12,7 @@ The schema of every table is documented in ``docs/logs.md``.
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import os
@@ -241,10 +242,19 @@ class RunLog:
 
 
 def read_table(run_dir: Path, name: str) -> pa.Table:
-    """Read a table of a (finished or killed) run; an empty table if nothing was flushed."""
+    """Read a table of a (finished or killed) run; an empty table if nothing was flushed. The metrics and
+    plots read a table once per robot: the same parts are read from disk once (:func:`_read_parts`)."""
     path = Path(run_dir) / f"{name}.parquet"
-    if not path.exists() or not any(path.glob("part-*.parquet")):
+    parts = sorted(path.glob("part-*.parquet")) if path.exists() else []
+    if not parts:
         return pa.table({})
+    return _read_parts(path.resolve(), tuple((p.name, p.stat().st_size, p.stat().st_mtime_ns) for p in parts))
+
+
+@functools.lru_cache(maxsize=4)
+def _read_parts(path: Path, parts: tuple[tuple[str, int, int], ...]) -> pa.Table:
+    """The dataset at ``path``, cached on its parts' names, sizes and modification times (a part written
+    or replaced since is another key; Arrow tables are immutable, so sharing one is safe)."""
     return pq.read_table(path)
 
 
