@@ -30,6 +30,8 @@ compare. Each figure is the median of ``repeats`` interleaved repetitions.
   arithmetic hides it. ``lmpc_solve_us_median`` / ``nmpc_solve_us_median`` / ``nmpc_over_lmpc_solve``:
   the optimisation alone in the two runs (OSQP's update + solve of the LMPC's QP, eqs. 3.21–3.27; the
   IPOPT call of the NMPC); the rest of a step is the same Python for both.
+- ``batch_processes_s``, ``batch_rollout_s``, ``batch_over_processes``: an open-loop campaign as one
+  process per run and rolled out in one process by MuJoCo's threaded rollout (``twin.bench.batch``).
 - ``scale_100_rtf``, ``scale_100_physics_share``, ``control_us_per_robot_step.n1|n5|n20|n100`` and
   ``control_cost_exponent``: 100 robots in real time, and how the control cost grows with the team
   (``twin.bench.scale``).
@@ -63,6 +65,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from twin.bench.batch import batch_figures
 from twin.bench.controllers import controller_figures
 from twin.bench.pso import pso_figures
 from twin.bench.scale import scale_figures
@@ -119,6 +122,7 @@ def run_bench(repeats: int = 3) -> dict[str, Any]:
         pso = pso_figures(Path(tmp))
         sweep = sweep_figures(Path(tmp))
         scale = scale_figures(Path(tmp))
+        batch = batch_figures(Path(tmp))
     loop_s, bare_s, kin_s = float(np.median(loops)), float(np.median(bares)), float(np.median(kin))
     results: dict[str, Any] = {
         "ch3_sim1_infinity_rtf": duration / loop_s,
@@ -135,6 +139,7 @@ def run_bench(repeats: int = 3) -> dict[str, Any]:
         "render_over_bare_renderer": video["render_encode_fps_640x480"] / video["bare_renderer_fps_640x480"],
         **sweep,
         **scale,
+        **batch,
         "repeats": repeats,
     }
     _print_table(results)
@@ -157,6 +162,7 @@ _TARGETS = {
     "sweep_speedup_2_workers": "≥ 1.8",
     "scale_100_rtf": "≥ 1",
     "control_cost_exponent": "≤ 1.1",
+    "batch_over_processes": "< 1",
 }
 
 

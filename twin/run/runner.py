@@ -70,6 +70,13 @@ def resolved_scenario(scn: Scenario) -> dict[str, Any]:
     return raw
 
 
+def motor_driver(scn: Scenario, robot: str) -> MotorDriver:
+    """The robot's motor driver: its battery (hardware) and its actuator faults."""
+    hw = scn.hardware_of(robot)
+    params = MotorDriverParams(battery_v=hw.battery_v, internal_resistance_ohm=hw.battery_internal_resistance_ohm)
+    return MotorDriver(params, _faults(scn, robot))
+
+
 def _faults(scn: Scenario, robot: str) -> list[Fault]:
     """The robot's actuator faults, for its motor driver."""
     return [
@@ -171,12 +178,7 @@ def run_scenario(
             name=r.name,
             station=built[r.name],
             radio=RadioLink(scn.radio_params(), component_rng(scn.seed, f"radio/{r.name}")),
-            driver=MotorDriver(
-                MotorDriverParams(
-                    battery_v=hw[r.name].battery_v, internal_resistance_ohm=hw[r.name].battery_internal_resistance_ohm
-                ),
-                _faults(scn, r.name),
-            ),
+            driver=motor_driver(scn, r.name),
             encoders=Encoders(EncoderParams(counts_per_rev=hw[r.name].encoder_counts_per_rev)),
             leader=None if (lead := scn.leader_of(r.name)) is None else scn.robot_names.index(lead),
             team_link=None

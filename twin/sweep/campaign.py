@@ -119,11 +119,7 @@ def _claim(args: SweepArgs) -> None:
 
 def run_sweep(args: SweepArgs, progress: Callable[[int, int], None] = lambda done, total: None) -> list[dict[str, Any]]:
     """Run (or finish) the campaign; write and return the summary rows in sample order."""
-    path = scenario_path(args.scenario)
-    raw = scenario_dict(args.scenario)
-    if args.duration_s is not None:
-        raw["duration_s"] = args.duration_s
-    design = make_design(raw, list(args.vary), args.samples, args.seed, args.sampler)
+    path, raw, design = campaign_design(args)
     _claim(args)
     tasks = _tasks(design, raw, str(path), args.out)
     rows = {i: row for i, (_, _, _, seed, values, _) in tasks.items() if (row := _completed(args.out, i, seed, values))}
@@ -136,6 +132,14 @@ def run_sweep(args: SweepArgs, progress: Callable[[int, int], None] = lambda don
     ordered = [rows[i] for i in sorted(rows)]
     write_summary(ordered, args.out / SUMMARY)
     return ordered
+
+
+def campaign_design(args: SweepArgs) -> tuple[Path, dict[str, Any], Design]:
+    """The campaign's scenario file, its mapping (``--duration`` applied) and its design."""
+    raw = scenario_dict(args.scenario)
+    if args.duration_s is not None:
+        raw["duration_s"] = args.duration_s
+    return scenario_path(args.scenario), raw, make_design(raw, list(args.vary), args.samples, args.seed, args.sampler)
 
 
 def _tasks(design: Design, raw: dict[str, Any], path: str, out: Path) -> dict[int, tuple[Any, ...]]:
