@@ -55,6 +55,8 @@ compare. Each figure is the median of ``repeats`` interleaved repetitions.
 
 from __future__ import annotations
 
+import os
+import platform
 import subprocess
 import sys
 import tempfile
@@ -141,12 +143,30 @@ def run_bench(repeats: int = 3) -> dict[str, Any]:
         **scale,
         **batch,
         "repeats": repeats,
+        "machine": machine(),
     }
     _print_table(results)
     return results
 
 
-_TARGETS = {
+def machine() -> str:
+    """The machine a bench ran on: CPU model, cores, Python and MuJoCo versions, UTC date."""
+    cpu = next(
+        (line.split(":", 1)[1].strip() for line in _cpuinfo().splitlines() if line.startswith("model name")),
+        platform.processor() or platform.machine(),
+    )
+    day = time.strftime("%Y-%m-%d", time.gmtime())
+    return f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, MuJoCo {mujoco.__version__}, {day}"
+
+
+def _cpuinfo() -> str:
+    try:
+        return Path("/proc/cpuinfo").read_text()
+    except OSError:
+        return ""
+
+
+TARGETS = {
     "ch3_sim1_infinity_rtf": "≥ 100",
     "loop_over_bare_mj_step": "≤ 1.3",
     "run_over_bare_mj_step": "≤ 2.5",
@@ -169,4 +189,4 @@ _TARGETS = {
 def _print_table(results: dict[str, Any]) -> None:
     print(f"{'figure':36s} {'value':>12s}  target")
     for k, v in results.items():
-        print(f"{k:36s} {v:12.3f}  {_TARGETS.get(k, '')}" if isinstance(v, float) else f"{k:36s} {v!s:>12}")
+        print(f"{k:36s} {v:12.3f}  {TARGETS.get(k, '')}" if isinstance(v, float) else f"{k:36s} {v!s:>12}")
