@@ -242,7 +242,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     except ScenarioError as e:
         print(f"error: {e}", file=sys.stderr)
         return EXIT_INVALID
-    from twin.outputs.render import RenderError, gl_backend
+    from twin.outputs.gl import RenderError, gl_backend
     from twin.physics.validator import VALIDATOR_EVENTS
     from twin.run.runner import composed_scene, run_scenario  # heavy imports only once the input is valid
     from twin.run.stations import check_controllers
