@@ -124,15 +124,15 @@ class FrameTable(Table):
         self.columns = list(columns)
 
     def append_frames(self, t: np.ndarray, values: np.ndarray) -> None:
-        """Append K frames: times (K,) [s] and values (K, N, C) in the order of ``columns``."""
-        k, n = values.shape[:2]
-        self.append(
-            {
-                "t": np.repeat(t, n),
-                "robot": np.tile(self.robots, k),
-                **{c: values[:, :, j].reshape(-1) for j, c in enumerate(self.columns)},
-            }
-        )
+        """Append K frames: times (K,) [s] and values (K, N, C) in the order of ``columns`` (one row per
+        frame and robot, frame-major; the columns are built at the flush)."""
+        self.append({"t": np.repeat(t, values.shape[1]), "values": values.reshape(-1, values.shape[2])})
+
+    def _arrow(self, sizes: np.ndarray) -> pa.Table:
+        values = np.concatenate(self._cols["values"])
+        robots = np.tile(self.robots, len(values) // len(self.robots))
+        columns = {c: values[:, j] for j, c in enumerate(self.columns)}
+        return pa.table({"t": np.concatenate(self._cols["t"]), "robot": robots, **columns})
 
 
 class WideTable(Table):
@@ -197,6 +197,7 @@ class RunLog:
         flush_interval_s: float = 1.0,
     ) -> None:
         """``frame_columns`` names the tables written frame-wise (:class:`FrameTable`) and their columns."""
+        pa.array(np.zeros(1))  # pyarrow's first conversion imports pandas if installed (0.25 s): not mid-run
         self.run_dir = run_dir
         self._flush = (flush_rows, flush_interval_s)
         self.tables: dict[str, Table] = {}
