@@ -267,11 +267,7 @@ class FrameSource:
         faulty = [k >= r.faulty_from.get(name, len(r.t)) for name in r.robots]
         for i, mat in enumerate(self._chassis):
             m.mat_rgba[mat, :3] = FAULTY if faulty[i] else self._role[i]
-        if self.track is not None:
-            self.camera.lookat[:] = self.track.lookat[k]
-            self.camera.distance = self.track.distance[k]
-            self.camera.azimuth = self.track.azimuth[k]
-            self.camera.elevation = self.track.elevation[k]
+        self.aim(self.camera, k)
         self.renderer.update_scene(d, camera=self.camera)
         self._decorate(k, faulty)
         if self.fire is not None:
@@ -282,6 +278,15 @@ class FrameSource:
         if self.fire is not None:
             self.fire.draw_inset(img, d)
         return img
+
+    def aim(self, camera: mujoco.MjvCamera, k: int) -> None:
+        """Point ``camera`` (of this video's kind) as the video's frame ``k`` looks."""
+        camera.type, camera.fixedcamid = self.camera.type, self.camera.fixedcamid
+        if self.track is not None:
+            camera.lookat[:] = self.track.lookat[k]
+            camera.distance = self.track.distance[k]
+            camera.azimuth = self.track.azimuth[k]
+            camera.elevation = self.track.elevation[k]
 
     def _decorate(self, k: int, faulty: list[bool]) -> None:
         r, g = self.replay, self.geoms
@@ -357,19 +362,19 @@ def _bench_task(p: dict[str, Any]) -> dict[str, float]:
 
 
 def _bare_fps(src: FrameSource, frames: int) -> float:
-    """Frames per wall second of a bare ``mujoco.Renderer`` loop over the same scene, size and states: pose,
-    ``mj_forward``, ``update_scene`` from a fixed free camera, ``render``; no decoration, overlay or
-    encoding (the renderer's limit ``twin render`` is measured against)."""
+    """Frames per wall second of a bare ``mujoco.Renderer`` loop over the same scene, size, states and views:
+    pose, ``mj_forward``, the video's camera (``FrameSource.aim``), ``update_scene``, ``render``; no
+    decoration, overlay or encoding (the renderer's limit ``twin render`` is measured against)."""
     r, m, d = src.replay, src.model, src.data
     renderer = mujoco.Renderer(m, src.options.height, src.options.width)
     try:
         camera = mujoco.MjvCamera()
-        mujoco.mjv_defaultFreeCamera(m, camera)
         start = time.perf_counter()
         for k in range(frames):
             d.qpos[:] = r.qpos[k]
             d.mocap_pos[:] = r.mocap_pos[k]
             mujoco.mj_forward(m, d)
+            src.aim(camera, k)
             renderer.update_scene(d, camera=camera)
             renderer.render()
         return frames / (time.perf_counter() - start)
