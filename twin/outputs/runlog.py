@@ -51,6 +51,9 @@ FRAME_COLUMNS: dict[str, list[str]] = {
 class Table:
     """A column-buffered table written as numbered Parquet parts in a dataset directory."""
 
+    WRITE_OPTIONS: dict[str, Any] = {}
+    """Keyword arguments of ``pyarrow.parquet.write_table`` for this kind of table."""
+
     def __init__(self, path: Path, flush_rows: int = 4000, flush_interval_s: float = 1.0) -> None:
         self.path = path
         self.path.mkdir(parents=True, exist_ok=True)
@@ -86,7 +89,7 @@ class Table:
         table = self._arrow(np.asarray(self._sizes))
         final = self.path / f"part-{self._parts:05d}.parquet"
         tmp = self.path / f".{final.name}.tmp"  # hidden: dataset discovery skips it
-        pq.write_table(table, tmp)
+        pq.write_table(table, tmp, **self.WRITE_OPTIONS)
         os.replace(tmp, final)
         self._parts += 1
         self._cols = {k: [] for k in self._cols}
@@ -137,7 +140,11 @@ class FrameTable(Table):
 
 class WideTable(Table):
     """A table of ``t`` and many float columns ``<prefix>000``, ``<prefix>001``, … (the scene's state: one
-    per ``qpos`` entry), appended as (K, C) blocks: one array per block on the hot path, not C columns."""
+    per ``qpos`` entry), appended as (K, C) blocks: one array per block on the hot path, not C columns.
+    Written without per-column dictionaries and statistics (real numbers, read whole by the renderer: they
+    would only cost; 40 % of a flush of 1700 columns, measured)."""
+
+    WRITE_OPTIONS = {"use_dictionary": False, "write_statistics": False}
 
     def __init__(self, path: Path, prefix: str, flush_rows: int = 4000, flush_interval_s: float = 1.0) -> None:
         super().__init__(path, flush_rows, flush_interval_s)

@@ -50,6 +50,7 @@ At the end of the run (or when the physics diverges, or a station raises or comm
 
 from __future__ import annotations
 
+import gc
 import heapq
 import math
 import time as wallclock
@@ -185,6 +186,8 @@ class MultiRateLoop:
 
     # ----------------------------------------------------------------------------------------- run
     def run(self) -> LoopResult:
+        gc.collect()
+        gc.freeze()  # the set-up's objects (models, specs, stations) are not scanned again by every collection
         start = wallclock.perf_counter()
         tick, t_prev, failed = 0, -1.0, None
         try:
@@ -204,6 +207,8 @@ class MultiRateLoop:
         except StationFailed as e:
             failed = str(e)
             self.log.event(self.plant.time, "run_failed", reason=failed, robot=e.robot, traceback=e.details)
+        finally:
+            gc.unfreeze()
         self._t_end = self._t(tick)
         self._process_frames(self._t_end)  # what was exposed after the last control tick
         for ep in self.plant.open_episodes():
