@@ -1,5 +1,5 @@
 """README's speed table from one ``twin bench --out bench.json``: every key with a target, its value, the
-target and whether it is met, then the machine the run was on.
+target and whether it is met, the figures that explain them (``CONTEXT``), then the machine the run was on.
 
     .venv/bin/python tools/bench_table.py bench.json
 """
@@ -21,10 +21,40 @@ def met(value: float, target: str) -> bool:
     return {"≤": value <= float(bound), "≥": value >= float(bound), "<": value < float(bound)}[op]
 
 
+CONTEXT = (
+    "ch3_sim1_infinity_rtf_kinematic",
+    "bare_mj_step_rtf",
+    "lmpc_step_us_median",
+    "nmpc_step_us_median",
+    "lmpc_step_in_loop_us_median",
+    "nmpc_step_in_loop_us_median",
+    "lmpc_rmse_m",
+    "nmpc_rmse_m",
+    "pso_T_s",
+    "de_T_s",
+    "de_compute_s",
+    "pyswarms_seeded_T_s",
+    "pyswarms_seeded_compute_s",
+    "bare_renderer_fps_640x480",
+    "render_fps_640x480",
+    "sweep_1_worker_s",
+    "sweep_2_workers_s",
+    "scale_100_physics_share",
+    "control_us_per_robot_step.n1",
+    "control_us_per_robot_step.n100",
+    "batch_processes_s",
+    "batch_rollout_s",
+)
+"""Keys without a target that README shows beside the targets (docs: ``twin.bench``'s docstring)."""
+
+
 if __name__ == "__main__":
     bench = json.loads(Path(sys.argv[1]).read_text())
     print("| `twin bench` key | value | target | met |\n|---|---|---|---|")
     for key, target in TARGETS.items():
         if key in bench:
             print(f"| `{key}` | {bench[key]:.3g} | {target} | {'yes' if met(bench[key], target) else 'no'} |")
+    for key in CONTEXT:
+        if key in bench:
+            print(f"| `{key}` | {bench[key]:.3g} | | |")
     print(f"\nOne run on {bench['machine']}.")

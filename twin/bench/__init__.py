@@ -175,6 +175,7 @@ TARGETS = {
     "render_encode_fps_640x480": "≥ 100",
     "render_over_bare_renderer": "≥ 0.9",
     "nmpc_over_lmpc_step": "≥ 50",
+    "nmpc_over_lmpc_step_in_loop": "≥ 50",
     "nmpc_over_lmpc_solve": "≥ 50",
     "pso_compute_s": "≤ 0.3",
     "pso_T_over_best_peer": "≤ 1.0",
