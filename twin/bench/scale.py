@@ -9,7 +9,8 @@ followers in a V behind it (1.2 m and 2.4 m at 150° and 210°, eqs. 3.36–3.39
 
 - ``scale_100_rtf``: real-time factor of the ``scale_100`` loop (physics plant, the lab's sensor, radio
   and driver chain; an estimator and an LMPC per robot, no FDD), one core.
-- ``scale_100_physics_share``: the part of that loop's wall time spent in ``mj_step``.
+- ``scale_100_physics_share``: the part of that loop's wall time spent advancing the physics (the plant's
+  ``advance``: ``mj_step`` and its warning check).
 - ``control_us_per_robot_step.n<N>`` for N = 1, 5, 20, 100 (``team(N)`` on the kinematic plant: the
   plant does not enter the control cost) and ``control_cost_exponent``: b of a least-squares fit of
   N · c(N) ∝ N^b, the stations' whole control cost per period against the team size (linear: b = 1).
