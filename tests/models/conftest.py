@@ -40,6 +40,12 @@ def physics_step_s(request: pytest.FixtureRequest) -> float:
     return float(request.param)
 
 
+@pytest.fixture(scope="session")
+def physics_steps_s() -> tuple[float, ...]:
+    """Every physics step the behaviour tests run at, the robot file's own first [s]."""
+    return PHYSICS_STEPS_S
+
+
 def _compiled(spec: mujoco.MjSpec, timestep_s: float) -> mujoco.MjModel:
     spec.option.timestep = timestep_s
     return spec.compile()

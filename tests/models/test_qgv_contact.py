@@ -110,19 +110,34 @@ def test_spin_in_place_matches_kinematics_within_scrub_bound(scene_model: mujoco
     assert np.abs(log.v_forward_m_s[steady]).max() < 0.02, "q stays put"
 
 
-def test_the_coarse_step_drives_as_the_files_step(scene_model: mujoco.MjModel, model_paths, run_drive) -> None:
-    """A swerving drive (3 ± 2 V antisymmetric at 0.5 Hz, 6 s, ≈ 0.3 m/s) at the test's step against the
-    robot file's own 1 ms step: forward speed within 1 cm/s and heading within 0.5° at every instant
-    (measured at 2 ms: 4.5 mm/s, 0.1°)."""
+COARSE_STEP_DRIVES = {
+    "swerve": lambda t: (3.0 + 2.0 * np.sin(np.pi * t), 3.0 - 2.0 * np.sin(np.pi * t)),
+    "turn": lambda t: (5.0, 2.5) if t < 3.0 else (-2.0, -4.0),
+    "spin": lambda t: (-3.0, 3.0),
+}
+"""6 s drives: a swerve (3 ± 2 V antisymmetric at 0.5 Hz, ≈ 0.25 m/s; the bounds below were first set on it),
+and, chosen after it, a curve forward then backward and a spin in place."""
 
-    def volts(t: float) -> tuple[float, float]:
-        swerve = 2.0 * np.sin(np.pi * t)
-        return 3.0 + swerve, 3.0 - swerve
 
+@pytest.mark.parametrize("drive", list(COARSE_STEP_DRIVES))
+def test_the_coarse_step_drives_as_the_files_step(
+    drive: str, model_paths, physics_steps_s: tuple[float, ...], run_drive
+) -> None:
+    """Each coarser step against the robot file's own: forward speed within 1 cm/s at every instant, and the
+    heading within 1 % of the angle turned, a quarter of the tyre-scrub band the spin test allows
+    (h/(h ± c): ±3.7 %); on the swerve also within 0.5°. Measured at 2 ms: 4.5 / 5.5 / 4.2 mm/s, 0.06 /
+    0.39 / 0.53 % (0.10°, 0.50°, 2.0°)."""
+    volts = COARSE_STEP_DRIVES[drive]
+    fine, *coarse = physics_steps_s
     reference = run_drive(mujoco.MjModel.from_xml_path(str(model_paths["scene"])), volts, 6.0)
-    log = run_drive(scene_model, volts, 6.0)
-    t, t_ref = log.t_s + scene_model.opt.timestep, reference.t_s + 0.001  # a sample is the state after its step
-    v_ref = np.interp(t, t_ref, reference.v_forward_m_s)
-    yaw_ref = np.interp(t, t_ref, reference.yaw_rad)
-    assert np.abs(log.v_forward_m_s - v_ref).max() < 0.01
-    assert np.degrees(np.abs(log.yaw_rad - yaw_ref).max()) < 0.5
+    assert reference.t_s[1] == pytest.approx(fine), "the file's own step is the reference"
+    turned = np.abs(np.diff(reference.yaw_rad)).sum()
+    for step in coarse:
+        spec = mujoco.MjSpec.from_file(str(model_paths["scene"]))
+        spec.option.timestep = step
+        log = run_drive(spec.compile(), volts, 6.0)
+        t, t_ref = log.t_s + step, reference.t_s + fine  # a sample is the state after its step
+        heading = np.abs(log.yaw_rad - np.interp(t, t_ref, reference.yaw_rad)).max()
+        assert np.abs(log.v_forward_m_s - np.interp(t, t_ref, reference.v_forward_m_s)).max() < 0.01
+        assert heading < 0.01 * turned
+        assert drive != "swerve" or np.degrees(heading) < 0.5

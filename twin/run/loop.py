@@ -137,8 +137,7 @@ class MultiRateLoop:
         self.progress = progress
         self._arrivals: list[int] = []  # heap of ticks at which a radio packet arrives
         times = [t for r in robots for t in r.driver.fault_times() + (r.faults.times() if r.faults else [])]
-        # a fault acts from the first tick at or after its time (times off the tick grid round up)
-        self._fault_ticks = sorted({math.ceil(t / self.dt - 1e-9) for t in times})
+        self._fault_ticks = sorted({fault_tick(t, self.dt) for t in times})
         self._was_valid = np.ones(len(robots), dtype=bool)
         self._frames: list[tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []  # exposed, unprocessed
         self._states: list[np.ndarray] = []  # the scene's qpos + mocap_pos at the same exposures (rendering)
@@ -428,6 +427,11 @@ class MultiRateLoop:
                 self._held[i] = 0.0
                 self.plant.set_volts(i, r.driver.volts(self._held[i], t))
                 self.log.event(t, "watchdog_stop", robot=r.name, last_command_s=self._t(int(self._last_rx[i])))
+
+
+def fault_tick(t_s: float, dt_s: float) -> int:
+    """The tick a fault at ``t_s`` acts from: the first at or after it (times off the grid round up)."""
+    return math.ceil(t_s / dt_s - 1e-9)
 
 
 _CONTROL_TABLE = (

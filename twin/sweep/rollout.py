@@ -19,7 +19,6 @@ compares it with the same worlds as a ``twin sweep`` (one process per run).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from pathlib import Path
 from typing import NoReturn
@@ -29,6 +28,7 @@ import numpy as np
 from mujoco import rollout
 
 from controllers.qgv import WHEELS
+from twin.run.loop import fault_tick
 from twin.run.runner import composed_scene, motor_driver
 from twin.run.stations import make_station
 from twin.scenario import OpenLoopCfg, ReplayCfg, Scenario
@@ -61,8 +61,11 @@ def _check(scn: Scenario, scenario_file: Path) -> None:
             refuse(f"faults.{i}.kind", f.kind, "a link fault")
     if scn.watchdog_s is not None:
         refuse("watchdog_s", scn.watchdog_s, "a firmware watchdog")
-    if any(o.moving for o in scn.obstacles) or scn.aerial is not None:
-        refuse("obstacles/aerial", "moving", "a scene that moves by itself")
+    for i, o in enumerate(scn.obstacles):
+        if o.moving:
+            refuse(f"obstacles.{i}.velocity_m_s", o.velocity_m_s, "a scene that moves by itself")
+    if scn.aerial is not None:
+        refuse("aerial.uavs", [u.name for u in scn.aerial.uavs], "UAVs flown by their own controllers")
 
 
 def openloop_controls(scn: Scenario, scenario_file: Path, model: mujoco.MjModel) -> np.ndarray:
@@ -75,13 +78,15 @@ def openloop_controls(scn: Scenario, scenario_file: Path, model: mujoco.MjModel)
     for r in scn.robots:
         station, driver = make_station(r, scn, scenario_file), motor_driver(scn, r.name)
         columns = [model.actuator(f"{r.name}/{w}_motor").id for w in WHEELS]
-        ticks = set(range(0, n_end, n_ctrl)) | {math.ceil(t / dt - 1e-9) for t in driver.fault_times()}
+        ticks = sorted(
+            k for k in set(range(0, n_end, n_ctrl)) | {fault_tick(t, dt) for t in driver.fault_times()} if k < n_end
+        )
         held = np.zeros(2)
-        for tick in sorted(k for k in ticks if k < n_end):
+        for tick, until in zip(ticks, [*ticks[1:], n_end]):  # the volts set at a tick hold until the next
             t = round(tick * dt, 9)
             if tick % n_ctrl == 0:
                 held = np.asarray(station.step(t, np.zeros(2), np.zeros(2)).duty, dtype=float)
-            controls[tick:, columns] = driver.volts(held, t)
+            controls[tick:until, columns] = driver.volts(held, t)
     return controls
 
 

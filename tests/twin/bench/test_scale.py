@@ -39,6 +39,9 @@ def test_each_follower_starts_on_its_slot_behind_its_own_leader(n: int) -> None:
         lx, ly = leader["start"]["x_m"], leader["start"]["y_m"]
         assert f["start"]["x_m"] == pytest.approx(lx + c["distance_m"] * math.cos(bearing), abs=1e-4)
         assert f["start"]["y_m"] == pytest.approx(ly + c["distance_m"] * math.sin(bearing), abs=1e-4)
+
+
+def test_a_team_is_one_robot_or_whole_formations() -> None:
     with pytest.raises(ValueError, match="multiple of 5"):
         team(7)
 
@@ -50,10 +53,11 @@ def test_the_cost_exponent_is_the_slope_of_the_whole_teams_cost() -> None:
 
 
 def test_a_hundred_robots_hold_their_formations(tmp_path: Path) -> None:
-    """4 s of scale_100 as shipped (physics at 2 ms, the lab's sensors): every follower's RMS distance and angle
-    errors from 2 s within the project's formation bound (0.1 m, 5°; measured: ≤ 6.2 cm and ≤ 2.2° to 4 s,
-    ≤ 3.2 cm and ≤ 1.1° to 10 s), no collision, no MuJoCo warning."""
-    scn, path = load_scenario("scale_100", {"duration_s": 4.0})
+    """4 s of scale_100 as shipped (physics at 2 ms, the lab's sensors) on seed 3: every follower's RMS distance
+    and angle errors from 2 s within the project's formation bound (0.1 m, 5°; measured ≤ 7.4 cm, ≤ 2.6°), no
+    collision, no MuJoCo warning. The circles' rate was chosen on seed 0 (the outer followers within their
+    0.5 m/s); no choice was made on seed 3."""
+    scn, path = load_scenario("scale_100", {"duration_s": 4.0, "seed": 3})
     m = run_scenario(scn, path, tmp_path, plots=False).metrics
     assert m["status"] == "ok" and m["collisions"] == 0 and m["mujoco_warnings"] == 0
     distance = [v for k, v in m.items() if k.startswith("formation_distance_error_m.")]
