@@ -28,6 +28,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike
 
+from controllers.numerics import wrap_angles
+
 N_INPUTS = 2
 """m of eq. 5.41: the inputs (v, ω) per robot and interval."""
 
@@ -187,3 +189,62 @@ def design_bounds(
         dt_bounds_s[1],
     )
     return lo, hi
+
+
+def reaching(x: np.ndarray, pose0: np.ndarray, targets: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """Design vectors x (P, F·n·2 + 1) with every robot's v replaced by the nearest v that ends on its target.
+
+    For given ω and Δt the end position is linear in the interval speeds (``integrate``): p(T) = p(0) + A v,
+    A = [a_1 … a_n] (2, n), a_j = Δt·sinc(θ_j/2)·(cos φ̄_j, sin φ̄_j), θ_j = ω_jΔt, φ̄_j the chord's heading.
+    The v closest to the particle's own that satisfies A v = s − p(0) (eq. 5.48 as an equality) is
+    v + Aᵀ(AAᵀ)⁻¹(s − p(0) − A v): for n = 2 the unique solution, for n > 2 the projection onto the
+    solutions. It is clipped to [v_min, v_max·Δt_max/Δt] (a speed above v_max is fine before
+    ``time_scaled`` as long as its scaling keeps Δt ≤ Δt_max); a clipped robot misses its target and the
+    objective's terminal penalty prices it. AAᵀ is regularised by 10⁻¹⁴ of its trace (singular only when
+    every chord is parallel; a robot whose AAᵀ is 0 keeps its v). pose0 (F, 3) [m, m, rad], targets (F, 2) [m]; lower, upper: ``design_bounds``.
+    """
+    x = np.asarray(x, dtype=float)
+    f, n = len(pose0), (x.shape[-1] - 1) // (N_INPUTS * len(pose0))
+    v, w, dt = unpack(x, f, n)  # (P, F, n), (P, F, n), (P,)
+    tau = dt[:, None, None]
+    theta = w * tau
+    heading = pose0[:, 2:3] + np.cumsum(theta, -1) - 0.5 * theta
+    chord = tau * sinc(0.5 * theta)
+    ax, ay = chord * np.cos(heading), chord * np.sin(heading)  # A's rows (P, F, n)
+    rx = targets[:, 0] - pose0[:, 0] - (ax * v).sum(-1)  # residual s − p(0) − A v (P, F) [m]
+    ry = targets[:, 1] - pose0[:, 1] - (ay * v).sum(-1)
+    gxx, gxy, gyy = (ax * ax).sum(-1), (ax * ay).sum(-1), (ay * ay).sum(-1)
+    ridge = 1e-14 * (gxx + gyy)
+    gxx, gyy = gxx + ridge, gyy + ridge
+    det = gxx * gyy - gxy * gxy
+    lx = np.divide(gyy * rx - gxy * ry, det, out=np.zeros_like(det), where=det > 0.0)
+    ly = np.divide(gxx * ry - gxy * rx, det, out=np.zeros_like(det), where=det > 0.0)
+    v_lo, v_hi = unpack(lower, f, n)[0], unpack(upper, f, n)[0]
+    speed = np.clip(v + ax * lx[..., None] + ay * ly[..., None], v_lo, v_hi * (upper[-1] / tau))
+    out = x.copy()
+    out[:, :-1:2] = speed.reshape(len(x), -1)
+    return out
+
+
+def arc_particles(
+    pose0: np.ndarray, targets: np.ndarray, n_intervals: int, lower: np.ndarray, upper: np.ndarray
+) -> np.ndarray:
+    """The "one arc per robot" design (1, m·n·2 + 1): feasible-first seed of the swarm (``plan``).
+
+    From (x, y, φ) the circular arc tangent to φ through the slot s, at distance L and bearing α
+    relative to φ, turns by 2α over the length L·α/sin α (L when α = 0); robot i holds
+    v = (its length)/T, ω = 2α/T on all n intervals, so every robot reaches its slot exactly and at
+    the same T, the smallest for which every v ≤ v_max and |ω| ≤ ω_max (upper bounds of the box;
+    a design below Δt_min is scaled up). Collisions are not considered: the objective's penalty
+    tells whether this seed is feasible (on ch5_sim it is, at T = 11.59 s).
+    """
+    pose0, targets = np.asarray(pose0, dtype=float), np.asarray(targets, dtype=float)
+    d = targets - pose0[:, :2]
+    dist = np.hypot(d[:, 0], d[:, 1])
+    alpha = wrap_angles(np.arctan2(d[:, 1], d[:, 0]) - pose0[:, 2])
+    length = dist * np.where(alpha == 0.0, 1.0, alpha / np.where(alpha == 0.0, 1.0, np.sin(alpha)))
+    v_max = float(upper[:-1:2].min())
+    w_max = min(float(upper[1:-1:2].min()), -float(lower[1:-1:2].max()))
+    total = max(float(length.max()) / v_max, 2.0 * float(np.abs(alpha).max()) / w_max, n_intervals * float(lower[-1]))
+    sigma = np.repeat(np.stack([length / total, 2.0 * alpha / total], -1)[:, None], n_intervals, 1)
+    return np.concatenate([sigma.reshape(-1), [total / n_intervals]])[None]

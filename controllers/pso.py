@@ -18,7 +18,7 @@ Algorithm (one iteration k = 1 … k_max, the swarm evaluated in one batched cal
     x ← clip(x, lower, upper), v ← 0 where x was clipped       (bound handling)
 
 Initial positions are uniform in the box (eq. 5.50), except the rows of ``initial`` (a
-feasible-first seed, e.g. ``reconfiguration.arc_particles``), initial velocities zero (§5.2.4, Step 2).
+feasible-first seed, e.g. ``cptd.arc_particles``), initial velocities zero (§5.2.4, Step 2).
 
 Inertia: eq. 5.53 as printed, (w_max − (w_max − w_min)/k_max)·k, grows with k; the usual linear
 decrease from 0.9 to 0.4 is used (docs/decisions.md, "inertia weight"),

@@ -17,6 +17,15 @@ which T shrinks while every slot stays hit (measured on ch5_sim from uniform swa
 iterations 650 → 544, median T 11.96 → 11.72 s). The penalty is
 exactly zero when every constraint holds, so a feasible particle costs T = n·Δt of its scaling.
 
+Slots by construction (``cptd.reaching``; docs/decisions.md, "terminal slots"): before the scaling each
+robot's v is replaced by the nearest v that ends exactly on its slot for the particle's ω and Δt (the end
+point is linear in v); only a robot whose solution needs v < 0 misses, and the terminal penalty prices
+that. The swarm then searches the turns (for n = 2 the particle's own v no longer matter) instead of a
+1 cm tube around the slots. Measured on ch5_sim_pso's problem (``twin bench``'s, seeds 0–5): T 9.13–9.30 s
+after 124–244 iterations with the penalty alone, 8.701–8.704 s after 69–90 with the slots solved, which
+differential evolution's 2000 generations on the same objective reach (8.7014 s); on the penalty alone DE
+found 8.680 s, spending the 1 cm tolerance that the plans now no longer spend.
+
 Eq. 5.48 fixes each robot's final position relative to the leader; here the slots s_i are absolute
 world positions (the leader's slot is its own end point), which is what the assignment of §4.2.2
 hands over. A tolerance tol_p makes "at the slot" attainable by a stochastic search; ρ_p must exceed
@@ -48,9 +57,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from controllers.cptd import design_bounds, integrate, sample_along, time_scaled, unpack
+from controllers.cptd import arc_particles, design_bounds, integrate, reaching, sample_along, time_scaled, unpack
 from controllers.numerics import wrap_angles
-from controllers.pso import BatchedCost, PSOParams, PSOResult, minimise
+from controllers.pso import PSOParams, PSOResult, minimise
 
 
 @dataclass(frozen=True)
@@ -72,6 +81,9 @@ class ReconfigurationWeights:
     """tol_p [m]."""
     heading_tol_rad: float = 0.05
     """tol_φ [rad]."""
+    solve_terminal_v: bool = True
+    """Each robot's v solved for its slot before the cost is evaluated (``cptd.reaching``, module
+    docstring); False: the slot is reached only through the terminal penalty (the thesis's eq. 5.51)."""
     samples_per_interval: int = 4
     """s: sub-steps per interval of the distance bound (module docstring). Assumption: s = 4 keeps the
     conservatism a·δ²/8 ≤ 2.4 cm for δ = 5.5 s/4 at a = 0.1 m/s². Measured on ch5_sim (n = 2, 300
@@ -79,7 +91,7 @@ class ReconfigurationWeights:
     T (±0.2 %, 6 seeds) because no distance constraint is active there (≥ 1.03 m); on ch5_exp it is."""
 
 
-class _Objective:
+class ReconfigurationObjective:
     """The batched cost of the module docstring; ``make_objective`` builds it."""
 
     def __init__(
@@ -108,6 +120,7 @@ class _Objective:
         self.cos0, self.sin0 = np.cos(pose0[:, 2])[:, None], np.sin(pose0[:, 2])[:, None]
         self.b = float(body_offset_m)
         d_obst = np.full(len(obstacles), self.D) if obstacle_distance_m is None else obstacle_distance_m
+        self.d_obst = d_obst
         self.required = np.concatenate([np.full(len(self.pairs), self.D), np.tile(d_obst, self.m)])[:, None]
         self._work: dict[int, dict[str, np.ndarray]] = {}
 
@@ -132,9 +145,17 @@ class _Objective:
             self._work[p] = work
         return work
 
+    def design(self, x: np.ndarray) -> np.ndarray:
+        """The design the cost of particles x (P, m·n·2 + 1) is evaluated at: v solved for the slots
+        (``ReconfigurationWeights.solve_terminal_v``), then the fastest time scaling."""
+        x = np.asarray(x, dtype=float).reshape(-1, self.lower.size)
+        if self.w8.solve_terminal_v:
+            x = reaching(x, self.pose0, self.targets, self.lower, self.upper)
+        return time_scaled(x, self.lower, self.upper)
+
     def __call__(self, x: np.ndarray) -> np.ndarray:
         m, n, s, w8 = self.m, self.n, self.s, self.w8
-        x = time_scaled(np.asarray(x, dtype=float), self.lower, self.upper)
+        x = self.design(x)
         p = len(x)
         work = self._buffers(p)
         sigma = x[:, :-1].reshape(p, m, n, 2)
@@ -236,7 +257,7 @@ def make_objective(
     bounds: tuple[np.ndarray, np.ndarray] | None = None,
     body_offset_m: float = 0.0,
     obstacle_distance_m: np.ndarray | None = None,
-) -> BatchedCost:
+) -> ReconfigurationObjective:
     """The batched cost (P, m·n·2 + 1) → (P,) [s] of the module docstring.
 
     pose0 (m, 3): start poses (x [m], y [m], φ [rad]); targets (m, 2): slots [m]; n_intervals: n;
@@ -258,31 +279,7 @@ def make_objective(
     box = bounds if bounds is not None else design_bounds(m, n_intervals)
     d_obst = None if obstacle_distance_m is None else np.asarray(obstacle_distance_m, dtype=float).reshape(len(obst))
     w8 = weights or ReconfigurationWeights()
-    return _Objective(pose0, targets, n_intervals, D, w8, yaw_star, obst, box, body_offset_m, d_obst)
-
-
-def arc_particles(
-    pose0: np.ndarray, targets: np.ndarray, n_intervals: int, lower: np.ndarray, upper: np.ndarray
-) -> np.ndarray:
-    """The "one arc per robot" design (1, m·n·2 + 1): feasible-first seed of the swarm (``plan``).
-
-    From (x, y, φ) the circular arc tangent to φ through the slot s, at distance L and bearing α
-    relative to φ, turns by 2α over the length L·α/sin α (L when α = 0); robot i holds
-    v = (its length)/T, ω = 2α/T on all n intervals, so every robot reaches its slot exactly and at
-    the same T, the smallest for which every v ≤ v_max and |ω| ≤ ω_max (upper bounds of the box;
-    a design below Δt_min is scaled up). Collisions are not considered: the objective's penalty
-    tells whether this seed is feasible (on ch5_sim it is, at T = 11.59 s).
-    """
-    pose0, targets = np.asarray(pose0, dtype=float), np.asarray(targets, dtype=float)
-    d = targets - pose0[:, :2]
-    dist = np.hypot(d[:, 0], d[:, 1])
-    alpha = wrap_angles(np.arctan2(d[:, 1], d[:, 0]) - pose0[:, 2])
-    length = dist * np.where(alpha == 0.0, 1.0, alpha / np.where(alpha == 0.0, 1.0, np.sin(alpha)))
-    v_max = float(upper[:-1:2].min())
-    w_max = min(float(upper[1:-1:2].min()), -float(lower[1:-1:2].max()))
-    total = max(float(length.max()) / v_max, 2.0 * float(np.abs(alpha).max()) / w_max, n_intervals * float(lower[-1]))
-    sigma = np.repeat(np.stack([length / total, 2.0 * alpha / total], -1)[:, None], n_intervals, 1)
-    return np.concatenate([sigma.reshape(-1), [total / n_intervals]])[None]
+    return ReconfigurationObjective(pose0, targets, n_intervals, D, w8, yaw_star, obst, box, body_offset_m, d_obst)
 
 
 TRAJECTORY_PERIOD_S = 0.01
@@ -344,10 +341,12 @@ def plan(
 ) -> ReconfigurationPlan:
     """Minimise ``make_objective`` with ``pso.minimise`` (default box: ``cptd.design_bounds``).
 
-    The swarm is uniform in the box (eq. 5.50) except its first particle, ``arc_particles``
+    The swarm is uniform in the box (eq. 5.50) except its first particle, ``cptd.arc_particles``
     (feasible-first seed: the swarm starts from a plan that reaches every slot; measured effect in
-    ``controllers/pso.py``). restarts: when a run ends infeasible, run again at most this many times
-    from a fresh swarm and keep the first feasible result (else the cheapest). Run r ≥ 1 draws from
+    ``controllers/pso.py``). restarts: when a run ends infeasible or stopped without improving on its
+    initial swarm (the stall rule can end a run at the seed before the contracted swarm finds a better
+    plan), run again at most this many times from a fresh swarm and keep the cheapest feasible result
+    (else the cheapest). Run r ≥ 1 draws from
     ``default_rng([seed, r])`` (seed = ``pso_params.seed``), so the call is a function of its
     arguments.
     """
@@ -372,13 +371,13 @@ def plan(
     for attempt in range(max(int(restarts), 0) + 1):
         gen = rng if attempt == 0 else np.random.default_rng([params.seed, attempt])
         res = minimise(cost, lower, upper, params, gen, initial=seed)
-        if best is None or res.cost < best.cost:
+        feasible = _is_feasible(res, cost)
+        if best is None or (feasible, -res.cost) > (_is_feasible(best, cost), -best.cost):
             best = res
-        if _is_feasible(res, lower, upper, m, n_intervals):
-            best = res
+        if feasible and res.cost < res.history[0]:
             break
     assert best is not None
-    v, w, dt_scaled = unpack(time_scaled(best.x, lower, upper), m, n_intervals)
+    v, w, dt_scaled = unpack(cost.design(best.x)[0], m, n_intervals)
     dt = float(dt_scaled)
     t, trajectory, body = _sampled(pose0, v, w, dt, n_intervals, body_offset_m)
     return ReconfigurationPlan(
@@ -389,27 +388,17 @@ def plan(
         t,
         trajectory,
         _constraint_distance(body, obstacles, obstacle_distance_m, D),
-        _is_feasible(best, lower, upper, m, n_intervals),
+        _is_feasible(best, cost),
         best,
     )
 
 
-def design_min_distance(
-    x: np.ndarray,
-    pose0: np.ndarray,
-    n_intervals: int,
-    D: float,
-    bounds: tuple[np.ndarray, np.ndarray],
-    obstacles: np.ndarray | None = None,
-    body_offset_m: float = 0.0,
-    obstacle_distance_m: np.ndarray | None = None,
-) -> float:
-    """``ReconfigurationPlan.min_distance_m`` of any optimiser's design x, sampled as ``plan`` samples its own
-    (``twin bench`` compares optimisers on it); the arguments are ``make_objective``'s."""
-    pose0 = np.asarray(pose0, dtype=float)
-    v, w, dt = unpack(time_scaled(x, *bounds), len(pose0), n_intervals)
-    body = _sampled(pose0, v, w, float(dt), n_intervals, body_offset_m)[2]
-    return _constraint_distance(body, obstacles, obstacle_distance_m, D)
+def design_min_distance(x: np.ndarray, cost: ReconfigurationObjective) -> float:
+    """``ReconfigurationPlan.min_distance_m`` of any optimiser's particle x on ``cost`` (at ``cost.design(x)``),
+    sampled as ``plan`` samples its own (``twin bench`` compares optimisers on it)."""
+    v, w, dt = unpack(cost.design(x)[0], cost.m, cost.n)
+    body = _sampled(cost.pose0, v, w, float(dt), cost.n, cost.b)[2]
+    return _constraint_distance(body, cost.obstacles, cost.d_obst, cost.D)
 
 
 def _sampled(
@@ -444,7 +433,7 @@ def _min_distance(xy: np.ndarray, obstacles: np.ndarray, excess_m: np.ndarray | 
     return float(min(gaps)) if gaps else math.inf
 
 
-def _is_feasible(res: PSOResult, lower: np.ndarray, upper: np.ndarray, m: int, n_intervals: int) -> bool:
-    """Zero penalty: the cost equals n·Δt of the time-scaled design (to rounding)."""
-    dt = float(unpack(time_scaled(res.x, lower, upper), m, n_intervals)[2])
-    return bool(res.cost <= n_intervals * dt * (1 + 1e-12))
+def _is_feasible(res: PSOResult, cost: ReconfigurationObjective) -> bool:
+    """Zero penalty: the cost equals n·Δt of the design it was evaluated at (to rounding)."""
+    dt = float(cost.design(res.x)[0, -1])
+    return bool(res.cost <= cost.n * dt * (1 + 1e-12))

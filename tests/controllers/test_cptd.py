@@ -9,6 +9,7 @@ from controllers.cptd import (
     design_bounds,
     integrate,
     pack,
+    reaching,
     sample_along,
     time_scaled,
     unpack,
@@ -84,9 +85,10 @@ def test_penalty_zero_exactly_when_constraints_hold() -> None:
 
     At half speed they stop 0.5 m short: evaluated at its time scaling (v = 0.5 m/s, Δt/2, same
     0.5 m short paths) the cost is n·Δt/2 plus the terminal penalty ρ_p(0.5 − tol_p) per robot;
-    D above the 2 m gap: ρ_c (D − 2) is added.
+    D above the 2 m gap: ρ_c (D − 2) is added. The penalty alone (slots not solved for, so the short
+    design stays short).
     """
-    weights = ReconfigurationWeights()
+    weights = ReconfigurationWeights(solve_terminal_v=False)
     pose0 = np.array([[0.0, 0.0, 0.0], [0.0, 2.0, 0.0]])
     targets = np.array([[1.0, 0.0], [1.0, 2.0]])
     n, dt = 2, 1.0
@@ -152,7 +154,9 @@ def test_distance_bound_is_below_the_continuous_minimum_and_tight() -> None:
     pose0 = np.array([[0.0, 0.0, 0.3], [2.0, 0.5, 2.5]])
     targets = np.zeros((2, 2))
     n, s, D = 2, 3, 10.0
-    weights = ReconfigurationWeights(terminal_s_per_m=0.0, collision_s_per_m=1.0, samples_per_interval=s)
+    weights = ReconfigurationWeights(
+        terminal_s_per_m=0.0, collision_s_per_m=1.0, samples_per_interval=s, solve_terminal_v=False
+    )
     cost = make_objective(pose0, targets, n, D, weights)
     lo, hi = design_bounds(2, n)
     x = lo + np.random.default_rng(7).random((200, lo.size)) * (hi - lo)
@@ -184,3 +188,58 @@ def test_piecewise_arcs_follow_a_fine_integration_of_eq_2_4():
         h = 1e-5
         np.testing.assert_allclose((path.eval(t + h)[0] - path.eval(t - h)[0]) / (2 * h), path.eval(t)[1], atol=1e-6)
         np.testing.assert_allclose((path.eval(t + h)[1] - path.eval(t - h)[1]) / (2 * h), path.eval(t)[2], atol=1e-5)
+
+
+def test_reaching_ends_every_robot_on_its_slot() -> None:
+    """``reaching``: for the particles' own ω and Δt, the replaced v end each robot on its slot (checked by
+    ``integrate``, the exact unicycle). For n = 2 this v is the one the slots were made from; for n = 3 it
+    is the nearest to the particle's own among those that reach (least squares on the end point's linear
+    map, built here from ``integrate`` with unit speeds), or, where that one would drive backwards, clipped
+    to v ≥ 0 (then it misses, which the objective prices)."""
+    rng = np.random.default_rng(11)
+    pose0 = np.column_stack([rng.normal(size=(3, 2)), rng.uniform(-np.pi, np.pi, 3)])
+    unclipped = 0
+    for n in (2, 3):
+        lo, hi = design_bounds(3, n)
+        made = lo + rng.random((50, lo.size)) * (hi - lo)  # the designs that define the slots
+        v_made, w, dt = unpack(made, 3, n)
+        ends = integrate(pose0, v_made, w, np.repeat(dt[:, None], 3, 1))[..., -1, :2]  # (50, 3, 2)
+        x = made.copy()
+        x[:, :-1:2] = rng.random((50, 3 * n)) * 0.5  # other speeds, same turns and Δt
+        for k in range(len(x)):  # one slot set per design
+            v, w_k, dt_k = unpack(reaching(x[k : k + 1], pose0, ends[k], lo, hi)[0], 3, n)
+            np.testing.assert_array_equal(w_k, w[k])
+            reached = integrate(pose0, v, w_k, np.full(3, dt_k))[:, -1, :2]
+            for i in range(3):
+                unit = integrate(pose0[i], np.eye(n), np.tile(w_k[i], (n, 1)), np.full(n, dt_k))[:, -1, :2]
+                a = unit.T - pose0[i, :2, None]  # column j: where v_j = 1 alone moves the end
+                own = unpack(x[k], 3, n)[0][i]
+                nearest = own + np.linalg.lstsq(a, ends[k, i] - pose0[i, :2] - a @ own, rcond=None)[0]
+                if np.all(nearest >= 0.0):
+                    unclipped += 1
+                    np.testing.assert_allclose(reached[i], ends[k, i], atol=1e-9)
+                    np.testing.assert_allclose(v[i], v_made[k, i] if n == 2 else nearest, atol=1e-6)
+                else:
+                    assert np.all(v[i] >= 0.0) and np.any(v[i] == 0.0)
+    assert unclipped >= 200, unclipped  # of 300 robot-designs
+
+
+def test_objective_solves_the_slots_and_prices_what_it_cannot_reach() -> None:
+    """With the slots solved for (the default) a design costs what the penalty alone charges its reaching
+    design. A slot 1 m straight behind a robot that does not turn (ω = 0) needs v < 0: v is clipped to 0,
+    the robot stays, its scaling is Δt_min = 0.05 s, and the cost is n·Δt_min + ρ_p(1 m − tol_p)."""
+    pose0 = np.array([[0.0, 0.0, 0.0], [0.0, 3.0, 0.0]])
+    targets = np.array([[1.5, 0.8], [-1.0, 3.0]])
+    n = 2
+    lo, hi = design_bounds(2, n)
+    x = lo + np.random.default_rng(12).random((30, lo.size)) * (hi - lo)
+    solved = make_objective(pose0, targets, n, 0.5)
+    alone = make_objective(pose0, targets, n, 0.5, ReconfigurationWeights(solve_terminal_v=False))
+    np.testing.assert_allclose(solved(x), alone(reaching(x, pose0, targets, lo, hi)), rtol=1e-12)
+    lo1, hi1 = design_bounds(1, n)
+    straight = pack(np.full((1, n), 0.3), np.zeros((1, n)), 2.0)[None]
+    behind = np.array([[-1.0, 0.0]])
+    np.testing.assert_array_equal(unpack(reaching(straight, pose0[:1], behind, lo1, hi1)[0], 1, n)[0], 0.0)
+    w8 = ReconfigurationWeights()
+    cost = make_objective(pose0[:1], behind, n, 0.5)(straight)
+    np.testing.assert_allclose(cost, n * lo1[-1] + w8.terminal_s_per_m * (1.0 - w8.position_tol_m), rtol=1e-12)

@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from controllers.cptd import design_bounds
 from controllers.pso import PSOParams, minimise
-from controllers.reconfiguration import ReconfigurationWeights, design_min_distance, plan
+from controllers.reconfiguration import ReconfigurationWeights, design_min_distance, make_objective, plan
 
 
 def _bowl(x: np.ndarray) -> np.ndarray:
@@ -64,7 +63,8 @@ def test_straight_line_minimum_time() -> None:
     """One robot, free space, slot L = 2 m straight ahead, heading aligned.
 
     Analytic minimum under v ≤ v_max = 0.5 m/s and the terminal tolerance: T* = (L − tol_p)/v_max
-    = 3.98 s (v = v_max, ω = 0 on every interval). PSO must reach a feasible plan within 2 %.
+    = 3.98 s (v = v_max, ω = 0 on every interval); with the slots solved for (the default) the plan ends on
+    the slot, L/v_max = 4 s. PSO must reach a feasible plan within 0.5 % of that (seeds 0–4: 4.000 s).
     """
     weights = ReconfigurationWeights()
     length = 2.0
@@ -72,7 +72,7 @@ def test_straight_line_minimum_time() -> None:
     result = plan(np.zeros((1, 3)), np.array([[length, 0.0]]), 2, 0.5, weights, PSOParams(seed=0))
     assert result.feasible
     total = 2 * result.dt_s
-    assert t_star - 1e-9 <= total <= 1.02 * t_star
+    assert t_star - 1e-9 <= total <= 1.005 * length / 0.5
 
 
 def test_design_min_distance_is_the_plans_own() -> None:
@@ -82,8 +82,7 @@ def test_design_min_distance_is_the_plans_own() -> None:
     pose0 = np.array([[0.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
     targets = np.array([[2.0, 0.0], [2.0, 1.0]])
     fixed, apart = np.array([[4.0, 0.5]]), np.array([0.7])
-    result = plan(
-        pose0, targets, 2, 0.5, None, PSOParams(seed=0), obstacles=fixed, body_offset_m=0.14, obstacle_distance_m=apart
-    )
-    d = design_min_distance(result.pso.x, pose0, 2, 0.5, design_bounds(2, 2), fixed, 0.14, apart)
+    problem = {"obstacles": fixed, "body_offset_m": 0.14, "obstacle_distance_m": apart}
+    result = plan(pose0, targets, 2, 0.5, None, PSOParams(seed=0), **problem)
+    d = design_min_distance(result.pso.x, make_objective(pose0, targets, 2, 0.5, **problem))
     assert result.feasible and d == result.min_distance_m and 0.5 <= d <= 1.0 + 1e-12

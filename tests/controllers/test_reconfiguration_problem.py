@@ -21,11 +21,11 @@ from controllers.reconfiguration import (
 
 CH5_SIM_N_INTERVALS = 2
 """n for the ch5_sim problem (the thesis gives none; its Δt ≈ 2.75 s suggests n = 4). Measured with
-``plan`` and the default parameters, seeds 0–9, one core (median / max compute, feasible, median T):
-n = 1: infeasible (T ≤ 10 s by Δt ≤ 10 s, the arc needs 11.59 s); n = 2: 0.15 / 0.30 s, 10/10,
-11.50 s; n = 3: 0.14 / 0.26 s, 10/10, 11.51 s; n = 4: 0.22 / 0.59 s, 10/10, 11.51 s; n = 6:
-0.39 / 0.77 s, 10/10, 11.52 s. More intervals buy no shorter T from this swarm and cost time,
-so n = 2 (17 design variables), which still lets each robot bend its path once."""
+``plan`` and the default parameters, seeds 0–9, one core (median / max compute, feasible, median T,
+worst T): n = 1: infeasible (T ≤ 10 s by Δt ≤ 10 s, the arc needs 11.59 s); n = 2: 0.21 / 0.36 s, 10/10,
+11.04 s, 11.13 s; n = 3: 0.34 / 0.46 s, 10/10, 11.02 s, 11.16 s; n = 4: 0.43 / 0.61 s, 10/10, 11.14 s,
+11.59 s; n = 6: 0.62 / 0.89 s, 10/10, 11.18 s, 11.59 s. More intervals buy no shorter T from this swarm
+and cost time, so n = 2 (17 design variables), which still lets each robot bend its path once."""
 
 
 def ch5_sim_problem(
@@ -131,7 +131,7 @@ def _check_plan(
 
 
 def test_ch5_sim_plan_is_feasible_along_the_whole_trajectory() -> None:
-    """Seed 1 (about 130 iterations): ``_check_plan``, and T is within T_FACTOR of
+    """Seed 1 (about 150 iterations): ``_check_plan``, and T is within T_FACTOR of
     max_i ‖s_i − p_i‖ / v_max."""
     pose0, targets, obstacles, n, D = ch5_sim_problem()
     result = plan(pose0, targets, n, D, pso_params=PSOParams(seed=1), obstacles=obstacles)
@@ -167,7 +167,8 @@ def test_ch5_exp_plan_is_feasible_with_the_collision_constraint_active() -> None
 
 def test_objective_terminal_position_matches_integrate() -> None:
     """The objective's recurrence reaches ``cptd.integrate``'s end points: with the slots set to
-    those end points the cost is n·Δt exactly; 0.5 m off in x it adds ρ_p(0.5 − tol_p) per robot."""
+    those end points the cost is n·Δt exactly; 0.5 m off in x it adds ρ_p(0.5 − tol_p) per robot (the
+    penalty alone: with the slots solved for, the design would be changed to reach them)."""
     pose0 = np.array([[0.3, -1.0, 0.4], [-2.0, 1.0, -2.9]])
     n = 3
     lo, hi = design_bounds(2, n)
@@ -176,9 +177,24 @@ def test_objective_terminal_position_matches_integrate() -> None:
     x = time_scaled(x, lo, hi)
     v, w, dt = unpack(x[0], 2, n)
     end = integrate(pose0, v, w, np.full(2, dt))[:, -1, :2]
-    weights = ReconfigurationWeights()
+    weights = ReconfigurationWeights(solve_terminal_v=False)
     far = np.array([[50.0, 50.0]])  # an obstacle that never matters
     at_slot = make_objective(pose0, end, n, 0.5, weights, obstacles=far)(x)
     np.testing.assert_allclose(at_slot, n * dt, rtol=1e-12)
     off = make_objective(pose0, end + [0.5, 0.0], n, 0.5, weights, obstacles=far)(x)
     np.testing.assert_allclose(off, n * dt + 2 * weights.terminal_s_per_m * (0.5 - weights.position_tol_m), atol=1e-9)
+
+
+def test_solving_the_slots_shortens_the_ch5_sim_plan() -> None:
+    """Seeds 10–12 (no choice was made on them): with each robot's v solved for its slot (``cptd.reaching``,
+    the default) every plan is feasible, ends on its slots to a micrometre instead of within tol_p, and
+    is at least 0.3 s shorter than the same swarm's plan with the terminal penalty alone (measured 10.98–11.02
+    s against 11.45–11.55 s)."""
+    pose0, targets, obstacles, n, D = ch5_sim_problem()
+    alone = ReconfigurationWeights(solve_terminal_v=False)
+    for seed in (10, 11, 12):
+        solved = plan(pose0, targets, n, D, pso_params=PSOParams(seed=seed), obstacles=obstacles)
+        _check_plan(solved, pose0, targets, obstacles, D)
+        np.testing.assert_allclose(solved.poses[:, -1, :2], targets, atol=1e-6)
+        penalised = plan(pose0, targets, n, D, alone, PSOParams(seed=seed), obstacles=obstacles)
+        assert penalised.feasible and solved.duration_s <= penalised.duration_s - 0.3, (seed, solved.duration_s)

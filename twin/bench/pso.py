@@ -49,7 +49,8 @@ def pso_figures(tmp: Path) -> dict[str, Any]:
     the run: ``pso_plan_equals_run`` says it found the run's plan), by pyswarms' GlobalBestPSO and by scipy's
     differential_evolution on the same objective and budget.
 
-    Fair comparison: the same objective object (time-scaled, ``reconfiguration`` docstring), the same
+    Fair comparison: the same objective object (slots solved for and time-scaled, ``reconfiguration``
+    docstring), the same
     swarm (300 particles, c1 = c2 = 2, w 0.9 → 0.4 linearly: pyswarms' ``lin_variation`` can only
     ramp over its whole run, ours ramps over 50 iterations and holds 0.4), walls on the bounds
     (pyswarms "nearest"; it takes one scalar velocity clamp for all coordinates, so none), and the
@@ -69,10 +70,10 @@ def pso_figures(tmp: Path) -> dict[str, Any]:
     """
     from scipy.optimize import differential_evolution
 
-    from controllers.cptd import design_bounds, time_scaled, unpack
+    from controllers.cptd import arc_particles, design_bounds
     from controllers.footprint import BODY_CENTRE_BEHIND_Q_M
     from controllers.pso import PSOParams
-    from controllers.reconfiguration import arc_particles, design_min_distance, make_objective, plan
+    from controllers.reconfiguration import design_min_distance, make_objective, plan
 
     pose0, targets, obstacles, n, D, event = reconfiguration_problem("ch5_sim_pso", tmp)
     m = len(pose0)
@@ -83,16 +84,13 @@ def pso_figures(tmp: Path) -> dict[str, Any]:
     apart = np.array(event["obstacle_distance_m"])
     cost = make_objective(pose0, targets, n, D, obstacles=obstacles, body_offset_m=body, obstacle_distance_m=apart)
 
-    def min_distance(x: np.ndarray) -> float:
-        return design_min_distance(x, pose0, n, D, (lower, upper), obstacles, body, apart)
-
     def figures(name: str, x: np.ndarray, c: float) -> dict[str, Any]:
-        dt = float(unpack(time_scaled(x, lower, upper), m, n)[2])
+        dt = float(cost.design(x)[0, -1])
         return {
             f"{name}_cost": c,
             f"{name}_T_s": n * dt,
             f"{name}_violation_s": max(c - n * dt, 0.0),
-            f"{name}_min_distance_m": min_distance(x),
+            f"{name}_min_distance_m": design_min_distance(x, cost),
         }
 
     start = time.perf_counter()
