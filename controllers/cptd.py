@@ -201,7 +201,8 @@ def reaching(x: np.ndarray, pose0: np.ndarray, targets: np.ndarray, lower: np.nd
     solutions. It is clipped to [v_min, v_max·Δt_max/Δt] (a speed above v_max is fine before
     ``time_scaled`` as long as its scaling keeps Δt ≤ Δt_max); a clipped robot misses its target and the
     objective's terminal penalty prices it. AAᵀ is regularised by 10⁻¹⁴ of its trace (singular only when
-    every chord is parallel; a robot whose AAᵀ is 0 keeps its v). pose0 (F, 3) [m, m, rad], targets (F, 2) [m]; lower, upper: ``design_bounds``.
+    every chord is parallel; a robot whose AAᵀ is 0 keeps its v). pose0 (F, 3) [m, m, rad], targets (F, 2)
+    [m]; lower, upper: ``design_bounds``.
     """
     x = np.asarray(x, dtype=float)
     f, n = len(pose0), (x.shape[-1] - 1) // (N_INPUTS * len(pose0))
