@@ -18,7 +18,7 @@ pose ``(x, y, z, yaw)``, world velocity ``(vx, vy, wz)``, wheel angles and speed
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Protocol
 
 import mujoco
@@ -286,6 +286,14 @@ class KinematicPlant(_FrameReadouts):
         self._wheel_angle = np.zeros((self.n_robots, 2))
         self._steps = 0
         self.warnings = 0
+        column = {f.name: np.array([getattr(g, f.name) for g in self.geometry]) for f in fields(DriveGeometry)}
+        self._k, self._r_ohm, self._b, self._gear = (
+            column[a][:, None] for a in ("motor_const", "resistance_ohm", "motor_damping_nms", "gear")
+        )
+        self._radius, self._half = column["wheel_radius_m"], column["half_axle_m"]
+        self._frame = np.zeros((self.n_robots, FRAME_WIDTH))
+        self._frame[:, FRAME_LAYOUT["pos"].start + 2] = self._z
+        self._stale = True  # the held voltages changed since ``_refresh``
 
     @property
     def time(self) -> float:
@@ -293,22 +301,25 @@ class KinematicPlant(_FrameReadouts):
 
     def set_volts(self, robot: int, volts: np.ndarray) -> None:
         self._volts[robot] = volts
+        self._stale = True
 
-    def _wheel_speeds(self) -> np.ndarray:
-        return np.array([g.steady_wheel_speed(v) for g, v in zip(self.geometry, self._volts)])
-
-    def _body_rates(self) -> tuple[np.ndarray, np.ndarray]:
-        ws = self._wheel_speeds()
-        r = np.array([g.wheel_radius_m for g in self.geometry])
-        h = np.array([g.half_axle_m for g in self.geometry])
-        v = r * (ws[:, 0] + ws[:, 1]) / 2  # eqs. 2.5–2.6 inverted
-        w = r * (ws[:, 1] - ws[:, 0]) / (2 * h)
-        return v, w
+    def _refresh(self) -> None:
+        """Every robot's wheel speeds, currents and body rates (v, ω) at its held voltages: the arithmetic of
+        ``DriveGeometry.steady_wheel_speed`` / ``steady_current`` (eqs. 4.3–4.4 at rest) and of eqs. 2.5–2.6
+        inverted, for the whole team at once and only when a voltage changed."""
+        k, b, gear = self._k, self._b, self._gear
+        ws = k * self._volts / (self._r_ohm * b + k * k) / gear
+        self._ws, self._currents = ws, b * ws * gear / k
+        self._v = self._radius * (ws[:, 0] + ws[:, 1]) / 2
+        self._w = self._radius * (ws[:, 1] - ws[:, 0]) / (2 * self._half)
+        self._stale = False
 
     def advance(self, nstep: int) -> None:
         """Exact integration of eq. 2.4 over nstep·dt with constant (v, ω)."""
+        if self._stale:
+            self._refresh()
         tau = nstep * self.dt
-        v, w = self._body_rates()
+        v, w = self._v, self._w
         x, y, th = self._pose.T
         small = np.abs(w * tau) < 1e-9
         w_safe = np.where(small, 1.0, w)
@@ -316,7 +327,7 @@ class KinematicPlant(_FrameReadouts):
         dx = np.where(small, v * tau * np.cos(th + w * tau / 2), v / w_safe * (np.sin(th1) - np.sin(th)))
         dy = np.where(small, v * tau * np.sin(th + w * tau / 2), -v / w_safe * (np.cos(th1) - np.cos(th)))
         self._pose = np.column_stack([x + dx, y + dy, wrap_angles(th1)])
-        self._wheel_angle += self._wheel_speeds() * tau
+        self._wheel_angle += self._ws * tau
         self._steps += nstep
 
     def scene_state(self) -> None:
@@ -334,27 +345,19 @@ class KinematicPlant(_FrameReadouts):
         return d
 
     def frame(self) -> np.ndarray:
-        v, w = self._body_rates()
-        th = self._pose[:, 2]
-        n = self.n_robots
-        zeros = np.zeros(n)
-        quat = np.column_stack([np.cos(th / 2), zeros, zeros, np.sin(th / 2)])
-        lin = np.column_stack([v * np.cos(th), v * np.sin(th), zeros])
-        ang = np.column_stack([zeros, zeros, w])
-        currents = np.array([g.steady_current(vv) for g, vv in zip(self.geometry, self._volts)])
-        return np.hstack(
-            [
-                self._pose[:, :2],
-                self._z[:, None],
-                quat,
-                self._wheel_angle,
-                lin,
-                ang,
-                self._wheel_speeds(),
-                currents,
-                self._volts,
-            ]
-        )
+        """Raw per-robot state (N, FRAME_WIDTH), see :data:`FRAME_LAYOUT` (a fresh array): level, the yaw
+        quaternion (cos φ/2, 0, 0, sin φ/2), world velocity v·(cos φ, sin φ, 0), body rate (0, 0, ω)."""
+        if self._stale:
+            self._refresh()
+        f, th, lay = self._frame, self._pose[:, 2], FRAME_LAYOUT
+        f[:, 0:2] = self._pose[:, :2]
+        quat, lin, ang = lay["quat"].start, lay["lin_vel"].start, lay["ang_vel"].start
+        f[:, quat], f[:, quat + 3] = np.cos(th / 2), np.sin(th / 2)
+        f[:, lay["wheel_angle"]] = self._wheel_angle
+        f[:, lin], f[:, lin + 1] = self._v * np.cos(th), self._v * np.sin(th)
+        f[:, ang + 2] = self._w
+        f[:, lay["wheel_speed"]], f[:, lay["current"]], f[:, lay["volts"]] = self._ws, self._currents, self._volts
+        return f.copy()
 
     def contacts(self, t: float) -> ContactReport:
         """The kinematic plant has no contact model: robots pass through obstacles (as in the thesis) and
