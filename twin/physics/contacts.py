@@ -98,6 +98,7 @@ class ContactMonitor:
         self._dt = float(model.opt.timestep)
         self._t_last = -np.inf
         self._sensor_pairs, self._times, self._values = self._history_index(model, robot_names, entity)
+        self._forces = self._values[..., 0]  # (S, n): the normal force of each sensor's history
 
     def _history_index(
         self, model: mujoco.MjModel, robot_names: list[str], entity: list[str | None]
@@ -127,9 +128,9 @@ class ContactMonitor:
     def _between(self, data: mujoco.MjData, t: float) -> dict[tuple[int, int], tuple[float, float, float, float]]:
         """Pairs in contact at a physics step since the last exposure: (first step [s], last step [s], largest
         normal force [N], deepest penetration [m])."""
-        if not self._sensor_pairs:
-            return {}
         h = data.history
+        if not self._sensor_pairs or not (h[self._forces] > 0).any():  # the usual exposure: nothing touched
+            return {}
         times, values = h[self._times], h[self._values]
         hit = (values[..., 0] > 0) & (times >= self._t_last - 1e-9) & (times < t - 1e-9)
         out: dict[tuple[int, int], tuple[float, float, float, float]] = {}
