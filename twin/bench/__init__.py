@@ -43,10 +43,11 @@ compare. Each figure is the median of ``repeats`` interleaved repetitions.
   ``twin render`` comes to the renderer's own limit.
 - ``pso_compute_s``, ``pso_iterations``, ``pso_T_s``, ``pso_dt_s``, ``pso_feasible``, ``pso_min_distance_m``,
   ``pyswarms_*``, ``pyswarms_seeded_*``, ``de_*``, ``pso_speedup_vs_pyswarms``,
-  ``pso_speedup_vs_pyswarms_seeded``, ``pso_speedup_vs_de``: the ch5_sim reconfiguration solved by
+  ``pso_speedup_vs_pyswarms_seeded``, ``pso_speedup_vs_de``: the ch5_sim reconfiguration (its objective with
+  the slots solved for, ``controllers.reconfiguration``) solved by
   ``controllers.pso`` (via ``reconfiguration.plan``), by pyswarms' GlobalBestPSO (from its own and
   from our initial swarm) and by scipy's differential_evolution on the same objective and budget, one
-  run each (``_pso_figures``; pyswarms is skipped with a note when it is not installed);
+  run each (``twin.bench.pso.pso_figures``; pyswarms is skipped with a note when it is not installed);
   ``pso_T_over_best_peer`` and ``pso_speedup_vs_best_peer``: this PSO's final T over the best feasible
   peer's, and the fastest peer's compute time over this PSO's (``twin.bench.pso.best_peer_figures``).
 - ``sweep_1_worker_s``, ``sweep_2_workers_s``, ``sweep_speedup_2_workers``: one campaign on one and on two
