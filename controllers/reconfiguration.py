@@ -21,10 +21,10 @@ Slots by construction (``cptd.reaching``; docs/decisions.md, "terminal slots"): 
 robot's v is replaced by the nearest v that ends exactly on its slot for the particle's ω and Δt (the end
 point is linear in v); only a robot whose solution needs v < 0 misses, and the terminal penalty prices
 that. The swarm then searches the turns (for n = 2 the particle's own v no longer matter) instead of a
-1 cm tube around the slots. Measured on ch5_sim_pso's problem (``twin bench``'s, seeds 0–5): T 9.13–9.30 s
-after 124–244 iterations with the penalty alone, 8.701–8.704 s after 69–90 with the slots solved, which
-differential evolution's 2000 generations on the same objective reach (8.7014 s); on the penalty alone DE
-found 8.680 s, spending the 1 cm tolerance that the plans now no longer spend.
+1 cm tube around the slots. Measured with ``plan`` on ch5_sim_pso's problem (``twin bench``'s): T 9.13–9.30 s
+after 124–244 iterations with the penalty alone (seeds 0–7), 8.701–8.705 s after 69–129 with the slots
+solved (seeds 0–11), where differential evolution's 2000 generations on the same objective end at 8.7014 s;
+on the penalty alone DE found 8.680 s, spending the 1 cm tolerance that the plans no longer spend.
 
 Eq. 5.48 fixes each robot's final position relative to the leader; here the slots s_i are absolute
 world positions (the leader's slot is its own end point), which is what the assignment of §4.2.2

@@ -64,8 +64,8 @@ def pso_figures(tmp: Path) -> dict[str, Any]:
     (+1e-9 relative), or its whole run when it never got there (``*_reached_pso_cost`` False).
     ``pso_speedup_vs_pyswarms`` = pyswarms_time_to_pso_cost_s / pso_compute_s (likewise ``_seeded``,
     ``_de``), inf when that optimiser never reached our cost. ``*_violation_s``: penalty part of the
-    cost (cost − n·Δt of the time-scaled design, 0 when feasible); ``*_min_distance_m``: smallest pair
-    or robot–fixed-robot distance at 0.01 s steps (``ReconfigurationPlan.min_distance_m``). "Reached"
+    cost (cost − n·Δt of the design it was evaluated at, ``design``, 0 when feasible); ``*_min_distance_m``:
+    smallest pair or robot–fixed-robot distance at 0.01 s steps (``ReconfigurationPlan.min_distance_m``). "Reached"
     compares costs only: a penalised (infeasible) point whose cost is ≤ ours counts.
     """
     from scipy.optimize import differential_evolution
