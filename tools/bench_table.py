@@ -21,6 +21,16 @@ def met(value: float, target: str) -> bool:
     return {"≤": value <= float(bound), "≥": value >= float(bound), "<": value < float(bound)}[op]
 
 
+def shown(value: float, target: str) -> str:
+    """The value to three significant digits, or as many more as it takes for the printed number to be on the
+    same side of the target as the value (1.00036 against ≤ 1.0 prints 1.0004, not 1)."""
+    for digits in range(3, 10):
+        text = f"{value:.{digits}g}"
+        if met(float(text), target) == met(value, target):
+            return text
+    return repr(value)
+
+
 CONTEXT = (
     "ch3_sim1_infinity_rtf_kinematic",
     "bare_mj_step_rtf",
@@ -53,8 +63,9 @@ if __name__ == "__main__":
     print("| `twin bench` key | value | target | met |\n|---|---|---|---|")
     for key, target in TARGETS.items():
         if key in bench:
-            print(f"| `{key}` | {bench[key]:.3g} | {target} | {'yes' if met(bench[key], target) else 'no'} |")
+            verdict = "yes" if met(bench[key], target) else "no"
+            print(f"| `{key}` | {shown(bench[key], target)} | {target} | {verdict} |")
     for key in CONTEXT:
         if key in bench:
-            print(f"| `{key}` | {bench[key]:.3g} | | |")
+            print(f"| `{key}` | {bench[key]:.4g} | | |")
     print(f"\nOne run on {bench['machine']}.")
