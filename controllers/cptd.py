@@ -230,7 +230,7 @@ def reaching(x: np.ndarray, pose0: np.ndarray, targets: np.ndarray, lower: np.nd
 def arc_particles(
     pose0: np.ndarray, targets: np.ndarray, n_intervals: int, lower: np.ndarray, upper: np.ndarray
 ) -> np.ndarray:
-    """The "one arc per robot" design (1, m·n·2 + 1): feasible-first seed of the swarm (``plan``).
+    """The "one arc per robot" design (1, m·n·2 + 1): feasible-first seed of the swarm (``reconfiguration.plan``).
 
     From (x, y, φ) the circular arc tangent to φ through the slot s, at distance L and bearing α
     relative to φ, turns by 2α over the length L·α/sin α (L when α = 0); robot i holds
