@@ -98,7 +98,8 @@ class ContactMonitor:
         self._dt = float(model.opt.timestep)
         self._t_last = -np.inf
         self._sensor_pairs, self._times, self._values = self._history_index(model, robot_names, entity)
-        self._forces = self._values[..., 0] if self._sensor_pairs else self._times  # (S, n): each history's force
+        # (S, n): where each sensor's history keeps its normal force (none without sensors)
+        self._forces = self._values[..., 0] if self._sensor_pairs else np.zeros((0, 0), dtype=int)
 
     def _history_index(
         self, model: mujoco.MjModel, robot_names: list[str], entity: list[str | None]

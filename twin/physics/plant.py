@@ -150,13 +150,27 @@ class DriveGeometry:
         )
 
     def steady_wheel_speed(self, volts: np.ndarray) -> np.ndarray:
-        """Unloaded steady-state wheel speed (rad/s) of eqs. 4.3–4.4: K·V / (R·b + K²) / G."""
-        k, r, b = self.motor_const, self.resistance_ohm, self.motor_damping_nms
-        return k * np.asarray(volts) / (r * b + k * k) / self.gear
+        """Unloaded steady-state wheel speed (rad/s) of eqs. 4.3–4.4 (:func:`steady_wheel_speed`)."""
+        return steady_wheel_speed(volts, self.motor_const, self.resistance_ohm, self.motor_damping_nms, self.gear)
 
     def steady_current(self, volts: np.ndarray) -> np.ndarray:
-        """Unloaded steady-state armature current (A): i = b·ω_m / K."""
-        return self.motor_damping_nms * self.steady_wheel_speed(volts) * self.gear / self.motor_const
+        """Unloaded steady-state armature current (A) (:func:`steady_current`)."""
+        return steady_current(self.steady_wheel_speed(volts), self.motor_const, self.motor_damping_nms, self.gear)
+
+
+Constant = float | np.ndarray
+"""A motor constant: one robot's (a float) or a team's, one row per robot ((N, 1) array)."""
+
+
+def steady_wheel_speed(volts: np.ndarray, k: Constant, r_ohm: Constant, b: Constant, gear: Constant) -> np.ndarray:
+    """Unloaded steady-state wheel speed [rad/s] at terminal volts V of eqs. 4.3–4.4: K·V / (R·b + K²) / G
+    (K [N·m/A], R [Ω], b [N·m·s/rad] at the motor, G the gear ratio)."""
+    return k * np.asarray(volts) / (r_ohm * b + k * k) / gear
+
+
+def steady_current(wheel_speed: np.ndarray, k: Constant, b: Constant, gear: Constant) -> np.ndarray:
+    """Unloaded steady-state armature current [A] at a steady wheel speed [rad/s]: i = b·ω_m / K, ω_m = G·ω."""
+    return b * wheel_speed * gear / k
 
 
 def _moving_obstacles(
@@ -304,12 +318,11 @@ class KinematicPlant(_FrameReadouts):
         self._stale = True
 
     def _refresh(self) -> None:
-        """Every robot's wheel speeds, currents and body rates (v, ω) at its held voltages: the arithmetic of
-        ``DriveGeometry.steady_wheel_speed`` / ``steady_current`` (eqs. 4.3–4.4 at rest) and of eqs. 2.5–2.6
-        inverted, for the whole team at once and only when a voltage changed."""
-        k, b, gear = self._k, self._b, self._gear
-        ws = k * self._volts / (self._r_ohm * b + k * k) / gear
-        self._ws, self._currents = ws, b * ws * gear / k
+        """Every robot's wheel speeds and currents (:func:`steady_wheel_speed`, :func:`steady_current`) and
+        body rates (v, ω; eqs. 2.5–2.6 inverted) at its held voltages, for the whole team at once and only when
+        a voltage changed."""
+        ws = steady_wheel_speed(self._volts, self._k, self._r_ohm, self._b, self._gear)
+        self._ws, self._currents = ws, steady_current(ws, self._k, self._b, self._gear)
         self._v = self._radius * (ws[:, 0] + ws[:, 1]) / 2
         self._w = self._radius * (ws[:, 1] - ws[:, 0]) / (2 * self._half)
         self._stale = False
