@@ -273,8 +273,8 @@ def table(results: list[Result]) -> str:
 
 def _result(row: dict[str, Any]) -> Result:
     """A :class:`Result` back from its ``--json`` row."""
-    fields = {k: v for k, v in row.items() if k in Result.__dataclass_fields__}
-    return Result(**(fields | {"case": Case(**row["case"])}))
+    fields = {k: v for k, v in row.items() if k in Result.__dataclass_fields__ and k != "case"}
+    return Result(case=Case(**row["case"]), **fields)
 
 
 def _run(args: tuple[Case, Path]) -> Result:

@@ -60,10 +60,10 @@ def identify(runs: list[Path], robot: str, params: list[str], report: Path | Non
     asked_pre = [k for k in params if k in PREFIT]
     if asked_pre and not pre:
         raise IdentifyError(f"{runs[0]}: robot {robot!r}: {asked_pre} need logged volts, currents and wheel speeds")
-    fitted = {k: pre[k] | {"method": "least squares (drive log)"} for k in asked_pre}
+    fitted: dict[str, dict[str, object]] = {k: {**pre[k], "method": "least squares (drive log)"} for k in asked_pre}
     base = HardwareCfg.model_validate(
         HardwareCfg().model_dump()
-        | {k: tuple(v["value"]) if isinstance(v["value"], list) else v["value"] for k, v in fitted.items()}
+        | {k: tuple(v) if isinstance(v := pre[k]["value"], list) else v for k in asked_pre}
         | ({"gear_efficiency": 1.0} if "motor_resistance_ohm" in fitted else {})
     )
     model = robot_model(base)
@@ -71,10 +71,10 @@ def identify(runs: list[Path], robot: str, params: list[str], report: Path | Non
     shift = model_clock_offset(segments, base)  # the drive log onto the capture's clock, through the model
     segments = [s for r in runs for s in run_segments(r, robot, model, drive_shift_s=shift)]
     whole = [k for k in params if k in FITTED]
-    if whole:
-        for k, v in fit_whole_robot(segments, base, whole, report).items():
-            fitted[k] = v | {"method": "mujoco.sysid (whole robot)"}
-    calibrated = with_values(base, {k: fitted[k]["value"] for k in whole})
+    whole_fit = fit_whole_robot(segments, base, whole, report) if whole else {}
+    for k, w in whole_fit.items():
+        fitted[k] = {**w, "method": "mujoco.sysid (whole robot)"}
+    calibrated = with_values(base, {k: w["value"] for k, w in whole_fit.items()})
     hardware = {
         k: list(v) if isinstance(v := getattr(calibrated, k), tuple) else v
         for k in (*fitted, *(("gear_efficiency",) if "motor_resistance_ohm" in fitted else ()))

@@ -26,6 +26,8 @@ calibration writes it as ``motor_resistance_ohm`` with ``gear_efficiency`` 1.
 
 from __future__ import annotations
 
+from typing import TypedDict
+
 import numpy as np
 from scipy import stats
 
@@ -35,6 +37,15 @@ from twin.lab.motor_driver import MotorDriver, MotorDriverParams
 MIN_DUTY = 0.15
 MIN_WHEEL_SPEED = 0.5
 """[rad/s]: slower samples carry little back-EMF information."""
+
+
+class DriveFit(TypedDict):
+    """One pre-fitted value: a scalar, or a list over ``WHEELS`` for a per-motor key."""
+
+    value: float | list[float]
+    ci95: float | list[float]
+    """95 % half-width, in the value's unit."""
+    samples: int | list[int]
 
 
 def _ols(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -52,7 +63,7 @@ def _mid(x: np.ndarray) -> np.ndarray:
 
 def drive_prefit(
     motors: dict[str, np.ndarray], gear_ratio: float = GEAR_RATIO, driver: MotorDriverParams | None = None
-) -> dict[str, dict]:
+) -> dict[str, DriveFit]:
     """``{key: {value, ci95, samples}}`` for ``motor_resistance_ohm`` and ``motor_torque_constant_nm_per_a``
     (per wheel, lists), ``battery_v`` and ``battery_internal_resistance_ohm``; empty if not logged.
     ``driver``: the PWM's saturation, resolution and deadband (default: the twin's driver)."""
@@ -68,7 +79,7 @@ def drive_prefit(
     d = {w: motors[f"duty_{w}"][1:] for w in WHEELS}
     # a period in which a new command arrived held two voltages, of which the log shows the last
     steady = np.logical_and.reduce([motors[f"duty_{w}"][1:] == motors[f"duty_{w}"][:-1] for w in WHEELS])
-    out: dict[str, dict] = {"motor_resistance_ohm": {}, "motor_torque_constant_nm_per_a": {}}
+    out: dict[str, DriveFit] = {}
     res, kt, res_ci, kt_ci, counts = [], [], [], [], []
     for w in WHEELS:
         ok = steady & np.isfinite(v[w]) & np.isfinite(i[w]) & np.isfinite(om[w]) & (np.abs(om[w]) > MIN_WHEEL_SPEED)
@@ -80,7 +91,7 @@ def drive_prefit(
         counts.append(int(ok.sum()))
     out["motor_resistance_ohm"] = {"value": res, "ci95": res_ci, "samples": counts}
     out["motor_torque_constant_nm_per_a"] = {"value": kt, "ci95": kt_ci, "samples": counts}
-    load = sum(a[w] * i_start[w] for w in WHEELS)
+    load = np.sum([a[w] * i_start[w] for w in WHEELS], axis=0)
     rows, rhs = [], []
     for w in WHEELS:
         ok = steady & np.isfinite(v[w]) & np.isfinite(load) & np.isfinite(d[w]) & (np.abs(d[w]) > MIN_DUTY)

@@ -17,7 +17,7 @@ from __future__ import annotations
 import importlib
 import math
 from pathlib import Path
-from typing import Any
+from typing import Any, TypedDict
 
 import mujoco
 import numpy as np
@@ -35,6 +35,18 @@ FITTED: dict[str, tuple[float, float]] = {
     "caster_swivel_damping_nm_s": (0.0, 0.5),
 }
 """What the whole-robot fit can be asked for, with its search range (HardwareCfg's units)."""
+
+
+class WholeFit(TypedDict):
+    """One value fitted by the whole-robot stage, in HardwareCfg's unit."""
+
+    value: float
+    ci95: float
+    """95 % half-width with every frame an independent measurement (sysid's ``calculate_intervals``)."""
+    ci95_segments: float
+    """95 % half-width with the segments as clusters (``segment_intervals``)."""
+    nominal: float
+    """Where the fit started."""
 
 
 def mujoco_sysid() -> Any:
@@ -61,8 +73,8 @@ def _yaw(quat: np.ndarray) -> np.ndarray:
 
 def fit_whole_robot(
     segments: list[Segment], base: HardwareCfg, keys: list[str], report: Path | None = None
-) -> dict[str, dict]:
-    """``{key: {value, ci95, nominal}}`` for ``keys`` (of ``FITTED``), starting from ``base``'s values."""
+) -> dict[str, WholeFit]:
+    """``{key: {value, ci95, ci95_segments, nominal}}`` for ``keys`` (of ``FITTED``), from ``base``'s values."""
     sysid = mujoco_sysid()
     model0 = robot_model(base)
     params = sysid.ParameterDict()
