@@ -91,7 +91,12 @@ def test_a_robot_tipped_over_by_a_moving_obstacle_is_invalid_and_filmed(tmp_path
     """A 1 × 1 m box at 3 m/s hits a parked robot side-on; with high-grip tyres (μ = 3 > half track / centre
     of mass height = 1.25) the wheels cannot slide away and the robot rolls over: ``robot_flipped`` (and the
     throw: airborne, faster than its motors), status invalid, the video rendered with the event captioned,
-    and the gallery card marked."""
+    and the gallery card marked.
+
+    When it flips is chaotic: the box carries the robot along, hopping on its tyres, until one hop tips it.
+    A 10 nm change of the box's start moves the flip between 0.40 and 1.74 s (MuJoCo 4.1.0; 0.44–1.49 s on
+    4.2.0, whose native collision detection differs from 4.1's in the last bit: ``docs/decisions.md``, "MuJoCo
+    4.2"), so the flip is asked for after the box's first contact and before the run ends, not in a window."""
     box = {"name": "box", "center_m": [0.0, 1.2], "velocity_m_s": [0.0, -3.0]}
     path = _scenario(tmp_path, "tipped", [_robot("leader", 0.0, 0.0)], obstacles=[box], tyre_floor_friction=3.0)
     proc = _twin("run", str(path), "--out", str(tmp_path / "out"), "--video")
@@ -99,8 +104,12 @@ def test_a_robot_tipped_over_by_a_moving_obstacle_is_invalid_and_filmed(tmp_path
     metrics = json.loads((run_dir / "metrics.json").read_text())
     assert proc.returncode == 1
     assert metrics["status"] == "invalid" and metrics["robot_flipped"] >= 1 and metrics["collisions"] >= 1
-    flipped = next(e for e in read_events(run_dir) if e["type"] == "robot_flipped")
-    assert flipped["tilt_deg"] > 30.0 and 0.3 < flipped["t"] < 1.0
+    events = read_events(run_dir)
+    hit = next(e for e in events if e["type"] == "collision")
+    flipped = next(e for e in events if e["type"] == "robot_flipped")
+    # the box's near face (y = 0.7 m) reaches the tyre's outer face (y = 0.206 m) after 0.165 s at 3 m/s
+    assert hit["b"] == "obstacle/box" and 0.15 <= hit["t"] <= 0.17
+    assert flipped["tilt_deg"] > 30.0 and hit["t"] < flipped["t"] < 2.0
     assert (run_dir / "video.mp4").stat().st_size > 10_000
     page = build_gallery(tmp_path / "out").read_text()
     assert '<article id="tipped" class="invalid">' in page and "robot_flipped" in page
