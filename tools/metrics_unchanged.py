@@ -26,11 +26,8 @@ from pathlib import Path
 from typing import Any
 
 ROOT = Path(__file__).resolve().parent.parent
-TIMING_KEYS = {"wall_s", "real_time_factor", "pso_compute_s", "control_overruns"}
-
-
-def _is_timing(key: str) -> bool:
-    return key in TIMING_KEYS or "_us_" in key or key.endswith("_us")
+sys.path.insert(0, str(ROOT))
+from twin.outputs.metrics import is_timing_key  # noqa: E402 - the checkout's own package, after its path
 
 
 def _twin(tree: Path, *args: str) -> subprocess.CompletedProcess[str]:
@@ -54,7 +51,7 @@ def snapshot(tree: Path, jobs: int, seed: int | None) -> dict[str, Any]:
             return sid, {"error": proc.stderr.strip().splitlines()[-1:]}
         metrics = json.loads(metrics_file.read_text())
         print(f"{sid}: {metrics.get('status')}", file=sys.stderr)
-        return sid, {k: v for k, v in metrics.items() if not _is_timing(k)}
+        return sid, {k: v for k, v in metrics.items() if not is_timing_key(k)}
 
     with ThreadPoolExecutor(jobs) as pool:
         return dict(pool.map(run, ids))

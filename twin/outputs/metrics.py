@@ -23,6 +23,16 @@ from twin.outputs.runlog import read_events, table_columns
 from twin.physics.validator import VALIDATOR_EVENTS
 from twin.scenario import ObstacleCfg
 
+TIMING_KEYS = ("wall_s", "real_time_factor", "pso_compute_s", "control_overruns")
+"""Keys (and prefixes of per-robot keys) that measure the machine, not the run."""
+
+
+def is_timing_key(key: str) -> bool:
+    """Whether a metric measures the machine (wall clock, real-time factor, step timings ``*_us``, ``*_us_*``):
+    left out wherever two runs' metrics are compared, since the same seed gives the same run, not the same
+    timing."""
+    return key.startswith(TIMING_KEYS) or "_us_" in key or key.endswith("_us")
+
 
 def reference_positions(t: np.ndarray, traj: Trajectory) -> np.ndarray:
     """(K, 2) reference positions (m) at the times t (s)."""

@@ -13,7 +13,7 @@ fork server, on Windows: ``twin bench``'s ``sweep_speedup_2_workers`` went from 
 as tasks of one CPU each on the cluster at ``address`` (``ray.init(address=…)``), or on a local cluster
 started for the campaign on the loopback address. Either way a sample's run depends only on its scenario
 and seed, so the summary is the same for any backend and worker count (wall-clock keys aside:
-``TIMING_PREFIXES`` and the ``*_us_*`` step timings).
+``twin.outputs.metrics.is_timing_key``).
 """
 
 from __future__ import annotations
@@ -36,8 +36,6 @@ from twin.sweep.design import Design, Sampler, make_design
 
 Backend = Literal["local", "ray"]
 SUMMARY, ARGUMENTS = "summary.parquet", "sweep.json"
-TIMING_PREFIXES = ("wall_s", "real_time_factor", "pso_compute_s", "control_overruns")
-"""Columns that measure the machine, not the run (left out where summaries are compared)."""
 
 
 @dataclass(frozen=True)

@@ -16,9 +16,10 @@ import pytest
 import yaml
 from scipy import stats
 
+from twin.outputs.metrics import is_timing_key
 from twin.run.runner import run_scenario
 from twin.scenario import ScenarioError, load_scenario, scenario_dict
-from twin.sweep.campaign import TIMING_PREFIXES, SweepArgs, run_sweep
+from twin.sweep.campaign import SweepArgs, run_sweep
 from twin.sweep.design import expand, make_design, parse_distribution, set_value
 from twin.sweep.report import wilson, write_report
 
@@ -63,7 +64,7 @@ def test_the_same_arguments_draw_the_same_samples_and_seeds() -> None:
 
 def _rows(out: Path) -> list[dict]:
     rows = pq.read_table(out / "summary.parquet").to_pylist()
-    return [{k: v for k, v in r.items() if not k.startswith(TIMING_PREFIXES) and "_us_" not in k} for r in rows]
+    return [{k: v for k, v in r.items() if not is_timing_key(k)} for r in rows]
 
 
 def _sweep_cmd(out: Path, workers: int) -> list[str]:
