@@ -15,36 +15,25 @@ from twin.scenario.files import (
     scenario_dict,
     scenario_path,
 )
+from twin.scenario.ftcc import FTCCCfg, VirtualFaultCfg
 from twin.scenario.hardware import HardwareCfg
 from twin.scenario.robots import (
     ChirpCfg,
-    CircleCfg,
     ControllerCfg,
     DutyStepCfg,
     ExternalCfg,
     FaultCfg,
     FormationCfg,
-    LissajousCfg,
     ObstacleCfg,
     OpenLoopCfg,
-    PolylineCfg,
     Pose,
     PythonCfg,
     ReplayCfg,
     RobotCfg,
     TrackingCfg,
-    TrajectoryCfg,
 )
-from twin.scenario.schema import (
-    FTCCCfg,
-    MetricsCfg,
-    MocapOverrides,
-    RadioOverrides,
-    Scenario,
-    TimingCfg,
-    VirtualFaultCfg,
-    ensure_multiple,
-)
+from twin.scenario.schema import MetricsCfg, MocapOverrides, RadioOverrides, Scenario, TimingCfg, ensure_multiple
+from twin.scenario.trajectories import CircleCfg, LissajousCfg, PolylineCfg, TrajectoryCfg
 
 __all__ = [
     "SCENARIO_DIR",

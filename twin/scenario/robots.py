@@ -1,33 +1,26 @@
-"""Scenario schema, part 1: what each robot is. Poses, reference trajectories, controllers, faults and
-obstacles (validated by pydantic, ``extra="forbid"``; SI units, radians unless the key says ``_deg``)."""
+"""Scenario schema, part 1: what each robot is. Poses, controllers (their reference paths in
+``twin.scenario.trajectories``), faults and obstacles (validated by pydantic, ``extra="forbid"``; SI units,
+radians unless the key says ``_deg``)."""
 
 from __future__ import annotations
 
 import math
 from typing import Annotated, Any, Literal
 
-import numpy as np
-from pydantic import Field, field_validator, model_validator
+from pydantic import Field, model_validator
 
 from controllers.low_level import InverseMotorMap, check_speed_limits
 from controllers.qgv import HALF_AXLE_M, WHEEL_RADIUS_M, DriverModel, MotorModel, Wheel
-from controllers.trajectory import Polyline
 from twin.scenario.hardware import HardwareCfg
-from twin.scenario.strict import Strict
+from twin.scenario.strict import MAX_TIME_S, Strict, Time, Vec2
+from twin.scenario.trajectories import TrajectoryCfg
 
 Duty = Annotated[float, Field(ge=-1.0, le=1.0)]
-MAX_TIME_S = 3600.0
-"""The longest run [s]: no time or period in a scenario may exceed it (an hour of simulated lab time)."""
-Time = Annotated[float, Field(ge=0, le=MAX_TIME_S)]
-"""A time in a run [s]."""
 NOMINAL_MOTOR_MAP = InverseMotorMap(MotorModel(), DriverModel())
 """The ground station's duty map, for the speed limits a tracker may ask for."""
 MAX_REFERENCE_SPEED_M_S = 10.0 * WHEEL_RADIUS_M * NOMINAL_MOTOR_MAP.max_wheel_speed_rad_s
 """A reference path faster than ten times the QGV's top speed (≈ 9.8 m/s) is refused: no experiment asks
 for it, and far beyond it the feedforward overflows."""
-Vec2 = tuple[float, float]
-
-
 _Strict = Strict
 
 
@@ -36,85 +29,15 @@ class Pose(_Strict):
     """Initial pose of the robot's reference point q (midpoint of the driven axle)."""
 
     x_m: float
+    """x of q in the world frame at t = 0 [m]; it must lie on the arena's floor."""
     y_m: float
+    """y of q in the world frame at t = 0 [m]; it must lie on the arena's floor."""
     heading_deg: float = 0.0
+    """Heading at t = 0, counter-clockwise from the world x axis [deg]."""
 
     @property
     def heading_rad(self) -> float:
         return math.radians(self.heading_deg)
-
-
-# ---------------------------------------------------------------------------------------- trajectories
-class LissajousCfg(_Strict):
-    """The thesis's ∞ path, eqs. 3.44–3.45 (misprint fixed): x = cx + ax sin(2πt/T), y = cy + ay sin(4πt/T)."""
-
-    type: Literal["lissajous"]
-    center_m: Vec2 = (0.0, 0.0)
-    amplitude_m: Vec2
-    period_s: float = Field(gt=0, le=MAX_TIME_S)
-
-    def extremes_m(self) -> list[Vec2]:
-        """The corners of the box the path stays in [m]."""
-        (cx, cy), (ax, ay) = self.center_m, self.amplitude_m
-        return [(cx + sx * ax, cy + sy * ay) for sx in (-1, 1) for sy in (-1, 1)]
-
-    def peak_speed_m_s(self) -> float:
-        """An upper bound of the reference speed [m/s]."""
-        w = 2.0 * math.pi / self.period_s
-        return math.hypot(self.amplitude_m[0] * w, 2.0 * self.amplitude_m[1] * w)
-
-
-class CircleCfg(_Strict):
-    """Circle of eqs. 3.46–3.47: x = cx + R cos(ωt + θ0), y = cy + R sin(ωt + θ0)."""
-
-    type: Literal["circle"]
-    center_m: Vec2 = (0.0, 0.0)
-    radius_m: float = Field(gt=0)
-    angular_rate_rad_s: float
-    phase_rad: float = 0.0
-
-    def extremes_m(self) -> list[Vec2]:
-        """The corners of the box the path stays in [m]."""
-        (cx, cy), r = self.center_m, self.radius_m
-        return [(cx + sx * r, cy + sy * r) for sx in (-1, 1) for sy in (-1, 1)]
-
-    def peak_speed_m_s(self) -> float:
-        """The reference speed R·|ω| [m/s] (eq. 3.18)."""
-        return self.radius_m * abs(self.angular_rate_rad_s)
-
-    @field_validator("angular_rate_rad_s")
-    @classmethod
-    def _nonzero(cls, v: float) -> float:
-        if v == 0.0:
-            raise ValueError("must be non-zero (v_r = R·ω would vanish, Remark 3.2)")
-        return v
-
-
-class PolylineCfg(_Strict):
-    """Path through corners at constant speed with circular corner blends (the lab's square)."""
-
-    type: Literal["polyline"]
-    corners_m: list[Vec2] = Field(min_length=2)
-    speed_m_s: float = Field(gt=0)
-    blend_radius_m: float = Field(default=0.1, gt=0)
-    closed: bool = True
-
-    def extremes_m(self) -> list[Vec2]:
-        """The corners [m] (the blended path stays inside their hull)."""
-        return list(self.corners_m)
-
-    def peak_speed_m_s(self) -> float:
-        """The reference speed [m/s]."""
-        return self.speed_m_s
-
-    @model_validator(mode="after")
-    def _geometry(self) -> PolylineCfg:
-        """The path can be built: distinct consecutive corners, no reversal, sides long enough for the blends."""
-        Polyline(np.array(self.corners_m, dtype=float), self.speed_m_s, self.blend_radius_m, self.closed)
-        return self
-
-
-TrajectoryCfg = Annotated[LissajousCfg | CircleCfg | PolylineCfg, Field(discriminator="type")]
 
 
 # ----------------------------------------------------------------------------------------- controllers
@@ -123,34 +46,55 @@ class _TrackerCfg(_Strict):
     FL (3.5–3.14), LMPC (3.21–3.27), and the optional impedance obstacle avoidance (3.41–3.43)."""
 
     reverse: bool = False
+    """Drive backwards along the reference (eqs. 3.18, 3.20 with K_d = 1): v ∈ [−v_max, 0] instead of
+    [0, v_max]."""
     horizon_pred: int = Field(default=5, ge=1, le=100)
+    """N_p: the LMPC's prediction horizon in control periods (Table 3.1, p)."""
     horizon_ctrl: int = Field(default=2, ge=1, le=100)
-    # Eq. 3.27's DARE terminal weight is on by default: with eq. 3.22 alone and p = 5, c = 2, Ts = 0.05 s
-    # the position error decays with a 5.7 s time constant (0.81 s with it); see controllers/lmpc.py.
+    """N_c: the LMPC's control horizon in control periods, read as move blocking (the last move held to N_p;
+    Table 3.1, c); at most ``horizon_pred``."""
     terminal_cost: bool = True
+    """Eq. 3.27's DARE terminal weight, on by default: with eq. 3.22 alone and p = 5, c = 2, Ts = 0.05 s the
+    position error decays with a 5.7 s time constant (0.81 s with it); see controllers/lmpc.py."""
     q_diag: tuple[float, float, float, float] = (1.0, 1.0, 0.8, 0.8)
+    """Diagonal of the LMPC's state weight Q on the (x, y, ẋ, ẏ) errors, each ≥ 0 (thesis §3.6)."""
     r_diag: tuple[float, float] = (0.1, 0.1)
+    """Diagonal of the LMPC's input weight R on (ẍ, ÿ), each > 0 (thesis §3.6: R = 0.1·I)."""
     accel_max_m_s2: float = Field(default=1.5, gt=0)
+    """Bound on each component of the input u = (ẍ, ÿ) [m/s²]. Assumption: below the tyre grip and well
+    above the ∞ path's 0.12 m/s² (controllers.tracking)."""
     v_max_m_s: float = Field(default=0.5, gt=0)
+    """Speed limit |v| [m/s] (Table 5.1: v ∈ [0, 0.5] m/s); with ``w_max_rad_s`` it must be within what the
+    wheels reach at full duty (eqs. 2.5–2.6)."""
     w_max_rad_s: float = Field(default=2.0, gt=0)
+    """Turn-rate limit |ω| [rad/s]. Assumption: above the ∞ path's peak ω_r of 1.22 rad/s and, with
+    ``v_max_m_s``, within the wheels' reach."""
     velocity_source: Literal["estimate", "compensator"] = "estimate"
+    """Where the LMPC's velocity states z3, z4 come from: "estimate", the filtered mocap velocity (Remark 3.1);
+    "compensator", ξ(cos φ, sin φ) of eq. 3.12 (noise-free, blind to slip and motor lag)."""
     discretisation: Literal["zoh", "euler"] = "zoh"
+    """The LMPC's model of eq. 3.21: "zoh", the exact zero-order hold of the double integrator; "euler", the
+    thesis's forward-Euler form."""
     xi_min_m_s: float = Field(default=0.05, gt=0)
-    # impedance obstacle avoidance with the on-board range scanner (Table 3.1 parameters)
+    """ξ_min: the dynamic compensator's singularity guard in ω = u_⊥/ξ (eq. 3.11, Remark 3.2) [m/s]."""
     avoidance: bool = False
-    # "linear": FL + LMPC (the thesis); "nonlinear": the CasADi/IPOPT NMPC peer of twin bench (casadi needed)
+    """Impedance obstacle avoidance with the on-board range scanner (eqs. 3.41–3.43, Table 3.1 parameters)."""
     mpc: Literal["linear", "nonlinear"] = "linear"
-    # chapter-4 fault detection and diagnosis on the ground station (controllers.fdd.monitor): γ̂ per wheel
-    # in control.parquet, fault_detected events. Off by default. fdd_filter: the diagnosis filter, the
-    # thesis's two-stage filter (tskf, eqs. 4.16–4.33) or the augmented-state one (askf, filterpy)
+    """The tracking controller: "linear", FL + LMPC (the thesis); "nonlinear", the CasADi/IPOPT NMPC peer of
+    twin bench (casadi needed)."""
     fdd: bool = False
+    """Chapter-4 fault detection and diagnosis on the ground station (controllers.fdd.monitor): γ̂ per wheel in
+    control.parquet, fault_detected events. Off by default."""
     fdd_filter: Literal["tskf", "askf"] = "tskf"
-    # self-calibration of the FDD (controllers.fdd.monitor.MonitorParams.baseline_samples): the robot's own
-    # healthy drive learnt over this many observable samples, faults judged relative to it; 0: off
+    """The diagnosis filter: the thesis's two-stage filter ("tskf", eqs. 4.16–4.33) or the augmented-state one
+    ("askf", filterpy)."""
     fdd_baseline_samples: int = Field(default=0, ge=0, le=2000)
-    # "drive": the project's diagnosis (drive model with the robot's loads, gates); "thesis": eq. 4.6's bare
-    # motor model and the two-stage filter, ungated (controllers.fdd.thesis_monitor), for comparison
+    """Self-calibration of the FDD (controllers.fdd.monitor.MonitorParams.baseline_samples): the robot's own
+    healthy drive learnt over this many observable samples, faults judged relative to it; 0: off."""
     fdd_model: Literal["drive", "thesis"] = "drive"
+    """The FDD's model: "drive", the project's diagnosis (drive model with the robot's loads, gates); "thesis",
+    eq. 4.6's bare motor model and the two-stage filter, ungated (controllers.fdd.thesis_monitor), for
+    comparison."""
 
     @model_validator(mode="after")
     def _horizons(self) -> _TrackerCfg:
@@ -167,7 +111,9 @@ class TrackingCfg(_TrackerCfg):
     """A robot tracking its own reference trajectory (the single robot, or a formation's leader)."""
 
     type: Literal["trajectory_tracking"]
+    """Selects this controller: the chapter-3 tracker of the robot's own reference."""
     trajectory: TrajectoryCfg
+    """The reference path the robot tracks (``type``: lissajous, circle or polyline); it must lie on the floor."""
 
     @model_validator(mode="after")
     def _trackable(self) -> TrackingCfg:
@@ -186,35 +132,55 @@ class FormationCfg(_TrackerCfg):
     135° behind-left, 225° behind-right, 270° abreast on the right."""
 
     type: Literal["formation"]
+    """Selects this controller: a follower keeping a slot in its leader's frame."""
     leader: str = "leader"
+    """Name of the robot whose broadcast state (over ``team_link``) this follower keeps its slot to; another
+    robot of the scenario, not driven by an external ground station."""
     distance_m: float = Field(gt=0)
+    """l_d: the slot's distance from the leader's q [m]; no longer than the floor is across."""
     angle_deg: float
-    # "lmpc": FL + LMPC tracking the slot's reference (chapter 3, the default); "nonlinear": the
-    # chapter-5 leader–follower law (eqs. 5.1–5.27, ``controllers.nonlinear_formation``) with gains
-    # k1, k2 [1/s] and look-ahead d [m]; the tracker settings above other than the limits and
-    # avoidance do not apply to it
+    """φ_d: the slot's bearing, counter-clockwise from the leader's heading [deg] (180 behind, 135 behind-left,
+    225 behind-right, 270 abreast on the right)."""
     law: Literal["lmpc", "nonlinear"] = "lmpc"
+    """The follower's law: "lmpc", FL + LMPC tracking the slot's reference (chapter 3, the default);
+    "nonlinear", the chapter-5 leader–follower law (eqs. 5.1–5.27, ``controllers.nonlinear_formation``) with
+    gains k1, k2 [1/s] and look-ahead d [m]; the tracker settings other than the limits and avoidance do not
+    apply to it."""
     k1_per_s: float = Field(default=1.0, gt=0)
+    """k1 of the chapter-5 law (``law: nonlinear`` only) [1/s]. Assumption (the thesis gives none): a 1 s
+    error time constant (docs/parameters.md)."""
     k2_per_s: float = Field(default=1.0, gt=0)
+    """k2 of the chapter-5 law (``law: nonlinear`` only) [1/s]. Assumption (the thesis gives none): a 1 s
+    error time constant (docs/parameters.md)."""
     lookahead_m: float = Field(default=0.2, gt=0)
+    """d: the look-ahead of the chapter-5 law, the point ahead of the axle whose errors eqs. 5.26–5.27
+    linearise (``law: nonlinear`` only) [m]. Assumption: the half axle (the thesis prints d = 1 m)."""
 
 
 class DutyStepCfg(_Strict):
     """From ``t_s`` on, the program commands this (left, right) PWM duty."""
 
     t_s: Time
+    """When the step starts, in run time [s]; it holds until the next step's ``t_s``."""
     duty: tuple[Duty, Duty]
+    """(left, right) PWM duty from ``t_s`` on, each in [−1, 1] (±1: the full battery voltage)."""
 
 
 class ChirpCfg(_Strict):
     """Linear chirp of duty on one or both wheels, added to the step program while active."""
 
     wheel: Literal["left", "right", "both"]
+    """The wheel (or both) whose duty the chirp is added to."""
     t_start_s: Time
+    """When the chirp starts, in run time [s]."""
     t_end_s: float = Field(gt=0, le=MAX_TIME_S)
+    """When the chirp ends, in run time [s]; after ``t_start_s``."""
     f0_hz: float = Field(ge=0)
+    """The chirp's frequency at ``t_start_s`` [Hz]."""
     f1_hz: float = Field(ge=0)
+    """The chirp's frequency at ``t_end_s`` [Hz], reached linearly: d = A·sin(2π(f0·τ + (f1 − f0)·τ²/(2T)))."""
     amplitude: float = Field(gt=0, le=1)
+    """A: the chirp's duty amplitude (0–1); the summed duty is saturated to [−1, 1]."""
 
     @model_validator(mode="after")
     def _order(self) -> ChirpCfg:
@@ -227,8 +193,11 @@ class OpenLoopCfg(_Strict):
     """Open-loop PWM program (steps and chirps), played at the control rate through the radio."""
 
     type: Literal["openloop"]
+    """Selects this controller: a fixed PWM program, no feedback."""
     steps: list[DutyStepCfg] = Field(default_factory=list)
+    """Duty steps, each held from its ``t_s`` to the next (taken in time order); zero duty before the first."""
     chirps: list[ChirpCfg] = Field(default_factory=list)
+    """Chirps added to the steps' duty while each is active."""
 
 
 class ReplayCfg(_Strict):
@@ -239,8 +208,12 @@ class ReplayCfg(_Strict):
     """
 
     type: Literal["replay"]
+    """Selects this controller: a recorded duty sequence, held from sample to sample (zero-order hold)."""
     source: str
+    """A CSV file (columns t, duty_left, duty_right) or a run directory; relative to the scenario file's
+    folder."""
     robot: str | None = None
+    """The robot of the run directory's ``control.parquet`` to replay; none: this robot's own name."""
 
 
 FACTORY_PATTERN = r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*:[A-Za-z_][A-Za-z0-9_]*$"
@@ -256,10 +229,18 @@ class PythonCfg(_Strict):
     reference the controller is asked to follow, for the tracking metrics and plots only."""
 
     type: Literal["python"]
+    """Selects this controller: your own Python ground station (docs/plugins.md)."""
     factory: str = Field(pattern=FACTORY_PATTERN)
+    """``module:callable`` (``pkg.mod:make``); the module is looked for next to the scenario file first, then
+    on the Python path."""
     params: dict[str, Any] = Field(default_factory=dict)
+    """Passed as is to ``callable(params)``, once per run: anything YAML holds."""
     deadline: bool = False
+    """Drop a step that takes longer than the control period, as the lab's fixed-rate loop would (the run then
+    depends on the wall clock and is not reproducible)."""
     trajectory: TrajectoryCfg | None = None
+    """The reference the controller is asked to follow, for the tracking metrics and plots only; none: no
+    tracking metrics."""
 
 
 class ExternalCfg(_Strict):
@@ -268,7 +249,10 @@ class ExternalCfg(_Strict):
     :class:`PythonCfg`, for the metrics and plots only."""
 
     type: Literal["external"]
+    """Selects this controller: a ground station outside the twin (``twin serve``, docs/serve.md)."""
     trajectory: TrajectoryCfg | None = None
+    """The reference the outside ground station follows, for the tracking metrics and plots only; none: no
+    tracking metrics."""
 
 
 ControllerCfg = Annotated[
@@ -279,11 +263,17 @@ ControllerCfg = Annotated[
 # ---------------------------------------------------------------------------------------------- robots
 class RobotCfg(_Strict):
     name: str = Field(pattern=r"^[a-z][a-z0-9_]*$")
+    """The robot's name (lower case, digits, _), unique in the scenario: it names the robot in the logs,
+    events and metrics, and in ``leader``, ``faults`` and ``carrier`` references."""
     start: Pose
+    """Where the robot's q stands at t = 0, and its heading; it must not overlap an obstacle, a wall or
+    another robot."""
     controller: ControllerCfg
-    # the twin's true robot where it differs from the nominal QGV, over the scenario's ``hardware`` default
-    # (twin.scenario.hardware); the ground station never sees it
+    """What drives the robot (``type``: trajectory_tracking, formation, openloop, replay, python or
+    external)."""
     hardware: HardwareCfg | None = None
+    """The twin's true robot where it differs from the nominal QGV, key by key over the scenario's
+    ``hardware`` default (twin.scenario.hardware); the ground station never sees it."""
 
 
 ACTUATOR_FAULTS = ("loss_of_effectiveness", "stuck", "outage")
@@ -306,8 +296,12 @@ class FaultCfg(_Strict):
     stalls: its commands leave ``delay_s`` late)."""
 
     robot: str
+    """The faulty robot: the name of a robot of the scenario."""
     wheel: Wheel | None = None
+    """The wheel whose motor driver or encoder fails; needed by the actuator and encoder faults, unused by the
+    others."""
     t_s: Time
+    """Onset of the fault, in run time [s]."""
     kind: Literal[
         "loss_of_effectiveness",
         "stuck",
@@ -319,13 +313,23 @@ class FaultCfg(_Strict):
         "radio_outage",
         "station_delay",
     ]
+    """What fails (class docstring): an actuator fault on ``wheel``'s motor driver, a sensor fault, or a link
+    fault."""
     gamma: float = Field(default=0.0, ge=0, le=1)
+    """γ of ``loss_of_effectiveness`` (0–1): the driver's volts become (1 − γ) of the commanded (eq. 4.9,
+    u_F = (1 − γ)·u)."""
     stuck_duty: Duty = 0.0
+    """The duty a ``stuck`` driver outputs whatever the command, in [−1, 1]."""
     prob: float = Field(default=1.0, gt=0, le=1)
+    """``encoder_dropout``: the probability (0–1] that each reading, one per control period, is lost."""
     offset_m: tuple[float, float] = (0.0, 0.0)
+    """``pose_bias``: the offset (x, y) added to every valid mocap sample, world frame [m]; |offset| ≤ 5 m."""
     offset_yaw_deg: float = Field(default=0.0, ge=-180.0, le=180.0)
+    """``pose_bias``: the offset added to every valid sample's yaw [deg]."""
     delay_s: float = Field(default=0.0, ge=0, le=10.0)
+    """``station_delay``: how late the ground station's commands leave while the fault lasts [s]."""
     t_end_s: Time | None = None
+    """End of the fault, in run time [s], after ``t_s``; none: it lasts to the end of the run."""
 
     @model_validator(mode="after")
     def _ends_after_it_starts(self) -> FaultCfg:
@@ -346,10 +350,15 @@ class ObstacleCfg(_Strict):
     """Box obstacle, 1 × 1 m by default; static, or moving as p(t) = center + velocity·t."""
 
     name: str = Field(pattern=r"^[a-z][a-z0-9_]*$")
+    """The obstacle's name (lower case, digits, _), unique among the obstacles."""
     center_m: Vec2
+    """The box's centre (x, y) in the world frame at t = 0 [m]; it must lie on the floor."""
     size_m: Vec2 = (1.0, 1.0)
+    """The box's full length along x and width along y [m], both positive."""
     height_m: float = Field(default=0.5, gt=0)
+    """The box's height above the floor [m]."""
     velocity_m_s: Vec2 = (0.0, 0.0)
+    """Constant velocity (vx, vy) of a moving obstacle, world frame [m/s]; (0, 0): static."""
 
     @property
     def moving(self) -> bool:

@@ -1,5 +1,5 @@
-"""Scenario schema, part 2: the experiment. Sensor and link profiles, the FTCC block, timing, metrics
-windows and the :class:`Scenario` itself with its cross-field checks."""
+"""Scenario schema, part 2: the experiment. Sensor and link profiles, timing, metrics windows and the
+:class:`Scenario` itself with its cross-field checks (the FTCC block is ``twin.scenario.ftcc``)."""
 
 from __future__ import annotations
 
@@ -10,28 +10,18 @@ from typing import Literal
 from pydantic import Field, model_validator
 
 from controllers.assignment import FORMATION_LIBRARY, formation_slots
-from controllers.qgv import Wheel
 from twin.lab.mocap import PROFILES as MOCAP_PROFILES
 from twin.lab.mocap import MocapParams
 from twin.lab.radio import PROFILES as RADIO_PROFILES
 from twin.lab.radio import RadioParams
 from twin.scenario.aerial import AerialCfg, FireCfg
 from twin.scenario.arenas import floor
+from twin.scenario.ftcc import FTCCCfg
 from twin.scenario.hardware import HardwareCfg, merged
-from twin.scenario.robots import (
-    MAX_REFERENCE_SPEED_M_S,
-    MAX_TIME_S,
-    ExternalCfg,
-    FaultCfg,
-    FormationCfg,
-    ObstacleCfg,
-    PythonCfg,
-    RobotCfg,
-    Time,
-    TrackingCfg,
-    Vec2,
-    _Strict,
-)
+from twin.scenario.robots import ExternalCfg, FaultCfg, FormationCfg, ObstacleCfg, PythonCfg, RobotCfg, TrackingCfg
+from twin.scenario.strict import MAX_TIME_S, Strict
+
+_Strict = Strict
 
 
 # ---------------------------------------------------------------------------------- sensors and links
@@ -39,75 +29,40 @@ class MocapOverrides(_Strict):
     """Fields that override the selected OptiTrack profile (see ``twin.lab.mocap.MocapParams``)."""
 
     rate_hz: float | None = Field(default=None, gt=0)
+    """Frame rate of the motion capture [Hz]; its period a whole number of physics steps. None: the profile's,
+    100 Hz (the V100:R2's 100 FPS, thesis §2.7.3)."""
     latency_s: float | None = Field(default=None, ge=0, le=MAX_TIME_S)
+    """Capture-to-controller latency [s], a whole number of physics steps. None: the profile's (ideal 0; lab
+    0.010 s, assumption: camera exposure + Motive + NatNet transport)."""
     pos_noise_std_m: float | None = Field(default=None, ge=0)
+    """Std of the Gaussian noise on x, y and z [m]. None: the profile's (ideal 0; lab 0.001 m, comparable
+    systems' 1–2 mm dynamic accuracy)."""
     yaw_noise_std_rad: float | None = Field(default=None, ge=0)
+    """Std of the Gaussian noise on yaw [rad]. None: the profile's (ideal 0; lab 0.2° = 0.0035 rad,
+    assumption: 1 mm marker noise over a ~0.3 m marker baseline)."""
     dropout_enter_prob: float | None = Field(default=None, ge=0, le=1)
+    """Per-frame probability (0–1) that a tracked rigid body is lost. None: the profile's (ideal 0; lab
+    0.00202, assumption: 1 % of frames lost)."""
     dropout_exit_prob: float | None = Field(default=None, gt=0, le=1)
+    """Per-frame probability (0–1] that a lost rigid body is tracked again: bursts of 1/p frames on average.
+    None: the profile's (ideal 1; lab 0.2, assumption: bursts of 5 frames)."""
 
 
 class RadioOverrides(_Strict):
     """Fields that override the selected radio profile (see ``twin.lab.radio.RadioParams``)."""
 
     delay_s: float | None = Field(default=None, ge=0, le=MAX_TIME_S)
+    """One-way delay from send to arrival [s], a whole number of physics steps. None: the profile's (ideal 0;
+    lab 0.02 s, assumption: 802.11 + the QuaRC stack between the ground-station PC and the Gumstix)."""
     loss_prob: float | None = Field(default=None, ge=0, lt=1)
+    """Probability [0, 1) that a packet is lost while the channel is Good (i.i.d. per packet). None: the
+    profile's (ideal 0; lab 0.01, assumption: a lightly loaded indoor WLAN)."""
     p_good_to_bad: float | None = Field(default=None, ge=0, le=1)
+    """Per-packet probability (0–1) that the channel enters the Bad, burst-loss, state (Gilbert–Elliott).
+    None: the profile's, 0 (no bursts)."""
     p_bad_to_good: float | None = Field(default=None, gt=0, le=1)
-
-
-class VirtualFaultCfg(_Strict):
-    """A team member that exists only on paper (thesis §5.4: three real robots "plus a virtual faulty
-    one"): it holds ``slot_m`` [m] (leader frame) in the formation until ``t_s`` [s], when a severe fault
-    of γ = ``gamma`` on its ``wheel`` is reported to the supervisor as if its own FDD had diagnosed it;
-    it is then out of the formation, stopped at ``parked_at_m`` [m] (world frame), a fixed obstacle for
-    the chapter-5 planner. No body, no logs: it appears in ``events.jsonl`` only."""
-
-    robot: str = Field(pattern=r"^[a-z][a-z0-9_]*$")
-    slot_m: Vec2
-    t_s: Time
-    wheel: Wheel = "right"
-    gamma: float = Field(default=0.9, gt=0, le=1)
-    parked_at_m: Vec2
-
-
-class FTCCCfg(_Strict):
-    """The chapter-4 FTCC supervisor (``controllers.ftcc``, Algorithm 4.1): decision on the first detection
-    of each robot's FDD (``fdd: true`` on the trackers), then re-assignment or re-coordination.
-
-    ``hungarian`` needs the new formation: ``new_slots_m`` (leader frame [m], named S1, S2, … in order)
-    or a ``new_shape`` of Fig. 4.6's library (``controllers.assignment.FORMATION_LIBRARY``) with
-    ``new_spacing_m``. The leaving robot drives ``park_distance_m`` at ``park_speed_m_s`` 45° off its
-    heading away from the team, then stops (``park_distance_m: 0`` stops it where it is)."""
-
-    method: Literal["graph", "hungarian"] = "hungarian"
-    new_slots_m: list[Vec2] = Field(default_factory=list)
-    new_shape: str | None = None
-    new_spacing_m: float = Field(default=1.0, gt=0)
-    recoordination: Literal["time_scaling", "state_scaling"] = "time_scaling"
-    diagnosis_window_s: float = Field(default=0.5, ge=0, le=MAX_TIME_S)
-    park_distance_m: float = Field(default=1.0, ge=0)
-    park_speed_m_s: float = Field(default=0.1, gt=0)
-    done_tolerance_m: float = Field(default=0.1, gt=0)
-    # not within that this long [s] after the slot ramps end: reconfiguration_failed with each residual
-    done_timeout_s: float = Field(default=60.0, gt=0, le=MAX_TIME_S)
-    # how the healthy followers reach their new slots: "formation" (the formation controller drives them
-    # there) or "pso" (chapter 5: the team stops, CPTD + PSO plans minimum-time paths, the followers track
-    # them, then the formation controller takes over and the leader resumes)
-    reconfiguration: Literal["formation", "pso"] = "formation"
-    # "formation": the followers' slot changes ramp in the leader's frame at most this fast [m/s] (and
-    # within each follower's v_max), checked for contact before they are committed
-    # (controllers.station.moving_reconfiguration)
-    transition_speed_m_s: float = Field(default=0.4, gt=0, le=MAX_REFERENCE_SPEED_M_S)
-    # hungarian: the new formation's mirror image is an option too (the cheaper clear one is taken)
-    mirror: bool = False
-    pso_intervals: int = Field(default=2, ge=1, le=10)
-    pso_safety_distance_m: float = Field(default=0.5, gt=0)
-    # what the planner keeps apart: "bodies" (footprint circles, 2·R + pso_body_margin_m between body
-    # centres: contact-free whatever the headings) or "points" (the thesis: pso_safety_distance_m between q)
-    pso_clearance: Literal["bodies", "points"] = "bodies"
-    pso_body_margin_m: float = Field(default=0.08, ge=0, le=2)
-    pso_settle_s: float = Field(default=4.0, ge=0, le=MAX_TIME_S)
-    virtual_fault: VirtualFaultCfg | None = None
+    """Per-packet probability (0–1] that the channel leaves the Bad state: bursts of 1/p packets on average.
+    None: the profile's, 1."""
 
 
 class CriterionCfg(_Strict):
@@ -115,7 +70,9 @@ class CriterionCfg(_Strict):
     omitted, not both)."""
 
     min: float | None = None
+    """The lowest passing value of the metric, in the metric's own unit; none: no lower bound."""
     max: float | None = None
+    """The highest passing value of the metric, in the metric's own unit; none: no upper bound."""
 
     @model_validator(mode="after")
     def _bounded(self) -> CriterionCfg:
@@ -128,56 +85,87 @@ class CriterionCfg(_Strict):
 
 class TimingCfg(_Strict):
     physics_dt_s: float = Field(default=0.001, gt=0, le=0.01)
+    """The MuJoCo physics step [s]: every period and delay of the scenario must be a whole number of it.
+    Default 1 ms (project convention, model card models/qgv/README.md; 2 ms is tested too)."""
     control_period_s: float = Field(default=0.05, gt=0, le=MAX_TIME_S)
+    """T_s: the ground station's control period [s]. Default 50 ms (thesis Table 3.1)."""
 
 
 class MetricsCfg(_Strict):
     tracking_from_s: float = Field(default=5.0, ge=0, le=MAX_TIME_S)
-    # formation errors are RMS over t ≥ formation_from_s (the settled part of the run)
+    """Tracking errors (``tracking_rmse_m``, ``max_tracking_error_m``) are taken over t ≥ tracking_from_s [s],
+    past the start-up transient, and up to the first FTCC decision."""
     formation_from_s: float = Field(default=10.0, ge=0, le=MAX_TIME_S)
-    # with a fault: formation errors "before" end at the first injected fault; "after" errors (against the
-    # slots in force after the FTCC decision) are RMS over t ≥ decision + after_decision_s
+    """Formation errors are RMS over t ≥ formation_from_s [s] (the settled part of the run)."""
     after_decision_s: float = Field(default=15.0, ge=0, le=MAX_TIME_S)
+    """With a fault: formation errors "before" end at the first injected fault; "after" errors (against the
+    slots in force after the FTCC decision) are RMS over t ≥ decision + after_decision_s [s]."""
 
 
 # -------------------------------------------------------------------------------------------- scenario
 class Scenario(_Strict):
     id: str = Field(pattern=r"^[a-z0-9_]+$")
+    """The scenario's id (lower case, digits, _): a run goes to ``<out>/<id>/``."""
     description: str
+    """What the experiment is; its first line is what ``twin list`` shows."""
     thesis_section: str | None = None
+    """The thesis section the scenario reproduces (e.g. "3.6.1"); none for a validation run."""
     duration_s: float = Field(gt=0, le=MAX_TIME_S)
+    """Simulated length of the run [s], at most an hour."""
     seed: int = Field(default=0, ge=0)
+    """The run's seed (≥ 0): every random component (mocap, each radio link, sensor faults, the PSO swarm)
+    draws its own stream from it (``twin.lab.rng``), so a seed reproduces a run."""
     plant: Literal["mujoco", "kinematic"] = "mujoco"
+    """The plant: "mujoco", the physics twin; "kinematic", the thesis's ideal unicycle (it ignores the
+    mechanical ``hardware`` keys; UAVs need the physics plant)."""
     sensors: Literal["ideal", "lab"] = "ideal"
+    """The OptiTrack and radio profile (``twin.lab.mocap``, ``twin.lab.radio``): "ideal", what the thesis
+    simulated; "lab", latency, noise, dropouts and packet loss. ``mocap``, ``radio``, ``team_link`` override it."""
     arena: Literal["lab", "field"] = "lab"
-    # sliding friction of the drive tyres on the floor (model default 0.9, models/qgv/README.md)
+    """The world: "lab", the OptiTrack lab (6 × 6 m); "field", the open field (200 × 200 m). Starts, paths,
+    obstacles and slots must lie on its floor."""
     tyre_floor_friction: float | None = Field(default=None, gt=0, le=3)
-    # the FDD takes no evidence from a robot whose footprint comes this close [m] to another's (by the
-    # ground station's estimates), nor for 1 s after (controllers.station.contact_watch); 0: no gate
+    """Sliding friction of the drive tyres on the floor, the default of every robot's ``hardware.tyre_friction``;
+    none: the model default 0.9 (models/qgv/README.md)."""
     fdd_contact_gate_m: float = Field(default=0.05, ge=0, le=1)
+    """The FDD takes no evidence from a robot whose footprint comes this close [m] to another's (by the ground
+    station's estimates), nor for 1 s after (controllers.station.contact_watch); 0: no gate."""
     timing: TimingCfg = TimingCfg()
+    """The physics step and the ground station's control period."""
     mocap: MocapOverrides = MocapOverrides()
+    """Overrides of the OptiTrack profile named by ``sensors``, key by key."""
     radio: RadioOverrides = RadioOverrides()
-    # the leader's state broadcast to its followers (defaults: the same profile as the command radio)
+    """Overrides of the command radio (ground station → each robot) of the ``sensors`` profile, key by key."""
     team_link: RadioOverrides = RadioOverrides()
-    # the team's true hardware where it differs from the nominal QGV; a robot's own ``hardware`` overrides it
-    # key by key (twin.scenario.hardware)
+    """The leader's state broadcast to its followers (defaults: the same profile as the command radio)."""
     hardware: HardwareCfg | None = None
+    """The team's true hardware where it differs from the nominal QGV; a robot's own ``hardware`` overrides it
+    key by key (twin.scenario.hardware)."""
     robots: list[RobotCfg] = Field(min_length=1)
+    """The team (at least one robot, names unique); with ``ftcc``, robots[0] is the trajectory-tracking leader
+    and every other robot its formation follower."""
     faults: list[FaultCfg] = Field(default_factory=list)
+    """Faults injected during the run: actuator, sensor and link faults of the named robots."""
     obstacles: list[ObstacleCfg] = Field(default_factory=list)
+    """Box obstacles, static or moving (names unique)."""
     ftcc: FTCCCfg | None = None
+    """The chapter-4 fault-tolerant cooperative control supervisor (Algorithm 4.1); none: no team reaction to a
+    fault."""
     aerial: AerialCfg | None = None
     """UAVs carried by the robots (the fire mission, ``twin.scenario.aerial``)."""
     fire: FireCfg | None = None
-    # the robots' firmware: no command received over the radio for this long [s] → motors stop (duty 0)
-    # until the next one; none: no watchdog (twin serve arms one, docs/serve.md)
+    """The fire of the UAV–WMR mission (``controllers.fire_spread``); ``aerial`` needs it."""
     watchdog_s: float | None = Field(default=None, gt=0, le=MAX_TIME_S)
+    """The robots' firmware: no command received over the radio for this long [s] → motors stop (duty 0) until
+    the next one; none: no watchdog (twin serve arms one, docs/serve.md)."""
     metrics: MetricsCfg = MetricsCfg()
-    # what a run must show to pass: {metric of metrics.json: {min, max}}; twin run reports acceptance.<metric>
-    # and acceptance_passed, twin sweep the pass rate (a metric a run does not have fails its criterion)
+    """The time windows of the errors in ``metrics.json``."""
     acceptance: dict[str, CriterionCfg] = Field(default_factory=dict)
+    """What a run must show to pass: {metric of metrics.json: {min, max}}; twin run reports acceptance.<metric>
+    and acceptance_passed, twin sweep the pass rate (a metric a run does not have fails its criterion)."""
     notes: str | None = None
+    """Free text: the choices and sources behind the scenario's values (a ``calibration`` file adds a line); it
+    changes nothing in the run."""
 
     @model_validator(mode="after")
     def _consistency(self) -> Scenario:
