@@ -1,18 +1,22 @@
-# Quickstart targets. Each creates the local virtual environment .venv on first use
-# and installs the project (editable) with what that target needs.
+# Quickstart targets. Each creates the local virtual environment .venv on first use and installs the
+# project (editable) with what that target needs, every package at the version constraints.txt pins (the
+# lock: `make lock` makes it anew from pyproject.toml at the newest releases).
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+LOCK := constraints.txt
+# the build backend comes from the lock too (installed first, then used without build isolation)
+PIP_INSTALL := $(BIN)/python -m pip install --quiet --no-build-isolation -c $(LOCK)
 
-.PHONY: demo test bench videos clean
+.PHONY: demo test bench videos lock clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --upgrade pip
 
-$(STAMP): pyproject.toml | $(BIN)/python
-	$(BIN)/python -m pip install --quiet -e '.[test]'
+$(STAMP): pyproject.toml $(LOCK) | $(BIN)/python
+	$(BIN)/python -m pip install --quiet -c $(LOCK) pip hatchling editables
+	$(PIP_INSTALL) -e '.[test]'
 	touch $(STAMP)
 
 # The main job: the QGV twin tracks the thesis's infinity trajectory in MuJoCo physics
@@ -29,7 +33,7 @@ test: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/python -m pytest -q -n auto
 
 bench: $(STAMP)
-	$(BIN)/python -m pip install --quiet -e '.[test,bench]'
+	$(PIP_INSTALL) -e '.[test,bench]'
 	MPLBACKEND=Agg $(BIN)/twin bench --out bench.json
 
 # Every scenario of scenarios/ (twin list) run and filmed into renders/<id>/video.mp4 (1280x720, 30 fps),
@@ -37,6 +41,12 @@ bench: $(STAMP)
 videos: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/twin run $$($(BIN)/twin list | cut -d' ' -f1) --out renders --video; \
 	status=$$?; $(BIN)/python -m twin.outputs.gallery renders && exit $$status
+
+# The lock anew at the newest releases that pyproject.toml allows, every extra included; then `make test`.
+lock: | $(BIN)/python
+	$(BIN)/python -m pip install --quiet pip-tools
+	$(BIN)/pip-compile --quiet --upgrade --all-extras --allow-unsafe --strip-extras \
+		--no-emit-index-url --no-emit-find-links --no-emit-trusted-host -o $(LOCK) pyproject.toml
 
 clean:
 	rm -rf runs renders bench.json

@@ -22,10 +22,11 @@ import numpy as np
 from controllers.qgv import WHEEL_RADIUS_M
 from controllers.uav_carrier import FOOT_DROP_M
 from twin.physics.hardware import apply_hardware
+from twin.scenario.shipped import shipped
 from twin.scenario import HardwareCfg, ObstacleCfg, PolylineCfg, Scenario
 from twin.scenario.arenas import ARENA_FILES
 
-MODELS_DIR = Path(__file__).resolve().parents[2] / "models"
+MODELS_DIR = shipped("models")
 ROBOT_FILE = MODELS_DIR / "qgv" / "qgv.xml"
 UAV_FILE = MODELS_DIR / "uav" / "uav.xml"
 OBSTACLE_PREFIX = "obstacle/"

@@ -2,7 +2,7 @@
 
 A scenario's starts, obstacles, slots and reference paths must lie on the floor (``twin.scenario.schema``);
 the validator of a run checks the robots against the same floor in the compiled scene
-(``twin.physics.validator.floor_extent``, held equal to this one by ``tests/twin/test_scenario.py``).
+(``twin.physics.validator.floor_extent``, held equal to this one by ``tests/twin/scenario/test_files.py``).
 """
 
 from __future__ import annotations
@@ -11,9 +11,10 @@ import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from functools import cache
-from pathlib import Path
 
-ARENA_DIR = Path(__file__).resolve().parents[2] / "models" / "arenas"
+from twin.scenario.shipped import shipped
+
+ARENA_DIR = shipped("models") / "arenas"
 ARENA_FILES = {"lab": ARENA_DIR / "lab.xml", "field": ARENA_DIR / "field.xml"}
 """Arena name → MJCF file: the OptiTrack lab (6 × 6 m) and the open field (200 × 200 m)."""
 

@@ -17,8 +17,10 @@ from pydantic import ValidationError
 
 from twin.scenario.robots import ReplayCfg
 from twin.scenario.schema import Scenario
+from twin.scenario.shipped import shipped
 
-SCENARIO_DIR = Path(__file__).resolve().parents[2] / "scenarios"
+SCENARIO_DIR = shipped("scenarios")
+CAMPAIGN_DIR = shipped("campaigns")
 
 
 class ScenarioError(ValueError):
@@ -27,15 +29,17 @@ class ScenarioError(ValueError):
 
 # --------------------------------------------------------------------------------------------- loading
 def scenario_path(ref: str) -> Path:
-    """Resolve a scenario id (``scenarios/<id>.yaml``) or a path to a YAML file."""
+    """Resolve a scenario id (``scenarios/<id>.yaml``, then a campaign's ``campaigns/<id>.yaml``) or a path to
+    a YAML file."""
     p = Path(ref)
     if p.suffix in (".yaml", ".yml") or p.exists():
         return p
-    candidate = SCENARIO_DIR / f"{ref}.yaml"
-    if not candidate.exists():
-        known = ", ".join(sorted(q.stem for q in SCENARIO_DIR.glob("*.yaml")))
-        raise ScenarioError(f"{ref}: no such scenario id or file (known ids: {known})")
-    return candidate
+    for folder in (SCENARIO_DIR, CAMPAIGN_DIR):
+        if (candidate := folder / f"{ref}.yaml").exists():
+            return candidate
+    known = ", ".join(sorted(q.stem for q in SCENARIO_DIR.glob("*.yaml")))
+    campaigns = ", ".join(sorted(q.stem for q in CAMPAIGN_DIR.glob("*.yaml")))
+    raise ScenarioError(f"{ref}: no such scenario id or file (known ids: {known}; campaigns: {campaigns})")
 
 
 def format_validation_error(path: Path, err: ValidationError) -> str:
@@ -170,10 +174,10 @@ def resolve_relative(ref: str, scenario_file: Path) -> Path:
     return beside if beside.exists() or not p.exists() else p
 
 
-def list_scenarios() -> list[tuple[str, str]]:
-    """(id, one-line description) of every scenario in ``scenarios/``."""
+def list_scenarios(folder: Path = SCENARIO_DIR) -> list[tuple[str, str]]:
+    """(id, one-line description) of every scenario in ``folder`` (``scenarios/``, or ``CAMPAIGN_DIR``)."""
     out = []
-    for p in sorted(SCENARIO_DIR.glob("*.yaml")):
+    for p in sorted(folder.glob("*.yaml")):
         raw = _read_raw(p, ())
         out.append((p.stem, str(raw.get("description", "")).strip().splitlines()[0] if raw else ""))
     return out
