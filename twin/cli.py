@@ -1,8 +1,10 @@
 """The ``twin`` command line.
 
-    twin list
+    twin list [--campaigns]
     twin run SCENARIO [SCENARIO ...] [--out DIR] [--seed N] [--plant mujoco|kinematic]
              [--sensors ideal|lab] [--duration S] [--video/--no-video]
+    twin show SCENARIO [--seed N] [--plant ...] [--sensors ...] [--duration S]
+    twin schema [--out FILE]
     twin plot RUN_DIR
     twin render RUN_DIR [--camera team|top|chase[:ROBOT]|NAME] [--size WxH] [--fps N] [--codec C]
              [--quality standard|high] [--out FILE]
@@ -25,7 +27,8 @@ from pathlib import Path
 from typing import Any
 
 from twin.real import cli as real_cli
-from twin.scenario import ScenarioError, list_scenarios, load_scenario
+from twin.scenario import SCENARIO_DIR, ScenarioError, list_scenarios, load_scenario
+from twin.scenario.files import CAMPAIGN_DIR
 
 EXIT_OK, EXIT_FAILED, EXIT_INVALID = 0, 1, 2
 
@@ -43,18 +46,14 @@ def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="twin", description="The QGV digital twin.")
     p.add_argument("--version", action="version", version=f"twin {_version()}")
     sub = p.add_subparsers(dest="command", required=True)
-    sub.add_parser("list", help="scenario ids and one-line descriptions")
+    listing = sub.add_parser("list", help="scenario ids and one-line descriptions")
+    listing.add_argument("--campaigns", action="store_true", help="the campaigns' scenario files instead")
     run = sub.add_parser("run", help="run scenarios (ids from scenarios/ or YAML paths)")
     run.add_argument("scenarios", nargs="+", metavar="SCENARIO", help="scenario ids (twin list) or YAML files")
     run.add_argument(
         "--out", type=Path, default=Path("runs"), help="output root: each run in OUT/<id>/ (default runs/)"
     )
-    run.add_argument(
-        "--seed", type=int, help="the run seed: every noise stream derives from it (default: the scenario's)"
-    )
-    run.add_argument("--plant", choices=("mujoco", "kinematic"), help="physics twin or the thesis's ideal unicycle")
-    run.add_argument("--sensors", choices=("ideal", "lab"), help="sensor and radio profile (default: the scenario's)")
-    run.add_argument("--duration", type=float, dest="duration_s", metavar="S", help="simulated seconds to run")
+    _override_arguments(run)
     run.add_argument(
         "--video",
         action=argparse.BooleanOptionalAction,
@@ -67,6 +66,11 @@ def _parser() -> argparse.ArgumentParser:
         default=True,
         help="draw RUN_DIR/plots/*.png at the end (default: yes; twin plot draws them later)",
     )
+    show = sub.add_parser("show", help="the scenario fully resolved, every default filled in, as YAML")
+    show.add_argument("scenario", metavar="SCENARIO", help="scenario id (twin list) or YAML file")
+    _override_arguments(show)
+    schema = sub.add_parser("schema", help="the JSON Schema of scenario files (docs/scenario_files.md)")
+    schema.add_argument("--out", type=Path, metavar="FILE", help="write it to FILE (default: standard output)")
     plot = sub.add_parser("plot", help="redraw the plots of a run directory from its logs")
     plot.add_argument("run_dir", type=Path)
     render = sub.add_parser("render", help="render RUN_DIR/video.mp4 from a (finished or killed) run's logs")
@@ -87,6 +91,20 @@ def _parser() -> argparse.ArgumentParser:
     bench = sub.add_parser("bench", help="performance figures: a table on stdout, JSON to --out")
     bench.add_argument("--out", type=Path, default=Path("bench.json"))
     return p
+
+
+def _override_arguments(p: argparse.ArgumentParser) -> None:
+    """The scenario keys a command line may set (``twin run``, ``twin show``)."""
+    p.add_argument(
+        "--seed", type=int, help="the run seed: every noise stream derives from it (default: the scenario's)"
+    )
+    p.add_argument("--plant", choices=("mujoco", "kinematic"), help="physics twin or the thesis's ideal unicycle")
+    p.add_argument("--sensors", choices=("ideal", "lab"), help="sensor and radio profile (default: the scenario's)")
+    p.add_argument("--duration", type=float, dest="duration_s", metavar="S", help="simulated seconds to run")
+
+
+def _overrides(args: argparse.Namespace) -> dict[str, Any]:
+    return {"seed": args.seed, "plant": args.plant, "sensors": args.sensors, "duration_s": args.duration_s}
 
 
 def _serve_parser(sub: Any) -> None:
@@ -227,14 +245,42 @@ def _version() -> str:
         return "unknown"
 
 
-def _cmd_list() -> int:
-    for sid, desc in list_scenarios():
+def _cmd_list(campaigns: bool) -> int:
+    for sid, desc in list_scenarios(CAMPAIGN_DIR if campaigns else SCENARIO_DIR):
         print(f"{sid:28s} {desc}")
     return EXIT_OK
 
 
+def _cmd_show(args: argparse.Namespace) -> int:
+    from twin.scenario.resolved import scenario_yaml
+
+    try:
+        scn, path = load_scenario(args.scenario, _overrides(args))
+    except ScenarioError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return EXIT_INVALID
+    header = f"# twin show {args.scenario}: every key resolved (twin schema describes each); twin run this file\n"
+    sys.stdout.write(scenario_yaml(scn, path, header))
+    return EXIT_OK
+
+
+def _cmd_schema(out: Path | None) -> int:
+    from twin.scenario.json_schema import write_schema
+
+    try:
+        text = write_schema(out)
+    except OSError as e:
+        print(f"error: --out: value {str(out)!r}: cannot be written ({e.strerror})", file=sys.stderr)
+        return EXIT_INVALID
+    if out is None:
+        sys.stdout.write(text)
+    else:
+        print(f"JSON Schema written to {out}")
+    return EXIT_OK
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
-    overrides = {"seed": args.seed, "plant": args.plant, "sensors": args.sensors, "duration_s": args.duration_s}
+    overrides = _overrides(args)
     loaded = []
     try:  # validate everything before writing anything
         for ref in args.scenarios:
@@ -353,7 +399,11 @@ def _cmd_bench(out: Path) -> int:
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     if args.command == "list":
-        return _cmd_list()
+        return _cmd_list(args.campaigns)
+    if args.command == "show":
+        return _cmd_show(args)
+    if args.command == "schema":
+        return _cmd_schema(args.out)
     if args.command == "run":
         return _cmd_run(args)
     if args.command == "plot":

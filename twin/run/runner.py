@@ -11,7 +11,6 @@ is refused before anything is written (:func:`composed_scene`).
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import math
 import shutil
@@ -22,7 +21,6 @@ from typing import Any, cast
 
 import mujoco
 import numpy as np
-import yaml
 
 from controllers.qgv import WHEELS
 from controllers.station.contract import LEADER_BROADCAST_WIDTH, RobotStation
@@ -43,6 +41,7 @@ from twin.run.chain import LoopIO, RobotChain
 from twin.run.loop import MultiRateLoop
 from twin.run.stations import make_contact_watch, make_executive, make_station, trajectory_of
 from twin.scenario import FormationCfg, PythonCfg, RobotCfg, Scenario, ScenarioError
+from twin.scenario.resolved import scenario_yaml
 
 StationHook = Callable[[RobotCfg, RobotStation], RobotStation]
 """``run_scenario``'s ``station_hook``: (the robot's scenario entry, its station) → the station to run."""
@@ -57,17 +56,6 @@ class RunOutcome:
     def failed(self) -> bool:
         """The run failed (physics diverged) or is invalid (a validator event): not a result to trust."""
         return self.metrics.get("status") != "ok"
-
-
-def resolved_scenario(scn: Scenario) -> dict[str, Any]:
-    """The scenario with its profiles expanded, as written to ``scenario.yaml``."""
-    raw = scn.model_dump(mode="json")
-    raw["mocap"] = dataclasses.asdict(scn.mocap_params())
-    raw["radio"] = dataclasses.asdict(scn.radio_params())
-    raw["team_link"] = dataclasses.asdict(scn.team_link_params())
-    for robot in raw["robots"]:
-        robot["hardware"] = scn.hardware_of(robot["name"]).model_dump(mode="json")
-    return raw
 
 
 def motor_driver(scn: Scenario, robot: str) -> MotorDriver:
@@ -170,7 +158,7 @@ def run_scenario(
     }
     run_dir = Path(out_root) / scn.id
     _prepare_dir(run_dir)
-    (run_dir / "scenario.yaml").write_text(yaml.safe_dump(resolved_scenario(scn), sort_keys=False))
+    (run_dir / "scenario.yaml").write_text(scenario_yaml(scn, scenario_file))
     plant = build_plant(scn, spec, model, run_dir)
     hw = {r.name: scn.hardware_of(r.name) for r in scn.robots}
     chains = [
