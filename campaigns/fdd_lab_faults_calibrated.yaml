@@ -3,7 +3,7 @@ base: fdd_lab_faults.yaml
 description: 'Campaign scenario - the lab''s three-robot FDD team of ch4_exp1_severe with one loss-of-effectiveness
   fault to vary (robot, wheel, gamma, time), with the FDD''s self-calibration (fdd_baseline_samples: 40)'
 notes: 'As fdd_lab_faults.yaml, every robot''s FDD learning its own healthy drive over its first 40 observable samples
-  (2 s of driving; chosen, not tuned) and judging faults relative to it (controllers.fdd.monitor.MonitorParams.baseline_samples).
+  (2 s of driving; chosen, not tuned) and judging faults relative to it (controllers.fault.fdd.monitor.MonitorParams.baseline_samples).
   The same --vary and --seed give the same hardware draws: a paired comparison.'
 robots:
 - name: leader

@@ -3,7 +3,7 @@ base: fdd_lab_faults.yaml
 description: 'Campaign scenario - the lab''s three-robot FDD team of ch4_exp1_severe with one loss-of-effectiveness
   fault to vary (robot, wheel, gamma, time), with the thesis-literal diagnosis (fdd_model: thesis)'
 notes: 'As fdd_lab_faults.yaml, every robot''s FDD the thesis''s own: eq. 4.6''s bare motor model, the two-stage
-  filter, no gates (controllers/fdd/thesis_monitor.py). The same --vary and --seed give the same hardware draws:
+  filter, no gates (controllers/fault/fdd/thesis_monitor.py). The same --vary and --seed give the same hardware draws:
   a paired comparison.'
 robots:
 - name: leader

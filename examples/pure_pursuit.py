@@ -5,7 +5,7 @@ Each control period the robot steers towards the point of the path ``lookahead_m
 projection on the path: with α the bearing of that point from the robot's heading and L its distance,
 the arc through it has curvature κ = 2 sin α / L, so ω = v·κ at the cruise speed v. (v, ω) become wheel
 speeds (thesis eqs. 2.5–2.6) and PWM duty through the project's steady-state inverse motor map
-(``controllers.low_level.InverseMotorMap``). The controller only uses what a lab ground station receives:
+(``controllers.drive.low_level.InverseMotorMap``). The controller only uses what a lab ground station receives:
 the OptiTrack samples (``on_measurement``); before the first valid one it commands zero duty.
 
 Scenario entry (``examples/pure_pursuit.yaml``)::
@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from controllers.low_level import InverseMotorMap, wheel_speeds
+from controllers.drive.low_level import InverseMotorMap, wheel_speeds
 from controllers.qgv import DriverModel, MotorModel
 from controllers.station.contract import ControlFields, ControlStep, PoseSample
 

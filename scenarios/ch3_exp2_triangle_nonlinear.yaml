@@ -4,7 +4,7 @@ description: ch3_exp2_triangle with the chapter-5 nonlinear leader–follower la
 thesis_section: "5.1"
 notes: >-
   The lab triangle of §3.7.2 (its notes), the leader unchanged (FL + LMPC on the circle); each follower
-  runs ``controllers.nonlinear_formation``: the input–output linearising law of eqs. 5.26–5.27 at a
+  runs ``controllers.formation.nonlinear``: the input–output linearising law of eqs. 5.26–5.27 at a
   point d = 0.2 m ahead of its axle, gains k1 = k2 = 1 /s (the thesis gives none; a 1 s error time
   constant), v ∈ [0, 0.5] m/s (Table 5.1). Compare its formation errors with ch3_exp2_triangle's.
 robots:

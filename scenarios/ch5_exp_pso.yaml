@@ -5,7 +5,7 @@ notes: >-
   The thesis's lab experiment "started from the reconfiguration stage with three robots": a four-robot
   team whose first follower (virtual, ``ftcc.virtual_fault``) has a severe fault; the leader sends the
   new slots S1 [0.65, −0.65] and S2 [−0.65, −0.65]; by the Hungarian algorithm F2 keeps its place and F3
-  moves to S1. The thesis gives no poses; chosen (as ``controllers.reconfiguration.ch5_exp_problem``):
+  moves to S1. The thesis gives no poses; chosen (as ``controllers.reconfiguration.plan.ch5_exp_problem``):
   before the fault F1 at [0.65, −0.65] (= S1), F2 at [−0.65, −0.65] (= S2), F3 at [−0.65, 0.65] in the
   leader's frame, everyone heading east; the leader starts at (−1.0, 0.5) on a straight path east at
   0.15 m/s. F1's fault is reported at 1 s and it is taken to have stopped at (0.6, −1.1), 1.35 m ahead

@@ -288,7 +288,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     except ScenarioError as e:
         print(f"error: {e}", file=sys.stderr)
         return EXIT_INVALID
-    from twin.outputs.gl import RenderError, gl_backend
+    from twin.outputs.video.gl import RenderError, gl_backend
     from twin.physics.validator import VALIDATOR_EVENTS
     from twin.run.runner import composed_scene, run_scenario  # heavy imports only once the input is valid
     from twin.run.stations import check_controllers
@@ -352,7 +352,7 @@ def _progress(label: str, total_s: float):  # noqa: ANN202 - tqdm or None
 
 
 def _cmd_plot(run_dir: Path) -> int:
-    from twin.outputs.plots import make_plots
+    from twin.outputs.plots.figures import make_plots
     from twin.run.stations import trajectory_of
 
     try:
@@ -367,7 +367,7 @@ def _cmd_plot(run_dir: Path) -> int:
 
 
 def _cmd_render(args: argparse.Namespace) -> int:
-    from twin.outputs.render import RenderError, RenderInputError, RenderOptions, render_run
+    from twin.outputs.video.render import RenderError, RenderInputError, RenderOptions, render_run
 
     try:
         options = RenderOptions(

@@ -1,9 +1,9 @@
 """The ground station's contact watch: which robots are touching, or about to, by their pose estimates.
 
-A contact load is not in the FDD's drive model (``controllers.fdd.drive_model``): a robot pushed by another,
+A contact load is not in the FDD's drive model (``controllers.fault.fdd.drive_model``): a robot pushed by another,
 or pushing it, reads as a change of its motors' effectiveness, and one contact then cascades into wrong
 diagnoses of the whole team (docs/decisions.md, "contact gate"). Every control period the watch compares
-the footprints (``controllers.footprint.clearance_m``) of every pair of robots at the ground station's
+the footprints (``controllers.reconfiguration.footprint.clearance_m``) of every pair of robots at the ground station's
 pose estimates; a robot within ``distance_m`` of another is held (``HoldDiagnosis``): its FDD takes no
 evidence for ``hold_s`` from then on. :attr:`ContactWatch.last_near_s` tells the team executive when each
 robot was last near another, so that it does not decide on an alarm raised in that window.
@@ -20,8 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from controllers.footprint import REACH_M, clearance_m
 from controllers.numerics import TIME_TOL_S
+from controllers.reconfiguration.footprint import REACH_M, clearance_m
 from controllers.station.contract import ControlStep, HoldDiagnosis
 
 

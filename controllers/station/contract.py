@@ -27,8 +27,8 @@ from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 
-from controllers.formation import FormationSlot, SlotTransition
-from controllers.trajectory import Trajectory
+from controllers.formation.leader_follower import FormationSlot, SlotTransition
+from controllers.tracking.trajectory import Trajectory
 
 
 @dataclass(slots=True)
@@ -141,7 +141,7 @@ class ControlFields(NamedTuple):
     d_right: float = math.nan
     alpha_right: float = math.nan
     gamma_hat_left: float = math.nan
-    """Diagnosed loss of effectiveness γ̂ of the left motor (``controllers.fdd.monitor``)."""
+    """Diagnosed loss of effectiveness γ̂ of the left motor (``controllers.fault.fdd.monitor``)."""
     gamma_hat_right: float = math.nan
     gamma_tskf_left: float = math.nan
     """The diagnosis filter's own γ̂ of this period (eq. 4.18 for the two-stage filter)."""
@@ -187,7 +187,7 @@ class Track:
 @dataclass(frozen=True)
 class KeepSlot:
     """Keep ``slot`` in the (possibly new) leader's frame from its next broadcast on; with ``transition``
-    reach it along that ramp (``controllers.formation.SlotTransition``) instead of at once."""
+    reach it along that ramp (``controllers.formation.leader_follower.SlotTransition``) instead of at once."""
 
     slot: FormationSlot
     transition: SlotTransition | None = None

@@ -4,21 +4,21 @@ formation``).
 The thesis's re-assignment (§4.3) switches every healthy follower to its new slot at once and sends the
 faulty robot 45° off its heading; on robots 0.43 m wide that can drive a follower straight through the
 leader (docs/decisions.md, "transition check"). Here the team executive (``controllers.station.team``)
-asks :func:`search` for a transition whose forecast (``controllers.transition_check``) keeps every pair of
-footprints apart until the run's end:
+asks :func:`search` for a transition whose forecast (``controllers.reconfiguration.transition_check``) keeps
+every pair of footprints apart until the run's end:
 
 - each healthy follower reaches its new slot along a ramp in the (new) leader's frame
-  (``controllers.formation.SlotTransition``), from where its reference is now, as fast as its speed limit
-  allows with the leader's velocity added (``ramp_speed_m_s``), at most ``speed_m_s``: straight, or, when
+  (``controllers.formation.leader_follower.SlotTransition``), from where its reference is now, as fast as its
+  speed limit allows with the leader's velocity added (``ramp_speed_m_s``), at most ``speed_m_s``: straight, or, when
   the straight ramp of a follower of the tightest pair is not clear, across the leader's back or front
   (``ROUTES``; a follower crossing from one side of the leader to the other), or started later
   (``RAMP_DELAYS_S``: the faulty robot gets out of the way first);
 - the faulty robot drives in a straight line at its exit speed (``exit_speed_m_s``: what its diagnosed
   motor allows) to a parking place; candidates ±45°, ±90° and 0° off its heading (not behind it: it cannot
-  turn on the spot), the side away from the team first (``controllers.ftcc.parking_goal``), at 1, 2 and
+  turn on the spot), the side away from the team first (``controllers.fault.ftcc.parking_goal``), at 1, 2 and
   3 × ``park_distance_m`` and 1 to 3 m, nearest first, inside the floor, and finally stopping where it is;
 - for each re-assignment option (the new formation and, with ``ftcc.mirror``, its mirror image,
-  ``controllers.ftcc``), the first candidate whose forecast is clear is taken.
+  ``controllers.fault.ftcc``), the first candidate whose forecast is clear is taken.
 
 When none is clear at the team's speed, the same candidates are tried with the team slowed down
 (``WAIT_RATES``): the (new) leader's mission runs slower (``Paused`` with a rate) until the faulty robot
@@ -39,13 +39,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from controllers.footprint import body_centre
-from controllers.formation import FormationSlot, SlotTransition, follower_reference, relative_position
-from controllers.ftcc import ParkingPath, TeamPlan, parking_goal
-from controllers.station.contract import ControlStep
-from controllers.station.planned_reconfiguration import Pose
-from controllers.trajectory import Paused, Trajectory
-from controllers.transition_check import (
+from controllers.fault.ftcc import ParkingPath, TeamPlan, parking_goal
+from controllers.formation.leader_follower import FormationSlot, SlotTransition, follower_reference, relative_position
+from controllers.reconfiguration.footprint import body_centre
+from controllers.reconfiguration.transition_check import (
     Clearance,
     forecast_times,
     headings,
@@ -54,6 +51,9 @@ from controllers.transition_check import (
     tightest,
     trajectory_xy,
 )
+from controllers.station.contract import ControlStep
+from controllers.station.planned_reconfiguration import Pose
+from controllers.tracking.trajectory import Paused, Trajectory
 
 PAUSE_RAMP_S = 2.0
 """A paused mission comes to rest over this time [s] (0.22 m/s² from 0.43 m/s, well within the LMPC's
@@ -131,7 +131,8 @@ def search(
     """The first clear transition for ``plan`` decided at ``plan.t`` (module docstring).
 
     keep_off: poses (named) whose body centres the faulty robot's, parked, must stay ``keep_off_m`` from
-    (``controllers.footprint.body_centre``): the slots a planned reconfiguration will bring the followers to.
+    (``controllers.reconfiguration.footprint.body_centre``): the slots a planned reconfiguration will bring
+    the followers to.
     mission: what the (new) leader will track; poses: the ground station's estimates; steps: this
     period's (for the followers' references); fixed: robots that stand still (parked before, virtual)."""
     t = plan.t

@@ -6,12 +6,12 @@ faulty robot out along a way checked for contact (``controllers.station.moving_r
 the team at rest); this sequence then
 
 1. waits until ``t_plan`` (the ramp and a settling time, and the faulty robot parked) so the team is at rest;
-2. plans minimum-time piecewise-constant (v, ω) by CPTD + PSO (``controllers.reconfiguration.plan``,
+2. plans minimum-time piecewise-constant (v, ω) by CPTD + PSO (``controllers.reconfiguration.plan.plan``,
    Table 5.1) from the followers' estimated poses to their slots' world positions around the stopped
    leader (headings free, as eq. 5.48), with the leader, the robots out of the formation and the scenario's
    static obstacles as fixed obstacles, and orders every follower to track its path (``PiecewiseArcs``:
    the optimal inputs become the tracker's feedforward). With ``clearance: bodies`` the distance
-   constraint holds between body centres (``controllers.footprint``) at 2·R + ``body_margin_m``, so that
+   constraint holds between body centres (``controllers.reconfiguration.footprint``) at 2·R + ``body_margin_m``, so that
    no two footprints touch anywhere along the paths; ``points`` keeps the thesis's D between reference
    points;
 3. at the plan's end (``reconfiguration_executed``, with the executed error) orders every follower back
@@ -30,13 +30,13 @@ from typing import Any, Literal
 
 import numpy as np
 
-from controllers.cptd import PiecewiseArcs
-from controllers.footprint import BODY_CENTRE_BEHIND_Q_M, BODY_RADIUS_M, body_centre
-from controllers.formation import follower_reference
-from controllers.ftcc import TeamPlan
+from controllers.fault.ftcc import TeamPlan
+from controllers.formation.leader_follower import follower_reference
 from controllers.numerics import TIME_TOL_S
-from controllers.pso import PSOParams
-from controllers.reconfiguration import plan as reconfiguration_plan
+from controllers.reconfiguration.cptd import PiecewiseArcs
+from controllers.reconfiguration.footprint import BODY_CENTRE_BEHIND_Q_M, BODY_RADIUS_M, body_centre
+from controllers.reconfiguration.plan import plan as reconfiguration_plan
+from controllers.reconfiguration.pso import PSOParams
 from controllers.station.contract import FollowPlan, Rejoin, StationCommand
 
 TeamEvent = tuple[str, str, dict[str, Any]]

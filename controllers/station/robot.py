@@ -3,7 +3,7 @@
 :class:`TrackingStation` runs a chapter-3/5 tracker (FL + LMPC, its nonlinear-MPC peer or the chapter-5
 leader–follower law) from the robot's mocap samples, with the optional impedance obstacle avoidance
 (eqs. 3.41–3.43) on its range scan, a leader's broadcast for a follower (eqs. 3.32–3.40) and the
-chapter-4 fault diagnosis on its encoders (``controllers.fdd.monitor``); it obeys the team executive's
+chapter-4 fault diagnosis on its encoders (``controllers.fault.fdd.monitor``); it obeys the team executive's
 commands (``controllers.station.contract``). :class:`DutyStation` plays a duty program or a recording.
 """
 
@@ -15,14 +15,13 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from controllers.avoidance import ImpedanceAvoidance
-from controllers.command import TrackerOutput
-from controllers.fdd.monitor import DriveFaultMonitor
-from controllers.fdd.thesis_monitor import ThesisFaultMonitor
-from controllers.formation import FormationTrajectory
-from controllers.low_level import body_velocity
+from controllers.drive.low_level import body_velocity
+from controllers.drive.openloop import DutyProgram, DutyReplay
+from controllers.fault.fdd.monitor import DriveFaultMonitor
+from controllers.fault.fdd.thesis_monitor import ThesisFaultMonitor
+from controllers.formation.avoidance import ImpedanceAvoidance
+from controllers.formation.leader_follower import FormationTrajectory
 from controllers.numerics import TIME_TOL_S
-from controllers.openloop import DutyProgram, DutyReplay
 from controllers.qgv import WHEELS, DriverModel
 from controllers.station.contract import (
     NOT_SCANNED,
@@ -43,7 +42,8 @@ from controllers.station.contract import (
     StationCommand,
     Track,
 )
-from controllers.trajectory import Trajectory
+from controllers.tracking.command import TrackerOutput
+from controllers.tracking.trajectory import Trajectory
 
 YAW_RATE_FILTER_S = 0.2
 """Time constant [s] of the low pass on the yaw rate a leader broadcasts (``TrackingStation.broadcast``).
@@ -56,7 +56,8 @@ period of motion of both robots at v_max (2 × 2.5 cm) and the team link's delay
 
 
 class Tracker(Protocol):
-    """What a station needs of a robot controller (``controllers.tracking``, ``nmpc``, ``nonlinear_formation``)."""
+    """What a station needs of a robot controller (``controllers.tracking.tracker``, ``controllers.tracking.nmpc``,
+    ``controllers.formation.nonlinear``)."""
 
     trajectory: Trajectory
 
@@ -75,7 +76,7 @@ class TrackingStation:
     """A closed-loop robot on the ground station; zero duty until its first valid mocap sample.
 
     Avoidance: the range scan's closest left and right obstacles give (v_c, ω_c), added to the tracker's
-    (v, ω) with the nearest obstacle's authority λ over its turn rate (Fig. 3.5, ``controllers.tracking``
+    (v, ω) with the nearest obstacle's authority λ over its turn rate (Fig. 3.5, ``controllers.tracking.tracker``
     step 5). A follower does not avoid its own leader: the scanner sees every robot (Assumption 3.1), but
     a follower keeps a slot relative to its leader, often closer than d_max (1 m in §3.7.3), and avoiding
     it would push the follower off its slot all the time, while the thesis's Fig. 3.30 shows corrections

@@ -2,16 +2,16 @@
 
 Every control period, after the robots' steps, the executive reads each robot's γ̂ and detections from its
 ``ControlStep`` (its own FDD, Algorithm 4.1 lines 2–3; the hop to the leader is instantaneous, since all
-stations run on the one ground station) and feeds them to ``controllers.ftcc.FTCCSupervisor``, which
+stations run on the one ground station) and feeds them to ``controllers.fault.ftcc.FTCCSupervisor``, which
 decides. The executive then returns a :class:`Rewiring`: the orders for the stations
 (``controllers.station.contract``) and the new broadcast topology, which the loop (or a real-robot I/O
 layer) applies before the next period. It holds no reference to any station or to the simulator.
 
-- **re-assign**: the faulty robot parks (``controllers.ftcc.parking_goal``, then zero duty) and listens to
+- **re-assign**: the faulty robot parks (``controllers.fault.ftcc.parking_goal``, then zero duty) and listens to
   nobody; a promoted follower leads, tracking the mission's reference translated to its current slot
-  (``controllers.trajectory.Translated``); every healthy follower gets its new slot and listens to the
+  (``controllers.tracking.trajectory.Translated``); every healthy follower gets its new slot and listens to the
   (new) leader from the next period on;
-- **re-coordinate**: the leader's reference is re-coordinated (``controllers.decision.recoordinated``,
+- **re-coordinate**: the leader's reference is re-coordinated (``controllers.fault.decision.recoordinated``,
   time-scaling by default); the followers follow its slower broadcast unchanged;
 - with ``reconfiguration: pso`` (chapter 5) the followers reach their new slots along CPTD + PSO paths
   (``controllers.station.planned_reconfiguration``) while the leader's reference rests (``Paused``).
@@ -32,13 +32,13 @@ from dataclasses import replace
 
 import numpy as np
 
-from controllers.cptd import PiecewiseArcs
-from controllers.decision import recoordinated
-from controllers.footprint import BODY_CENTRE_BEHIND_Q_M, BODY_RADIUS_M
-from controllers.formation import FormationSlot
-from controllers.ftcc import Chooser, FTCCSupervisor, ParkingPath, TeamPlan
+from controllers.fault.decision import recoordinated
+from controllers.fault.ftcc import Chooser, FTCCSupervisor, ParkingPath, TeamPlan
+from controllers.formation.leader_follower import FormationSlot
 from controllers.numerics import TIME_TOL_S
 from controllers.qgv import WHEELS
+from controllers.reconfiguration.cptd import PiecewiseArcs
+from controllers.reconfiguration.footprint import BODY_CENTRE_BEHIND_Q_M, BODY_RADIUS_M
 from controllers.station.completion import CompletionWatch
 from controllers.station.contact_watch import ContactWatch
 from controllers.station.contract import (
@@ -64,7 +64,7 @@ from controllers.station.planned_reconfiguration import (
     TeamEvent,
 )
 from controllers.station.team_settings import ExecutiveParams, Rewiring
-from controllers.trajectory import Paused, Trajectory, Translated
+from controllers.tracking.trajectory import Paused, Trajectory, Translated
 
 
 class TeamExecutive:

@@ -9,7 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Literal, NamedTuple
 
-from controllers.ftcc import FTCCParams
+from controllers.fault.ftcc import FTCCParams
 from controllers.station.contract import StationCommand
 from controllers.station.moving_reconfiguration import TransitionParams
 from controllers.station.planned_reconfiguration import PlanningParams, TeamEvent

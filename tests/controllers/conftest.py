@@ -8,10 +8,10 @@ from collections.abc import Callable
 import numpy as np
 import pytest
 
-from controllers.low_level import InverseMotorMap, body_velocity
+from controllers.drive.low_level import InverseMotorMap, body_velocity
 from controllers.qgv import DriverModel, MotorModel
-from controllers.tracking import TrackerOutput, TrackerParams, TrajectoryTracker
-from controllers.trajectory import Trajectory
+from controllers.tracking.tracker import TrackerOutput, TrackerParams, TrajectoryTracker
+from controllers.tracking.trajectory import Trajectory
 
 MOCAP_PERIOD_S = 0.01
 

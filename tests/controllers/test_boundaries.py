@@ -1,12 +1,16 @@
 """Package boundaries: every module of ``controllers`` imports with ``twin`` and ``mujoco`` unimportable,
 ``twin.lab`` (the lab-chain blocks) with ``mujoco`` unimportable, and none of them nor ``twin`` with a GPL
-package; no module over 450 lines and at most ten entries at the top of ``twin/`` (the layout of issue 12)."""
+package; no module over 450 lines and at most ten entries at the top of ``twin/`` (the layout of issue 12);
+the rooms of ``controllers`` import only from rooms below them, and no modules import each other in a
+circle (issue 33)."""
 
 from __future__ import annotations
 
+import ast
 import subprocess
 import sys
 import textwrap
+from graphlib import CycleError, TopologicalSorter
 from pathlib import Path
 
 import pytest
@@ -56,3 +60,48 @@ def test_modules_stay_small_and_the_twin_shows_its_rooms() -> None:
     assert long == {}
     top = sorted(p.name for p in (ROOT / "twin").iterdir() if p.name != "__pycache__")
     assert len(top) <= 10, top
+
+
+ROOMS = {"qgv": 0, "numerics": 0, "drive": 1, "tracking": 2, "formation": 3, "aerial": 4, "fault": 4}
+ROOMS |= {"reconfiguration": 4, "station": 5}
+"""The floors of ``controllers`` (thesis chapters): a module imports from its own room or a lower floor,
+never from a room above it or beside it."""
+
+
+def _imports() -> dict[str, set[str]]:
+    """Module → the project's modules it imports, at the top or inside a function (``twin``, ``controllers``)."""
+    modules = {
+        ".".join(f.relative_to(ROOT).with_suffix("").parts).removesuffix(".__init__"): f
+        for package in ("twin", "controllers")
+        for f in (ROOT / package).rglob("*.py")
+    }
+    graph: dict[str, set[str]] = {m: set() for m in modules}
+    for module, file in modules.items():
+        for node in ast.walk(ast.parse(file.read_text())):
+            names: list[str] = []
+            if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+                names = [node.module, *(f"{node.module}.{a.name}" for a in node.names)]
+            elif isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            graph[module] |= {n for n in names if n in modules and n != module}
+    return graph
+
+
+def test_no_modules_import_each_other_in_a_circle() -> None:
+    try:
+        TopologicalSorter(_imports()).prepare()
+    except CycleError as e:
+        pytest.fail(f"an import circle: {' -> '.join(e.args[1])}")
+
+
+def test_each_room_of_controllers_imports_only_from_below() -> None:
+    graph = _imports()
+    rooms = {m: m.split(".")[1] for m in graph if m.startswith("controllers.")}
+    assert set(rooms.values()) == set(ROOMS), sorted(set(rooms.values()) ^ set(ROOMS))
+    upward = [
+        f"{m} -> {n}"
+        for m, room in rooms.items()
+        for n in graph[m]
+        if n in rooms and rooms[n] != room and ROOMS[rooms[n]] >= ROOMS[room]
+    ]
+    assert not upward, upward

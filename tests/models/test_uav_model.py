@@ -1,5 +1,5 @@
 """The mission's quadrotor (``models/uav``): it carries the values its flight controller assumes
-(``controllers.quadrotor.QuadrotorParams``), stands level on its four feet, its rotors lag their commands by
+(``controllers.aerial.quadrotor.QuadrotorParams``), stands level on its four feet, its rotors lag their commands by
 the motors' time constant, hover thrust holds its weight, each rotor's drag torques the body the way its
 spin says, and random rotor commands run 1 s without a MuJoCo warning alone and beside a QGV on the field."""
 
@@ -11,7 +11,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from controllers.quadrotor import GRAVITY_M_S2, QuadrotorParams
+from controllers.aerial.quadrotor import GRAVITY_M_S2, QuadrotorParams
 
 UAV_DIR = Path(__file__).resolve().parents[2] / "models" / "uav"
 P = QuadrotorParams()

@@ -17,7 +17,7 @@ compare. Each figure is the median of ``repeats`` interleaved repetitions.
   the run (kept in ``metrics.json``, out of the deterministic logs).
 - ``lmpc_step_us_median`` / ``nmpc_step_us_median`` / ``nmpc_over_lmpc_step``, ``lmpc_rmse_m`` /
   ``nmpc_rmse_m``: the thesis's FL + LMPC against the nonlinear MPC a user would pick instead (CasADi +
-  IPOPT, ``controllers/nmpc.py``), both tracking ch3_sim1_infinity through the same physics twin in this
+  IPOPT, ``controllers/tracking/nmpc.py``), both tracking ch3_sim1_infinity through the same physics twin in this
   run (one run each). The step time is the controller's own: a whole controller step (estimator,
   reference, optimisation, compensator, wheel map, logging fields), timed on a fresh controller fed the
   run's recorded inputs in their order (``_replayed_step_us``; it reproduces every duty of the run
@@ -36,7 +36,7 @@ compare. Each figure is the median of ``repeats`` interleaved repetitions.
   ``control_cost_exponent``: 100 robots in real time, and how the control cost grows with the team
   (``twin.bench.scale``).
 - ``render_fps_<size>``, ``encode_fps_<size>``, ``render_encode_fps_<size>`` (640x480, 1280x720): video
-  frames per wall second drawn from that run's logs, encoded, and both together (``twin.outputs.render``; one
+  frames per wall second drawn from that run's logs, encoded, and both together (``twin.outputs.video.render``; one
   pass of 150 frames each, default video options); ``bare_renderer_fps_<size>``: a bare ``mujoco.Renderer``
   loop over the same scene and states (pose, ``mj_forward``, ``update_scene``, ``render``), and
   ``render_over_bare_renderer`` = ``render_encode_fps_640x480`` / ``bare_renderer_fps_640x480``: how close
@@ -44,8 +44,8 @@ compare. Each figure is the median of ``repeats`` interleaved repetitions.
 - ``pso_compute_s``, ``pso_iterations``, ``pso_T_s``, ``pso_dt_s``, ``pso_feasible``, ``pso_min_distance_m``,
   ``pyswarms_*``, ``pyswarms_seeded_*``, ``de_*``, ``pso_speedup_vs_pyswarms``,
   ``pso_speedup_vs_pyswarms_seeded``, ``pso_speedup_vs_de``: the ch5_sim reconfiguration (its objective with
-  the slots solved for, ``controllers.reconfiguration``) solved by
-  ``controllers.pso`` (via ``reconfiguration.plan``), by pyswarms' GlobalBestPSO (from its own and
+  the slots solved for, ``controllers.reconfiguration.plan``) solved by
+  ``controllers.reconfiguration.pso`` (via ``reconfiguration.plan``), by pyswarms' GlobalBestPSO (from its own and
   from our initial swarm) and by scipy's differential_evolution on the same objective and budget, one
   run each (``twin.bench.pso.pso_figures``; pyswarms is skipped with a note when it is not installed);
   ``pso_T_over_best_peer`` and ``pso_speedup_vs_best_peer``: this PSO's final T over the best feasible
@@ -73,8 +73,8 @@ from twin.bench.controllers import controller_figures
 from twin.bench.pso import pso_figures
 from twin.bench.scale import scale_figures
 from twin.bench.sweep import sweep_figures
-from twin.outputs.render import measure_fps
 from twin.outputs.runlog import table_columns
+from twin.outputs.video.render import measure_fps
 from twin.physics.scene import build_scene, compile_model
 from twin.run.runner import run_scenario
 from twin.scenario import load_scenario

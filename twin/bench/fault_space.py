@@ -7,10 +7,10 @@ the scenario's own plant and sensors, seed 0 unless told, and scored:
   in ``other_contacts``);
 - ``false_alarms``: the run's ``false_alarms`` (detections on motors with no fault) and ``contact_alarms``;
 - ``decision_ok``: exactly one decision, on the faulty robot, ``reassign`` for γ ≥ γ̄ = 0.65 and
-  ``recoordinate`` below (``controllers.decision``), with γ̂ within 0.05 of γ;
+  ``recoordinate`` below (``controllers.fault.decision``), with γ̂ within 0.05 of γ;
 - ``formation_ok``: every follower still in the formation within the team's bounds after the decision
   (``formation_distance_error_after_m`` and, for the lab teams, ``formation_angle_error_after_deg``: the
-  bounds of ``tests/twin/test_ch4_scenarios.py``);
+  bounds of ``tests/twin/run/test_ch4_scenarios.py``);
 - ``stopped``: the executive found no safe transition and stopped the team (``reconfiguration_failed``);
   such a case is safe but not back in formation, and counts as an exception to explain;
 - ``final_speed_m_s``: the fastest robot's largest true speed over the run's last second (a stopped team
@@ -37,7 +37,7 @@ from typing import Any
 
 import numpy as np
 
-from controllers.decision import GAMMA_BAR
+from controllers.fault.decision import GAMMA_BAR
 from controllers.qgv import WHEELS
 from twin.outputs.runlog import read_events, table_columns
 from twin.run.runner import run_scenario

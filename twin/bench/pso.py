@@ -70,10 +70,10 @@ def pso_figures(tmp: Path) -> dict[str, Any]:
     """
     from scipy.optimize import differential_evolution
 
-    from controllers.cptd import arc_particles, design_bounds
-    from controllers.footprint import BODY_CENTRE_BEHIND_Q_M
-    from controllers.pso import PSOParams
-    from controllers.reconfiguration import design_min_distance, make_objective, plan
+    from controllers.reconfiguration.cptd import arc_particles, design_bounds
+    from controllers.reconfiguration.footprint import BODY_CENTRE_BEHIND_Q_M
+    from controllers.reconfiguration.plan import design_min_distance, make_objective, plan
+    from controllers.reconfiguration.pso import PSOParams
 
     pose0, targets, obstacles, n, D, event = reconfiguration_problem("ch5_sim_pso", tmp)
     m = len(pose0)

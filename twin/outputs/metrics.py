@@ -13,12 +13,12 @@ from typing import Any
 
 import numpy as np
 
-from controllers.fdd.monitor import MonitorParams
-from controllers.footprint import clearance_m
-from controllers.formation import relative_position
+from controllers.fault.fdd.monitor import MonitorParams
+from controllers.formation.leader_follower import relative_position
 from controllers.numerics import TIME_TOL_S, wrap_angles
 from controllers.qgv import WHEELS, DriverModel
-from controllers.trajectory import Trajectory
+from controllers.reconfiguration.footprint import clearance_m
+from controllers.tracking.trajectory import Trajectory
 from twin.outputs.runlog import read_events, table_columns
 from twin.physics.validator import VALIDATOR_EVENTS
 from twin.scenario import ObstacleCfg
@@ -105,7 +105,7 @@ def ftcc_metrics(
     ``speed_ratio_after.<robot>``: mean speed after / mean speed before the fault (from formation_from_s),
     for the robots still in the formation. After a re-assignment, ``transition_min_distance_m`` and
     ``transition_min_clearance_m``: the closest approach of any two robots' reference points, and of their
-    footprints (``controllers.footprint.clearance_m``, 0 on overlap), true poses from the decision to
+    footprints (``controllers.reconfiguration.footprint.clearance_m``, 0 on overlap), true poses from the decision to
     ``reconfiguration_done`` (to the run's end without one); ``reconfiguration_executed_s``: a planned
     reconfiguration's paths ended this long after the decision.
     """
@@ -265,7 +265,7 @@ def fdd_metrics(
 ) -> dict[str, Any]:
     """Chapter-4 FDD metrics, for robots whose controller logged γ̂ (``fdd: true``); {} otherwise.
 
-    γ̂ is the logged ``gamma_hat_<side>``: the diagnosis output of ``controllers.fdd.monitor.DriveFaultMonitor``
+    γ̂ is the logged ``gamma_hat_<side>``: the diagnosis output of ``controllers.fault.fdd.monitor.DriveFaultMonitor``
     (median of the filter's observable γ̂, eq. 4.18, over a window restarted at a detection).
     ``fault_detect_delay_s.<robot>``: first ``fault_detected`` on a wheel with an injected
     loss-of-effectiveness fault, minus that fault's injection time (None: injected, never detected).
@@ -350,7 +350,7 @@ def _settle_time(
 def _final_observable(t: np.ndarray, control: dict[str, np.ndarray], side: str, window_s: float) -> np.ndarray:
     """Mask of the control times t [s] in the last ``window_s`` of those where the volts the ground
     station commanded that motor (its duty through ``DriverModel``, what the FDD's filter takes as u)
-    reached the FDD's observability gate (``MonitorParams.min_volts``, ``controllers.fdd.monitor``).
+    reached the FDD's observability gate (``MonitorParams.min_volts``, ``controllers.fault.fdd.monitor``).
 
     γ enters the model only through B·diag(u)·γ (eq. 4.11): at zero volts (a parked robot, a robot
     holding still) it is unobservable and γ̂ drifts on Qγ alone, which says nothing about the

@@ -1,9 +1,9 @@
 """The forest fire as the world draws it (``ch3_sim5_fire``): its flame front and burnt ground as two flat
 ellipses on the floor, posed from the spread model at each frame.
 
-The fire is the world's, not the robots': it is drawn from ``controllers.fire_spread.FireSpread``'s closed
+The fire is the world's, not the robots': it is drawn from ``controllers.aerial.fire_spread.FireSpread``'s closed
 form (the true perimeter), and the UAVs learn of it only from what their cameras render
-(``controllers.fire_detection``). Two visual ellipsoids, no contact, a few millimetres thick:
+(``controllers.aerial.fire_detection``). Two visual ellipsoids, no contact, a few millimetres thick:
 
 - ``fire/front``: the flame front, emissive red-orange (it glows whatever the light), out to the true
   perimeter;
@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from controllers.fire_spread import FireSpread
+from controllers.aerial.fire_spread import FireSpread
 from twin.scenario import Scenario
 
 FRONT, BURNT = "fire/front", "fire/burnt"

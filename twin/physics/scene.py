@@ -19,12 +19,12 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from controllers.aerial.uav_carrier import FOOT_DROP_M
 from controllers.qgv import WHEEL_RADIUS_M
-from controllers.uav_carrier import FOOT_DROP_M
 from twin.physics.hardware import apply_hardware
-from twin.scenario.shipped import shipped
 from twin.scenario import HardwareCfg, ObstacleCfg, PolylineCfg, Scenario
 from twin.scenario.arenas import ARENA_FILES
+from twin.scenario.shipped import shipped
 
 MODELS_DIR = shipped("models")
 ROBOT_FILE = MODELS_DIR / "qgv" / "qgv.xml"

@@ -33,8 +33,8 @@ from typing import Literal
 import numpy as np
 
 from controllers.numerics import wrap_angles
-from twin.outputs.replay import latest_at
 from twin.outputs.runlog import read_events, table_columns
+from twin.outputs.video.replay import latest_at
 from twin.real.timing import clock_offset
 
 Align = Literal["se2", "none"]

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from twin.outputs.plot_style import finish_map, finish_stack, plt
+from twin.outputs.plots.style import finish_map, finish_stack, plt
 from twin.real.compare import Associated
 
 _ROWS = (

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from controllers.footprint import FOOTPRINT_HALF_WIDTH_M, FOOTPRINT_X_M
+from controllers.reconfiguration.footprint import FOOTPRINT_HALF_WIDTH_M, FOOTPRINT_X_M
 from twin.outputs.runlog import read_events, table_columns
 
 OBSTACLE_PERIOD_S = 0.1

@@ -3,10 +3,10 @@ them: the loop's :class:`twin.run.chain.AerialTeam`.
 
 Every control period (``aerial.control_rate_hz``) it reads each UAV's state and its carrier's pad from the
 plant (the UAV's own navigation is taken as exact: no GPS or INS error is modelled), hands the mission
-(``controllers.fire_mission``) what it knows, and sets the rotors' thrusts from each UAV's geometric flight
-controller (``controllers.quadrotor``). Every camera period it renders the downward camera of each UAV in
-the air (``twin.outputs.onboard_camera``, the world's fire drawn from its spread model by
-``twin.physics.fire``) and passes what ``controllers.fire_detection`` finds in the pixels to the mission.
+(``controllers.aerial.fire_mission``) what it knows, and sets the rotors' thrusts from each UAV's geometric flight
+controller (``controllers.aerial.quadrotor``). Every camera period it renders the downward camera of each UAV in
+the air (``twin.outputs.video.onboard_camera``, the world's fire drawn from its spread model by
+``twin.physics.fire``) and passes what ``controllers.aerial.fire_detection`` finds in the pixels to the mission.
 
 Logged: the ``uav`` table (one row per UAV every ``LOG_PERIOD_S``: time, UAV, position, velocity,
 reference, phase, rotor thrusts) and the mission's events (``uav_takeoff``, ``uav_airborne``,
@@ -21,12 +21,12 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from controllers.fire_detection import PinholeCamera, detect_fire
-from controllers.fire_mission import AIRBORNE, FireMission, MissionPlan, UavPhase, UavSpec, UavView
-from controllers.formation import FormationSlot
-from controllers.quadrotor import FlightState, QuadrotorController
-from twin.outputs.onboard_camera import OnboardCameras
+from controllers.aerial.fire_detection import PinholeCamera, detect_fire
+from controllers.aerial.fire_mission import AIRBORNE, FireMission, MissionPlan, UavPhase, UavSpec, UavView
+from controllers.aerial.quadrotor import FlightState, QuadrotorController
+from controllers.formation.leader_follower import FormationSlot
 from twin.outputs.runlog import RunLog
+from twin.outputs.video.onboard_camera import OnboardCameras
 from twin.physics.fire import fire_geoms, fire_of
 from twin.physics.plant import MujocoPlant
 from twin.physics.scene import pad_top_offset_m

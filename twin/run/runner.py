@@ -260,7 +260,7 @@ def run_scenario(
         )
     )
     if scn.aerial is not None:
-        from twin.outputs.fire_metrics import fire_metrics
+        from twin.outputs.fire.metrics import fire_metrics
         from twin.physics.fire import fire_of
 
         metrics.update(fire_metrics(run_dir, scn, fire_of(scn)))
@@ -270,11 +270,11 @@ def run_scenario(
         metrics.update(acceptance(metrics, scn.acceptance))
     (run_dir / "metrics.json").write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
     if plots:  # imported here: matplotlib, OpenCV and the renderer cost seconds a run without them never needs
-        from twin.outputs.plots import make_plots
+        from twin.outputs.plots.figures import make_plots
 
         make_plots(run_dir, scn, trajectories)
     if video:
-        from twin.outputs.render import render_run
+        from twin.outputs.video.render import render_run
 
         render_run(run_dir)
     return RunOutcome(run_dir, metrics)

@@ -12,17 +12,16 @@ from pathlib import Path
 
 import numpy as np
 
-from controllers.avoidance import ImpedanceAvoidance, ImpedanceParams
-from controllers.fdd.monitor import DriveFaultMonitor, MonitorParams
-from controllers.fdd.thesis_monitor import ThesisFaultMonitor
-from controllers.footprint import REACH_M
-from controllers.formation import FormationSlot, FormationTrajectory
-from controllers.ftcc import FTCCParams
-from controllers.low_level import InverseMotorMap
-from controllers.nmpc import NMPCParams, NonlinearMPCTracker
-from controllers.nonlinear_formation import NonlinearFormationController, NonlinearFormationParams
-from controllers.openloop import Chirp, DutyProgram, DutyReplay
+from controllers.drive.low_level import InverseMotorMap
+from controllers.drive.openloop import Chirp, DutyProgram, DutyReplay
+from controllers.fault.fdd.monitor import DriveFaultMonitor, MonitorParams
+from controllers.fault.fdd.thesis_monitor import ThesisFaultMonitor
+from controllers.fault.ftcc import FTCCParams
+from controllers.formation.avoidance import ImpedanceAvoidance, ImpedanceParams
+from controllers.formation.leader_follower import FormationSlot, FormationTrajectory
+from controllers.formation.nonlinear import NonlinearFormationController, NonlinearFormationParams
 from controllers.qgv import DriverModel, MotorModel
+from controllers.reconfiguration.footprint import REACH_M
 from controllers.station.contact_watch import ContactWatch, ContactWatchParams
 from controllers.station.contract import RobotStation
 from controllers.station.moving_reconfiguration import TransitionParams
@@ -30,8 +29,9 @@ from controllers.station.planned_reconfiguration import PlanningParams
 from controllers.station.robot import DutyStation, Tracker, TrackingStation
 from controllers.station.team import TeamExecutive
 from controllers.station.team_settings import ExecutiveParams, VirtualFault
-from controllers.tracking import TrackerParams, TrajectoryTracker
-from controllers.trajectory import Circle, Lissajous, Polyline, Trajectory
+from controllers.tracking.nmpc import NMPCParams, NonlinearMPCTracker
+from controllers.tracking.tracker import TrackerParams, TrajectoryTracker
+from controllers.tracking.trajectory import Circle, Lissajous, Polyline, Trajectory
 from twin.outputs.runlog import table_columns
 from twin.run.plugins import load_factory, plugin_station
 from twin.scenario import (

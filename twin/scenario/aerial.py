@@ -49,7 +49,7 @@ class UavCfg(_Strict):
 
 
 class FireCfg(_Strict):
-    """The fire (``controllers.fire_spread``): point ignition, head-fire rate, midflame wind."""
+    """The fire (``controllers.aerial.fire_spread``): point ignition, head-fire rate, midflame wind."""
 
     ignition_m: Vec2
     """The point ignition (x, y) in the world frame [m]; it must lie on the floor."""

@@ -37,11 +37,11 @@ class VirtualFaultCfg(_Strict):
 
 
 class FTCCCfg(_Strict):
-    """The chapter-4 FTCC supervisor (``controllers.ftcc``, Algorithm 4.1): decision on the first detection
+    """The chapter-4 FTCC supervisor (``controllers.fault.ftcc``, Algorithm 4.1): decision on the first detection
     of each robot's FDD (``fdd: true`` on the trackers), then re-assignment or re-coordination.
 
     ``hungarian`` needs the new formation: ``new_slots_m`` (leader frame [m], named S1, S2, … in order)
-    or a ``new_shape`` of Fig. 4.6's library (``controllers.assignment.FORMATION_LIBRARY``) with
+    or a ``new_shape`` of Fig. 4.6's library (``controllers.fault.assignment.FORMATION_LIBRARY``) with
     ``new_spacing_m``. The leaving robot drives ``park_distance_m`` at ``park_speed_m_s`` 45° off its
     heading away from the team, then stops (``park_distance_m: 0`` stops it where it is)."""
 
@@ -53,7 +53,7 @@ class FTCCCfg(_Strict):
     in order; one per follower left after the fault (or give ``new_shape``)."""
     new_shape: str | None = None
     """``hungarian``: a shape of Fig. 4.6's library for the team after the fault (e.g. "triangle", "column",
-    "line"; ``controllers.assignment.FORMATION_LIBRARY``), instead of ``new_slots_m``."""
+    "line"; ``controllers.fault.assignment.FORMATION_LIBRARY``), instead of ``new_slots_m``."""
     new_spacing_m: float = Field(default=1.0, gt=0)
     """The spacing ``new_shape``'s unit slots are scaled by [m]."""
     recoordination: Literal["time_scaling", "state_scaling"] = "time_scaling"

@@ -9,7 +9,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import Field, model_validator
 
-from controllers.low_level import InverseMotorMap, check_speed_limits
+from controllers.drive.low_level import InverseMotorMap, check_speed_limits
 from controllers.qgv import HALF_AXLE_M, WHEEL_RADIUS_M, DriverModel, MotorModel, Wheel
 from twin.scenario.hardware import HardwareCfg
 from twin.scenario.strict import MAX_TIME_S, Strict, Time, Vec2
@@ -55,14 +55,14 @@ class _TrackerCfg(_Strict):
     Table 3.1, c); at most ``horizon_pred``."""
     terminal_cost: bool = True
     """Eq. 3.27's DARE terminal weight, on by default: with eq. 3.22 alone and p = 5, c = 2, Ts = 0.05 s the
-    position error decays with a 5.7 s time constant (0.81 s with it); see controllers/lmpc.py."""
+    position error decays with a 5.7 s time constant (0.81 s with it); see controllers/tracking/lmpc.py."""
     q_diag: tuple[float, float, float, float] = (1.0, 1.0, 0.8, 0.8)
     """Diagonal of the LMPC's state weight Q on the (x, y, ẋ, ẏ) errors, each ≥ 0 (thesis §3.6)."""
     r_diag: tuple[float, float] = (0.1, 0.1)
     """Diagonal of the LMPC's input weight R on (ẍ, ÿ), each > 0 (thesis §3.6: R = 0.1·I)."""
     accel_max_m_s2: float = Field(default=1.5, gt=0)
     """Bound on each component of the input u = (ẍ, ÿ) [m/s²]. Assumption: below the tyre grip and well
-    above the ∞ path's 0.12 m/s² (controllers.tracking)."""
+    above the ∞ path's 0.12 m/s² (controllers.tracking.tracker)."""
     v_max_m_s: float = Field(default=0.5, gt=0)
     """Speed limit |v| [m/s] (Table 5.1: v ∈ [0, 0.5] m/s); with ``w_max_rad_s`` it must be within what the
     wheels reach at full duty (eqs. 2.5–2.6)."""
@@ -83,17 +83,17 @@ class _TrackerCfg(_Strict):
     """The tracking controller: "linear", FL + LMPC (the thesis); "nonlinear", the CasADi/IPOPT NMPC peer of
     twin bench (casadi needed)."""
     fdd: bool = False
-    """Chapter-4 fault detection and diagnosis on the ground station (controllers.fdd.monitor): γ̂ per wheel in
+    """Chapter-4 fault detection and diagnosis on the ground station (controllers.fault.fdd.monitor): γ̂ per wheel in
     control.parquet, fault_detected events. Off by default."""
     fdd_filter: Literal["tskf", "askf"] = "tskf"
     """The diagnosis filter: the thesis's two-stage filter ("tskf", eqs. 4.16–4.33) or the augmented-state one
     ("askf", filterpy)."""
     fdd_baseline_samples: int = Field(default=0, ge=0, le=2000)
-    """Self-calibration of the FDD (controllers.fdd.monitor.MonitorParams.baseline_samples): the robot's own
+    """Self-calibration of the FDD (controllers.fault.fdd.monitor.MonitorParams.baseline_samples): the robot's own
     healthy drive learnt over this many observable samples, faults judged relative to it; 0: off."""
     fdd_model: Literal["drive", "thesis"] = "drive"
     """The FDD's model: "drive", the project's diagnosis (drive model with the robot's loads, gates); "thesis",
-    eq. 4.6's bare motor model and the two-stage filter, ungated (controllers.fdd.thesis_monitor), for
+    eq. 4.6's bare motor model and the two-stage filter, ungated (controllers.fault.fdd.thesis_monitor), for
     comparison."""
 
     @model_validator(mode="after")
@@ -143,7 +143,7 @@ class FormationCfg(_TrackerCfg):
     225 behind-right, 270 abreast on the right)."""
     law: Literal["lmpc", "nonlinear"] = "lmpc"
     """The follower's law: "lmpc", FL + LMPC tracking the slot's reference (chapter 3, the default);
-    "nonlinear", the chapter-5 leader–follower law (eqs. 5.1–5.27, ``controllers.nonlinear_formation``) with
+    "nonlinear", the chapter-5 leader–follower law (eqs. 5.1–5.27, ``controllers.formation.nonlinear``) with
     gains k1, k2 [1/s] and look-ahead d [m]; the tracker settings other than the limits and avoidance do not
     apply to it."""
     k1_per_s: float = Field(default=1.0, gt=0)

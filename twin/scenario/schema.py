@@ -9,7 +9,7 @@ from typing import Literal
 
 from pydantic import Field, model_validator
 
-from controllers.assignment import FORMATION_LIBRARY, formation_slots
+from controllers.fault.assignment import FORMATION_LIBRARY, formation_slots
 from twin.lab.mocap import PROFILES as MOCAP_PROFILES
 from twin.lab.mocap import MocapParams
 from twin.lab.radio import PROFILES as RADIO_PROFILES
@@ -154,7 +154,7 @@ class Scenario(_Strict):
     aerial: AerialCfg | None = None
     """UAVs carried by the robots (the fire mission, ``twin.scenario.aerial``)."""
     fire: FireCfg | None = None
-    """The fire of the UAV–WMR mission (``controllers.fire_spread``); ``aerial`` needs it."""
+    """The fire of the UAV–WMR mission (``controllers.aerial.fire_spread``); ``aerial`` needs it."""
     watchdog_s: float | None = Field(default=None, gt=0, le=MAX_TIME_S)
     """The robots' firmware: no command received over the radio for this long [s] → motors stop (duty 0) until
     the next one; none: no watchdog (twin serve arms one, docs/serve.md)."""

@@ -9,7 +9,7 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import Field, field_validator, model_validator
 
-from controllers.trajectory import Polyline
+from controllers.tracking.trajectory import Polyline
 from twin.scenario.strict import MAX_TIME_S, Strict, Vec2
 
 _Strict = Strict

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from controllers.footprint import FOOTPRINT_HALF_WIDTH_M, FOOTPRINT_X_M, REACH_M, clearance_m
+from controllers.reconfiguration.footprint import FOOTPRINT_HALF_WIDTH_M, FOOTPRINT_X_M, REACH_M, clearance_m
 from controllers.station.contact_watch import ContactWatch, ContactWatchParams
 from controllers.station.contract import ControlStep, HoldDiagnosis
 

@@ -12,11 +12,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from controllers.avoidance import ImpedanceAvoidance
-from controllers.formation import FormationSlot, FormationTrajectory
-from controllers.ftcc import ParkingPath
-from controllers.low_level import InverseMotorMap
-from controllers.openloop import DutyProgram
+from controllers.drive.low_level import InverseMotorMap
+from controllers.drive.openloop import DutyProgram
+from controllers.fault.ftcc import ParkingPath
+from controllers.formation.avoidance import ImpedanceAvoidance
+from controllers.formation.leader_follower import FormationSlot, FormationTrajectory
 from controllers.qgv import DriverModel, MotorModel
 from controllers.station.contract import (
     CONTROL_COLUMNS,
@@ -28,8 +28,8 @@ from controllers.station.contract import (
     RangeScan,
 )
 from controllers.station.robot import DutyStation, TrackingStation
-from controllers.tracking import TrackerParams, TrajectoryTracker
-from controllers.trajectory import Circle
+from controllers.tracking.tracker import TrackerParams, TrajectoryTracker
+from controllers.tracking.trajectory import Circle
 
 ROOT = Path(__file__).resolve().parents[3]
 TS = 0.05
@@ -42,12 +42,12 @@ _STANDALONE = textwrap.dedent("""
     sys.modules["mujoco"] = None
     sys.modules["twin"] = None
     import numpy as np
-    from controllers.low_level import InverseMotorMap, body_velocity
+    from controllers.drive.low_level import InverseMotorMap, body_velocity
     from controllers.qgv import DriverModel, MotorModel
     from controllers.station.contract import PoseSample
     from controllers.station.robot import TrackingStation
-    from controllers.tracking import TrackerParams, TrajectoryTracker
-    from controllers.trajectory import Lissajous
+    from controllers.tracking.tracker import TrackerParams, TrajectoryTracker
+    from controllers.tracking.trajectory import Lissajous
     for name in ("mujoco", "twin"):
         try:
             __import__(name)

@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from controllers.formation import FormationSlot, follower_reference
-from controllers.ftcc import FTCCParams, ParkingPath
+from controllers.fault.ftcc import FTCCParams, ParkingPath
+from controllers.formation.leader_follower import FormationSlot, follower_reference
 from controllers.station.contract import (
     Accommodate,
     ControlFields,
@@ -22,7 +22,7 @@ from controllers.station.contract import (
 )
 from controllers.station.team import TeamExecutive
 from controllers.station.team_settings import ExecutiveParams, Rewiring
-from controllers.trajectory import Circle
+from controllers.tracking.trajectory import Circle
 
 SQ2 = math.sqrt(2.0)
 NAMES = ["leader", "f1", "f2", "f3", "f4"]

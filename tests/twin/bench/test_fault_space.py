@@ -117,7 +117,7 @@ SAMPLE = [
     Case("ch5_sim_pso", "f3", "right", 0.4, 35.0),
 ]
 """Every team and robot, both γ classes, one case that stops safely; ch5_sim_pso's F2 is
-``tests/twin/test_ch4_scenarios.py``'s."""
+``tests/twin/run/test_ch4_scenarios.py``'s."""
 
 
 @pytest.mark.parametrize("case", SAMPLE, ids=lambda c: c.id)

@@ -10,7 +10,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from controllers.fire_spread import FireSpread
+from controllers.aerial.fire_spread import FireSpread
 from twin.physics.fire import BURNT, FRONT, add_fire, fire_geoms
 from twin.physics.scene import build_spec
 

@@ -13,7 +13,7 @@ import yaml
 
 from controllers.station.contract import ControlStep, HoldDiagnosis, Park
 from controllers.station.plugin import PluginStation
-from controllers.trajectory import Circle
+from controllers.tracking.trajectory import Circle
 from twin.cli import EXIT_FAILED, EXIT_INVALID, main
 from twin.outputs.runlog import read_events, table_columns
 from twin.run.runner import run_scenario
