@@ -16,7 +16,7 @@ $(BIN)/python:
 
 $(STAMP): pyproject.toml $(LOCK) | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -c $(LOCK) pip hatchling editables
-	$(PIP_INSTALL) -e '.[test]'
+	$(PIP_INSTALL) -e '.[test,docs]'
 	touch $(STAMP)
 
 # The main job: the QGV twin tracks the thesis's infinity trajectory in MuJoCo physics
@@ -25,15 +25,17 @@ $(STAMP): pyproject.toml $(LOCK) | $(BIN)/python
 demo: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/twin run ch3_sim1_infinity ch3_exp1_infinity --out runs
 
-# Lint, format and type checks first (seconds), then the suite on every core.
+# Lint, format and type checks and the documentation site's strict build first (seconds), then the suite on
+# every core.
 test: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 	$(BIN)/mypy
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --quiet
 	MPLBACKEND=Agg $(BIN)/python -m pytest -q -n auto
 
 bench: $(STAMP)
-	$(PIP_INSTALL) -e '.[test,bench]'
+	$(PIP_INSTALL) -e '.[test,docs,bench]'
 	MPLBACKEND=Agg $(BIN)/twin bench --out bench.json
 
 # Every scenario of scenarios/ (twin list) run and filmed into renders/<id>/video.mp4 (1280x720, 30 fps),
@@ -49,4 +51,5 @@ lock: | $(BIN)/python
 		--no-emit-index-url --no-emit-find-links --no-emit-trusted-host -o $(LOCK) pyproject.toml
 
 clean:
-	rm -rf runs renders bench.json
+	rm -rf runs renders bench.json site sweeps real sim gap calibration.yaml take1.mcap my_infinity.yaml \
+		scenario.schema.json
