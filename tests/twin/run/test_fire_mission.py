@@ -3,9 +3,10 @@ formation, the first follower UAV sees the fire in its rendered images at 70 ± 
 spread model comes back from the detections, the UAVs follow the true perimeter within 0.25 m RMS, every
 UAV lands on its own carrier, nothing collides and MuJoCo never warns; the QGVs keep their formation
 within 0.1 m and 5° once settled; the video shows the fire and, in its inset, what the detecting UAV's
-camera saw. The layout (take-off time, search leg) and the estimator's coverage gate were chosen on this
-run; ``ch3_sim5_fire_thesis_slots`` (the printed 0.5 m slot, a different geometry of the cameras) was not
-used for any choice and is accepted on the same bounds.
+camera saw, and the circling UAVs in the team camera's picture, clear of its panels. The layout (take-off
+time, search leg) and the estimator's coverage gate were chosen on this run; ``ch3_sim5_fire_thesis_slots``
+(the printed 0.5 m slot, a different geometry of the cameras) was not used for any choice and is accepted on
+the same bounds.
 
 The perimeter bound: the detected contour lies within two pixels of the true front (asserted for a still
 camera in ``tests/twin/outputs/video/test_onboard_camera.py``; a pixel is 6–7 cm on the ground at 12–15 m), the
@@ -104,6 +105,12 @@ def test_the_video_shows_the_fire_and_the_detecting_uavs_camera(run) -> None:
     outside = circling.copy()
     outside[inset] = 0
     assert fire_mask(outside).sum() > 50  # and in the team camera's picture
+    # the circling UAVs drawn in their colour (ring, path, line to the floor), in the picture and not under
+    # the legend or the inset: magenta pixels below the panels' band
+    r, g, b = (outside[..., c].astype(int) for c in range(3))
+    magenta = (r > 200) & (g < 110) & (b > 160)
+    magenta[: int(0.3 * 480)] = False
+    assert magenta.sum() > 150
 
 
 @pytest.fixture(scope="module")

@@ -1,8 +1,10 @@
 """What the video of a fire mission adds (``twin render`` of a run with ``fire`` and ``aerial``): the fire
 posed from its spread model at each frame (``twin.physics.fire``), a team camera that keeps the QGVs, the
-UAVs and the fire in view, and an inset of one UAV's downward camera (the UAV that first saw the fire, else
-the UAV leader) in the picture's upper right corner, as its detector saw the world, and a translucent
-marker around each UAV (at the video's scale a UAV is a few pixels).
+UAVs in the air and the fire in view, an inset of one UAV's downward camera (the UAV that first saw the
+fire, else the UAV leader) in the picture's upper right corner, as its detector saw the world, and each UAV
+drawn to be found at a glance (at the video's scale a UAV is a few pixels): a ring around it in
+``UAV``, a line down to the floor under it, its name, and its path over the last ``TRAIL_S`` seconds,
+which on the perimeter is the path it circles.
 """
 
 from __future__ import annotations
@@ -11,15 +13,18 @@ import mujoco
 import numpy as np
 
 from controllers.aerial.fire_spread import FireSpread
-from twin.outputs.video.overlay import UserGeoms
+from twin.outputs.video.overlay import RING, RING_SEGMENTS, UAV, UserGeoms, rgba
 from twin.outputs.video.replay import Replay
 from twin.physics.fire import fire_geoms, fire_of
 
 INSET_FRACTION = 0.3
 """The inset's width over the picture's."""
 BORDER_PX = 2
-MARKER_RADIUS_M = 0.6
-MARKER_RGBA = np.array([0.2, 0.8, 1.0, 0.35])
+RING_RADIUS_M = 0.8
+TRAIL_S = 30.0
+"""The UAV's path drawn behind it [s]: about a lap of the perimeter at the mission's speeds."""
+TRAIL_POINTS = 60
+GEOMS_PER_UAV = TRAIL_POINTS + RING_SEGMENTS + 1
 
 
 class FireScene:
@@ -34,7 +39,9 @@ class FireScene:
         self.front_m = scn.fire.front_width_m
         aerial = scn.aerial
         uavs = [] if aerial is None else [u.name for u in aerial.uavs]
+        self.uav_names = uavs
         self._uav_qpos = [model.joint(f"{u}/root").qposadr[0] for u in uavs]
+        self._trail_frames = max(1, round(TRAIL_S / (replay.t[1] - replay.t[0]))) if len(replay.t) > 1 else 1
         self.inset_camera: str | None = None
         self._inset: mujoco.Renderer | None = None
         if aerial is not None:
@@ -51,17 +58,43 @@ class FireScene:
         """Draw the fire as it is at frame k (before the scene is updated)."""
         fire_geoms(self.fire, float(self.replay.t[k]), self.front_m).apply(self.model)
 
+    @staticmethod
+    def user_geoms(replay: Replay) -> int:
+        """The decoration geoms :meth:`mark_uavs` adds to a frame, for the renderer's scene."""
+        aerial = replay.scenario.aerial
+        return 0 if aerial is None else GEOMS_PER_UAV * len(aerial.uavs)
+
+    def uav_labels(self, k: int) -> list[tuple[str, np.ndarray]]:
+        """(name, position (3,) [m]) of each UAV at frame k, for the overlay's labels."""
+        return [(name, self.replay.qpos[k, j : j + 3]) for name, j in zip(self.uav_names, self._uav_qpos)]
+
     def framing_points(self) -> np.ndarray:
-        """(K, M, 2) [m]: the UAVs' positions and the fire's perimeter at every frame, for the team camera."""
+        """(K, M, 3) [m]: the UAVs' positions, in the air, and the fire's perimeter on the floor at every
+        frame, for the team camera."""
         r = self.replay
-        uav = np.stack([r.qpos[:, [j, j + 1]] for j in self._uav_qpos], axis=1) if self._uav_qpos else None
         fire = np.stack([self.fire.perimeter(float(t), 8) for t in r.t])
-        return fire if uav is None else np.concatenate([uav, fire], axis=1)
+        fire = np.concatenate([fire, np.zeros((*fire.shape[:2], 1))], axis=2)
+        if not self._uav_qpos:
+            return fire
+        uav = np.stack([r.qpos[:, j : j + 3] for j in self._uav_qpos], axis=1)
+        return np.concatenate([uav, fire], axis=1)
 
     def mark_uavs(self, k: int, geoms: UserGeoms) -> None:
-        """A translucent sphere around each UAV at frame k."""
+        """Each UAV at frame k: a ring around it, a line down to the floor, its path of the last ``TRAIL_S``
+        seconds (``TRAIL_POINTS`` points at most)."""
+        colour = rgba(UAV)
+        first = max(0, k - self._trail_frames)
+        frames = np.unique(np.linspace(first, k, TRAIL_POINTS).round().astype(int))
         for j in self._uav_qpos:
-            geoms.sphere(self.replay.qpos[k, j : j + 3], MARKER_RADIUS_M, MARKER_RGBA)
+            here = self.replay.qpos[k, j : j + 3]
+            geoms.polyline(self.replay.qpos[frames, j : j + 3], rgba(UAV, 0.8), 3.0)
+            geoms.polyline(np.column_stack([here[:2] + RING_RADIUS_M * RING, np.full(len(RING), here[2])]), colour, 3.0)
+            geoms.polyline(np.array([here, [here[0], here[1], 0.02]]), rgba(UAV, 0.5), 1.5)
+
+    @property
+    def inset_bottom_px(self) -> int:
+        """The inset's lower edge, border included [px from the top]; 0 without an inset."""
+        return 0 if self._inset is None else 4 * BORDER_PX + self._inset.height
 
     def draw_inset(self, img: np.ndarray, data: mujoco.MjData) -> None:
         """Paste the inset camera's picture, for the state in ``data``, into ``img``'s lower right corner."""

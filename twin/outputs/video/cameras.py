@@ -41,8 +41,8 @@ def critically_damped(target: np.ndarray, dt: float, omega: float) -> np.ndarray
     return out
 
 
-TEAM_MARGIN_M = 0.6  # around the team's bounding box (a robot and its halo)
-TEAM_MIN_RADIUS_M = 1.5  # smallest half-extent framed: a single robot keeps its surroundings in view
+TEAM_MARGIN_M = 0.6  # around each framed point (a robot and its halo, a UAV and its ring)
+TEAM_MIN_RADIUS_M = 1.5  # smallest half-height framed: a single robot keeps its surroundings in view
 TEAM_OMEGA = 1.5  # rad/s: the team camera lags 1.3 s behind a steady drift
 TEAM_ELEVATION_DEG = -55.0
 CHASE_DISTANCE_M, CHASE_ELEVATION_DEG, CHASE_OMEGA = 1.8, -22.0, 3.0  # m, deg, rad/s
@@ -53,21 +53,59 @@ def _frame_step(t: np.ndarray) -> float:
     return float(t[1] - t[0]) if len(t) > 1 else 1.0
 
 
-def team_camera(t: np.ndarray, xy: np.ndarray, fovy_deg: float, top: bool = False) -> CameraTrack:
-    """A camera that keeps every robot in view: it looks at the centre of the team's bounding box (robot
-    positions ``xy`` (K, N, 2) [m]) from far enough that a circle of the box's half-diagonal plus a margin
-    fills the vertical field of view ``fovy_deg``, both smoothed by :func:`critically_damped`. Oblique
-    (elevation −55°) or, with ``top``, straight down; +x to the right of the picture, +y up."""
-    lo, hi = xy.min(axis=1), xy.max(axis=1)
-    radius = np.maximum(0.5 * np.linalg.norm(hi - lo, axis=1) + TEAM_MARGIN_M, TEAM_MIN_RADIUS_M)
-    smooth = critically_damped(np.column_stack([0.5 * (lo + hi), radius]), _frame_step(t), TEAM_OMEGA)
+def team_camera(
+    t: np.ndarray, points: np.ndarray, fovy_deg: float, aspect: float, top: bool = False, reserved_top: float = 0.0
+) -> CameraTrack:
+    """A camera that keeps every vehicle in view: ``points`` ((K, N, 2) on the floor, or (K, N, 3) with their
+    heights: UAVs in the air) [m], each widened by ``TEAM_MARGIN_M``, inside the frustum of vertical field of
+    view ``fovy_deg`` and ``aspect`` (width over height), below a band ``reserved_top`` (a fraction of the
+    picture's height: the legend, an inset) at its top. For a point q from the camera's lookat, in its
+    forward f, right r and up u, a distance d keeps it in when (q·u + m) ≤ (1 − 2·reserved_top)·tan(fovy/2)·
+    (d + q·f), (m − q·u) ≤ tan(fovy/2)·(d + q·f) and |q·r| + m ≤ aspect·tan(fovy/2)·(d + q·f). Each frame's
+    lookat is the points' bounding-box centre moved along u to where the largest such d is least; lookat
+    and distance are smoothed by :func:`critically_damped`, the distance never less than what keeps every
+    point in from the smoothed lookat (the filter lags a growth). Oblique (elevation −55°) or, with ``top``,
+    straight down; +x to the right of the picture, +y up."""
+    if points.shape[-1] == 2:
+        points = np.concatenate([points, np.zeros((*points.shape[:-1], 1))], axis=-1)
+    elevation = math.radians(-90.0 if top else TEAM_ELEVATION_DEG)
+    forward = np.array([0.0, math.cos(elevation), math.sin(elevation)])  # azimuth 90°: towards +y
+    axes = (forward, np.array([1.0, 0.0, 0.0]), np.cross([1.0, 0.0, 0.0], forward))
+    tan_v = math.tan(math.radians(fovy_deg) / 2)
+    limits = (tan_v * (1.0 - 2.0 * reserved_top), tan_v, aspect * tan_v)
+    centre = 0.5 * (points.min(axis=1) + points.max(axis=1))
+    heights = (points - centre[:, None, :]) @ axes[2]
+    lo, hi = heights.min(axis=1), heights.max(axis=1)  # the best shift along u lies between
+    for _ in range(40):  # ternary search: the distance needed is convex in the shift
+        a, b = lo + (hi - lo) / 3, hi - (hi - lo) / 3
+        worse_a = _distance_needed(points - (centre + a[:, None] * axes[2])[:, None, :], axes, limits) > (
+            _distance_needed(points - (centre + b[:, None] * axes[2])[:, None, :], axes, limits)
+        )
+        lo, hi = np.where(worse_a, a, lo), np.where(worse_a, hi, b)
+    step = _frame_step(t)
+    lookat = critically_damped(centre + (0.5 * (lo + hi))[:, None] * axes[2], step, TEAM_OMEGA)
+    needed = np.maximum(_distance_needed(points - lookat[:, None, :], axes, limits), TEAM_MIN_RADIUS_M / tan_v)
+    distance = np.maximum(critically_damped(needed[:, None], step, TEAM_OMEGA)[:, 0], needed)
     k = len(t)
     return CameraTrack(
-        lookat=np.column_stack([smooth[:, :2], np.zeros(k)]),
-        distance=smooth[:, 2] / math.tan(math.radians(fovy_deg) / 2),
+        lookat=lookat,
+        distance=distance,
         azimuth=np.full(k, 90.0),
         elevation=np.full(k, -90.0 if top else TEAM_ELEVATION_DEG),
     )
+
+
+def _distance_needed(
+    q: np.ndarray, axes: tuple[np.ndarray, np.ndarray, np.ndarray], limits: tuple[float, float, float]
+) -> np.ndarray:
+    """(K,) [m]: the least camera distance that keeps every point q (K, N, 3) [m], relative to the lookat and
+    widened by ``TEAM_MARGIN_M``, in the frustum (``team_camera``: ``limits`` are the tangents of the
+    picture's top below its band, of its bottom, and of its sides)."""
+    forward, right, up = axes
+    top, bottom, side = limits
+    m, height = TEAM_MARGIN_M, q @ up
+    fit = np.maximum(np.maximum((height + m) / top, (m - height) / bottom), (np.abs(q @ right) + m) / side)
+    return (fit - q @ forward).max(axis=1)
 
 
 def chase_camera(t: np.ndarray, pose: np.ndarray) -> CameraTrack:

@@ -5,6 +5,7 @@ event captions, robot names)."""
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Any
 
 import cv2
@@ -28,6 +29,7 @@ FAULTY = (0.95, 0.15, 0.10)
 REFERENCE = (1.00, 0.80, 0.10)
 LINK = (1.00, 1.00, 1.00)
 INFLUENCE = (1.00, 0.45, 0.15)
+UAV = (1.00, 0.20, 0.85)  # magenta: apart from the roles, the fire's orange and the floor's green
 _CAPTION_RGB = {
     "fault_injected": FAULTY,
     "run_failed": FAULTY,
@@ -154,6 +156,8 @@ class Overlay:
             keys.append(("reference", REFERENCE, "line"))
         if scn.obstacles:
             keys.append((f"d_max = {D_MAX_M:g} m", INFLUENCE, "ring"))
+        if scn.aerial is not None:
+            keys.append(("UAV and its path", UAV, "ring"))
         self.keys = keys
         self.subtitle = f"{scn.plant} plant, {scn.sensors} sensors"
         self.key_w = max(round(28 * s) + self._size(label, 0.55)[0] for label, _, _ in keys) + self.pad
@@ -183,27 +187,37 @@ class Overlay:
         roi = img[y0:y1, x0:x1]
         roi[:] = roi // 3
 
-    def draw(self, img: np.ndarray, k: int, cam: mujoco.MjvGLCamera) -> None:
-        self._names(img, k, cam)
+    def draw(
+        self, img: np.ndarray, k: int, cam: mujoco.MjvGLCamera, more: Sequence[tuple[str, np.ndarray]] = ()
+    ) -> None:
+        """The layer of frame ``k``; ``more``: other named points to label, (name, position (3,) [m])."""
+        self._names(img, k, cam, more)
         self._legend(img, k)
         self._captions(img, k)
 
-    def _names(self, img: np.ndarray, k: int, cam: mujoco.MjvGLCamera) -> None:
-        if len(self.replay.robots) < 2:
+    def _names(self, img: np.ndarray, k: int, cam: mujoco.MjvGLCamera, more: Sequence[tuple[str, np.ndarray]]) -> None:
+        names: list[str] = [name for name, _ in more]
+        points = [p + np.array([0.0, 0.0, 1.0]) for _, p in more]
+        if len(self.replay.robots) > 1:
+            names += self.replay.robots
+            points += [np.array([x, y, 0.55]) for x, y in self.replay.pose[k, :, :2]]
+        if not names:
             return
-        xy = self.replay.pose[k, :, :2]
-        above = np.column_stack([xy, np.full(len(xy), 0.55)])
-        for name, (u, v) in zip(self.replay.robots, project(cam, above, self.width, self.height)):
+        for name, (u, v) in zip(names, project(cam, np.array(points), self.width, self.height)):
             if np.isfinite(u) and 0 <= u < self.width and 0 <= v < self.height:
                 org = (int(u - self._size(name, 0.6)[0] / 2), int(v))
                 self._text(img, name, org, 0.6, (0, 0, 0), self.thick + 2)
                 self._text(img, name, org, 0.6)
 
+    @property
+    def legend_bottom_px(self) -> int:
+        """The legend panel's lower edge [px from the top]."""
+        return 2 * self.pad + (2 + math.ceil(len(self.keys) / 2)) * self.line_h + self.pad
+
     def _legend(self, img: np.ndarray, k: int) -> None:
         s, lh, pad = self.s, self.line_h, self.pad
         x, y = 2 * pad, 2 * pad
-        rows = 2 + math.ceil(len(self.keys) / 2)
-        self._panel(img, x - pad, y - pad, x + self.legend_w + pad, y + rows * lh + pad)
+        self._panel(img, x - pad, y - pad, x + self.legend_w + pad, self.legend_bottom_px)
         self._text(img, self.replay.scenario.id, (x, y + round(0.8 * lh)), 0.75, thick=self.thick + 1)
         self._text(img, f"t = {self.replay.t[k]:7.2f} s   {self.subtitle}", (x, y + round(1.8 * lh)), 0.55)
         for j, (label, rgb, shape) in enumerate(self.keys):

@@ -219,6 +219,7 @@ class FrameSource:
         self.replay = Replay.load(run_dir, self.model, options.fps)
         n, n_obstacles = len(self.replay.robots), len(self.replay.scenario.obstacles)
         user_geoms = n * (2 * MAX_SEGMENTS + 3) + len(self.replay.links) + n_obstacles * (RING_SEGMENTS + 1)
+        user_geoms += FireScene.user_geoms(self.replay)
         self.renderer = mujoco.Renderer(
             self.model, options.height, options.width, max_geom=2 * self.model.ngeom + user_geoms
         )
@@ -237,10 +238,13 @@ class FrameSource:
         kind, _, robot = spec.partition(":")
         r = self.replay
         if kind in ("team", "top"):
-            points = r.pose[:, :, :2]
-            if self.fire is not None:  # the UAVs and the fire in view too
+            points = np.concatenate([r.pose[:, :, :2], np.zeros((*r.pose.shape[:2], 1))], axis=2)  # on the floor
+            if self.fire is not None:  # the UAVs in the air and the fire in view too
                 points = np.concatenate([points, self.fire.framing_points()], axis=1)
-            track = team_camera(r.t, points, float(self.model.vis.global_.fovy), top=kind == "top")
+            aspect = self.options.width / self.options.height
+            panels = max(self.overlay.legend_bottom_px, 0 if self.fire is None else self.fire.inset_bottom_px)
+            fovy = float(self.model.vis.global_.fovy)
+            track = team_camera(r.t, points, fovy, aspect, top=kind == "top", reserved_top=panels / self.options.height)
         elif kind == "chase":
             track = chase_camera(r.t, r.pose[:, r.robots.index(robot or r.robots[0])])
         else:
@@ -275,7 +279,8 @@ class FrameSource:
             self.fire.mark_uavs(k, self.geoms)
         img = self.renderer.render()
         scene = self.renderer.scene
-        self.overlay.draw(img, k, mujoco.mjv_averageCamera(scene.camera[0], scene.camera[1]))
+        more = self.fire.uav_labels(k) if self.fire is not None else []
+        self.overlay.draw(img, k, mujoco.mjv_averageCamera(scene.camera[0], scene.camera[1]), more)
         if self.fire is not None:
             self.fire.draw_inset(img, d)
         return img

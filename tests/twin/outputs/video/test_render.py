@@ -4,8 +4,6 @@ the choice of OpenGL back end, the gallery in a headless browser."""
 
 from __future__ import annotations
 
-import functools
-import http.server
 import math
 import os
 import re
@@ -13,8 +11,8 @@ import shutil
 import signal
 import subprocess
 import sys
-import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import cv2
@@ -149,7 +147,7 @@ def test_frames_show_the_robot_where_truth_says(cli_video: tuple[Path, str]) -> 
     truth = table_columns(run_dir, "truth", "leader")
     t = frame_times(2.0, 30)
     xy = np.stack([np.column_stack([truth["x"], truth["y"]])[replay.latest_at(truth["t"], t)]], axis=1)
-    track = team_camera(t, xy, fovy)
+    track = team_camera(t, xy, fovy, 1280 / 720)
     for k in (0, len(frames) - 1):
         p = _truth_point(run_dir, "leader", t[k])
         px = _free_camera_pixel(track, k, fovy, p, 1280, 720)
@@ -231,7 +229,7 @@ def test_faulty_robot_is_marked_from_its_fault(tmp_path: Path, write_scenario) -
     fovy = float(mujoco.MjModel.from_xml_path(str(run_dir / "scene.xml")).vis.global_.fovy)
     t = frame_times(2.0, 5)
     q = np.array([_truth_point(run_dir, "leader", tk) for tk in t])
-    track = team_camera(t, q[:, None, :2], fovy, top=True)
+    track = team_camera(t, q[:, None, :2], fovy, 640 / 480, top=True)
     for k, tk in enumerate(t):
         px = _free_camera_pixel(track, k, fovy, q[k], 640, 480)
         role, other = (overlay.FAULTY, overlay.LEADER) if tk >= 1.0 else (overlay.LEADER, overlay.FAULTY)
@@ -271,11 +269,33 @@ def test_team_camera_is_smooth_and_keeps_the_team_in_view() -> None:
     xy = np.cumsum(rng.normal(0, 0.01, (len(t), 3, 2)), axis=0) + np.array([[0, 0], [1.0, -0.5], [-0.8, 0.6]])
     xy += np.outer(t, [0.15, 0.05])[:, None, :]  # the team drives off at 0.16 m/s
     for top in (False, True):
-        track = team_camera(t, xy, 45.0, top=top)
+        track = team_camera(t, xy, 45.0, 1280 / 720, top=top)
         px = np.array(
             [[_free_camera_pixel(track, k, 45.0, np.r_[p, 0.0], 1280, 720) for p in xy[k]] for k in range(len(t))]
         )
         assert np.all((px[..., 0] > 0) & (px[..., 0] < 1280) & (px[..., 1] > 0) & (px[..., 1] < 720))
+
+
+@pytest.mark.parametrize(("width", "height"), [(1280, 720), (640, 480)])
+def test_team_camera_keeps_uavs_in_the_air_in_view(width: int, height: int) -> None:
+    """The fire mission's framing: three QGVs on the floor and three UAVs circling a 10 m perimeter 12–15 m
+    above it, 120° apart; every vehicle stays inside the picture, the UAVs included (framed by their ground
+    position alone, the oblique camera put them above the top edge)."""
+    t = frame_times(30.0, 10)
+    phase = 0.1 * t[:, None] + np.array([0.0, 2.0944, 4.1888])
+    uav = np.stack([10 * np.cos(phase), 10 * np.sin(phase) + 12, np.full_like(phase, 13.5)], axis=2)
+    uav[..., 2] += 1.5 * np.sin(0.3 * t)[:, None]
+    qgv = np.broadcast_to(np.array([[0.0, 0.0, 0.0], [-0.75, -0.75, 0.0], [0.75, -0.75, 0.0]]), (len(t), 3, 3))
+    points = np.concatenate([qgv, uav], axis=1)
+    for top in (False, True):
+        track = team_camera(t, points, 45.0, width / height, top=top)
+        px = np.array(
+            [[_free_camera_pixel(track, k, 45.0, p, width, height) for p in points[k]] for k in range(len(t))]
+        )
+        assert np.all((px[..., 0] > 0) & (px[..., 0] < width) & (px[..., 1] > 0) & (px[..., 1] < height)), top
+    flat = team_camera(t, points[..., :2], 45.0, width / height)  # the same, framed by ground positions only
+    px = np.array([_free_camera_pixel(flat, k, 45.0, p, width, height) for k in range(len(t)) for p in uav[k]])
+    assert np.any(px[:, 1] < 0)  # what the mission's video did: UAVs cut off at the top
 
 
 @pytest.fixture
@@ -324,45 +344,14 @@ def test_render_speed_is_measured(cli_video: tuple[Path, str]) -> None:
     assert all(v > 0 for v in figures.values())
 
 
-class _QuietHandler(http.server.SimpleHTTPRequestHandler):
-    def log_message(self, format: str, *args: object) -> None:  # noqa: A002 - the base class's name
-        pass
-
-
-@pytest.mark.skipif(shutil.which("chromium") is None, reason="needs Debian's chromium (.ci/run installs it)")
-def test_gallery_plays_in_headless_chromium(tmp_path: Path) -> None:
+def test_gallery_plays_in_headless_chromium(tmp_path: Path, browser_dom: Callable[[Path, str], str]) -> None:
     root = tmp_path / "renders"
     for ref in ("ch3_sim1_infinity", "spin_in_place"):
         scn, path = load_scenario(ref, {"duration_s": 1.5})
         render_run(run_scenario(scn, path, root).run_dir, RenderOptions(size="640x480"))
     page = build_gallery(root)
     assert all((root / ref / "poster.jpg").exists() for ref in ("ch3_sim1_infinity", "spin_in_place"))
-    handler = functools.partial(_QuietHandler, directory=str(root))
-    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)
-    threading.Thread(target=server.serve_forever, daemon=True).start()
-    try:
-        dom = subprocess.run(
-            [
-                "chromium",
-                "--headless",
-                "--no-sandbox",
-                "--disable-gpu",
-                "--disable-quic",
-                "--no-first-run",
-                "--disable-background-networking",
-                "--disable-component-update",
-                "--disable-sync",
-                f"--user-data-dir={tmp_path / 'chromium'}",
-                "--virtual-time-budget=15000",
-                "--dump-dom",
-                f"http://127.0.0.1:{server.server_address[1]}/{page.name}",
-            ],
-            capture_output=True,
-            text=True,
-            timeout=120,
-        ).stdout
-    finally:
-        server.shutdown()
+    dom = browser_dom(root, page.name)
     videos = re.findall(r"<video[^>]*>", dom)
     assert len(videos) == 2 and not any("data-error" in v for v in videos)
     durations = [float(d) for d in re.findall(r'data-duration="([0-9.]+)"', dom)]
