@@ -3,51 +3,31 @@ et al. 2010; Table 3.1).
 
 Each robot turns the closest obstacle on its left and on its right (distance d [m] from its reference
 point q, angle α [rad]) into virtual repulsive forces F_L, F_R (eq. 3.41), and those into the
-velocity corrections (v_c, ω_c) added to its tracking commands (Fig. 3.5) through the mechanical
-impedance Z(s) = I s² + B s + K of the robot–environment interaction (eq. 3.43).
+velocity corrections (v_c [m/s], ω_c [rad/s]) added to its tracking commands (Fig. 3.5) through the
+mechanical impedance Z(s) = I s² + B s + K of the robot–environment interaction (eq. 3.43).
 
-Conventions (fixed here; the thesis's Fig. 3.4 is not specific enough to read them off):
+Conventions and reading of eq. 3.43 (why: ``docs/decisions.md``, "impedance avoidance"):
 
 - α is measured at q from the robot's forward axis, positive to the left (counter-clockwise, REP 103):
-  a left obstacle has α_L ∈ (0, π], a right one α_R ∈ [−π, 0), straight ahead is α = 0.
-- ω > 0 turns left (counter-clockwise). Eq. 3.43 as printed, ω_c = Z⁻¹(F_R − F_L), then turns the
-  robot away from the nearer side: an obstacle on the right turns it left, one on the left right.
-- Eq. 3.43 prints v_c = Z⁻¹(F_R sin α_R + F_L sin α_L). With α from the forward axis this would
-  speed the robot up toward a left obstacle and never slow it for one straight ahead (sin 0 = 0),
-  the opposite of the intended behaviour. It is read as the projection of the repulsive forces on
-  the robot's forward axis: each force pushes from the obstacle toward the robot, −F(cos α, sin α),
-  so
+  a left obstacle has α_L ∈ (0, π], a right one α_R ∈ [−π, 0), straight ahead is α = 0. ω > 0 turns
+  left, so ω_c = Z⁻¹(F_R − F_L) turns the robot away from the nearer side.
+- v_c is the projection of the repulsive forces, each −F(cos α, sin α), on the forward axis (the
+  printed F sin α with the thesis's angle taken from the lateral axis): a frontal obstacle slows the
+  robot most, a lateral one not at all, one behind pushes it forward. A frontal pair (closest points
+  just left and right of the axis) also turns the robot, by F_front = 2·min(F_R cos α_R, F_L cos α_L)⁺,
+  zero unless both sides see something ahead of the axle:
 
-      v_c = Z⁻¹(−F_R cos α_R − F_L cos α_L),   ω_c = Z⁻¹(F_R − F_L).
+      v_c = Z⁻¹(−F_R cos α_R − F_L cos α_L),   ω_c = Z⁻¹(F_R − F_L + σ·F_front).
 
-  This is the printed formula with the thesis's angle measured from the robot's lateral axis,
-  sin α_thesis = −cos α: a frontal obstacle slows the robot most, a lateral one (α = ±90°) not at
-  all, and one behind (|α| > 90°) pushes it forward, away from the obstacle.
-- A frontal obstacle. A box or wall straight ahead shows its closest points just left and just right
-  of the forward axis, at nearly equal distances: F_L ≈ F_R, so eq. 3.43's ω_c = Z⁻¹(F_R − F_L)
-  vanishes and the robot would stop in front of it (v_c balances the tracker's push at d ≈ 0.9 m)
-  without ever turning. Fig. 3.4 (after Rampinelli et al. 2010) draws the robot passing an obstacle
-  on one side, which needs the symmetric part to turn the robot too. The frontal part of the pair,
-  F_front = 2·min(F_R cos α_R, F_L cos α_L)⁺ (zero unless both sides see something ahead of the
-  axle, so a single obstacle, or two lateral ones in a corridor, leave eq. 3.43 unchanged), is added
-  to the turning input with a side σ = ±1:
+- σ = ±1 is chosen when F_front becomes non-zero and held until it vanishes: the sign of F_R − F_L,
+  unless the forces are within ``tie_fraction`` of each other; a tie turns to ``tie_turn`` (left by
+  default: the obstacle is passed on its right-hand side).
 
-      ω_c = Z⁻¹(F_R − F_L + σ·F_front).
-
-  σ is chosen when F_front becomes non-zero and held until it vanishes (no chattering between sides
-  on a symmetric obstacle): the sign of F_R − F_L (turn away from the nearer side, as eq. 3.43) unless
-  the two forces are within ``tie_fraction`` of each other; a tie turns to ``tie_turn`` (left by
-  default: the obstacle is passed on its right-hand side). Once the robot has turned, the obstacle is
-  on one side only, F_front = 0, and eq. 3.43 as printed takes over.
-
-Impedance. Z is a transfer function in the Laplace variable s (not the integer exponent s of
-eq. 3.42): v_c and ω_c are the outputs of the second-order low-pass G(s) = 1/(I s² + B s + K), DC gain
-1/K, with poles at −1.05 and −7.62 rad/s for Table 3.1's values; its input is the combination of
-forces above. The outputs are read directly as m/s and rad/s (Table 3.1's units for I, B, K mix
-translation and rotation; the thesis uses the numbers). Each channel is the state-space realisation
-ẋ = [[0, 1], [−K/I, −B/I]] x + [0, 1/I] u, y = x₁, discretised exactly for an input held over each
-control period (zero-order hold): the discrete outputs equal the continuous filter's at the sample
-instants.
+Impedance: Z is a transfer function in the Laplace variable s (not the exponent s of eq. 3.42): each
+channel is the second-order low-pass G(s) = 1/(I s² + B s + K), DC gain 1/K, its outputs read directly
+as m/s and rad/s, realised as ẋ = [[0, 1], [−K/I, −B/I]] x + [0, 1/I] u, y = x₁ and discretised exactly
+for an input held over each control period (ZOH): the outputs equal the continuous filter's at the
+sample instants.
 """
 
 from __future__ import annotations

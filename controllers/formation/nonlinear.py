@@ -1,44 +1,32 @@
 """Nonlinear leader–follower formation controller (thesis §5.1, eqs. 5.1–5.27).
 
-Formation errors. Eqs. 5.1–5.2 are the follower's position in the leader's frame (x forward,
-y left), l = R(φ_l)ᵀ(p_f − p_l), as in ``controllers.formation.leader_follower``; the slot is l^d = l_d(cos φ_d,
-sin φ_d) (eqs. 5.3–5.4). With v_f, ω_f the follower's inputs and φ_e = φ_f − φ_l, eqs. 5.11–5.12 are
-l̇_x = ω_l l_y − v_l + v_f cos φ_e, l̇_y = −ω_l l_x + v_f sin φ_e, and the errors
-e = (x_e, y_e) = l^d − l obey (eqs. 5.18–5.24)
+Formation errors. Eqs. 5.1–5.2 are the follower's position in the leader's frame (x forward, y left),
+l = R(φ_l)ᵀ(p_f − p_l), as in ``controllers.formation.leader_follower``; the slot is l^d = l_d(cos φ_d, sin φ_d)
+(eqs. 5.3–5.4). With v_f, ω_f the follower's inputs and φ_e = φ_f − φ_l, eqs. 5.11–5.12 are
+l̇_x = ω_l l_y − v_l + v_f cos φ_e, l̇_y = −ω_l l_x + v_f sin φ_e, and the errors e = (x_e, y_e) = l^d − l
+obey (eqs. 5.18–5.24)
 
     ẋ_e =  ω_l y_e − v_f cos φ_e + f1,   f1 = v_l − ω_l l_y^d      (eq. 5.21)
     ẏ_e = −ω_l x_e − v_f sin φ_e + f2,   f2 = ω_l l_x^d            (eq. 5.22)
 
-(f1, f2) is the slot's velocity in the leader's frame.
+with (f1, f2) the slot's velocity in the leader's frame.
 
-Control law. Write A = k1 x_e + ω_l y_e + f1 and B = k2 y_e − ω_l x_e + f2, the velocity that would
-give ė = −diag(k1, k2) e. Eqs. 5.26–5.27 are v_f = A cos φ_e + B sin φ_e and
-ω_f = −A sin φ_e + B cos φ_e: the components of (A, B) along and across the follower's heading.
-The second has the unit of a speed: it is ω_f·d for the point c = q_f + d(cos φ_f, sin φ_f) a
-distance d ahead of the axle, whose velocity is v_f ĥ + d ω_f ĥ⊥. Measuring the errors at c, the law
+Control law. With A = k1 x_e + ω_l y_e + f1, B = k2 y_e − ω_l x_e + f2 and the errors measured at the
+point c = q_f + d(cos φ_f, sin φ_f) a distance d (``lookahead_m``) ahead of the axle,
 
     v_f = A cos φ_e + B sin φ_e,    ω_f = (−A sin φ_e + B cos φ_e)/d            (eqs. 5.26–5.27)
 
-is an exact input–output linearisation, ė = −diag(k1, k2) e (the thesis's print is d = 1 m): both
-errors decay exponentially at rates k1, k2 [1/s] while the inputs are not saturated. The heading is
-the internal dynamics; with the leader moving forward it converges to the direction of the slot's
-velocity (a unicycle behind an offset point is stable in forward motion).
+gives ė = −diag(k1, k2) e exactly: both errors decay at rates k1, k2 [1/s] while the inputs are not
+saturated (the thesis prints d = 1 m). The heading is the internal dynamics, stable in forward motion.
+c aims at the slot shifted by d along the slot's direction of motion û = (f1, f2)/‖(f1, f2)‖ (the
+leader's heading when the slot is at rest): l* = l^d + d û, used in place of l^d in e, f1, f2, so that
+the axle ends on the slot (why, and the error when v_l, ω_l vary: ``docs/decisions.md``, "offset point").
 
-Where c aims. If c were driven onto the slot, the axle q_f would sit d behind it. So c aims at the
-slot shifted by d along the slot's direction of motion û = (f1, f2)/‖(f1, f2)‖ (the leader's heading
-when the slot is at rest): l* = l^d + d û, used in place of l^d in e, f1, f2. For a leader with
-constant (v_l, ω_l) (a circle or a line) û is constant in the leader's frame, and q_f on the slot
-with φ_f along û, ω_f = ω_l, v_f = ‖(f1, f2)‖ is an exact equilibrium: the follower's axle
-converges onto its slot. When v_l, ω_l vary, l* moves in the leader's frame (the law ignores its
-rate) and leaves a tracking error of order d·‖dû/dt‖/min(k1, k2).
-
-Saturation: v_f ∈ [0, v_max] (Table 5.1, forward driving) and |ω_f| ≤ ω_max; the (v_c, ω_c)
-correction of obstacle avoidance is added as in ``controllers.tracking.tracker`` (step 5 there).
-
-One control period (``step``): the estimator (``PoseEstimator``, latency compensated) gives the
-follower's pose at t; ``FormationTrajectory.leader_at(t)`` the leader's pose, speed v_l (along its
-heading) and ω_l; the law above; wheel speeds (eqs. 2.5–2.6) and duty. Before the first leader
-message the follower stands still.
+Saturation: v_f ∈ [0, v_max] (Table 5.1, forward driving) and |ω_f| ≤ ω_max; the (v_c, ω_c) correction
+of obstacle avoidance is added as in ``controllers.tracking.tracker`` (step 5 there). One control period
+(``step``): the estimator (``PoseEstimator``, latency compensated) gives the follower's pose at t;
+``FormationTrajectory.leader_at(t)`` the leader's pose, speed v_l (along its heading) and ω_l; the law
+above; wheel speeds (eqs. 2.5–2.6) and duty. Before the first leader message the follower stands still.
 """
 
 from __future__ import annotations

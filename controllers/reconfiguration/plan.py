@@ -9,45 +9,25 @@ constraints of eqs. 5.47–5.49 written as exact (non-squared) penalties:
       + ρ_c Σ_{i<j} max(0, D − d̲_ij)                                (collisions, eqs. 5.38–5.39, 5.51)
       + ρ_c Σ_{i,o} max(0, D_o − d̲_io)                              (fixed obstacles, e.g. a stopped robot)
 
-evaluated at the fastest time scaling of x (``cptd.time_scaled``: same paths and distance profiles,
-σ/λ and λ·Δt with some input at its bound). The scaling changes the landscape, not the problem:
-J(scaled x) ≤ J(x) and a time-optimal design is its own scaling, so both have the same minimisers;
-but the swarm no longer has to find, by chance, the one direction (all σ up, Δt down together) along
-which T shrinks while every slot stays hit (measured on ch5_sim from uniform swarms, 10 seeds: median
-iterations 650 → 544, median T 11.96 → 11.72 s). The penalty is
-exactly zero when every constraint holds, so a feasible particle costs T = n·Δt of its scaling.
+evaluated at the fastest time scaling of x (``cptd.time_scaled``: same paths and distance profiles, σ/λ and λ·Δt
+with some input at its bound; same minimisers, ``docs/decisions.md``, "time scaling"). The penalty is exactly zero
+when every constraint holds, so a feasible particle costs T = n·Δt of its scaling. Before the scaling each robot's
+v is replaced by the nearest v ending exactly on its slot for the particle's ω and Δt (``cptd.reaching``;
+``docs/decisions.md``, "terminal slots"); one that would need v < 0 misses, priced by the terminal penalty. The
+slots s_i are absolute world positions (the leader's: its own end point), as the assignment of §4.2.2 hands them
+over; eq. 5.48 fixes them relative to the leader. tol_p makes "at the slot" attainable by a stochastic search;
+ρ_p must exceed 1/v_max = 2 s/m, the time a metre of terminal error would save, to prefer zero error.
 
-Slots by construction (``cptd.reaching``; docs/decisions.md, "terminal slots"): before the scaling each
-robot's v is replaced by the nearest v that ends exactly on its slot for the particle's ω and Δt (the end
-point is linear in v); only a robot whose solution needs v < 0 misses, and the terminal penalty prices
-that. The swarm then searches the turns (for n = 2 the particle's own v no longer matter) instead of a
-1 cm tube around the slots. Measured with ``plan`` on ch5_sim_pso's problem (``twin bench``'s): T 9.13–9.30 s
-after 124–244 iterations with the penalty alone (seeds 0–7), 8.701–8.705 s after 69–129 with the slots
-solved (seeds 0–11), where differential evolution's 2000 generations on the same objective end at 8.7014 s;
-on the penalty alone DE found 8.680 s, spending the 1 cm tolerance that the plans no longer spend.
+Distance along the whole trajectory (eq. 5.39; ``docs/decisions.md``, "collision constraint"): each interval is
+cut into s = ``samples_per_interval`` sub-steps of δ = Δt/s; with |r̈| ≤ a = v_i|ω_i| + v_j|ω_j| for
+r = p_i − p_j, d̲_ij = min over sub-steps of (closest approach to 0 of the chord between its end samples) − a·δ²/8
+is a lower bound of min_t d_ij(t), exact for straight motion and low by at most a·δ²/4: a zero penalty proves
+d_ij(t) ≥ D for all t ∈ [0, T].
 
-Eq. 5.48 fixes each robot's final position relative to the leader; here the slots s_i are absolute
-world positions (the leader's slot is its own end point), which is what the assignment of §4.2.2
-hands over. A tolerance tol_p makes "at the slot" attainable by a stochastic search; ρ_p must exceed
-1/v_max = 2 s/m, the time a metre of terminal error would save, for the exact penalty to prefer
-zero error.
-
-Distance along the whole trajectory (eq. 5.39; docs/decisions.md, "collision constraint"), guaranteed in
-continuous time: each interval is cut into s = ``samples_per_interval`` sub-steps of δ = Δt/s; on a sub-step
-the relative position r(t) = p_i(t) − p_j(t) has |r̈| ≤ a = v_i|ω_i| + v_j|ω_j| (constant inputs: |p̈_i| =
-v_i|ω_i|), so it stays within a·δ²/8 of the straight segment between its end samples (linear interpolation
-error), and d̲_ij = min over sub-steps of (closest approach of that segment to 0) − a·δ²/8 is a lower bound
-of min_t d_ij(t). It is exact for straight motion (a = 0) and below min_t d_ij(t) by at most a·δ²/4 (a ≤
-2·v_max·ω_max = 0.5 m/s²: ≤ 5.9 cm for the 2.75 s intervals of §5.3 at s = 4). A zero penalty therefore
-proves d_ij(t) ≥ D for all t ∈ [0, T]. Sampling the points alone, as eq. 5.49 reads, could miss a dip of up
-to v_rel·δ/2 (0.27 m for 5.5 s intervals at 10 samples), first order in δ instead of second.
-
-Implementation: one batched call per swarm, particles on the last (contiguous) axis; headings by
-rotation recurrences (two trigonometric calls per robot and interval, none per sample); the large
-work arrays are allocated once per swarm size and reused (numpy's fresh 100–300 kB temporaries are
-fresh page-faulting mmaps here: measured 100 µs instead of 10 µs for two live 216 kB arrays), so the
-objective is not safe
-to call from two threads at once; it never modifies its argument and returns a new array.
+Implementation: one batched call per swarm, particles on the last (contiguous) axis, headings by rotation
+recurrences (two trigonometric calls per robot and interval, none per sample); work arrays reused per swarm size
+(``docs/decisions.md``, "planner work arrays") make the objective unsafe to call from two threads at once; it
+never modifies its argument and returns a new array.
 """
 
 from __future__ import annotations

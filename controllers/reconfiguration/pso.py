@@ -1,38 +1,28 @@
 """Global-best particle swarm optimisation (thesis §5.2.4, eqs. 5.50–5.54, Table 5.1, Remark 5.2).
 
-Why here and not pyswarms (which ``twin bench`` runs side by side on the same objective): the
-per-coordinate velocity clamp and the absorbing walls below suit a box whose sides differ by a
-factor 20 (v ∈ [0, 0.5] m/s against Δt ∈ [0.05, 10] s; pyswarms clamps every coordinate with one
-scalar and keeps the velocity of a particle put back on a wall); seeding the swarm with given
-particles is one argument; the run is a pure function of (objective, bounds, params, Generator), so
-a seed reproduces it bit for bit whereas pyswarms draws from numpy's global generator; and it has no
-side effects (no logging, reporters, progress bars or stored per-iteration swarms) in the
-controller's loop. pyswarms' ftol/ftol_iter could express Remark 5.2, not its start after the
-inertia ramp (below). About 70 lines: no dependency is worth that.
+Written here rather than taken from pyswarms, which ``twin bench`` runs side by side on the same objective
+(``docs/decisions.md``, "own swarm"). The run is a pure function of (objective, bounds, params, Generator):
+a seed reproduces it bit for bit. No side effects (no logging, reporters, progress bars or stored
+per-iteration swarms).
 
 Algorithm (one iteration k = 1 … k_max, the swarm evaluated in one batched call):
 
     v ← w_k v + c1 r1 (x_p − x) + c2 r2 (x_G − x)            (eq. 5.52, r1, r2 ~ U(0, 1) per entry)
-    v ← clip(v, −v_clamp, v_clamp)                             (velocity clamping)
+    v ← clip(v, −v_clamp, v_clamp)                             (velocity clamping, per coordinate)
     x ← x + v                                                  (eq. 5.54)
-    x ← clip(x, lower, upper), v ← 0 where x was clipped       (bound handling)
+    x ← clip(x, lower, upper), v ← 0 where x was clipped       (bound handling: absorbing walls)
 
 Initial positions are uniform in the box (eq. 5.50), except the rows of ``initial`` (a
 feasible-first seed, e.g. ``cptd.arc_particles``), initial velocities zero (§5.2.4, Step 2).
 
-Inertia: eq. 5.53 as printed, (w_max − (w_max − w_min)/k_max)·k, grows with k; the usual linear
-decrease from 0.9 to 0.4 is used (docs/decisions.md, "inertia weight"),
-w_k = w_start − (w_start − w_end)·min((k − 1)/(K − 1), 1), over K = ``inertia_iterations`` = 50 rather
-than k_max = 2000: with the ramp over k_max, w stays above 0.85 for the first 200 iterations, where
-c1 = c2 = 2 is not second-order stable and the swarm only explores.
+Inertia: eq. 5.53 as printed, (w_max − (w_max − w_min)/k_max)·k, grows with k; the usual linear decrease
+from 0.9 to 0.4 is used, w_k = w_start − (w_start − w_end)·min((k − 1)/(K − 1), 1), over
+K = ``inertia_iterations`` = 50 rather than k_max = 2000 (``docs/decisions.md``, "inertia weight").
 
 Stopping (Remark 5.2): the best cost "has not changed" in an iteration when it improved by at most
-ftol_abs + ftol_rel·|best| (defaults 1 ms and 0: the cost is a time in seconds, and a millisecond is
-a fiftieth of the 50 ms control period that executes the plan, while a contracted swarm can improve T by
-a fraction of that per iteration for hundreds of iterations); the run stops after
-``stall_iterations`` = 20 such consecutive iterations, counted from the end of the inertia ramp
-(before it the swarm explores and a best cost held by the seed would stop every run at k = 20), or at
-k_max = 2000 (Table 5.1).
+ftol_abs + ftol_rel·|best| (defaults 1 ms and 0, for a cost in seconds); the run stops after
+``stall_iterations`` = 20 such consecutive iterations, counted from the end of the inertia ramp, or at
+k_max = 2000 (Table 5.1) (``docs/decisions.md``, "stall tolerance").
 """
 
 from __future__ import annotations
@@ -63,15 +53,16 @@ class PSOParams:
     inertia_end: float = 0.4
     """w from k = ``inertia_iterations`` on (§5.2.4, w_min)."""
     inertia_iterations: int = 50
-    """Length K of the linear 0.9 → 0.4 ramp; assumption, measured against K = k_max in the module
-    docstring."""
+    """Length K of the linear 0.9 → 0.4 ramp; assumption, measured against K = k_max (``docs/decisions.md``,
+    "inertia weight")."""
     stall_iterations: int = 20
     """Stop after this many consecutive iterations without change of the best cost (Remark 5.2),
     counted after the inertia ramp."""
     ftol_abs: float = 1e-3
-    """Absolute part of "no change" (module docstring), in the cost's unit (1 ms for a cost in s)."""
+    """Absolute part of "no change" (Remark 5.2; ``docs/decisions.md``, "stall tolerance"), in the cost's unit
+    (1 ms for a cost in s)."""
     ftol_rel: float = 0.0
-    """Relative part of "no change" (module docstring)."""
+    """Relative part of "no change" (``docs/decisions.md``, "stall tolerance")."""
     velocity_clamp: float = 0.5
     """|v| per coordinate ≤ this fraction of (upper − lower). Assumption: the common choice of a
     fraction of the range; it keeps the w ≈ 0.9 phase, where c1 = c2 = 2 is not second-order

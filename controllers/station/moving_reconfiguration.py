@@ -2,30 +2,29 @@
 formation``).
 
 The thesis's re-assignment (§4.3) switches every healthy follower to its new slot at once and sends the
-faulty robot 45° off its heading; on robots 0.43 m wide that can drive a follower straight through the
-leader (docs/decisions.md, "transition check"). Here the team executive (``controllers.station.team``)
+faulty robot 45° off its heading, which can drive a follower through the leader (why, the margins and what
+was measured: ``docs/decisions.md``, "transition check"). Here the team executive (``controllers.station.team``)
 asks :func:`search` for a transition whose forecast (``controllers.reconfiguration.transition_check``) keeps
 every pair of footprints apart until the run's end:
 
 - each healthy follower reaches its new slot along a ramp in the (new) leader's frame
   (``controllers.formation.leader_follower.SlotTransition``), from where its reference is now, as fast as its
-  speed limit allows with the leader's velocity added (``ramp_speed_m_s``), at most ``speed_m_s``: straight, or, when
-  the straight ramp of a follower of the tightest pair is not clear, across the leader's back or front
+  speed limit allows with the leader's velocity added (``ramp_speed_m_s``), at most ``speed_m_s``: straight, or,
+  when the straight ramp of a follower of the tightest pair is not clear, across the leader's back or front
   (``ROUTES``; a follower crossing from one side of the leader to the other), or started later
   (``RAMP_DELAYS_S``: the faulty robot gets out of the way first);
 - the faulty robot drives in a straight line at its exit speed (``exit_speed_m_s``: what its diagnosed
-  motor allows) to a parking place; candidates ±45°, ±90° and 0° off its heading (not behind it: it cannot
-  turn on the spot), the side away from the team first (``controllers.fault.ftcc.parking_goal``), at 1, 2 and
-  3 × ``park_distance_m`` and 1 to 3 m, nearest first, inside the floor, and finally stopping where it is;
+  motor allows) to a parking place; candidates ±45°, ±90° and 0° off its heading (never behind it), the side
+  away from the team first (``controllers.fault.ftcc.parking_goal``), at 1, 2 and 3 × ``park_distance_m`` and
+  1 to 3 m, nearest first, inside the floor, and finally stopping where it is;
 - for each re-assignment option (the new formation and, with ``ftcc.mirror``, its mirror image,
   ``controllers.fault.ftcc``), the first candidate whose forecast is clear is taken.
 
 When none is clear at the team's speed, the same candidates are tried with the team slowed down
-(``WAIT_RATES``): the (new) leader's mission runs slower (``Paused`` with a rate) until the faulty robot
-has reached its place (a leader failing ahead of its team, on the lab's circle, is caught up by the
-promoted follower before it is out of the way otherwise). When no option and candidate is clear,
-:func:`search` returns the least tight one, not ``ok``, and the executive stops the team (every robot
-braking along its heading at the same rate) with a ``reconfiguration_failed`` event.
+(``WAIT_RATES``): the (new) leader's mission runs slower (``Paused`` with a rate) until the faulty robot has
+reached its place. When no option and candidate is clear, :func:`search` returns the least tight one, not
+``ok``, and the executive stops the team (every robot braking along its heading at the same rate) with a
+``reconfiguration_failed`` event.
 
 A planned (chapter-5) reconfiguration uses :func:`search` too, for the faulty robot's way out while the
 team comes to rest, its parking place kept off the slots the planner will fill (``keep_off``).

@@ -3,40 +3,31 @@
 Each robot carries a planar range scanner: a fan of ``n_rays`` rays over ±``half_fov_rad`` about its
 forward axis, cast with one ``mujoco.mj_multiRay`` call per robot. ``scan`` reduces the fan to what the
 obstacle avoidance of eqs. 3.41–3.43 needs: the closest obstacle on the left and on the right, as
-distance and angle from the robot's reference point q (the midpoint of the driven axle, where the
-thesis measures d_L, d_R, α_L, α_R).
+distance [m] and angle [rad, positive to the left] from the robot's reference point q (the midpoint of
+the driven axle, where the thesis measures d_L, d_R, α_L, α_R); nothing seen on a side gives inf, nan.
 
-Geometry (``RangeFinderParams``; assumptions, the thesis names no sensor):
+Geometry (``RangeFinderParams``; assumptions, the thesis names no sensor, the reasons are in
+``docs/decisions.md``, "range sensor"):
 
-- Sensor point: on the robot's centre line ``sensor_forward_m`` ahead of q (0.12 m: 2 cm in front of
-  the chassis bumper, whose front face is 0.10 m ahead of q), ``sensor_height_m`` above the floor
-  (0.09 m: inside the height band of the other robots' chassis bumper, 0.078–0.138 m, and their
-  wheels, of the 0.5 m obstacle boxes and of the lab's 0.10 m walls).
-- Scan plane: horizontal. The rays are rotated by the robot's yaw only; its pitch and roll (well
-  under a degree on the flat floor) are ignored, so a ray never hits the floor.
+- Sensor point: on the robot's centre line ``sensor_forward_m`` = 0.12 m ahead of q,
+  ``sensor_height_m`` = 0.09 m above the floor.
+- Scan plane: horizontal; the rays turn with the robot's yaw only (pitch, roll ignored): none hits the floor.
 - Rays: at the centres of ``n_rays`` equal sectors of the fan (none at exactly 0°), so every ray is
   either left (α > 0) or right (α < 0); angular resolution 2·half_fov/n_rays (1° by default).
-  Maximum range ``max_range_m`` from the sensor (4 m > d_max = 1.5 m, Assumption 3.2).
+  Maximum range ``max_range_m`` = 4 m from the sensor (above d_max = 1.5 m, Assumption 3.2).
 
-What the rays see. Only collision geoms (groups 0, 1, 3; the visual meshes of group 2 are
-decoration): obstacle boxes (``obstacle/<name>``, static world geoms or mocap bodies), other robots'
-chassis bumper and wheels, and the arena (walls). A hit on the arena's static geoms blocks the ray
-like any other, but counts as an obstacle only with ``see_arena`` (off by default: the thesis avoids
-obstacles and robots, and the lab's walls are within d_max of several of its formations).
+What the rays see: collision geoms only (groups 0, 1, 3; the visual meshes of group 2 are decoration):
+obstacle boxes (``obstacle/<name>``, static world geoms or mocap bodies), other robots' chassis bumper
+and wheels, and the arena (walls). A hit on the arena's static geoms blocks the ray like any other, but
+counts as an obstacle only with ``see_arena`` (off by default).
 
-The robot never sees itself. ``mj_multiRay`` excludes one body, the robot's base (its chassis
-bumper). The robot's other collision geoms, the wheels and the caster (child bodies), stay out of
-the fan by geometry: the caster is below the scan plane, and from a sensor point 0.12 m ahead of q
-even the ±100° rays pass in front of the wheels (they cross the wheels' inner plane, 0.19 m to the
-side, at 0.086 m ahead of q; the wheel section at 0.09 m height reaches 0.077 m). The constructor
-casts every fan once in the model's reference configuration and raises ValueError if a ray hits its
-own robot, so a change of sensor point or robot model cannot silently break this. The chassis of the
-robot itself is transparent to its own rays (rays beyond 90° pass through it, which a real sensor
-there could not).
+The robot never sees itself: ``mj_multiRay`` excludes its base (the chassis bumper, so the rays beyond
+90° pass through it), and its wheels and caster stay out of the fan by geometry. The constructor casts
+every fan once in the model's reference configuration and raises ValueError if a ray hits its own robot.
 
-Timing. The rays use ``data``'s kinematics (``geom_xpos``, ``xpos``), which ``mj_step`` computes at
-the start of a step: the scan shows the scene one physics step (1 ms) before ``data.time``,
-consistently for the robot and every obstacle.
+Timing: the rays use ``data``'s kinematics (``geom_xpos``, ``xpos``), which ``mj_step`` computes at the
+start of a step: the scan shows the scene one physics step (1 ms) before ``data.time``, consistently for
+the robot and every obstacle.
 """
 
 from __future__ import annotations

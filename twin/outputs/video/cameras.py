@@ -41,7 +41,7 @@ def critically_damped(target: np.ndarray, dt: float, omega: float) -> np.ndarray
     return out
 
 
-TEAM_MARGIN_M = 0.6  # around each framed point (a robot and its halo, a UAV and its ring)
+TEAM_MARGIN_M = 1.0  # around each framed point: a robot with its halo and what is near it, a UAV and its ring
 TEAM_MIN_RADIUS_M = 1.5  # smallest half-height framed: a single robot keeps its surroundings in view
 TEAM_OMEGA = 1.5  # rad/s: the team camera lags 1.3 s behind a steady drift
 TEAM_ELEVATION_DEG = -55.0
