@@ -7,6 +7,7 @@ twin compare REFERENCE CANDIDATE [CANDIDATE ...] --out DIR [--align se2|none] [-
 twin export RUN_DIR --mcap FILE
 twin identify RUN_DIR [RUN_DIR ...] --out calibration.yaml [--params KEY ...] [--robot NAME ...] [--report DIR]
 twin gap REAL_RUN --scenario ID --out DIR
+twin shadow SCENARIO --natnet HOST[:PORT] --proxy ROBOT=LISTEN_PORT:ROBOT_HOST:ROBOT_PORT ... (twin.real.shadow.cli)
 """
 
 from __future__ import annotations
@@ -14,6 +15,8 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+
+from twin.real.shadow import cli as shadow_cli
 
 EXIT_OK, EXIT_INVALID = 0, 2
 
@@ -59,9 +62,10 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     gap.add_argument("real_run", type=Path, help="a real run imported with twin import")
     gap.add_argument("--scenario", required=True, help="the scenario the real run executed (id or YAML)")
     gap.add_argument("--out", type=Path, required=True, help="folder for calibration.yaml, runs, gap.json, report")
+    shadow_cli.add_parser(sub)
 
 
-COMMANDS = ("import", "compare", "export", "identify", "gap")
+COMMANDS = ("import", "compare", "export", "identify", "gap", "shadow")
 
 
 def _pairs(values: list[str], option: str) -> list[tuple[str, str]]:
@@ -216,5 +220,6 @@ def run_command(args: argparse.Namespace) -> int:
         "export": _cmd_export,
         "identify": _cmd_identify,
         "gap": _cmd_gap,
+        "shadow": shadow_cli.run,
     }
     return commands[args.command](args)

@@ -220,17 +220,9 @@ def _write(
             {"t": t, "t_capture": t, "robot": p.robot, "x": p.x, "y": p.y, "z": p.z, "yaw": p.yaw}
             | {"valid": p.valid, "mean_error_m": p.mean_error_m}
         )
-        ok = p.valid
-        if ok.sum() >= 3:
-            tv = t[ok]
-            vx, vy = smoothed_derivative(tv, p.x[ok]), smoothed_derivative(tv, p.y[ok])
-            yaw = p.yaw[ok]
-            wz = smoothed_derivative(tv, np.unwrap(yaw))
-            v = vx * np.cos(yaw) + vy * np.sin(yaw)
-            # the wheel speeds this motion implies without slip (eqs. 2.5–2.6 inverted)
-            wheels = [(v - HALF_AXLE_M * wz) / WHEEL_RADIUS_M, (v + HALF_AXLE_M * wz) / WHEEL_RADIUS_M]
-            cols = [p.x[ok], p.y[ok], p.z[ok], yaw, vx, vy, v, wz, *wheels]
-            truth.append({"t": tv, "robot": p.robot} | dict(zip(FRAME_COLUMNS["truth"], cols)))
+        block = truth_of_poses(p.robot, t, p.x, p.y, p.z, p.yaw, p.valid)
+        if block is not None:
+            truth.append(block)
     control, motors = Table(run / "control.parquet"), Table(run / "motors.parquet")
     defaults = ControlFields()
     for d in drives:
@@ -258,6 +250,24 @@ def _write(
             motors.append({"t": t, "robot": d.robot} | held | {"gamma_true_left": nan, "gamma_true_right": nan})
     for table in (mocap, truth, control, motors):
         table.flush()
+
+
+def truth_of_poses(
+    robot: str, t: np.ndarray, x: np.ndarray, y: np.ndarray, z: np.ndarray, yaw: np.ndarray, valid: np.ndarray
+) -> dict[str, object] | None:
+    """``truth.parquet``'s rows of a real run from its motion capture: the valid frames, velocities by a local
+    quadratic fit and the wheel speeds that motion implies without slip (eqs. 2.5–2.6 inverted); None with
+    fewer than three valid frames."""
+    ok = np.asarray(valid, dtype=bool)
+    if ok.sum() < 3:
+        return None
+    tv, yaw_ok = t[ok], yaw[ok]
+    vx, vy = smoothed_derivative(tv, x[ok]), smoothed_derivative(tv, y[ok])
+    wz = smoothed_derivative(tv, np.unwrap(yaw_ok))
+    v = vx * np.cos(yaw_ok) + vy * np.sin(yaw_ok)
+    wheels = [(v - HALF_AXLE_M * wz) / WHEEL_RADIUS_M, (v + HALF_AXLE_M * wz) / WHEEL_RADIUS_M]
+    cols = [x[ok], y[ok], z[ok], yaw_ok, vx, vy, v, wz, *wheels]
+    return {"t": tv, "robot": robot} | dict(zip(FRAME_COLUMNS["truth"], cols))
 
 
 def _backward_speeds(d: DriveTrack, counts_per_rev: float) -> np.ndarray | None:

@@ -11,7 +11,9 @@ JSON with their JSON schema), every log time the run's simulated time [ns], mess
   ``control.parquet`` (``x_ref``, ``y_ref``);
 - ``/duty/<robot>``: ``{left, right}`` at each control period; ``/motors/<robot>``: terminal volts [V],
   currents [A] and wheel speeds [rad/s] at 100 Hz; ``/fdd/<robot>``: the diagnosed γ̂ where the FDD ran;
-- ``/events`` (``foxglove.Log``): every event of ``events.jsonl``, its fields as JSON in the message.
+- ``/events`` (``foxglove.Log``): every event of ``events.jsonl``, its fields as JSON in the message;
+- a shadow run's (``twin shadow``): ``/ghost/<robot>`` (``foxglove.PoseInFrame``), each prediction's pose at
+  its horizon, and ``/shadow/<robot>``: its position and heading error, bound and drive residuals.
 """
 
 from __future__ import annotations
@@ -44,6 +46,10 @@ NUMERIC = {
         },
     ),
     "fdd": ("control", {"gamma_hat_left": "gamma_hat_left", "gamma_hat_right": "gamma_hat_right"}),
+    "shadow": (
+        "shadow",
+        {k: k for k in ("error_m", "heading_error_rad", "bound_m", "residual_left", "residual_right")},
+    ),
 }
 """``/<name>/<robot>`` JSON channels: (table, {field: column})."""
 
@@ -114,6 +120,11 @@ def export_mcap(run_dir: Path, path: Path) -> dict[str, int]:
             )
             sample = m.PoseInFrame(timestamp=stamp(float(mocap["t_capture"][i])), frame_id="world", pose=pose)
             put(ch, float(mocap["t"][i]), sample)
+        ghost = table_columns(run_dir, "shadow", r)
+        gch = channels.PoseInFrameChannel(f"/ghost/{r}", context=ctx) if ghost else None
+        for t, x, y, yaw in zip(*(ghost.get(k, ()) for k in ("t", "x_pred", "y_pred", "yaw_pred"))):
+            pose = m.Pose(position=m.Vector3(x=float(x), y=float(y), z=0.0), orientation=quat(float(yaw)))
+            put(gch, float(t), m.PoseInFrame(timestamp=stamp(float(t)), frame_id="world", pose=pose))
         for name, (table, fields) in NUMERIC.items():
             cols = table_columns(run_dir, table, r)
             if not cols or not all(c in cols for c in fields.values()):

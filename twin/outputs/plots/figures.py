@@ -9,7 +9,8 @@
   (l_d, φ_d) over time (Figs. 3.11–3.12, 3.27–3.28);
 - ``avoidance.png``: v and ω commanded, with the avoidance corrections v_c and ω_c (Figs. 3.14, 3.17, 3.30);
 - ``obstacle_distance.png``: each robot's distance to its nearest obstacle, with d_min and d_max (Fig. 3.18);
-- with faults or an FTCC supervisor, the chapter-4 plots of ``twin.outputs.plots.faults``.
+- with faults or an FTCC supervisor, the chapter-4 plots of ``twin.outputs.plots.faults``;
+- of a shadow run, ``shadow.png`` (``twin.outputs.plots.shadow``).
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ from controllers.formation.avoidance import ImpedanceParams
 from controllers.tracking.trajectory import Trajectory
 from twin.outputs.metrics import formation_errors, obstacle_distance, reference_positions
 from twin.outputs.plots.faults import make_fault_plots
+from twin.outputs.plots.shadow import make_shadow_plots
 from twin.outputs.plots.style import finish_map, finish_stack, legend, plt, save
 from twin.outputs.runlog import table_columns
 from twin.scenario import FormationCfg, Scenario
@@ -79,7 +81,7 @@ def make_plots(run_dir: Path, scn: Scenario, trajectories: dict[str, Trajectory]
         from twin.physics.fire import fire_of
 
         written += make_fire_plots(run_dir, scn, fire_of(scn))
-    return written + make_fault_plots(run_dir, scn, truth)
+    return written + make_fault_plots(run_dir, scn, truth) + make_shadow_plots(run_dir, scn.robot_names)
 
 
 def _trajectory(out_dir: Path, scn: Scenario, truth: dict, refs: dict) -> Path:

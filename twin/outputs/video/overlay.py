@@ -94,6 +94,12 @@ class UserGeoms:
     def sphere(self, center: np.ndarray, radius: float, rgba: np.ndarray) -> None:
         self._next(mujoco.mjtGeom.mjGEOM_SPHERE, np.array([radius, 0.0, 0.0]), center, rgba)
 
+    def box(self, center: np.ndarray, half_sizes: np.ndarray, yaw: float, rgba: np.ndarray) -> None:
+        """A box of ``half_sizes`` [m] at ``center`` [m], turned by ``yaw`` [rad] about z."""
+        g = self._next(mujoco.mjtGeom.mjGEOM_BOX, half_sizes, center, rgba)
+        c, s = math.cos(yaw), math.sin(yaw)
+        g.mat[:] = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
 
 RING = np.column_stack(
     [np.cos(np.linspace(0, 2 * np.pi, RING_SEGMENTS + 1)), np.sin(np.linspace(0, 2 * np.pi, RING_SEGMENTS + 1))]
@@ -135,7 +141,15 @@ class Overlay:
 
     FONT = cv2.FONT_HERSHEY_SIMPLEX
 
-    def __init__(self, replay: Replay, width: int, height: int, fps: int) -> None:
+    def __init__(
+        self,
+        replay: Replay,
+        width: int,
+        height: int,
+        fps: int,
+        extra_keys: tuple[tuple[str, tuple[float, float, float], str], ...] = (),
+    ) -> None:
+        """``extra_keys``: legend entries (label, colour, "box" | "line" | "ring") after the robots'."""
         self.replay, self.width, self.height = replay, width, height
         self.hold = round(CAPTION_HOLD_S * fps)  # frames a caption stays
         self.s = s = height / 720  # text and line sizes are given for a 720 px high picture
@@ -149,6 +163,7 @@ class Overlay:
             keys += [("follower", FOLLOWER, "box"), ("formation link", LINK, "line")]
         if replay.faulty_from:
             keys.append(("faulty", FAULTY, "box"))
+        keys += list(extra_keys)
         keys.append(("trail", LEADER, "line"))
         if any(len(r) for r in replay.reference):
             keys.append(("reference", REFERENCE, "line"))

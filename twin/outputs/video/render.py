@@ -31,6 +31,7 @@ from controllers.numerics import TIME_TOL_S
 from twin.outputs.fire.video import FireScene
 from twin.outputs.video.cameras import CameraTrack, chase_camera, team_camera
 from twin.outputs.video.encoding import CODECS, VideoEncoder
+from twin.outputs.video.ghost import GHOST, Ghost
 from twin.outputs.video.gl import GLBackendError, RenderError, gl_backend, worker_env
 from twin.outputs.video.overlay import (
     D_MAX_M,
@@ -218,13 +219,15 @@ class FrameSource:
         self.data = mujoco.MjData(self.model)
         self.replay = Replay.load(run_dir, self.model, options.fps)
         n, n_obstacles = len(self.replay.robots), len(self.replay.scenario.obstacles)
-        user_geoms = n * (2 * MAX_SEGMENTS + 3) + len(self.replay.links) + n_obstacles * (RING_SEGMENTS + 1)
+        self.ghost = Ghost.load(run_dir, self.replay)  # a shadow run's predictions (twin.outputs.video.ghost)
+        user_geoms = n * (2 * MAX_SEGMENTS + 5) + len(self.replay.links) + n_obstacles * (RING_SEGMENTS + 1)
         self.renderer = mujoco.Renderer(
             self.model, options.height, options.width, max_geom=2 * self.model.ngeom + user_geoms
         )
         self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = QUALITY[options.quality].shadow_map_px > 0
         self.geoms = UserGeoms(self.renderer.scene, options.height / 720)
-        self.overlay = Overlay(self.replay, options.width, options.height, options.fps)
+        keys = () if self.ghost is None else (("predicted ghost", GHOST, "box"),)
+        self.overlay = Overlay(self.replay, options.width, options.height, options.fps, keys)
         self.fire = FireScene.of(self.model, self.replay, options.width)
         self.camera, self.track = self._camera(options.camera)
         self._chassis = [self.model.material(f"{name}/chassis").id for name in self.replay.robots]
@@ -308,6 +311,8 @@ class FrameSource:
             g.disc(xy[i], HALO_RADIUS_M, 0.003, halo(FAULTY if faulty[i] else self._role[i]))
         for a, b in self._links:
             g.polyline(np.array([[*xy[a], 0.02], [*xy[b], 0.02]]), rgba(LINK, 0.8), 2.0)
+        if self.ghost is not None:
+            self.ghost.draw(k, g, xy)
 
     def close(self) -> None:
         self.renderer.close()

@@ -50,6 +50,9 @@ CAPTIONS = {
     "fire_estimate": "leader WMR's fire estimate",
     "uav_return": "UAV returns",
     "uav_landed": "UAV landed",
+    "gap_alarm": "GAP ALARM: reality left the twin",
+    "gap_cleared": "gap cleared",
+    "model_mismatch": "the robot is not the model",
 }
 
 MAX_SEGMENTS = 200  # per polyline (reference path, trail), after simplification

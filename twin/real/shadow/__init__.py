@@ -1,0 +1,1 @@
+"""The live twin beside the real lab: ``twin shadow`` (``docs/shadow.md``)."""
