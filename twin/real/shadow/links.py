@@ -61,6 +61,8 @@ class ProxyProcess:
 
     def __init__(self, specs: list[ProxySpec], timeout_s: float = 20.0) -> None:
         cmd = [sys.executable, "-m", "twin.real.shadow.proxy", json.dumps([asdict(s) for s in specs])]
+        self._buffer = bytearray()
+        self.counts: dict[str, dict[str, dict[str, int]]] = {}
         self.proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE)
         assert self.proc.stdout is not None
         self._out = self.proc.stdout
@@ -76,8 +78,6 @@ class ProxyProcess:
             raise ProxyError(str(answer["error"]))
         self.bound: list[dict[str, object]] = answer["bound"]
         os.set_blocking(self._out.fileno(), False)
-        self._buffer = bytearray()
-        self.counts: dict[str, dict[str, dict[str, int]]] = {}
 
     def fileno(self) -> int:
         return self._out.fileno()
