@@ -2,11 +2,15 @@
 
 **The capture's clock** is the NatNet frames' own (their exposure ``timestamp`` [s]); every time in the
 shadow's logs is on it, so a shadow of ``twin serve`` lines up with the served run's logs. A datagram's
-kernel arrival time (CLOCK_REALTIME) is put on it by :class:`ClockMap`: a frame exposed at ``timestamp``
-and sent ``latency`` later cannot arrive before wall = timestamp + latency + offset, so the offset is the
-smallest of (arrival − timestamp − latency) over the frames of the last ``WINDOW_S`` (a sliding minimum:
-the fastest frames bound it, and a slowly drifting clock is followed). The telemetry's own time stamps
-(the robot's clock) are mapped the same way, by the smallest (arrival on the capture's clock − t_s).
+kernel arrival time w (CLOCK_REALTIME) is put on it by :class:`CaptureClock`: a frame exposed at
+``timestamp`` and sent ``latency`` later cannot arrive before wall = timestamp + latency + offset, so the
+offset is the smallest (arrival − timestamp − latency) over the frames of the last ``WINDOW_S``
+(:class:`ClockMap`, a sliding minimum: the fastest frames bound it, a slowly drifting clock is followed),
+and w is at most w − offset. It is also at most the send time (timestamp + latency) of the first frame
+that arrives after it: a server whose clock stalls (a ``twin serve`` writing its logs) sends that frame
+late, and the datagram reached it no later on its clock. A datagram's time is the smaller of the two, once
+that frame has come. The telemetry's own time stamps (the robot's clock) are mapped by the smallest
+(arrival on the capture's clock − t_s).
 
 **Poses** at any time t come from a local quadratic least-squares fit over the valid frames within
 ``FIT_HALF_WINDOW_S`` of t (x, y and the unwrapped yaw), which averages the motion capture's noise; the fit
@@ -18,6 +22,7 @@ before t_s, so they stand for the period's midpoint: t_s − period/2.
 from __future__ import annotations
 
 import bisect
+import math
 from collections import deque
 from dataclasses import dataclass, field
 
@@ -49,6 +54,37 @@ class ClockMap:
     @property
     def offset(self) -> float | None:
         return self._q[0][1] if self._q else None
+
+
+class CaptureClock:
+    """Kernel arrival times [s] on the capture's clock (module docstring)."""
+
+    def __init__(self) -> None:
+        self.offsets = ClockMap()
+        self._sent: deque[tuple[float, float]] = deque()  # recent frames: (arrival wall, timestamp + latency)
+
+    def frame(self, wall: float, timestamp: float, latency_s: float) -> float:
+        """A frame arrived at ``wall``; returns its arrival on the capture's clock."""
+        self.offsets.add(wall, wall - timestamp - latency_s)
+        self._sent.append((wall, timestamp + latency_s))
+        while self._sent[0][0] < wall - self.offsets.window_s:
+            self._sent.popleft()
+        return wall - float(self.offsets.offset or 0.0)
+
+    @property
+    def started(self) -> bool:
+        return self.offsets.offset is not None
+
+    def at(self, wall: float, final: bool = False) -> float | None:
+        """``wall`` on the capture's clock; None until a frame has arrived after it (``final``: do not wait;
+        NaN if no frame ever came)."""
+        if self.offsets.offset is None:
+            return math.nan if final else None
+        bound = wall - self.offsets.offset
+        k = bisect.bisect_left(self._sent, (wall, -np.inf))
+        if k == len(self._sent):
+            return bound if final else None
+        return min(bound, self._sent[k][1])
 
 
 @dataclass

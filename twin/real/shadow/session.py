@@ -20,6 +20,7 @@ import os
 import selectors
 import sys
 import time
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -31,7 +32,7 @@ from controllers.station.contract import PoseSample
 from twin.real.shadow.alarm import AlarmParams, GapAlarm
 from twin.real.shadow.bound import BoundModel, calibration_term, intervals
 from twin.real.shadow.engine import EVERY_S, RobotShadow, ShadowEngine
-from twin.real.shadow.history import ClockMap, RobotHistory
+from twin.real.shadow.history import CaptureClock, ClockMap, RobotHistory
 from twin.real.shadow.links import Copy, ProxyProcess
 from twin.real.shadow.live import ShadowView
 from twin.real.shadow.natnet_client import Body, Frame, NatNetSource, Up
@@ -82,9 +83,9 @@ class Shadow:
         self.proxy: ProxyProcess | None = None
         self.natnet: NatNetSource | None = None
         self.live: ShadowView | None = None
-        self.clock = ClockMap()
+        self.clock = CaptureClock()
         self._telemetry_clock = {s.robot: ClockMap() for s in options.proxies}
-        self._pending: list[Copy] = []  # copies before the first frame: no capture clock yet
+        self._pending: deque[Copy] = deque()  # copies waiting for the frame after them (history.CaptureClock)
         self._rows: list[dict[str, Any]] = []
         self._delays: list[float] = []
         self._predict_ms: list[float] = []
@@ -155,7 +156,7 @@ class Shadow:
             self.natnet.tick()
             self._predict(newest_only=True)
         sel.close()
-        self._copies(self.proxy.close())
+        self._copies(self.proxy.close(), final=True)
         self._predict(newest_only=False)
         return self.metrics(time.monotonic() - start)
 
@@ -185,11 +186,9 @@ class Shadow:
     def _frames(self, frames: list[Frame]) -> None:
         assert self.log is not None
         for f in frames:
-            if self.clock.offset is None:
+            if not self.clock.started:
                 self._started(f.timestamp)
-            wall = f.arrival_ns * 1e-9
-            self.clock.add(wall, wall - f.timestamp - f.latency_s)
-            t_arrival = wall - float(self.clock.offset or 0.0)
+            t_arrival = self.clock.frame(f.arrival_ns * 1e-9, f.timestamp, f.latency_s)
             self.log.frame(t_arrival, f)
             for b in f.bodies:
                 name = self.names[b.robot]
@@ -198,18 +197,20 @@ class Shadow:
             if self.live is not None:
                 self.live.samples([_sample(f, b, t_arrival) for b in f.bodies])
         if frames and self._pending:
-            pending, self._pending = self._pending, []
-            self._copies(pending)
+            self._copies([])
 
-    def _copies(self, copies: list[Copy]) -> None:
+    def _copies(self, copies: list[Copy], final: bool = False) -> None:
+        """Log the copies and give them to the predictions, in order, each once its time is known."""
         assert self.log is not None
-        if self.clock.offset is None:
-            self._pending += copies
-            return
-        for c in copies:
+        self._pending += copies
+        while self._pending:
+            c = self._pending[0]
+            t = self.clock.at(c.arrival_ns * 1e-9, final)
+            if t is None:
+                return
+            self._pending.popleft()
             spec = self.options.proxies[c.link]
             robot, row = spec.robot, self.names.index(spec.robot)
-            t = c.arrival_ns * 1e-9 - self.clock.offset
             values = c.decoded()
             self.log.copy(t, robot, c, values)
             if c.sent_ns:
@@ -217,20 +218,22 @@ class Shadow:
                 self._delays.append(c.delay_us)
             if values is None:
                 self._malformed[(robot, c.direction)] += 1
-                continue
-            history = self.engine.robots[robot].history
-            if c.direction == TO_ROBOT:
-                history.add_command(t, np.array(values))
-                if self.live is not None:
-                    self.live.duty(t, row, np.array(values))
-                continue
-            tel_clock = self._telemetry_clock[robot]
-            tel_clock.add(t, t - values[0])
-            history.add_telemetry(
-                values[0] + float(tel_clock.offset or 0.0), np.array([values[3], values[4], values[5]])
-            )
+            elif math.isfinite(t):
+                self._use(t, robot, row, c.direction, values)
+
+    def _use(self, t: float, robot: str, row: int, direction: int, values: tuple[float, ...]) -> None:
+        """A command or telemetry sample for the predictions (and the live view)."""
+        history = self.engine.robots[robot].history
+        if direction == TO_ROBOT:
+            history.add_command(t, np.array(values))
             if self.live is not None:
-                self.live.telemetry(t, row, np.array(values))
+                self.live.duty(t, row, np.array(values))
+            return
+        tel_clock = self._telemetry_clock[robot]
+        tel_clock.add(t, t - values[0])
+        history.add_telemetry(values[0] + float(tel_clock.offset or 0.0), np.array([values[3], values[4], values[5]]))
+        if self.live is not None:
+            self.live.telemetry(t, row, np.array(values))
 
     def _predict(self, newest_only: bool) -> None:
         assert self.log is not None
