@@ -52,6 +52,8 @@ compare. Each figure is the median of ``repeats`` interleaved repetitions.
   peer's, and the fastest peer's compute time over this PSO's (``twin.bench.pso.best_peer_figures``).
 - ``sweep_1_worker_s``, ``sweep_2_workers_s``, ``sweep_speedup_2_workers``: one campaign on one and on two
   workers (``twin.bench.sweep``).
+- ``shadow_*``: ``twin shadow``'s proxy, round trips through it against direct ones and its own delay
+  figure, and the cost of one prediction (``twin.bench.shadow``).
 """
 
 from __future__ import annotations
@@ -72,6 +74,7 @@ from twin.bench.batch import batch_figures
 from twin.bench.controllers import controller_figures
 from twin.bench.pso import pso_figures
 from twin.bench.scale import scale_figures
+from twin.bench.shadow import shadow_figures
 from twin.bench.sweep import sweep_figures
 from twin.outputs.runlog import table_columns
 from twin.outputs.video.render import measure_fps
@@ -126,6 +129,7 @@ def run_bench(repeats: int = 3) -> dict[str, Any]:
         sweep = sweep_figures(Path(tmp))
         scale = scale_figures(Path(tmp))
         batch = batch_figures(Path(tmp))
+        shadow = shadow_figures()
     loop_s, bare_s, kin_s = float(np.median(loops)), float(np.median(bares)), float(np.median(kin))
     results: dict[str, Any] = {
         "ch3_sim1_infinity_rtf": duration / loop_s,
@@ -143,6 +147,7 @@ def run_bench(repeats: int = 3) -> dict[str, Any]:
         **sweep,
         **scale,
         **batch,
+        **shadow,
         "repeats": repeats,
         "machine": machine(),
     }
@@ -185,6 +190,8 @@ TARGETS = {
     "scale_100_rtf": "≥ 1",
     "control_cost_exponent": "≤ 1.1",
     "batch_over_processes": "< 1",
+    "shadow_proxy_delay_us_p99": "≤ 1000",
+    "shadow_prediction_rtf": "≥ 5",
 }
 
 

@@ -38,7 +38,9 @@ class AlarmParams:
     """The bound's multiple of the propagated σ (``twin.real.shadow.bound``)."""
     window_s: float = 0.4
     """How long the error must stay beyond its bound [s]: 0.4 s is three predictions at 0.2 s."""
-    min_predictions: int = 3
+    min_predictions: int = 2
+    """A run needs at least this many predictions (two: a shadow that skips predictions to keep up still
+    sees an error stay)."""
     wheel_min: float = 0.10
     wheel_ratio: float = 2.0
 

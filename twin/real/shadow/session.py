@@ -194,7 +194,7 @@ class Shadow:
                 name = self.names[b.robot]
                 if b.valid and name in self.engine.robots:
                     self.engine.robots[name].history.add_pose(f.timestamp, b.x, b.y, b.yaw)
-            if self.live is not None:
+            if self.live is not None and t_arrival >= 0.0:  # a log time is unsigned
                 self.live.samples([_sample(f, b, t_arrival) for b in f.bodies])
         if frames and self._pending:
             self._copies([])
@@ -224,16 +224,17 @@ class Shadow:
     def _use(self, t: float, robot: str, row: int, direction: int, values: tuple[float, ...]) -> None:
         """A command or telemetry sample for the predictions (and the live view)."""
         history = self.engine.robots[robot].history
+        live = self.live if t >= 0.0 else None  # a log time is unsigned: a hello before the capture's 0 is not shown
         if direction == TO_ROBOT:
             history.add_command(t, np.array(values))
-            if self.live is not None:
-                self.live.duty(t, row, np.array(values))
+            if live is not None:
+                live.duty(t, row, np.array(values))
             return
         tel_clock = self._telemetry_clock[robot]
         tel_clock.add(t, t - values[0])
         history.add_telemetry(values[0] + float(tel_clock.offset or 0.0), np.array([values[3], values[4], values[5]]))
-        if self.live is not None:
-            self.live.telemetry(t, row, np.array(values))
+        if live is not None:
+            live.telemetry(t, row, np.array(values))
 
     def _predict(self, newest_only: bool) -> None:
         assert self.log is not None

@@ -180,3 +180,43 @@ def motive() -> Iterator[RecordedMotive]:
     server = RecordedMotive()
     yield server
     server.close()
+
+
+class LiveClient:
+    """On a Foxglove WebSocket connection (the ``websockets`` package's client), subscribe to ``topics`` and
+    keep every message (topic, log time [ns], payload bytes) until the server closes."""
+
+    def __init__(self, ws: Any, topics: tuple[str, ...]) -> None:
+        import threading
+
+        self.messages: list[tuple[str, int, bytes]] = []
+        self.ws = ws
+        channels: dict[str, Any] = {}
+        while not set(topics) <= set(channels):
+            message = json.loads(self.ws.recv(timeout=20))
+            if message["op"] == "advertise":
+                channels.update({c["topic"]: c for c in message["channels"]})
+        self.schemas = {t: channels[t]["schemaName"] or channels[t]["encoding"] for t in topics}
+        self._topic = dict(enumerate(topics, start=1))
+        subscribe = [{"id": i, "channelId": channels[t]["id"]} for i, t in self._topic.items()]
+        self.ws.send(json.dumps({"op": "subscribe", "subscriptions": subscribe}))
+        self._thread = threading.Thread(target=self._read, daemon=True)
+        self._thread.start()
+
+    def _read(self) -> None:
+        import struct
+
+        from websockets.exceptions import ConnectionClosed
+
+        while True:
+            try:
+                data = self.ws.recv(timeout=60)
+            except (TimeoutError, ConnectionClosed):
+                return
+            if isinstance(data, bytes) and data[0] == 0x01:  # message data: op, subscription, log time, payload
+                sub, ns = struct.unpack_from("<IQ", data, 1)
+                self.messages.append((self._topic[sub], ns, data[13:]))
+
+    def join(self) -> list[tuple[str, int, bytes]]:
+        self._thread.join(30)
+        return self.messages

@@ -11,10 +11,11 @@ import re
 from pathlib import Path
 
 import numpy as np
+from websockets.sync.client import connect
 
 from twin.outputs.runlog import read_events, table_columns
 
-from .conftest import ground_station, serve, shadow, true_calibration, worn_lab
+from .conftest import HOST, LiveClient, ground_station, serve, shadow, true_calibration, worn_lab
 
 MEDIAN_BOUND_M = 0.004
 """The calibrated shadow's median horizon error at 1 s is below this: measured 1.1–1.6 mm on this robot
@@ -73,20 +74,21 @@ def test_a_motor_fault_is_named_within_2_s_and_an_uncalibrated_robot_at_once(tmp
     served = serve(lab, tmp_path / "served", 10)
     started.append(served)
     natnet = served.ready["natnet"]["command_port"]
+    robot = served.ready["robots"]["leader"]["port"]
     calibrated = shadow(
-        tmp_path / "cal",
-        natnet,
-        served.ready["robots"]["leader"]["port"],
-        "--calibration",
-        str(true_calibration(tmp_path)),
+        tmp_path / "cal", natnet, robot, "--calibration", str(true_calibration(tmp_path)), "--foxglove", "0"
     )
     started.append(calibrated)
     nominal = shadow(tmp_path / "nominal", natnet, calibrated.ready["proxies"]["leader"]["port"])
     started.append(nominal)
-    station = ground_station(lab, natnet, nominal.ready["proxies"]["leader"]["port"], 10)
-    assert station.returncode == 0, station.stderr
-    assert served.finish()[0] == 0
-    results = {name: p.finish(interrupt=True) for name, p in (("cal", calibrated), ("nominal", nominal))}
+    viewer = f"ws://{HOST}:{calibrated.ready['foxglove']['port']}"
+    with connect(viewer, subprotocols=["foxglove.sdk.v1"], open_timeout=20) as ws:
+        live = LiveClient(ws, ("/ghost/leader", "/shadow/leader", "/optitrack/leader"))
+        station = ground_station(lab, natnet, nominal.ready["proxies"]["leader"]["port"], 10)
+        assert station.returncode == 0, station.stderr
+        assert served.finish()[0] == 0
+        results = {name: p.finish(interrupt=True) for name, p in (("cal", calibrated), ("nominal", nominal))}
+        shown = live.join()
     assert all(code == 0 for code, _, _ in results.values()), results
     injected = [e for e in read_events(tmp_path / "served" / "worn_lab") if e["type"] == "fault_injected"]
     assert [e["t"] for e in injected] == [fault_s]
@@ -99,6 +101,14 @@ def test_a_motor_fault_is_named_within_2_s_and_an_uncalibrated_robot_at_once(tmp
     first = float(table_columns(nom, "shadow")["t"][0])
     assert mismatch and mismatch[0]["t"] <= first + 10.0 and "twin identify" in mismatch[0]["advice"]
     assert "twin identify" in results["nominal"][2]
+    # the live view showed the real robot, its ghost and the error: every prediction, as it finished
+    rows = table_columns(cal, "shadow")
+    ghost_ns = [ns for topic, ns, _ in shown if topic == "/ghost/leader"]
+    assert live.schemas["/ghost/leader"] == "foxglove.PoseInFrame" and ghost_ns == [round(t * 1e9) for t in rows["t"]]
+    errors = [json.loads(p) for topic, _, p in shown if topic == "/shadow/leader"]
+    assert [e["error_m"] for e in errors] == list(rows["error_m"])
+    assert [e["alarm"] for e in errors] == list(rows["t"] >= alarms[0]["t"])  # raised at the first alarm, kept
+    assert sum(topic == "/optitrack/leader" for topic, _, _ in shown) > 500
     _read_by_every_command(tmp_path, cal, tmp_path / "served" / "worn_lab")
 
 
