@@ -2,15 +2,18 @@
 station and ``twin serve`` of the lab's ∞ on a worn robot, in real time, on 127.0.0.1.
 
 - **tuning** set: seeds 100–109 fault-free and 110–119 with a 50 % loss of the right motor at 5–7 s, all on
-  the worn robot of the tests (``tests/twin/real/shadow/conftest.py``);
+  the worn robot of the tests (``tests/data/shadow/worn_lab.yaml``);
 - **acceptance** set, used by no tuning: seeds 200–219 fault-free and 220–239 with a 50 % loss of the left
   or right motor at 4–8.5 s, each robot's hardware drawn around the worn one (mass 11.8–13.6 kg, battery
   11.2–11.8 V with 0.05–0.12 Ω, gear efficiency 0.82–0.90, wheel friction 0.02–0.04 N·m), its
-  calibration the truth.
+  calibration the truth;
+- **uncalibrated** set: seeds 300–309, fault-free, drawn the same way, shadowed without calibration.
 
 Each run's ``shadow.parquet`` holds every prediction's error and σ, so the alarm (``twin.real.shadow.alarm``)
 is replayed for any bound multiple k and window: the grid is searched on the tuning set (no false alarm,
-every fault found within 2 s, then the shortest mean delay), the choice applied to the acceptance set.
+every fault found within 2 s, then the shortest mean delay), the choice applied to the acceptance set;
+``model_mismatch``'s threshold is 1.25 × the highest median e/σ of the tuning runs' first seconds (rounded
+up to 0.5), then counted on the acceptance (false) and uncalibrated (found within 10 s) runs.
 Reported: detection delay (mean and 95 % t-interval), detection within 2 s, the wheel named, and false
 alarms (fault-free runs, and before the fault), each with its 95 % Wilson interval.
 
@@ -22,10 +25,12 @@ from __future__ import annotations
 
 import itertools
 import json
+import math
 import shutil
 import signal
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -39,19 +44,10 @@ from twin.real.shadow.alarm import AlarmParams, replay
 from twin.sweep.report import wilson
 
 PY = sys.executable
-WORN = {
-    "battery_v": 11.5,
-    "battery_internal_resistance_ohm": 0.08,
-    "mass_kg": 12.6,
-    "gear_efficiency": 0.86,
-    "wheel_coulomb_friction_nm": 0.03,
-}
-CI95 = {
-    "battery_v": 0.01,
-    "battery_internal_resistance_ohm": 0.002,
-    "mass_kg": 0.2,
-    "wheel_coulomb_friction_nm": 0.0012,
-}
+DATA = Path(__file__).resolve().parents[1] / "tests" / "data" / "shadow"
+WORN = yaml.safe_load((DATA / "worn_lab.yaml").read_text())["hardware"]
+"""The tuning set's robot: the tests' worn one."""
+FITTED = yaml.safe_load((DATA / "calibration.yaml").read_text())["robots"]["leader"]["fitted"]
 """The calibration's intervals: twin identify's on such a robot (docs/sim_to_real.md)."""
 FREE_S = 12.0
 GRID_K = (3.0, 3.5, 4.0, 5.0, 6.0, 8.0)
@@ -66,7 +62,7 @@ def plan() -> list[dict[str, Any]]:
         {"set": "tuning", "seed": s, "hardware": WORN, "fault": ("right", 5.0 + 0.2 * (s - 110))}
         for s in range(110, 120)
     ]
-    for s in range(200, 240):
+    for s in [*range(200, 240), *range(300, 310)]:
         hw = {
             "battery_v": round(float(rng.uniform(11.2, 11.8)), 3),
             "battery_internal_resistance_ohm": round(float(rng.uniform(0.05, 0.12)), 4),
@@ -74,6 +70,9 @@ def plan() -> list[dict[str, Any]]:
             "gear_efficiency": round(float(rng.uniform(0.82, 0.90)), 3),
             "wheel_coulomb_friction_nm": round(float(rng.uniform(0.02, 0.04)), 4),
         }
+        if s >= 300:  # shadowed without a calibration
+            runs.append({"set": "uncalibrated", "seed": s, "hardware": hw, "fault": None})
+            continue
         fault = None if s < 220 else (("left", "right")[s % 2], round(float(rng.uniform(4.0, 8.5)), 2))
         runs.append({"set": "acceptance", "seed": s, "hardware": hw, "fault": fault})
     return runs
@@ -83,22 +82,29 @@ def one_run(out: Path, r: dict[str, Any]) -> None:
     """Serve the run's lab, shadow it with its true calibration, drive it with the example station."""
     shutil.rmtree(out, ignore_errors=True)  # a run cut short before is run again
     out.mkdir(parents=True)
-    duration = FREE_S if r["fault"] is None else r["fault"][1] + 3.5
-    scenario: dict[str, Any] = {"base": "ch3_exp1_infinity", "id": "lab", "seed": r["seed"], "hardware": r["hardware"]}
+    duration = (10.0 if r["set"] == "uncalibrated" else FREE_S) if r["fault"] is None else r["fault"][1] + 3.5
+    scenario: dict[str, Any] = {
+        "base": str(DATA / "worn_lab.yaml"),
+        "id": "lab",
+        "seed": r["seed"],
+        "hardware": r["hardware"],
+    }
     if r["fault"] is not None:
         wheel, t = r["fault"]
         scenario["faults"] = [
             {"robot": "leader", "wheel": wheel, "t_s": t, "kind": "loss_of_effectiveness", "gamma": 0.5}
         ]
     (out / "lab.yaml").write_text(yaml.safe_dump(scenario, sort_keys=False))
-    fitted = {k: {"value": r["hardware"][k], "ci95": ci} for k, ci in CI95.items()}
+    fitted = {k: {**f, "value": r["hardware"][k]} for k, f in FITTED.items()}
     cal = {"robots": {"leader": {"hardware": r["hardware"], "fitted": fitted}}}
     (out / "calibration.yaml").write_text(yaml.safe_dump(cal, sort_keys=False))
     p, ready = serve(out / "served", str(out / "lab.yaml"), "--external", "leader", "--duration", str(duration))
     natnet = ready["natnet"]["command_port"]
     cmd = [PY, "-m", "twin.cli", "shadow", "ch3_exp1_infinity", "--natnet", f"127.0.0.1:{natnet}"]
     cmd += ["--proxy", f"leader=0:127.0.0.1:{ready['robots']['leader']['port']}", "--out", str(out / "shadow")]
-    sh = subprocess.Popen([*cmd, "--calibration", str(out / "calibration.yaml")], stdout=subprocess.PIPE, text=True)
+    if r["set"] != "uncalibrated":
+        cmd += ["--calibration", str(out / "calibration.yaml")]
+    sh = subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True)
     assert sh.stdout is not None
     proxied = json.loads(sh.stdout.readline())["ready"]["proxies"]["leader"]["port"]
     example(
@@ -175,12 +181,52 @@ def report(root: Path) -> dict[str, Any]:
     params = AlarmParams() if chosen is None else AlarmParams(k=chosen["k"], window_s=chosen["window_s"])
     accept = [(p, r) for p, r in runs if r["set"] == "acceptance"]
     errors = [m for p, _ in accept if (m := _median_error(p)) is not None]
+    # model_mismatch: a threshold above every calibrated tuning run's first-seconds median e/σ, by 25 %
+    n = params.mismatch_predictions
+    tuning_medians = [float(np.median(_ratios(p)[:n])) for p, _ in tuning]
+    params = replace(params, mismatch_ratio=math.ceil(1.25 * max(tuning_medians) * 2) / 2)
+    uncalibrated = [(p, r) for p, r in runs if r["set"] == "uncalibrated"]
     return {
-        "chosen": {"k": params.k, "window_s": params.window_s},
+        "chosen": {"k": params.k, "window_s": params.window_s, "mismatch_ratio": params.mismatch_ratio},
+        "mismatch_tuning_medians_max": max(tuning_medians),
+        "false_mismatch_acceptance": _rate([_mismatched(p, params) is not None for p, _ in accept]),
+        "uncalibrated": _uncalibrated(uncalibrated, params),
         "tuning": next((g for g in grid if g["k"] == params.k and g["window_s"] == params.window_s), None),
         "acceptance": figures([outcome(p, r, params) for p, r in accept]),
         "acceptance_horizon_error_m_median_of_runs": float(np.median(errors)) if errors else None,
         "grid": grid,
+    }
+
+
+def _ratios(run: Path) -> np.ndarray:
+    c = table_columns(run / "shadow" / "ch3_exp1_infinity", "shadow", "leader")
+    return c["error_m"] / c["sigma_m"]
+
+
+def _mismatched(run: Path, params: AlarmParams) -> float | None:
+    """When the run's model_mismatch comes under ``params``, after its first prediction [s]; None if never."""
+    rows = _rows(run)
+    events = [f["t"] for kind, f in replay(rows, "leader", params) if kind == "model_mismatch"]
+    return events[0] - rows[0]["t"] if events else None
+
+
+def _rate(flags: list[bool]) -> dict[str, Any]:
+    return {"runs": len(flags), "count": sum(flags), "rate_ci95": wilson(sum(flags), len(flags)) if flags else None}
+
+
+def _uncalibrated(runs: list[tuple[Path, dict[str, Any]]], params: AlarmParams) -> dict[str, Any]:
+    """Robots shadowed without their calibration: model_mismatch and a first gap_alarm within 10 s."""
+    after = [_mismatched(p, params) for p, _ in runs]
+    alarms = []
+    for p, _ in runs:
+        rows = _rows(p)
+        first = [f["t"] - rows[0]["t"] for kind, f in replay(rows, "leader", params) if kind == "gap_alarm"]
+        alarms.append(bool(first) and first[0] <= 10.0)
+    return {
+        "mismatch_within_10_s": _rate([a is not None and a <= 10.0 for a in after]),
+        "mismatch_after_first_prediction_s": [a for a in after if a is not None],
+        "gap_alarm_within_10_s": _rate(alarms),
+        "horizon_error_m_median_of_runs": float(np.median([_median_error(p) for p, _ in runs])) if runs else None,
     }
 
 

@@ -1,4 +1,5 @@
-"""When reality leaves the model: ``gap_alarm`` and ``gap_cleared`` from a robot's series of horizon errors.
+"""When reality leaves the model: ``gap_alarm``, ``gap_cleared`` and ``model_mismatch`` from a robot's series
+of horizon errors.
 
 Each finished prediction gives (t, e, b): the horizon's end on the capture's clock [s], the position error
 [m] and its bound [m] (``twin.real.shadow.bound``). A robot's alarm is raised at the first t at which the
@@ -10,6 +11,11 @@ wheel's mean residual (measured − predicted wheel speed, the telemetry's encod
 the horizon's second half) relative to its mean predicted speed; the wheel whose relative residual is at
 least ``wheel_min`` and ``wheel_ratio`` times the other's, else none (both wheels, or the chassis: a mass,
 a slope, a collision).
+
+A robot that is not the model at all (uncalibrated, or not the robot calibrated) shows in its first
+seconds: ``model_mismatch`` once, at its ``mismatch_predictions``-th prediction, when the median of e/σ over
+its first ``mismatch_predictions`` exceeds ``mismatch_ratio`` (a robot that is the model gives a Rayleigh
+e/σ, median 1.18).
 
 The logic is a pure function of the series (:func:`replay` gives the events of a logged ``shadow.parquet``
 for other parameters: the campaign tunes ``k`` and ``window_s`` with it, ``tools/shadow_campaign.py``).
@@ -34,15 +40,21 @@ residual worth naming (1 rad/s is 8 cm/s at the rim)."""
 class AlarmParams:
     """The alarm's parameters (module docstring); the defaults are the campaign's (``docs/shadow.md``)."""
 
-    k: float = 4.0
-    """The bound's multiple of the propagated σ (``twin.real.shadow.bound``)."""
-    window_s: float = 0.4
-    """How long the error must stay beyond its bound [s]: 0.4 s is three predictions at 0.2 s."""
+    k: float = 8.0
+    """The bound's multiple of the propagated σ (``twin.real.shadow.bound``): what the model does not know
+    (a lost radio packet, a lab that lags the wall clock) is in it."""
+    window_s: float = 0.2
+    """How long the error must stay beyond its bound [s]: two predictions 0.2 s apart."""
     min_predictions: int = 2
     """A run needs at least this many predictions (two: a shadow that skips predictions to keep up still
     sees an error stay)."""
     wheel_min: float = 0.10
     wheel_ratio: float = 2.0
+    mismatch_predictions: int = 15
+    """The first seconds: 15 predictions, 3 s at 0.2 s."""
+    mismatch_ratio: float = 5.0
+    """Above the highest median e/σ of a calibrated robot's first predictions in the campaign's tuning runs
+    (3.9), below the uncalibrated worn robots' (6–7)."""
 
 
 @dataclass(frozen=True)
@@ -66,9 +78,24 @@ class GapAlarm:
         self.raised = False
         self._run: list[Step] = []  # the newest predictions on the same side of their bound
         self._above = False
+        self._first: list[float] = []  # e/σ of the first predictions
 
     def update(self, step: Step) -> list[tuple[str, dict[str, Any]]]:
         """The events this prediction gives: ``(type, fields)``, fields with ``t``."""
+        return self._mismatch(step) + self._gap(step)
+
+    def _mismatch(self, step: Step) -> list[tuple[str, dict[str, Any]]]:
+        p = self.params
+        if len(self._first) >= p.mismatch_predictions:
+            return []
+        self._first.append(step.error_m / step.sigma_m)
+        median = float(np.median(self._first))
+        if len(self._first) < p.mismatch_predictions or median <= p.mismatch_ratio:
+            return []
+        fields = {"t": step.t, "robot": self.robot, "median_error_over_sigma": median, "threshold": p.mismatch_ratio}
+        return [("model_mismatch", fields | {"predictions": len(self._first)})]
+
+    def _gap(self, step: Step) -> list[tuple[str, dict[str, Any]]]:
         p = self.params
         above = step.error_m > p.k * step.sigma_m
         if above != self._above:

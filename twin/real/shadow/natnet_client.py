@@ -32,6 +32,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, Literal
 
+from controllers.station.contract import PoseSample
+
 KEEPALIVE_S = 1.0
 NAT_CONNECT, NAT_SERVERINFO, NAT_REQUEST_MODELDEF, NAT_MODELDEF, NAT_FRAMEOFDATA, NAT_KEEPALIVE = 0, 1, 4, 5, 7, 10
 _HEADER = struct.Struct("<HH")
@@ -47,19 +49,6 @@ class NatNetError(RuntimeError):
 
 
 @dataclass(frozen=True)
-class Body:
-    """One robot's rigid body in one frame: q's pose in the twin's frame (x, y, z [m], yaw [rad])."""
-
-    robot: int
-    x: float
-    y: float
-    z: float
-    yaw: float
-    valid: bool
-    mean_error_m: float
-
-
-@dataclass(frozen=True)
 class Frame:
     arrival_ns: int
     """Kernel receive time, CLOCK_REALTIME [ns]."""
@@ -67,7 +56,8 @@ class Frame:
     timestamp: float
     """Exposure time on the capture's clock [s]."""
     latency_s: float
-    bodies: list[Body]
+    bodies: list[PoseSample]
+    """Each robot's rigid body: q's pose in the twin's frame, its arrival not yet known (NaN)."""
 
 
 def twin_pose(pos: Sequence[float], rot: Sequence[float], up: Up) -> tuple[float, float, float, float]:
@@ -244,7 +234,8 @@ class NatNetSource:
                 continue
             valid = bool(rb.tracking_valid) if rb.tracking_valid is not None else True
             x, y, z, yaw = twin_pose(rb.pos, rb.rot, self.up) if valid else (math.nan,) * 4
-            bodies.append(Body(row, x, y, z, yaw, valid, float(rb.marker_error or 0.0)))
+            error = float(rb.marker_error or 0.0)
+            bodies.append(PoseSample(row, float(f.suffix.timestamp), math.nan, x, y, z, yaw, valid, error))
         s = f.suffix
         hz = self.info.get("clock_hz", 0)
         latency = 0.0

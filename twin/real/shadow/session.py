@@ -8,9 +8,9 @@ results and events are logged and shown live (``twin.real.shadow.live``). The lo
 prediction to forward a datagram: the proxy is another process. The shadow's own process runs at a lower
 scheduling priority (``PREDICTOR_NICE``) so that, on a loaded machine, the proxy comes first.
 
-A shadow without calibration whose first alarm comes within ``MISMATCH_S`` of its robot's first
-prediction says so (a ``model_mismatch`` event and a line on stderr): that robot is not the model, and
-``twin identify`` is the way to a calibration.
+A robot that is not the model (``twin.real.shadow.alarm``: its first predictions miss by far more than the
+bound's σ) gets a ``model_mismatch`` event and a line on stderr that says how: ``twin identify`` is the way
+to a calibration.
 """
 
 from __future__ import annotations
@@ -22,26 +22,24 @@ import sys
 import time
 from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from controllers.station.contract import PoseSample
 from twin.real.shadow.alarm import AlarmParams, GapAlarm
 from twin.real.shadow.bound import BoundModel, calibration_term, intervals
 from twin.real.shadow.engine import EVERY_S, RobotShadow, ShadowEngine
 from twin.real.shadow.history import CaptureClock, ClockMap, RobotHistory
 from twin.real.shadow.links import Copy, ProxyProcess
 from twin.real.shadow.live import ShadowView
-from twin.real.shadow.natnet_client import Body, Frame, NatNetSource, Up
+from twin.real.shadow.natnet_client import Frame, NatNetSource, Up
 from twin.real.shadow.predictor import RobotTwin
 from twin.real.shadow.proxy import TO_ROBOT, ProxySpec
 from twin.real.shadow.rundir import ShadowLog
 from twin.scenario import Scenario
 
-MISMATCH_S = 10.0
 PREDICTOR_NICE = 3
 
 
@@ -92,7 +90,6 @@ class Shadow:
         self._malformed = {(s.robot, d): 0 for s in options.proxies for d in (0, 1)}
         self._forwarded = dict.fromkeys(self._malformed, 0)
         self._alarms: dict[str, int] = {s.robot: 0 for s in options.proxies}
-        self._first_t: dict[str, float] = {}
         self.log: ShadowLog | None = None
 
     # ------------------------------------------------------------------------------------------- set-up
@@ -195,7 +192,7 @@ class Shadow:
                 if b.valid and name in self.engine.robots:
                     self.engine.robots[name].history.add_pose(f.timestamp, b.x, b.y, b.yaw)
             if self.live is not None and t_arrival >= 0.0:  # a log time is unsigned
-                self.live.samples([_sample(f, b, t_arrival) for b in f.bodies])
+                self.live.samples([replace(b, t_arrival=t_arrival) for b in f.bodies])
         if frames and self._pending:
             self._copies([])
 
@@ -246,7 +243,6 @@ class Shadow:
             for row in rows:
                 self._rows.append(row)
                 self.log.prediction(row)
-                self._first_t.setdefault(row["robot"], row["t"])
                 if self.live is not None:
                     self.live.prediction(row, self.engine.robots[row["robot"]].alarm.raised)
             for kind, fields in events:
@@ -257,28 +253,31 @@ class Shadow:
     def _event(self, kind: str, fields: dict[str, Any]) -> None:
         assert self.log is not None
         robot, t = fields.pop("robot"), fields.pop("t")
+        if kind == "model_mismatch":
+            fields["advice"] = self._advice(robot, fields["median_error_over_sigma"])
+            print(f"{robot}: model_mismatch at t = {t:.2f} s: {fields['advice']}", file=sys.stderr, flush=True)
+        else:
+            wheel = f", {fields['wheel']} wheel" if fields.get("wheel") else ""
+            print(
+                f"{robot}: {kind} at t = {t:.2f} s: horizon error {1000 * fields['error_m']:.1f} mm, bound "
+                f"{1000 * fields['bound_m']:.1f} mm{wheel}",
+                file=sys.stderr,
+                flush=True,
+            )
+        self._alarms[robot] += kind == "gap_alarm"
         self.log.event(t, kind, robot=robot, **fields)
-        mm = 1000.0
-        wheel = f", {fields['wheel']} wheel" if fields.get("wheel") else ""
-        print(
-            f"{robot}: {kind} at t = {t:.2f} s: horizon error {mm * fields['error_m']:.1f} mm, bound "
-            f"{mm * fields['bound_m']:.1f} mm{wheel}",
-            file=sys.stderr,
-            flush=True,
+
+    def _advice(self, robot: str, ratio: float) -> str:
+        what = (
+            "the nominal robot of the scenario"
+            if self.options.calibration is None
+            else f"the robot calibrated in {self.options.calibration}"
         )
-        if kind != "gap_alarm":
-            return
-        self._alarms[robot] += 1
-        if self.options.calibration is None and self._alarms[robot] == 1 and t - self._first_t[robot] <= MISMATCH_S:
-            advice = (
-                f"{robot} is not the robot the twin models: its horizon error stays above what the motion capture's "
-                "noise explains from its first predictions. Identify it (twin identify on a run of this robot, e.g. "
-                "twin import of its Motive take and drive log) and shadow it with --calibration FILE."
-            )
-            self.log.event(
-                t, "model_mismatch", robot=robot, error_m=fields["error_m"], bound_m=fields["bound_m"], advice=advice
-            )
-            print(f"{robot}: model_mismatch: {advice}", file=sys.stderr, flush=True)
+        return (
+            f"{robot} is not {what}: its first predictions miss by {ratio:.1f} times what the motion capture's "
+            "noise and the calibration explain. Identify it (twin identify on a run of this robot, e.g. twin "
+            "import of its Motive take and drive log) and shadow it with --calibration FILE."
+        )
 
     # --------------------------------------------------------------------------------------------- end
     def metrics(self, wall_s: float) -> dict[str, Any]:
@@ -335,8 +334,3 @@ class Shadow:
             self.natnet.close()
         if self.live is not None:
             self.live.close()
-
-
-def _sample(f: Frame, b: Body, t_arrival: float) -> PoseSample:
-    """A rigid body of a frame as the live view takes it (``twin serve``'s samples)."""
-    return PoseSample(b.robot, f.timestamp, t_arrival, b.x, b.y, b.z, b.yaw, b.valid, b.mean_error_m)

@@ -1,7 +1,7 @@
 """The "real lab" of the shadow's tests, on 127.0.0.1 with free ports: ``twin serve`` of the lab's ∞ run on a
-worn robot (the hidden hardware of ``tests/twin/real/test_identify.py``: battery 11.5 V with 0.08 Ω, 12.6 kg,
-gear efficiency 0.86, wheel Coulomb friction 0.03 N·m), the example ground station, and ``twin shadow``
-between them."""
+worn robot (``tests/data/shadow/worn_lab.yaml``: the hidden hardware of ``tests/twin/real/test_identify.py``,
+battery 11.5 V with 0.08 Ω, 12.6 kg, gear efficiency 0.86, wheel Coulomb friction 0.03 N·m), the example
+ground station, and ``twin shadow`` between them."""
 
 from __future__ import annotations
 
@@ -20,38 +20,22 @@ import yaml
 
 ROOT = Path(__file__).resolve().parents[4]
 HOST = "127.0.0.1"
-WORN = {
-    "battery_v": 11.5,
-    "battery_internal_resistance_ohm": 0.08,
-    "mass_kg": 12.6,
-    "gear_efficiency": 0.86,
-    "wheel_coulomb_friction_nm": 0.03,
-}
-FITTED = {  # intervals as twin identify gives them on this robot's logs (docs/sim_to_real.md, seed 11)
-    "battery_v": {"value": 11.5, "ci95": 0.01},
-    "battery_internal_resistance_ohm": {"value": 0.08, "ci95": 0.002},
-    "mass_kg": {"value": 12.6, "ci95": 0.2, "ci95_segments": 0.2},
-    "wheel_coulomb_friction_nm": {"value": 0.03, "ci95": 0.0012},
-}
+DATA = ROOT / "tests" / "data" / "shadow"
+CALIBRATION = DATA / "calibration.yaml"
+"""The worn robot's true hardware as a twin identify file, with intervals."""
+FITTED = yaml.safe_load(CALIBRATION.read_text())["robots"]["leader"]["fitted"]
 
 
 def worn_lab(folder: Path, fault_at_s: float | None = None, seed: int = 0) -> Path:
-    """The lab's ∞ (``ch3_exp1_infinity``) on the worn robot; with ``fault_at_s``, its right motor loses 50 %
-    of its effectiveness then."""
-    raw: dict[str, Any] = {"base": "ch3_exp1_infinity", "id": "worn_lab", "hardware": WORN, "seed": seed}
+    """The lab's ∞ on the worn robot (``tests/data/shadow/worn_lab.yaml``); with ``fault_at_s``, its right
+    motor loses 50 % of its effectiveness then."""
+    raw: dict[str, Any] = {"base": str(DATA / "worn_lab.yaml"), "seed": seed}
     if fault_at_s is not None:
         raw["faults"] = [
             {"robot": "leader", "wheel": "right", "t_s": fault_at_s, "kind": "loss_of_effectiveness", "gamma": 0.5}
         ]
     path = folder / f"worn_lab_{seed}_{fault_at_s}.yaml"
     path.write_text(yaml.safe_dump(raw, sort_keys=False))
-    return path
-
-
-def true_calibration(folder: Path) -> Path:
-    """A calibration file (``twin identify``'s layout) holding the worn robot's true hardware."""
-    path = folder / "calibration.yaml"
-    path.write_text(yaml.safe_dump({"robots": {"leader": {"hardware": WORN, "fitted": FITTED}}}, sort_keys=False))
     return path
 
 

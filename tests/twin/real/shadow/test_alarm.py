@@ -1,6 +1,6 @@
 """The gap alarm's logic on series whose answer is known: a run of exceedances as long as the window raises
-it (skipped predictions do not break the run), a run within the bound as long clears it, and the wheel the
-residual points to is named."""
+it (skipped predictions do not break the run), a run within the bound as long clears it, the wheel the
+residual points to is named, and a robot whose first predictions all miss is not the model."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import pytest
 
 from twin.real.shadow.alarm import AlarmParams, GapAlarm, Step, pointed_wheel, replay
 
-P = AlarmParams(k=4.0, window_s=0.4, min_predictions=3)
+P = AlarmParams(k=4.0, window_s=0.4, min_predictions=3, mismatch_predictions=1000)
 SPEED = np.array([5.0, 5.0])
 
 
@@ -61,3 +61,11 @@ def test_replaying_a_logged_series_gives_the_live_events() -> None:
         return [(kind, f["t"], f.get("wheel")) for kind, f in events]
 
     assert brief(replay(rows, "leader", P)) == brief(expected) and len(expected) >= 4
+
+
+def test_a_robot_whose_first_predictions_miss_by_far_is_not_the_model() -> None:
+    params = AlarmParams(k=100.0, mismatch_predictions=15, mismatch_ratio=5.0)
+    far, near = GapAlarm("leader", params), GapAlarm("leader", params)
+    far_events = _events(far, [_step(1.0 + 0.2 * i, 6.0 if i % 3 else 2.0) for i in range(40)])
+    assert far_events == [("model_mismatch", 1.0 + 0.2 * 14)]  # once, at the 15th prediction
+    assert _events(near, [_step(1.0 + 0.2 * i, 4.0 if i % 2 else 2.0) for i in range(40)]) == []

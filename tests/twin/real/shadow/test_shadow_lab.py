@@ -15,7 +15,7 @@ from websockets.sync.client import connect
 
 from twin.outputs.runlog import read_events, table_columns
 
-from .conftest import HOST, LiveClient, ground_station, serve, shadow, true_calibration, worn_lab
+from .conftest import CALIBRATION, HOST, LiveClient, ground_station, serve, shadow, worn_lab
 
 MEDIAN_BOUND_M = 0.004
 """The calibrated shadow's median horizon error at 1 s is below this: measured 1.1–1.6 mm on this robot
@@ -35,7 +35,7 @@ def test_calibrated_shadow_runs_30_s_without_alarm_forwarding_every_datagram(tmp
     served = serve(lab, tmp_path / "served", 30)
     started.append(served)
     natnet, robot = served.ready["natnet"]["command_port"], served.ready["robots"]["leader"]["port"]
-    shadowed = shadow(tmp_path / "shadow", natnet, robot, "--calibration", str(true_calibration(tmp_path)))
+    shadowed = shadow(tmp_path / "shadow", natnet, robot, "--calibration", str(CALIBRATION))
     started.append(shadowed)
     proxy_port = shadowed.ready["proxies"]["leader"]["port"]
     station = ground_station(lab, natnet, proxy_port, 30)
@@ -75,9 +75,7 @@ def test_a_motor_fault_is_named_within_2_s_and_an_uncalibrated_robot_at_once(tmp
     started.append(served)
     natnet = served.ready["natnet"]["command_port"]
     robot = served.ready["robots"]["leader"]["port"]
-    calibrated = shadow(
-        tmp_path / "cal", natnet, robot, "--calibration", str(true_calibration(tmp_path)), "--foxglove", "0"
-    )
+    calibrated = shadow(tmp_path / "cal", natnet, robot, "--calibration", str(CALIBRATION), "--foxglove", "0")
     started.append(calibrated)
     nominal = shadow(tmp_path / "nominal", natnet, calibrated.ready["proxies"]["leader"]["port"])
     started.append(nominal)
@@ -100,6 +98,7 @@ def test_a_motor_fault_is_named_within_2_s_and_an_uncalibrated_robot_at_once(tmp
     mismatch = [e for e in read_events(nom) if e["type"] == "model_mismatch"]
     first = float(table_columns(nom, "shadow")["t"][0])
     assert mismatch and mismatch[0]["t"] <= first + 10.0 and "twin identify" in mismatch[0]["advice"]
+    assert "model_mismatch" not in {e["type"] for e in read_events(cal)}
     assert "twin identify" in results["nominal"][2]
     # the live view showed the real robot, its ghost and the error: every prediction, as it finished
     rows = table_columns(cal, "shadow")
