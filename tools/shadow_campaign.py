@@ -203,28 +203,30 @@ def _ratios(run: Path) -> np.ndarray:
     return c["error_m"] / c["sigma_m"]
 
 
-def _mismatched(run: Path, params: AlarmParams) -> float | None:
+def _mismatched(run: Path, params: AlarmParams, calibrated: bool = True) -> float | None:
     """When the run's model_mismatch comes under ``params``, after its first prediction [s]; None if never."""
     rows = _rows(run)
-    events = [f["t"] for kind, f in replay(rows, "leader", params) if kind == "model_mismatch"]
+    events = [f["t"] for kind, f in replay(rows, "leader", params, calibrated) if kind == "model_mismatch"]
     return events[0] - rows[0]["t"] if events else None
 
 
 def _rate(flags: list[bool]) -> dict[str, Any]:
-    return {"runs": len(flags), "count": sum(flags), "rate_ci95": wilson(sum(flags), len(flags)) if flags else None}
+    k = int(sum(flags))
+    return {"runs": len(flags), "count": k, "rate_ci95": wilson(k, len(flags)) if flags else None}
 
 
 def _uncalibrated(runs: list[tuple[Path, dict[str, Any]]], params: AlarmParams) -> dict[str, Any]:
     """Robots shadowed without their calibration: model_mismatch and a first gap_alarm within 10 s."""
-    after = [_mismatched(p, params) for p, _ in runs]
+    after = [_mismatched(p, params, calibrated=False) for p, _ in runs]
     alarms = []
     for p, _ in runs:
         rows = _rows(p)
-        first = [f["t"] - rows[0]["t"] for kind, f in replay(rows, "leader", params) if kind == "gap_alarm"]
+        events = replay(rows, "leader", params, calibrated=False)
+        first = [f["t"] - rows[0]["t"] for kind, f in events if kind == "gap_alarm"]
         alarms.append(bool(first) and first[0] <= 10.0)
     return {
         "mismatch_within_10_s": _rate([a is not None and a <= 10.0 for a in after]),
-        "mismatch_after_first_prediction_s": [a for a in after if a is not None],
+        "mismatch_after_first_prediction_s": [round(float(a), 3) for a in after if a is not None],
         "gap_alarm_within_10_s": _rate(alarms),
         "horizon_error_m_median_of_runs": float(np.median([_median_error(p) for p, _ in runs])) if runs else None,
     }

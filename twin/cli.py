@@ -11,7 +11,7 @@
     twin serve SCENARIO [--external ROBOT ...] [--clock realtime|lockstep] [--host H] [--command-port BASE]
                [--natnet-command-port P] [--natnet-data-port P] [--up y|z] [--allow HOST ...] [--out DIR] ...
     twin bench [--out FILE]
-    twin import | compare | export ...   (sim-to-real: twin.real.cli)
+    twin import | compare | export | identify | gap | shadow ...   (sim-to-real and the live twin: twin.real.cli)
 
 Exit codes: 0 success; 2 invalid input (the message names the file, the field and the value, and nothing
 is written); 1 a run failed (e.g. the physics diverged): its logs are kept and the failure is an event.

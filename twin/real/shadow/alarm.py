@@ -15,7 +15,9 @@ a slope, a collision).
 A robot that is not the model at all (uncalibrated, or not the robot calibrated) shows in its first
 seconds: ``model_mismatch`` once, at its ``mismatch_predictions``-th prediction, when the median of e/σ over
 its first ``mismatch_predictions`` exceeds ``mismatch_ratio`` (a robot that is the model gives a Rayleigh
-e/σ, median 1.18).
+e/σ, median 1.18); and, for a robot shadowed without calibration, at a ``gap_alarm`` within
+``mismatch_within_s`` of its first prediction (a fault in a robot's first seconds is rarer than a robot
+that is not the nominal one).
 
 The logic is a pure function of the series (:func:`replay` gives the events of a logged ``shadow.parquet``
 for other parameters: the campaign tunes ``k`` and ``window_s`` with it, ``tools/shadow_campaign.py``).
@@ -54,7 +56,8 @@ class AlarmParams:
     """The first seconds: 15 predictions, 3 s at 0.2 s."""
     mismatch_ratio: float = 5.0
     """Above the highest median e/σ of a calibrated robot's first predictions in the campaign's tuning runs
-    (3.9), below the uncalibrated worn robots' (6–7)."""
+    (3.9), by 25 %."""
+    mismatch_within_s: float = 10.0
 
 
 @dataclass(frozen=True)
@@ -73,27 +76,34 @@ class Step:
 class GapAlarm:
     """One robot's alarm state (module docstring)."""
 
-    def __init__(self, robot: str, params: AlarmParams) -> None:
-        self.robot, self.params = robot, params
+    def __init__(self, robot: str, params: AlarmParams, calibrated: bool = True) -> None:
+        self.robot, self.params, self.calibrated = robot, params, calibrated
         self.raised = False
         self._run: list[Step] = []  # the newest predictions on the same side of their bound
         self._above = False
-        self._first: list[float] = []  # e/σ of the first predictions
+        self._first: list[Step] = []  # the first predictions
+        self._mismatched = False
 
     def update(self, step: Step) -> list[tuple[str, dict[str, Any]]]:
         """The events this prediction gives: ``(type, fields)``, fields with ``t``."""
-        return self._mismatch(step) + self._gap(step)
+        if len(self._first) < self.params.mismatch_predictions:
+            self._first.append(step)
+        gap = self._gap(step)
+        early = step.t - self._first[0].t <= self.params.mismatch_within_s
+        alarmed = not self.calibrated and early and any(kind == "gap_alarm" for kind, _ in gap)
+        return self._mismatch(step, alarmed) + gap
 
-    def _mismatch(self, step: Step) -> list[tuple[str, dict[str, Any]]]:
+    def _mismatch(self, step: Step, alarmed: bool) -> list[tuple[str, dict[str, Any]]]:
         p = self.params
-        if len(self._first) >= p.mismatch_predictions:
+        median = float(np.median([s.error_m / s.sigma_m for s in self._first]))
+        counted = len(self._first) == p.mismatch_predictions and step is self._first[-1] and median > p.mismatch_ratio
+        if self._mismatched or not (counted or alarmed):
             return []
-        self._first.append(step.error_m / step.sigma_m)
-        median = float(np.median(self._first))
-        if len(self._first) < p.mismatch_predictions or median <= p.mismatch_ratio:
-            return []
+        self._mismatched = True
         fields = {"t": step.t, "robot": self.robot, "median_error_over_sigma": median, "threshold": p.mismatch_ratio}
-        return [("model_mismatch", fields | {"predictions": len(self._first)})]
+        return [
+            ("model_mismatch", fields | {"predictions": len(self._first), "by": "gap_alarm" if alarmed else "median"})
+        ]
 
     def _gap(self, step: Step) -> list[tuple[str, dict[str, Any]]]:
         p = self.params
@@ -123,9 +133,11 @@ def pointed_wheel(residual: np.ndarray, speed: np.ndarray, params: AlarmParams) 
     return None
 
 
-def replay(rows: Iterable[dict[str, Any]], robot: str, params: AlarmParams) -> list[tuple[str, dict[str, Any]]]:
+def replay(
+    rows: Iterable[dict[str, Any]], robot: str, params: AlarmParams, calibrated: bool = True
+) -> list[tuple[str, dict[str, Any]]]:
     """The events of ``robot``'s logged predictions (``shadow.parquet`` rows, in time order) under ``params``."""
-    alarm = GapAlarm(robot, params)
+    alarm = GapAlarm(robot, params, calibrated)
     events = []
     for r in rows:
         if not np.isfinite(r["error_m"]):

@@ -77,6 +77,8 @@ class ProxyProcess:
             self.close()
             raise ProxyError(str(answer["error"]))
         self.bound: list[dict[str, object]] = answer["bound"]
+        self.nice = int(answer["nice"])
+        """The proxy process's scheduling priority (``PROXY_NICE`` where the system allowed it)."""
         os.set_blocking(self._out.fileno(), False)
 
     def fileno(self) -> int:

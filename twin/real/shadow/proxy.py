@@ -19,7 +19,8 @@ It runs in a process of its own (``python -m twin.real.shadow.proxy SPECS_JSON``
 never waits for the predictions. Each datagram's arrival is the kernel's receive time stamp
 (``SO_TIMESTAMPNS``, CLOCK_REALTIME [ns]); its delay is from there to the return of the ``sendto`` that
 forwards it. The process prints one JSON line once every socket is bound (``{"bound": [...]}``, or
-``{"error": ...}`` and exit 1), then writes a binary record of each datagram to stdout (:data:`RECORD`
+``{"error": ...}`` and exit 1; it raises its own priority first where the system allows,
+``PROXY_NICE``), then writes a binary record of each datagram to stdout (:data:`RECORD`
 then the payload) and, when its stdin closes, a final record of its counts (JSON) and exits. SIGINT is
 the parent's: the proxy forwards until the parent closes its stdin.
 """
@@ -49,6 +50,9 @@ _RECEIVE_BUFFER_BYTES = 1 << 22
 _MAX_DATAGRAM = 65535
 _ANCILLARY = socket.CMSG_SPACE(_TIMESPEC.size) + socket.CMSG_SPACE(4)
 COUNTS = ("forwarded", "unroutable", "stranger", "send_failed", "kernel_dropped")
+PROXY_NICE = -10
+"""The proxy's scheduling priority where it may raise it: on a loaded machine the 99th percentile of its
+delay falls from 1–8 ms to 0.1 ms (measured, ``docs/shadow.md``); elsewhere it runs at the default."""
 
 
 @dataclass(frozen=True)
@@ -185,6 +189,10 @@ class Proxy:
 def serve(specs: list[ProxySpec]) -> int:
     """The proxy process's loop (module docstring)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:  # first in line for a core when a datagram wakes it, where the system allows (CAP_SYS_NICE)
+        os.setpriority(os.PRIO_PROCESS, 0, PROXY_NICE)
+    except OSError:
+        pass
     out = sys.stdout.buffer
     try:
         proxy = Proxy(specs)
@@ -192,7 +200,7 @@ def serve(specs: list[ProxySpec]) -> int:
         out.write((json.dumps({"error": f"{e.strerror or e}"}) + "\n").encode())
         out.flush()
         return 1
-    out.write((json.dumps({"bound": proxy.bound()}) + "\n").encode())
+    out.write((json.dumps({"bound": proxy.bound(), "nice": os.getpriority(os.PRIO_PROCESS, 0)}) + "\n").encode())
     out.flush()
     fd = out.fileno()
     os.set_blocking(fd, False)

@@ -76,7 +76,8 @@ class Shadow:
             bound = BoundModel(mp.pos_noise_std_m, mp.yaw_noise_std_rad, 1.0 / mp.rate_hz, options.alarm.k, c, parts)
             twin = RobotTwin(hw, scn.arena, 1.0 / mp.rate_hz, scn.radio_params().delay_s)
             history = RobotHistory(scn.timing.control_period_s)
-            robots.append(RobotShadow(spec.robot, twin, history, bound, GapAlarm(spec.robot, options.alarm)))
+            alarm = GapAlarm(spec.robot, options.alarm, calibrated=options.calibration is not None)
+            robots.append(RobotShadow(spec.robot, twin, history, bound, alarm))
         self.engine = ShadowEngine(robots, options.horizon_s, EVERY_S)
         self.proxy: ProxyProcess | None = None
         self.natnet: NatNetSource | None = None
@@ -298,6 +299,7 @@ class Shadow:
             "proxy_malformed": sum(self._malformed.values()),
             "natnet_frames": self.natnet.frames,
             "natnet_malformed": self.natnet.malformed,
+            "proxy_nice": self.proxy.nice,
             "calibrated": self.options.calibration is not None,
         }
         for (robot, direction), n in self._forwarded.items():
