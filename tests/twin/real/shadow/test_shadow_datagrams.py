@@ -1,5 +1,6 @@
 """What goes through ``twin shadow``'s proxy between a station and ``twin serve``: malformed datagrams are
-forwarded and counted, a burst of 10 000 loses none, quiet peers stop nothing (~15 s of wall time)."""
+forwarded and counted, a burst of 10 000 loses none, quiet peers stop nothing, and the shadow stops at its
+``--duration`` (~15–20 s of wall time)."""
 
 from __future__ import annotations
 
@@ -37,9 +38,8 @@ def _drain(sock: socket.socket, quiet_s: float) -> int:
 def test_malformed_and_a_burst_of_10000_are_forwarded_counted_and_lose_nothing(tmp_path: Path, started) -> None:
     served = serve(worn_lab(tmp_path), tmp_path / "served", 4)
     started.append(served)
-    shadowed = shadow(
-        tmp_path / "shadow", served.ready["natnet"]["command_port"], served.ready["robots"]["leader"]["port"]
-    )
+    natnet, robot = served.ready["natnet"]["command_port"], served.ready["robots"]["leader"]["port"]
+    shadowed = shadow(tmp_path / "shadow", natnet, robot, "--duration", "10")  # it stops by itself
     started.append(shadowed)
     proxy = (HOST, shadowed.ready["proxies"]["leader"]["port"])
     station = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -60,7 +60,7 @@ def test_malformed_and_a_burst_of_10000_are_forwarded_counted_and_lose_nothing(t
     for payload in late:
         station.sendto(payload, proxy)
     time.sleep(0.3)
-    code, _, err = shadowed.finish(interrupt=True)
+    code, _, err = shadowed.finish()
     assert code == 0, err
     m = json.loads((tmp_path / "shadow" / "ch3_exp1_infinity" / "metrics.json").read_text())
     sm = json.loads((tmp_path / "served" / "worn_lab" / "metrics.json").read_text())
