@@ -61,6 +61,7 @@ nav:
       - Against the twin (twin serve): serve.md
       - The ground-station contract: ground_station.md
   - Sim-to-real: sim_to_real.md
+  - The live twin: shadow.md
   - The models:
       - The QGV (model card): models/qgv.md
       - The UAV (model card): models/uav.md
