@@ -141,7 +141,14 @@ def _sweep_parser(sub: Any) -> None:
     s.add_argument("scenario", metavar="SCENARIO", help="scenario id (twin list) or YAML file")
     s.add_argument("--samples", type=int, required=True, metavar="N")
     s.add_argument(
-        "--vary", nargs="+", default=[], metavar="KEY=DIST", help="e.g. robots.*.hardware.mass_kg=uniform(10.3,12.5)"
+        "--vary",
+        nargs="+",
+        action="extend",
+        default=[],
+        metavar="KEY=DIST",
+        help="repeatable, the keys accumulate (each at most once): uniform(a,b), normal(mean,std), loguniform(a,b), "
+        "each with an optional step=s (a grid), or choice(v1,v2,...); e.g. robots.*.hardware.mass_kg=uniform(10.3,12.5)"
+        ", mocap.latency_s=uniform(0.005,0.02,step=0.001) (docs/sweep.md)",
     )
     s.add_argument("--seed", type=int, default=0, help="the campaign seed (samples and run seeds derive from it)")
     s.add_argument("--sampler", choices=("sobol", "lhs"), default="sobol", help="scipy.stats.qmc engine")
@@ -150,10 +157,14 @@ def _sweep_parser(sub: Any) -> None:
     s.add_argument("--backend", choices=("local", "ray"), default="local")
     s.add_argument("--address", help="Ray: the cluster to join (default: start a local one on 127.0.0.1)")
     s.add_argument("--out", type=Path, default=Path("sweep"), help="campaign folder (default sweep/)")
+    s.add_argument("--max-errors", type=int, metavar="N", help="stop once N samples errored (default: never)")
+    s.add_argument("--retries", type=int, default=2, metavar="N", help="runs again of a sample whose worker died")
+    s.add_argument("--check", action="store_true", help="validate every sample and exit, writing nothing")
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
-    from twin.sweep.campaign import SUMMARY, SweepArgs, run_sweep
+    from twin.sweep.campaign import SUMMARY, SweepArgs, campaign_design, run_sweep
+    from twin.sweep.checks import check_samples
     from twin.sweep.report import write_report
 
     sweep = SweepArgs(
@@ -167,9 +178,16 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         args.workers,
         args.backend,
         args.address,
+        args.max_errors,
+        max(0, args.retries),
     )
     try:
         scn, _ = load_scenario(args.scenario)
+        if args.check:
+            path, raw, design = campaign_design(sweep)
+            check_samples(design, raw, path)
+            print(f"{scn.id}: {args.samples} samples, every one a valid scenario")
+            return EXIT_OK
         bar = _progress(f"sweep {scn.id}", float(args.samples))
         done = [0]
 
@@ -184,12 +202,29 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         return EXIT_INVALID
     figures = write_report(rows, sweep.campaign(), list(scn.acceptance), args.out / "report.html")
     low, high = figures["pass_rate_ci95"]
+    ran, errors = figures["ran"], figures["errors"]
     verdict = (
-        f"passed {figures['passed']} ({figures['pass_rate']:.1%}, 95 % CI {low:.1%}–{high:.1%})"
-        if scn.acceptance
+        f"passed {figures['passed']} of the {ran} that ran ({figures['pass_rate']:.1%}, 95 % CI {low:.1%}–{high:.1%})"
+        if scn.acceptance and ran
         else "no acceptance criteria in the scenario"
+        if ran
+        else "none ran"
     )
-    print(f"{scn.id}: {figures['samples']} samples → {args.out / SUMMARY}, {args.out / 'report.html'}; {verdict}")
+    print(f"{scn.id}: {len(rows)} samples → {args.out / SUMMARY}, {args.out / 'report.html'}; {verdict}")
+    if len(rows) < args.samples:
+        left = args.samples - len(rows)
+        print(
+            f"error: {scn.id}: stopped after {errors} errors (--max-errors {args.max_errors}): {left} samples not run",
+            file=sys.stderr,
+        )
+    if errors:
+        sample, first = figures["first_errors"][0]
+        print(
+            f"error: {scn.id}: {errors} of {len(rows)} samples errored (no result, neither passed nor failed); "
+            f"sample {sample}: {first}",
+            file=sys.stderr,
+        )
+        return EXIT_FAILED
     return EXIT_OK
 
 

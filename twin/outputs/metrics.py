@@ -23,8 +23,9 @@ from twin.outputs.runlog import read_events, table_columns
 from twin.physics.validator import VALIDATOR_EVENTS
 from twin.scenario import ObstacleCfg
 
-TIMING_KEYS = ("wall_s", "real_time_factor", "pso_compute_s", "control_overruns")
-"""Keys (and prefixes of per-robot keys) that measure the machine, not the run."""
+TIMING_KEYS = ("wall_s", "real_time_factor", "pso_compute_s", "control_overruns", "worker.")
+"""Keys (and prefixes of per-robot keys) that measure the machine, not the run (``worker.*``: the sweep
+worker that ran a sample, ``twin.sweep.campaign``)."""
 
 
 def is_timing_key(key: str) -> bool:

@@ -44,8 +44,9 @@ A station's step that takes longer than the control period is an overrun (counte
 for a robot whose chain has ``deadline`` the late command is not sent (a ``deadline_missed`` event), as
 the lab's fixed-rate loop would drop it.
 
-At the end of the run (or when the physics diverges, or a station raises or commands a non-finite duty: a
-``run_failed`` event, with the station's traceback) the frames still in the buffer are processed too.
+At the end of the run (or when the physics diverges, or a station breaks the ground-station contract,
+``twin.run.guard``: a ``run_failed`` event, with the method, the robot and the station's traceback) the
+frames still in the buffer are processed too (after a failure they reach no station).
 """
 
 from __future__ import annotations
@@ -77,14 +78,7 @@ from twin.physics.plant import FRAME_LAYOUT, PhysicsDiverged, Plant, decode_fram
 from twin.physics.rangefinder import RangeFinder
 from twin.physics.validator import RunValidator
 from twin.run.chain import AerialTeam, LoopIO, RobotChain
-
-
-class StationFailed(RuntimeError):
-    """A robot's station raised or commanded a duty that is not two finite numbers: the run fails."""
-
-    def __init__(self, robot: str, what: str, details: str) -> None:
-        super().__init__(f"station of {robot!r} at fault: {what}")
-        self.robot, self.details = robot, details
+from twin.run.guard import StationFailed
 
 
 @dataclass
@@ -96,6 +90,7 @@ class LoopResult:
     solve_us: list[float]
     step_us: list[float]
     overruns: int
+    failure_source: str | None = None  # physics (diverged), station (the contract broken) or twin (its own bug)
 
 
 class MultiRateLoop:
@@ -188,7 +183,7 @@ class MultiRateLoop:
         gc.collect()
         gc.freeze()  # the set-up's objects (models, specs, stations) are not scanned again by every collection
         start = wallclock.perf_counter()
-        tick, t_prev, failed = 0, -1.0, None
+        tick, t_prev, failed, source = 0, -1.0, None, None
         try:
             if self.io is not None:
                 self.io.start(self.log)
@@ -201,19 +196,24 @@ class MultiRateLoop:
                 t_prev, tick = self._t(tick), nxt
                 self._handle(tick, t_prev)
         except PhysicsDiverged as e:
-            failed = str(e)
+            failed, source = str(e), "physics"
             self.log.event(self.plant.time, "run_failed", reason=failed)
         except StationFailed as e:
-            failed = str(e)
-            self.log.event(self.plant.time, "run_failed", reason=failed, robot=e.robot, traceback=e.details)
+            failed, source = str(e), "station"
+            fields = {"robot": e.robot, "method": e.method, "traceback": e.details}
+            self.log.event(self.plant.time, "run_failed", reason=failed, **fields)
+        except Exception as e:  # the twin's own bug: the run fails with its logs, not the process
+            failed, source = f"the twin raised {type(e).__name__}: {e}", "twin"
+            self.log.event(self.plant.time, "run_failed", reason=failed, traceback=traceback.format_exc())
         finally:
             gc.unfreeze()
         self._t_end = self._t(tick)
-        self._process_frames(self._t_end)  # what was exposed after the last control tick
+        self._process_frames(self._t_end, stations=failed is None)  # what was exposed after the last control tick
         for ep in self.plant.open_episodes():
             self._log_episode(ep)
         wall = wallclock.perf_counter() - start
-        return LoopResult(tick, self._t(tick), wall, failed, self._solve_us, self._step_us, self._overruns)
+        steps = self._step_us
+        return LoopResult(tick, self._t(tick), wall, failed, self._solve_us, steps, self._overruns, source)
 
     def _handle(self, tick: int, t_prev: float) -> None:
         t = self._t(tick)
@@ -284,9 +284,10 @@ class MultiRateLoop:
             ongoing=ep.t_end is None,
         )
 
-    def _process_frames(self, t: float) -> None:
+    def _process_frames(self, t: float, stations: bool = True) -> None:
         """Log the frames exposed since the last call, measure them with the OptiTrack, and hand the
-        controllers every sample that has arrived by ``t`` (controllers only act at control ticks)."""
+        controllers (unless not ``stations``) every sample that has arrived by ``t`` (they act only at
+        control ticks)."""
         if self._frames:
             times = np.array([f[0] for f in self._frames])
             raw = np.array([f[1] for f in self._frames])
@@ -317,7 +318,7 @@ class MultiRateLoop:
             return
         if self.io is not None:
             self.io.on_mocap(samples)
-        for s in samples:
+        for s in samples if stations else []:
             self.robots[s.robot].station.on_measurement(s)
         self.log.append(
             "mocap",
@@ -351,15 +352,10 @@ class MultiRateLoop:
                 r.station.on_range(RangeScan(*scans[i].tolist()))
             counts, speed = readings[i], speeds[i]
             start = wallclock.perf_counter()
-            try:
-                out = r.station.step(t, counts, speed)
-            except Exception as e:  # a station's bug ends the run as a failure, with its traceback in the log
-                raise StationFailed(r.name, f"{type(e).__name__}: {e}", traceback.format_exc()) from e
+            out = r.station.step(t, counts, speed)  # guarded: two finite duties (twin.run.guard)
             step_s = wallclock.perf_counter() - start
             self._step_us.append(step_s * 1e6)
             duty = np.asarray(out.duty, dtype=float).reshape(-1)
-            if not (len(duty) == 2 and math.isfinite(duty[0]) and math.isfinite(duty[1])):
-                raise StationFailed(r.name, f"duty {out.duty!r} is not two finite numbers", "")
             steps[r.name] = out
             sent = out.transmit
             if step_s > self.control_period_s:

@@ -38,6 +38,7 @@ from twin.physics.rangefinder import RangeFinder
 from twin.physics.scene import build_scene, compile_model, save_scene
 from twin.physics.validator import VALIDATOR_EVENTS, RunValidator
 from twin.run.chain import LoopIO, RobotChain
+from twin.run.guard import GuardedStation
 from twin.run.loop import MultiRateLoop
 from twin.run.stations import make_contact_watch, make_executive, make_station, trajectory_of
 from twin.scenario import FormationCfg, PythonCfg, RobotCfg, Scenario, ScenarioError
@@ -164,7 +165,7 @@ def run_scenario(
     chains = [
         RobotChain(
             name=r.name,
-            station=built[r.name],
+            station=GuardedStation(r.name, built[r.name], lambda: plant.time),
             radio=RadioLink(scn.radio_params(), component_rng(scn.seed, f"radio/{r.name}")),
             driver=motor_driver(scn, r.name),
             encoders=Encoders(EncoderParams(counts_per_rev=hw[r.name].encoder_counts_per_rev)),
@@ -230,7 +231,7 @@ def run_scenario(
         "mujoco_warnings": int(getattr(plant, "warnings", 0)),
     }
     if result.failed:
-        metrics["failure"] = result.failed
+        metrics["failure"], metrics["failure_source"] = result.failed, result.failure_source
     if result.solve_us:  # wall-clock timings live in metrics.json only, so the logs stay deterministic
         metrics["mpc_solve_us_median"] = float(np.median(result.solve_us))
         metrics["mpc_solve_us_p99"] = float(np.percentile(result.solve_us, 99))

@@ -1,30 +1,35 @@
 """Running a campaign: one run directory per sample, resumable, on a local process pool or a Ray cluster.
 
 ``DIR/sweep.json`` holds the campaign's arguments; ``DIR/runs/<sample>/`` each sample's run directory
-(``<scenario id>/`` inside, as ``twin run`` writes it) and ``sample.json`` (its index, seed and values),
-written last: a sample with it is complete, and a sweep started again with the same arguments skips it
-(other arguments are refused: the folder belongs to one campaign). ``DIR/summary.parquet`` has one row
-per sample: ``sample``, ``seed``, ``value.<key>`` for each varied key, ``error`` (a sample whose values
-are not a valid scenario), and every key of its ``metrics.json`` (lists and mappings as JSON text).
+(``<scenario id>/`` inside, as ``twin run`` writes it), ``worker.json`` (the process running it, written
+first) and ``sample.json`` (its index, seed and values), written last: a sample with it is complete, and a
+sweep started again with the same arguments skips it (other arguments are refused: the folder belongs to
+one campaign). ``DIR/summary.parquet`` has one row per sample: ``sample``, ``seed``, ``value.<key>`` for each
+varied key, ``error`` (null, or the first line of why the sample has no result), every key of its
+``metrics.json`` (lists and mappings as JSON text), and ``worker.peak_rss_mib`` / ``worker.samples``: the
+peak resident memory [MiB] of the process that ran it and how many samples that process had run.
 
-Workers run :func:`run_sample` in their own process, forked from a fork server that imported the runner
-once (no MuJoCo state and no threads in it, so a worker starts in milliseconds; ``spawn`` where there is no
-fork server, on Windows: ``twin bench``'s ``sweep_speedup_2_workers`` went from 1.63 to 1.88); with Ray,
-as tasks of one CPU each on the cluster at ``address`` (``ray.init(address=…)``), or on a local cluster
-started for the campaign on the loopback address. Either way a sample's run depends only on its scenario
-and seed, so the summary is the same for any backend and worker count (wall-clock keys aside:
-``twin.outputs.metrics.is_timing_key``).
+Every sample is validated before anything runs (``twin.sweep.checks``). A sample *errors* (it is neither a
+pass nor a fail) when it cannot run (its scene overlaps, a plug-in cannot be built), when a station breaks
+the ground-station contract (a ``run_failed`` event naming the method), when the run raises, or when its
+worker dies more than ``retries`` times; physics that diverges is a result (status failed), not an error.
+``max_errors`` stops the campaign once that many samples errored (a broken design).
+
+Workers: the local pool (``twin.sweep.workers``), or Ray tasks of one CPU each on the cluster at
+``address`` (``ray.init(address=…)``, ``ray://`` through Ray Client), or on a local cluster started for the
+campaign on the loopback address; Ray runs a task again where its worker died (``max_retries``). Either
+way a sample's run depends only on its scenario and seed, so the summary is the same for any backend and
+worker count (machine keys aside: ``twin.outputs.metrics.is_timing_key``).
 """
 
 from __future__ import annotations
 
 import json
-import multiprocessing
 import os
-from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor, as_completed
+import sys
+import traceback
+from collections.abc import Callable, Generator
 from dataclasses import asdict, dataclass, field
-from multiprocessing.context import BaseContext
 from pathlib import Path
 from typing import Any, Literal
 
@@ -32,7 +37,9 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from twin.scenario import ScenarioError, scenario_dict, scenario_path
+from twin.sweep.checks import check_samples
 from twin.sweep.design import Design, Sampler, make_design
+from twin.sweep.workers import Task, run_pool
 
 Backend = Literal["local", "ray"]
 SUMMARY, ARGUMENTS = "summary.parquet", "sweep.json"
@@ -40,7 +47,8 @@ SUMMARY, ARGUMENTS = "summary.parquet", "sweep.json"
 
 @dataclass(frozen=True)
 class SweepArgs:
-    """The campaign (``twin sweep --help``); ``workers``, ``backend`` and ``address`` do not change it."""
+    """The campaign (``twin sweep --help``); ``workers``, ``backend``, ``address``, ``max_errors`` and
+    ``retries`` do not change its results."""
 
     scenario: str
     vary: tuple[str, ...]
@@ -52,6 +60,8 @@ class SweepArgs:
     workers: int = field(default_factory=lambda: os.cpu_count() or 1)
     backend: Backend = "local"
     address: str | None = None
+    max_errors: int | None = None
+    retries: int = 2
 
     def campaign(self) -> dict[str, Any]:
         """What defines the campaign's results (written to ``sweep.json``)."""
@@ -59,10 +69,14 @@ class SweepArgs:
         return {k: v for k, v in asdict(self).items() if k in keep} | {"vary": list(self.vary)}
 
 
+_SAMPLES_RUN = 0  # samples this process has run (a worker's count)
+
+
 def run_sample(
     scenario_file: str, raw: dict[str, Any], index: int, seed: int, values: dict[str, Any], out: str
 ) -> dict[str, Any]:
     """Run one sample into ``out/runs/<index>/`` and return its summary row (in a worker process)."""
+    global _SAMPLES_RUN
     os.environ.setdefault("MPLBACKEND", "Agg")
     from pydantic import ValidationError
 
@@ -71,25 +85,54 @@ def run_sample(
     from twin.scenario import Scenario, format_validation_error
 
     sample_dir = Path(out) / "runs" / f"{index:05d}"
-    row: dict[str, Any] = {"sample": index, "seed": seed, **{f"value.{k}": v for k, v in values.items()}}
+    sample_dir.mkdir(parents=True, exist_ok=True)
+    (sample_dir / "worker.json").write_text(json.dumps({"pid": os.getpid()}))
+    row = _row(index, seed, values)
     path = Path(scenario_file)
     try:
         scn = Scenario.model_validate(raw)
         composed_scene(scn, path)
         check_controllers(scn, path)
+        metrics = run_scenario(scn, path, sample_dir, plots=False).metrics
     except ValidationError as e:
-        row["error"] = format_validation_error(path, e)
+        row["error"] = format_validation_error(path, e).splitlines()[0]
     except ScenarioError as e:
-        row["error"] = str(e)
+        row["error"] = str(e).splitlines()[0]
+    except Exception:  # the twin's own bug: the sample has no result; its traceback is kept beside it
+        (sample_dir / "traceback.txt").write_text(traceback.format_exc())
+        row["error"] = f"the run raised {traceback.format_exc().strip().splitlines()[-1]} (traceback.txt)"
     else:
-        row["error"] = ""
-        row |= run_scenario(scn, path, sample_dir, plots=False).metrics
-    sample_dir.mkdir(parents=True, exist_ok=True)
+        row |= metrics
+        if metrics["status"] == "failed" and metrics.get("failure_source") != "physics":
+            row["error"] = f"run failed: {metrics.get('failure', '')}".splitlines()[0]
+    _SAMPLES_RUN += 1
+    row |= {"worker.samples": _SAMPLES_RUN, "worker.peak_rss_mib": _peak_rss_mib()}
     (sample_dir / "row.json").write_text(json.dumps(row, sort_keys=True, default=str))
     (sample_dir / "sample.json").write_text(
         json.dumps({"sample": index, "seed": seed, "values": values}, sort_keys=True)
     )
     return row
+
+
+def _row(index: int, seed: int, values: dict[str, Any]) -> dict[str, Any]:
+    return {"sample": index, "seed": seed, **{f"value.{k}": v for k, v in values.items()}, "error": None}
+
+
+def _peak_rss_mib() -> float | None:
+    """This process's peak resident memory [MiB] (None where the OS does not say: Windows)."""
+    try:
+        import resource
+    except ImportError:
+        return None
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return peak / (1 << 20) if sys.platform == "darwin" else peak / 1024  # bytes on macOS, KiB on Linux
+
+
+def _died(task: Task, reason: str) -> dict[str, Any]:
+    """The row of a sample whose workers died every time it ran (not marked complete: a resumed campaign
+    tries it again)."""
+    _, _, index, seed, values, _ = task
+    return _row(index, seed, values) | {"error": reason}
 
 
 def _completed(out: Path, index: int, seed: int, values: dict[str, Any]) -> dict[str, Any] | None:
@@ -116,17 +159,28 @@ def _claim(args: SweepArgs) -> None:
 
 
 def run_sweep(args: SweepArgs, progress: Callable[[int, int], None] = lambda done, total: None) -> list[dict[str, Any]]:
-    """Run (or finish) the campaign; write and return the summary rows in sample order."""
+    """Run (or finish) the campaign; write and return the summary rows in sample order (fewer than
+    ``args.samples`` when ``max_errors`` stopped it). Every sample is checked first (``ScenarioError``,
+    nothing written)."""
     path, raw, design = campaign_design(args)
+    check_samples(design, raw, path)
     _claim(args)
     tasks = _tasks(design, raw, str(path), args.out)
     rows = {i: row for i, (_, _, _, seed, values, _) in tasks.items() if (row := _completed(args.out, i, seed, values))}
     todo = [tasks[i] for i in sorted(tasks) if i not in rows]
     progress(len(rows), args.samples)
     runner = _run_ray if args.backend == "ray" else _run_local
-    for row in runner(todo, args):
-        rows[row["sample"]] = row
-        progress(len(rows), args.samples)
+    errors = sum(1 for r in rows.values() if r.get("error"))
+    results = runner(todo, args)
+    try:
+        for row in results:
+            rows[row["sample"]] = row
+            progress(len(rows), args.samples)
+            errors += bool(row.get("error"))
+            if args.max_errors is not None and errors >= args.max_errors:
+                break
+    finally:
+        results.close()
     ordered = [rows[i] for i in sorted(rows)]
     write_summary(ordered, args.out / SUMMARY)
     return ordered
@@ -148,25 +202,15 @@ def _tasks(design: Design, raw: dict[str, Any], path: str, out: Path) -> dict[in
     }
 
 
-def _run_local(todo: list[tuple[Any, ...]], args: SweepArgs):  # noqa: ANN202 - a generator of rows
-    if not todo:
-        return
-    context: BaseContext
-    if "forkserver" in multiprocessing.get_all_start_methods():
-        server = multiprocessing.get_context("forkserver")
-        server.set_forkserver_preload(["twin.run.runner"])  # imported once; each worker forks from it
-        context = server
-    else:  # Windows
-        context = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=max(1, args.workers), mp_context=context) as pool:
-        for future in as_completed([pool.submit(run_sample, *task) for task in todo]):
-            yield future.result()
+def _run_local(todo: list[Task], args: SweepArgs) -> Generator[dict[str, Any], None, None]:
+    yield from run_pool(todo, args.workers, args.retries, run_sample, _died)
 
 
-def _run_ray(todo: list[tuple[Any, ...]], args: SweepArgs):  # noqa: ANN202 - a generator of rows
+def _run_ray(todo: list[Task], args: SweepArgs) -> Generator[dict[str, Any], None, None]:
     os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
     try:
         import ray
+        from ray.exceptions import RayError
     except ImportError as e:
         raise ScenarioError("--backend ray: Ray is not installed (pip install -e '.[ray]')") from e
     started = not ray.is_initialized()
@@ -179,13 +223,21 @@ def _run_ray(todo: list[tuple[Any, ...]], args: SweepArgs):  # noqa: ANN202 - a 
                 log_to_driver=False,
             )
         else:
-            ray.init(address=args.address, log_to_driver=False)
+            try:
+                ray.init(address=args.address, log_to_driver=False)
+            except (ConnectionError, ValueError, RuntimeError) as e:
+                raise ScenarioError(f"--address: value {args.address!r}: cannot join the cluster: {e}") from None
     try:
-        task = ray.remote(num_cpus=1)(run_sample)
-        pending = [task.remote(*t) for t in todo]
+        task = ray.remote(num_cpus=1, max_retries=args.retries, retry_exceptions=False)(run_sample)
+        pending = {task.remote(*t): t for t in todo}
         while pending:
-            done, pending = ray.wait(pending, num_returns=1)
-            yield ray.get(done[0])
+            done, _ = ray.wait(list(pending), num_returns=1)
+            t = pending.pop(done[0])
+            try:
+                yield ray.get(done[0])
+            except RayError as e:  # the worker (or its node) died on every attempt
+                reason = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+                yield _died(t, f"worker died: {type(e).__name__}: {reason}, {args.retries + 1} attempts")
     finally:
         if started:
             ray.shutdown()

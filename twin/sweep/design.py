@@ -7,10 +7,13 @@ getting its own draw (``robots.*.hardware.mass_kg`` on a team of three is three 
 mappings on the way are created (``robots.f1.hardware`` need not exist in the file).
 
 ``DIST``: ``uniform(a, b)``, ``normal(mean, std)``, ``loguniform(a, b)`` or ``choice(v1, v2, …)`` (numbers or
-words). The unit-cube points come from ``scipy.stats.qmc`` (scrambled Sobol by default, or a Latin
-hypercube), seeded by the campaign seed, and are mapped through each distribution's inverse CDF; sample
-i's run seed is the first word of ``numpy.random.SeedSequence(seed).spawn(samples)[i]``. The same
-arguments give the same samples, whatever the backend or the number of workers.
+words, each equally likely). ``step=s`` puts a numeric distribution on a grid: ``uniform(a, b, step=s)`` draws
+each of a, a + s, … (≤ b) with equal probability; ``normal`` and ``loguniform`` round their draw to the
+nearest multiple of s (values that must be whole numbers of physics steps: latencies, periods). The
+unit-cube points come from ``scipy.stats.qmc`` (scrambled Sobol by default, or a Latin hypercube), seeded
+by the campaign seed, and are mapped through each distribution's inverse CDF; sample i's run seed is the
+first word of ``numpy.random.SeedSequence(seed).spawn(samples)[i]``. The same arguments give the same
+samples, whatever the backend or the number of workers.
 """
 
 from __future__ import annotations
@@ -30,6 +33,8 @@ from twin.scenario import ScenarioError
 
 Sampler = Literal["sobol", "lhs"]
 _DIST = re.compile(r"^\s*(uniform|normal|loguniform|choice)\s*\((.*)\)\s*$")
+_STEP = re.compile(r"^\s*step\s*=\s*(.*)$")
+FORMS = "uniform(a,b), normal(mean,std), loguniform(a,b) (each with an optional step=s) or choice(v1,v2,…)"
 
 
 @dataclass(frozen=True)
@@ -38,19 +43,35 @@ class Distribution:
 
     kind: str
     args: tuple[Any, ...]
+    step: float | None = None
 
     def value(self, u: float) -> Any:
-        """The value at the unit-interval point u (the inverse CDF)."""
+        """The value at the unit-interval point u (the inverse CDF, on the grid where ``step`` is given)."""
         if self.kind == "uniform":
             a, b = self.args
+            if self.step is not None:
+                points = int(math.floor((b - a) / self.step + 1e-9)) + 1
+                return _on_grid(a + min(int(u * points), points - 1) * self.step)
             return a + (b - a) * u
         if self.kind == "loguniform":
             a, b = self.args
-            return float(math.exp(math.log(a) + (math.log(b) - math.log(a)) * u))
-        if self.kind == "normal":
+            v = float(math.exp(math.log(a) + (math.log(b) - math.log(a)) * u))
+        elif self.kind == "normal":
             mean, std = self.args
-            return float(stats.norm.ppf(min(max(u, 1e-12), 1 - 1e-12), loc=mean, scale=std))
-        return self.args[min(int(u * len(self.args)), len(self.args) - 1)]
+            v = float(stats.norm.ppf(min(max(u, 1e-12), 1 - 1e-12), loc=mean, scale=std))
+        else:
+            return self.args[min(int(u * len(self.args)), len(self.args) - 1)]
+        return v if self.step is None else _on_grid(round(v / self.step) * self.step)
+
+    def text(self) -> str:
+        """The distribution as ``--vary`` writes it."""
+        step = "" if self.step is None else f",step={self.step:g}"
+        return f"{self.kind}({','.join(f'{a:g}' if isinstance(a, float) else str(a) for a in self.args)}{step})"
+
+
+def _on_grid(v: float) -> float:
+    """A grid point without the float residue of its sum (0.005 + 3 × 0.001 is 0.008, not 0.008000000000000002)."""
+    return float(f"{v:.12g}")
 
 
 def _number(text: str) -> Any:
@@ -66,18 +87,29 @@ def _number(text: str) -> Any:
 
 
 def parse_distribution(spec: str, where: str) -> Distribution:
-    """``uniform(a,b)``, ``normal(m,s)``, ``loguniform(a,b)``, ``choice(…)``; ``ScenarioError`` naming ``where``."""
+    """One of :data:`FORMS` (module docstring); ``ScenarioError`` naming ``where`` and the text."""
     m = _DIST.match(spec)
     if m is None:
-        raise ScenarioError(f"{where}: {spec!r} is not uniform(a,b), normal(mean,std), loguniform(a,b) or choice(…)")
+        raise ScenarioError(f"{where}: {spec!r} is not {FORMS}")
     kind, body = m.group(1), m.group(2)
-    args = tuple(_number(a) for a in body.split(",")) if body.strip() else ()
+    parts = body.split(",") if body.strip() else []
+    step: float | None = None
+    if parts and (s := _STEP.match(parts[-1])) is not None:
+        if kind == "choice":
+            raise ScenarioError(f"{where}: {spec!r}: choice takes no step (its values are the grid)")
+        value = _number(s.group(1))
+        if not isinstance(value, int | float) or not (math.isfinite(value) and value > 0):
+            raise ScenarioError(f"{where}: {spec!r}: step must be a positive number, got {s.group(1).strip()!r}")
+        step, parts = float(value), parts[:-1]
+    args = tuple(_number(a) for a in parts)
     if kind == "choice":
-        if not args:
-            raise ScenarioError(f"{where}: choice() needs at least one value")
+        if not args or any(a == "" for a in args):
+            raise ScenarioError(f"{where}: {spec!r}: choice needs values separated by commas, none of them empty")
+        if any(isinstance(a, float) and not math.isfinite(a) for a in args):
+            raise ScenarioError(f"{where}: {spec!r}: a choice must be finite")
         return Distribution(kind, args)
-    if len(args) != 2 or not all(isinstance(a, int | float) for a in args):
-        raise ScenarioError(f"{where}: {kind} takes two numbers, got {body!r}")
+    if len(args) != 2 or not all(isinstance(a, int | float) and math.isfinite(a) for a in args):
+        raise ScenarioError(f"{where}: {kind} takes two finite numbers, got {body!r}")
     a, b = float(args[0]), float(args[1])
     if kind in ("uniform", "loguniform") and not a < b:
         raise ScenarioError(f"{where}: {kind}({a:g}, {b:g}) needs a < b")
@@ -85,7 +117,9 @@ def parse_distribution(spec: str, where: str) -> Distribution:
         raise ScenarioError(f"{where}: loguniform needs a > 0")
     if kind == "normal" and b <= 0:
         raise ScenarioError(f"{where}: normal needs std > 0")
-    return Distribution(kind, (a, b))
+    if step is not None and kind == "uniform" and step > b - a:
+        raise ScenarioError(f"{where}: {spec!r}: step {step:g} is wider than the range {b - a:g}")
+    return Distribution(kind, (a, b), step)
 
 
 def _child(node: Any, part: str, path: str) -> list[tuple[str, Any]]:
@@ -107,17 +141,22 @@ def _child(node: Any, part: str, path: str) -> list[tuple[str, Any]]:
 def expand(raw: dict[str, Any], path: str) -> list[str]:
     """The concrete dotted keys a varied path names in ``raw`` (``*`` expanded, list elements by name)."""
     parts = path.split(".")
+    if "" in parts:
+        raise ScenarioError(f"--vary {path}: a key is dotted names (robots.*.hardware.mass_kg), with none empty")
+    if parts == ["seed"]:
+        raise ScenarioError("--vary seed: each sample's run seed derives from the campaign's --seed")
     keys: list[tuple[list[str], Any]] = [([], raw)]
-    for depth, part in enumerate(parts):
+    for part in parts:
         nxt: list[tuple[list[str], Any]] = []
         for prefix, node in keys:
             if isinstance(node, list):
                 for name, index in _child(node, part, path):
                     nxt.append(([*prefix, name], node[index]))
-            elif depth < len(parts) - 1:
-                nxt.append(([*prefix, part], (node or {}).get(part) if isinstance(node, dict) else None))
+            elif node is None or isinstance(node, dict):
+                nxt.append(([*prefix, part], None if node is None else node.get(part)))
             else:
-                nxt.append(([*prefix, part], None))
+                where = ".".join(prefix)
+                raise ScenarioError(f"--vary {path}: {where} is a value ({node!r}), not a mapping with a key {part!r}")
         keys = nxt
     return [".".join(k) for k, _ in keys]
 
@@ -204,7 +243,7 @@ def make_design(raw: dict[str, Any], vary: list[str], samples: int, seed: int, s
         d = parse_distribution(dist, f"--vary {path.strip()}")
         for key in expand(raw, path.strip()):
             if key in keys:
-                raise ScenarioError(f"--vary {path}: {key} is varied twice")
+                raise ScenarioError(f"--vary {path}: {key} is varied twice: give each key once")
             keys.append(key)
             dists.append(d)
     if samples < 1:

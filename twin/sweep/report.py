@@ -2,8 +2,10 @@
 
 - the campaign: scenario, samples, seed, sampler, each varied key with its distribution, wall time per
   sample;
-- the pass rate against the scenario's ``acceptance`` criteria (the runs with ``acceptance_passed``) with
-  its 95 % Wilson interval (``scipy.stats.binomtest``), and each criterion's own rate;
+- the samples that errored (no result: neither a pass nor a fail), each with the first line of its error;
+- the pass rate against the scenario's ``acceptance`` criteria (the runs with ``acceptance_passed``) over
+  the samples that ran, with its 95 % Wilson interval (``scipy.stats.binomtest``), and each criterion's
+  own rate;
 - the distribution of each key metric (the acceptance metrics, else tracking and distance metrics):
   quantiles and a histogram;
 - each key metric against each varied value (a scatter per pair) and their Spearman rank correlation,
@@ -66,13 +68,16 @@ def write_report(
     rows: list[dict[str, Any]], campaign: dict[str, Any], criteria: list[str], path: Path
 ) -> dict[str, Any]:
     """Write the page; return its headline figures (pass rate and interval, samples, failures)."""
-    n = len(rows)
     ran = [r for r in rows if not r.get("error")]
+    errored = [r for r in rows if r.get("error")]
+    n = len(ran)
     passed = sum(bool(r.get("acceptance_passed")) for r in ran)
     low, high = wilson(passed, n)
     figures: dict[str, Any] = {
-        "samples": n,
-        "invalid_samples": n - len(ran),
+        "samples": len(rows),
+        "ran": n,
+        "errors": len(errored),
+        "first_errors": [(r.get("sample"), str(r["error"])) for r in errored[:5]],
         "passed": passed,
         "pass_rate": passed / n if n else math.nan,
     }
@@ -84,15 +89,25 @@ def write_report(
         "<style>body{font-family:sans-serif;margin:2em}table{border-collapse:collapse}td,th{border:1px solid #ccc;"
         "padding:2px 6px;text-align:right}img{margin:2px}</style>",
         f"<h1>Campaign: {html.escape(str(campaign.get('scenario')))}</h1>",
-        f"<p>{n} samples ({n - len(ran)} not a valid scenario), seed {campaign.get('seed')}, sampler "
-        f"{campaign.get('sampler')}; wall time per sample: median {_median(wall):.2f} s.</p>",
+        f"<p>{len(rows)} samples: {n} ran, {len(errored)} errored (no result); seed {campaign.get('seed')}, "
+        f"sampler {campaign.get('sampler')}; wall time per sample: median {_median(wall):.2f} s.</p>",
         "<h2>Varied</h2><ul>"
         + "".join(f"<li><code>{html.escape(v)}</code></li>" for v in campaign.get("vary", []))
         + "</ul>",
     ]
+    if errored:
+        parts.append(
+            f"<h2>Errors</h2><p>{len(errored)} samples have no result: neither passed nor failed, and left out "
+            "of every figure below.</p><table><tr><th>sample</th><th>error</th></tr>"
+            + "".join(
+                f"<tr><td>{r.get('sample')}</td><td style='text-align:left'>{html.escape(str(r['error']))}</td></tr>"
+                for r in errored
+            )
+            + "</table>"
+        )
     if criteria:
         parts.append(
-            f"<h2>Acceptance</h2><p><b>{passed} / {n} passed = {figures['pass_rate']:.1%}</b> "
+            f"<h2>Acceptance</h2><p><b>{passed} / {n} passed = {figures['pass_rate']:.1%}</b> of the samples that ran "
             f"(95 % Wilson interval {low:.1%} – {high:.1%})</p><table><tr><th>criterion</th><th>passed</th></tr>"
         )
         for c in criteria:

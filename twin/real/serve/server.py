@@ -39,7 +39,7 @@ from twin.outputs.runlog import RunLog
 from twin.real.serve.command_link import CommandLink, Received
 from twin.real.serve.live import LiveView
 from twin.real.serve.natnet import NatNetServer, Up
-from twin.run.loop import StationFailed
+from twin.run.guard import StationFailed
 
 Clock = Literal["realtime", "lockstep"]
 
