@@ -13,6 +13,11 @@ Lock-step (``twin serve --clock lockstep``): each telemetry datagram opens a con
 steps on the poses received so far and that telemetry, and the duty goes back. Real time (``--clock
 realtime``): the station steps on its own 20 Hz clock with the newest telemetry.
 
+Started before the server listens (pasted after ``twin serve … &``), it asks for NatNet's server info
+again every second until ``--timeout``. It ends as the server does: when the run is over (the server's
+empty datagram, ``docs/serve.md``) one line and exit 0; exit 1 with a message when the run never started
+(no server, no telemetry) or the server fell silent for ``--timeout`` in the middle of it.
+
     twin serve ch3_sim1_infinity --external leader --clock lockstep &
     python examples/ground_station.py ch3_sim1_infinity --robot leader --clock lockstep
 """
@@ -61,7 +66,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--clock", choices=("realtime", "lockstep"), default="realtime")
     p.add_argument("--up", choices=("y", "z"), default="y")
     p.add_argument("--duration", type=float, help="simulated seconds (as given to twin serve)")
-    p.add_argument("--timeout", type=float, default=10.0, help="give up after this long without telemetry [s]")
+    p.add_argument("--timeout", type=float, default=10.0, help="wait this long for the server, and for telemetry [s]")
     args = p.parse_args(argv)
 
     scn, path = load_scenario(args.scenario, {"duration_s": args.duration})
@@ -85,38 +90,74 @@ def main(argv: list[str] | None = None) -> int:
         server_ip_address=args.host, local_ip_address=args.host, command_port=args.natnet_port, use_multicast=False
     )
     client.on_data_frame_received_event.handlers.append(on_frame)
+    deadline = time.monotonic() + args.timeout
+    while not _connected(client, deadline):
+        if time.monotonic() >= deadline:
+            return _fail(f"no twin serve answered NatNet at {args.host}:{args.natnet_port} within {args.timeout:g} s")
     link = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    link.settimeout(args.timeout)
-    robot_addr = (args.host, args.robot_port or args.command_port + row)
-    steps = 0
-    with client:  # connect: server info received
-        link.sendto(COMMAND.pack(0.0, 0.0), robot_addr)  # names this station the robot's peer
-        telemetry = np.array(TELEMETRY.unpack(link.recvfrom(64)[0]))
-        wall0, sim0 = time.monotonic(), telemetry[0]
-        heard = wall0
-        while time.monotonic() - heard < args.timeout:
+    link.connect((args.host, args.robot_port or args.command_port + row))  # a closed port then raises
+    try:
+        steps, t, duty = 0, 0.0, (0.0, 0.0)  # the first datagram names this station the robot's peer
+        answer = _exchange(link, duty, max(0.1, deadline - time.monotonic()))
+        if not isinstance(answer, np.ndarray):
+            return _fail(f"the run never started: {answer} from the robot's port {link.getpeername()}")
+        telemetry, wall0 = answer, time.monotonic()
+        while True:
             client.update_sync()  # every NatNet frame received so far reaches the station
-            t = telemetry[0] if args.clock == "lockstep" else sim0 + time.monotonic() - wall0
-            out = station.step(float(t), telemetry[1:3], telemetry[3:5])
-            link.sendto(COMMAND.pack(*np.asarray(out.duty, dtype=float)), robot_addr)
+            t = float(telemetry[0] if args.clock == "lockstep" else answer[0] + time.monotonic() - wall0)
+            duty = tuple(np.asarray(station.step(t, telemetry[1:3], telemetry[3:5]).duty, dtype=float))
             steps += 1
-            if t + period >= scn.duration_s - 1e-9:
-                break
-            if args.clock == "lockstep":
-                telemetry = np.array(TELEMETRY.unpack(link.recvfrom(64)[0]))
-                heard = time.monotonic()
-                continue
-            time.sleep(max(0.0, wall0 + steps * period - time.monotonic()))
-            link.setblocking(False)
-            try:
-                while True:  # the newest of the answers to this station's commands
-                    telemetry = np.array(TELEMETRY.unpack(link.recvfrom(64)[0]))
-                    heard = time.monotonic()
-            except BlockingIOError:
-                pass
-            link.settimeout(args.timeout)
-    print(f"{args.robot}: {steps} commands sent", file=sys.stderr)
-    return 0
+            reply = _exchange(link, duty, args.timeout, newest=args.clock == "realtime")
+            if reply is END or (not isinstance(reply, np.ndarray) and t + period >= scn.duration_s - 1e-9):
+                print(f"{args.robot}: the run is over at t = {t:.2f} s: {steps} commands sent", file=sys.stderr)
+                return 0
+            if not isinstance(reply, np.ndarray):
+                return _fail(f"{reply} at t = {t:.2f} s, before the end of the run ({steps} commands sent)")
+            telemetry = reply
+            if args.clock == "realtime":  # the station's own 20 Hz clock
+                time.sleep(max(0.0, wall0 + steps * period - time.monotonic()))
+    finally:
+        client.shutdown()
+        link.close()
+
+
+END, GONE = "the run is over", "the server closed its port"
+
+
+def _connected(client: NatNetClient, deadline: float) -> bool:
+    """One NatNet connect (its server-info request), waiting at most a second."""
+    try:
+        client.connect(timeout=max(0.1, min(1.0, deadline - time.monotonic())))
+    except (TimeoutError, OSError):
+        return False
+    return True
+
+
+def _exchange(link: socket.socket, duty: tuple[float, ...], timeout_s: float, newest: bool = False) -> np.ndarray | str:
+    """Send the duty; the telemetry that answers it (with ``newest``, the newest of those waiting), or what
+    came instead: END (the server's empty datagram), GONE (its port is closed) or a silence of ``timeout_s``."""
+    link.settimeout(timeout_s)
+    found: np.ndarray | str = f"no telemetry for {timeout_s:g} s"
+    try:
+        link.send(COMMAND.pack(*duty))
+        while True:
+            data = link.recv(64)
+            if not data:
+                return END
+            if len(data) == TELEMETRY.size:
+                found = np.array(TELEMETRY.unpack(data))
+                if not newest:
+                    return found
+                link.setblocking(False)
+    except (BlockingIOError, TimeoutError):
+        return found
+    except ConnectionRefusedError:
+        return GONE
+
+
+def _fail(message: str) -> int:
+    print(f"error: {message}", file=sys.stderr)
+    return 1
 
 
 if __name__ == "__main__":

@@ -11,6 +11,7 @@ For the tick grid the message gives the way out: the same distribution with ``st
 from __future__ import annotations
 
 import copy
+import math
 import re
 from pathlib import Path
 from typing import Any
@@ -78,5 +79,11 @@ def _hint(dist: Distribution, e: ValidationError) -> str:
         return ""
     if dist.kind == "choice":
         return f": choose multiples of {grid.group(1)} s"
-    on_grid = Distribution(dist.kind, dist.args, float(grid.group(1)))
-    return f": draw on the grid, {on_grid.text()}"
+    step = float(grid.group(1))
+    args = dist.args
+    if dist.kind == "uniform":  # the range's ends on the grid too (the grid is a, a + step, …)
+        args = (math.ceil(args[0] / step - 1e-9) * step, math.floor(args[1] / step + 1e-9) * step)
+        args = tuple(float(f"{a:.12g}") for a in args)
+        if not args[0] < args[1]:
+            return f": no multiple of {step:g} s lies in ({dist.args[0]:g}, {dist.args[1]:g})"
+    return f": draw on the grid, {Distribution(dist.kind, args, step).text()}"

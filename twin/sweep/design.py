@@ -143,8 +143,8 @@ def expand(raw: dict[str, Any], path: str) -> list[str]:
     parts = path.split(".")
     if "" in parts:
         raise ScenarioError(f"--vary {path}: a key is dotted names (robots.*.hardware.mass_kg), with none empty")
-    if parts == ["seed"]:
-        raise ScenarioError("--vary seed: each sample's run seed derives from the campaign's --seed")
+    if parts[0] == "seed":
+        raise ScenarioError(f"--vary {path}: each sample's run seed derives from the campaign's --seed")
     keys: list[tuple[list[str], Any]] = [([], raw)]
     for part in parts:
         nxt: list[tuple[list[str], Any]] = []

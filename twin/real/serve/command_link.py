@@ -3,7 +3,8 @@
 A command is one datagram of exactly two little-endian float64, ``[duty_left, duty_right]``, no header.
 Each accepted command is answered to its sender with the robot's telemetry, six little-endian float64
 ``[t_s, encoder_left_counts, encoder_right_counts, wheel_speed_left_rad_s, wheel_speed_right_rad_s,
-battery_v]`` (when it is sent depends on the clock: ``twin.real.serve.server``).
+battery_v]`` (when it is sent depends on the clock: ``twin.real.serve.server``). When the run is over (done
+or failed) the peer gets one empty datagram: nothing more will come.
 
 Nothing a peer sends can crash the server or reach a motor unchecked. A datagram is dropped and counted
 when it comes from a host not allowed (``unknown_peer``), is shorter or longer than 16 bytes (``short``,
@@ -125,6 +126,12 @@ class CommandLink:
                 self.peer = None
 
     def close(self) -> None:
+        """Tell the peer the run is over (one empty datagram, ``docs/serve.md``), then close the port."""
+        if self.peer is not None:
+            try:
+                self.sock.sendto(b"", self.peer)
+            except OSError:
+                pass
         self.sock.close()
 
 
