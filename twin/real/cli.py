@@ -97,8 +97,11 @@ def _cmd_import(args: argparse.Namespace) -> int:
         if args.counts_per_rev is not None:
             options.counts_per_rev = args.counts_per_rev
         source = import_run(args.files, args.out, options)
-    except (LogFormatError, ValueError) as e:
+    except LogFormatError as e:
         print(f"error: {e}", file=sys.stderr)
+        return EXIT_INVALID
+    except Exception as e:  # a file its reader cannot make sense of (e.g. truncated or corrupted): bad input
+        print(f"error: {_culprit(e, args.files)}: cannot be imported: {_first_line(e)}", file=sys.stderr)
         return EXIT_INVALID
     for robot, p in source["poses"].items():
         print(f"{robot}: {p['frames']} frames ({p['valid']} valid) from {p['source']}")
@@ -106,6 +109,25 @@ def _cmd_import(args: argparse.Namespace) -> int:
         print(f"{src}: clock offset {off['offset_s']:+.3f} s ({off['method']})")
     print(args.out)
     return EXIT_OK
+
+
+def _culprit(e: BaseException, files: list[Path]) -> str:
+    """The file being read when ``e`` was raised (a reader's ``Path`` argument in its traceback), else all
+    the files: the importer reads every file before it writes anything."""
+    given = {f.resolve(): f for f in files}
+    found = None
+    tb = e.__traceback__
+    while tb is not None:
+        for value in tb.tb_frame.f_locals.values():
+            if isinstance(value, Path) and value.resolve() in given:
+                found = given[value.resolve()]
+        tb = tb.tb_next
+    return str(found) if found is not None else ", ".join(map(str, files))
+
+
+def _first_line(e: BaseException) -> str:
+    text = str(e).strip()
+    return f"{type(e).__name__}: {text.splitlines()[0]}" if text else type(e).__name__
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:

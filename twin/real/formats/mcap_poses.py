@@ -54,7 +54,7 @@ def read_mcap_poses(path: Path, names: dict[str, str], up: Up = "z") -> list[Pos
     decoders: dict[int, Callable[[bytes], Any]] = {}
     try:
         with open(path, "rb") as f:
-            for schema, channel, message in make_reader(f).iter_messages(log_time_order=True):
+            for schema, channel, message in make_reader(f, validate_crcs=True).iter_messages(log_time_order=True):
                 if schema is None or schema.name not in POSE_SCHEMAS:
                     continue
                 if channel.id not in decoders:
