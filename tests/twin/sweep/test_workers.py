@@ -151,10 +151,11 @@ def _stop(cluster: subprocess.Popen) -> None:
 
 
 def test_a_workers_memory_stays_flat_over_200_samples(tmp_path: Path) -> None:
-    """200 samples of 0.1 s of the ∞ scenario on one worker: its peak RSS (the summary's column) after the
-    200th sample is within 10 % of its peak after the 20th."""
-    vary = ("robots.leader.hardware.mass_kg=uniform(10.5,12.5)", "mocap.pos_noise_std_m=uniform(0,0.004)")
-    args = SweepArgs("ch3_sim1_infinity", vary, 200, seed=5, duration_s=0.1, out=tmp_path, workers=1)
+    """200 samples of 0.1 s of ``openloop_step`` (the cheapest run: ~0.3 s a sample, a minute in all) on one
+    worker: its peak RSS (the summary's column) after the 200th sample is within 10 % of its peak after the
+    20th."""
+    vary = ("robots.*.hardware.mass_kg=uniform(10.5,12.5)", "robots.*.hardware.battery_v=uniform(11.4,12.6)")
+    args = SweepArgs("openloop_step", vary, 200, seed=5, duration_s=0.1, out=tmp_path, workers=1)
     rows = run_sweep(args)
     by_count = {r["worker.samples"]: r["worker.peak_rss_mib"] for r in rows}
     assert sorted(by_count) == list(range(1, 201)) and all(r["error"] is None for r in rows)
