@@ -26,6 +26,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from twin import progress as progress_output
+from twin.progress import Progress
 from twin.real import cli as real_cli
 from twin.scenario import SCENARIO_DIR, ScenarioError, list_scenarios, load_scenario
 from twin.scenario.files import CAMPAIGN_DIR
@@ -90,6 +92,10 @@ def _parser() -> argparse.ArgumentParser:
     real_cli.add_commands(sub)
     bench = sub.add_parser("bench", help="performance figures: a table on stdout, JSON to --out")
     bench.add_argument("--out", type=Path, default=Path("bench.json"))
+    for name in ("run", "render", "sweep", "serve", "bench", "identify", "gap"):
+        sub.choices[name].add_argument(
+            "--verbose", action="store_true", help="show the libraries' own output (e.g. solver iteration tables)"
+        )
     return p
 
 
@@ -188,19 +194,14 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             check_samples(design, raw, path)
             print(f"{scn.id}: {args.samples} samples, every one a valid scenario")
             return EXIT_OK
-        bar = _progress(f"sweep {scn.id}", float(args.samples))
-        done = [0]
-
-        def progress(n: int, total: int) -> None:
-            if bar is not None:
-                bar.update(n - done[0])
-            done[0] = n
-
-        rows = run_sweep(sweep, progress)
+        progress = Progress(f"sweep {scn.id}")
+        with progress.phase("samples", float(args.samples), "samples") as bar:
+            rows = run_sweep(sweep, lambda done, _total: bar.set(done))
     except ScenarioError as e:
         print(f"error: {e}", file=sys.stderr)
         return EXIT_INVALID
-    figures = write_report(rows, sweep.campaign(), list(scn.acceptance), args.out / "report.html")
+    with progress.phase("report"):
+        figures = write_report(rows, sweep.campaign(), list(scn.acceptance), args.out / "report.html")
     low, high = figures["pass_rate_ci95"]
     ran, errors = figures["ran"], figures["errors"]
     verdict = (
@@ -344,9 +345,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
             return EXIT_FAILED
     status = EXIT_OK
     for scn, path in loaded:
-        progress = _progress(scn.id, scn.duration_s)
         try:
-            outcome = run_scenario(scn, path, args.out, progress, video=args.video, plots=args.plots)
+            outcome = run_scenario(scn, path, args.out, Progress(scn.id), video=args.video, plots=args.plots)
         except ScenarioError as e:  # a plug-in controller that cannot be built: nothing was written
             print(f"error: {e}", file=sys.stderr)
             status = max(status, EXIT_INVALID)
@@ -355,9 +355,6 @@ def _cmd_run(args: argparse.Namespace) -> int:
             print(f"error: {scn.id}: {e}", file=sys.stderr)
             status = EXIT_FAILED
             continue
-        finally:
-            if progress is not None:
-                progress.close()
         m = outcome.metrics
         summary = ", ".join(f"{k}={_fmt(m[k])}" for k in _SUMMARY_KEYS if k in m)
         print(f"{scn.id}: {m['status']} → {outcome.run_dir}  ({summary})")
@@ -370,20 +367,6 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 def _fmt(v: object) -> str:
     return f"{v:.4g}" if isinstance(v, float) else str(v)
-
-
-def _progress(label: str, total_s: float):  # noqa: ANN202 - tqdm or None
-    if not sys.stderr.isatty():
-        return None
-    from tqdm import tqdm
-
-    return tqdm(
-        total=total_s,
-        desc=label,
-        unit="sim s",
-        leave=False,
-        bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.0f} sim s [{elapsed}<{remaining}]",
-    )
 
 
 def _cmd_plot(run_dir: Path) -> int:
@@ -408,7 +391,7 @@ def _cmd_render(args: argparse.Namespace) -> int:
         options = RenderOptions(
             camera=args.camera, size=args.size, fps=args.fps, codec=args.codec, quality=args.quality
         )
-        result = render_run(args.run_dir, options, args.out)
+        result = render_run(args.run_dir, options, args.out, progress=args.run_dir.name)
     except RenderInputError as e:
         print(f"error: {e}", file=sys.stderr)
         return EXIT_INVALID
@@ -425,7 +408,7 @@ def _cmd_render(args: argparse.Namespace) -> int:
 def _cmd_bench(out: Path) -> int:
     from twin.bench import run_bench
 
-    results = run_bench()
+    results = run_bench(progress=Progress("bench"))
     out.write_text(json.dumps(results, indent=2, sort_keys=True) + "\n")
     print(f"JSON written to {out}")
     return EXIT_OK
@@ -433,6 +416,7 @@ def _cmd_bench(out: Path) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    progress_output.VERBOSE = bool(getattr(args, "verbose", False))
     if args.command == "list":
         return _cmd_list(args.campaigns)
     if args.command == "show":

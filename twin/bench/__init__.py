@@ -76,6 +76,7 @@ from twin.bench.sweep import sweep_figures
 from twin.outputs.runlog import table_columns
 from twin.outputs.video.render import measure_fps
 from twin.physics.scene import build_scene, compile_model
+from twin.progress import Progress, phase
 from twin.run.runner import run_scenario
 from twin.scenario import load_scenario
 
@@ -105,27 +106,36 @@ def _process_s(scenario: str, out: Path) -> float:
     return time.perf_counter() - start
 
 
-def run_bench(repeats: int = 3) -> dict[str, Any]:
-    """Run every benchmark; print a table and return the figures as a flat dict."""
+def run_bench(repeats: int = 3, progress: Progress | None = None) -> dict[str, Any]:
+    """Run every benchmark; print a table and return the figures as a flat dict (each section a phase of
+    ``progress``)."""
     scenario = "ch3_sim1_infinity"
     loops, bares, kin, solve, processes = [], [], [], [], []
     with tempfile.TemporaryDirectory() as tmp:
-        for _ in range(repeats):
-            scn, path = load_scenario(scenario)
-            outcome = run_scenario(scn, path, Path(tmp))
-            loops.append(outcome.metrics["wall_s"])
-            solve = [outcome.metrics["mpc_solve_us_median"], outcome.metrics["mpc_solve_us_p99"]]
-            bares.append(_bare_mj_step_s(scenario, outcome.run_dir))
-            scn_k, _ = load_scenario(scenario, {"plant": "kinematic"})
-            kin.append(run_scenario(scn_k, path, Path(tmp)).metrics["wall_s"])
-            processes.append(_process_s(scenario, Path(tmp) / "process"))
+        with phase(progress, "loop", repeats, "repeats") as bar:
+            for _ in range(repeats):
+                scn, path = load_scenario(scenario)
+                outcome = run_scenario(scn, path, Path(tmp))
+                loops.append(outcome.metrics["wall_s"])
+                solve = [outcome.metrics["mpc_solve_us_median"], outcome.metrics["mpc_solve_us_p99"]]
+                bares.append(_bare_mj_step_s(scenario, outcome.run_dir))
+                scn_k, _ = load_scenario(scenario, {"plant": "kinematic"})
+                kin.append(run_scenario(scn_k, path, Path(tmp)).metrics["wall_s"])
+                processes.append(_process_s(scenario, Path(tmp) / "process"))
+                bar.update()
         duration = scn.duration_s
-        video = measure_fps(outcome.run_dir)
-        controllers = controller_figures(Path(tmp), repeats)
-        pso = pso_figures(Path(tmp))
-        sweep = sweep_figures(Path(tmp))
-        scale = scale_figures(Path(tmp))
-        batch = batch_figures(Path(tmp))
+        with phase(progress, "video"):
+            video = measure_fps(outcome.run_dir)
+        with phase(progress, "controllers"):
+            controllers = controller_figures(Path(tmp), repeats)
+        with phase(progress, "pso"):
+            pso = pso_figures(Path(tmp))
+        with phase(progress, "sweep"):
+            sweep = sweep_figures(Path(tmp))
+        with phase(progress, "scale"):
+            scale = scale_figures(Path(tmp))
+        with phase(progress, "batch"):
+            batch = batch_figures(Path(tmp))
     loop_s, bare_s, kin_s = float(np.median(loops)), float(np.median(bares)), float(np.median(kin))
     results: dict[str, Any] = {
         "ch3_sim1_infinity_rtf": duration / loop_s,

@@ -15,6 +15,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from twin.progress import Progress, quiet
+
 EXIT_OK, EXIT_INVALID = 0, 2
 
 
@@ -183,7 +185,8 @@ def _cmd_identify(args: argparse.Namespace) -> int:
             if args.report is not None:
                 args.report.mkdir(parents=True, exist_ok=True)
             report = None if args.report is None else args.report / f"{robot}.html"
-            results[robot] = identify(args.runs, robot, list(args.params or DEFAULT_PARAMS), report)
+            with Progress(robot).phase("identify"), quiet():
+                results[robot] = identify(args.runs, robot, list(args.params or DEFAULT_PARAMS), report)
     except IdentifyError as e:
         print(f"error: {e}", file=sys.stderr)
         return EXIT_INVALID
@@ -218,7 +221,8 @@ def _cmd_gap(args: argparse.Namespace) -> int:
 
     try:
         scenario_path(args.scenario)
-        gap = gap_report(args.real_run, args.scenario, args.out)
+        with Progress(args.real_run.name).phase("gap: nominal runs, identification, calibrated runs"), quiet():
+            gap = gap_report(args.real_run, args.scenario, args.out)
     except (IdentifyError, ScenarioError) as e:
         print(f"error: {e}", file=sys.stderr)
         return EXIT_INVALID

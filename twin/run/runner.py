@@ -37,6 +37,7 @@ from twin.physics.plant import KinematicPlant, MujocoPlant, Plant
 from twin.physics.rangefinder import RangeFinder
 from twin.physics.scene import build_scene, compile_model, save_scene
 from twin.physics.validator import VALIDATOR_EVENTS, RunValidator
+from twin.progress import Progress, phase
 from twin.run.chain import LoopIO, RobotChain
 from twin.run.guard import GuardedStation
 from twin.run.loop import MultiRateLoop
@@ -138,7 +139,7 @@ def run_scenario(
     scn: Scenario,
     scenario_file: Path,
     out_root: Path,
-    progress: Any = None,
+    progress: Progress | None = None,
     video: bool = False,
     station_hook: StationHook | None = None,
     plots: bool = True,
@@ -203,7 +204,7 @@ def run_scenario(
         log,
         scn.timing.control_period_s,
         scn.duration_s,
-        progress,
+        None,  # the progress bar: the "simulate" phase's, below
         rangefinder,
         executive,
         validator,
@@ -213,7 +214,9 @@ def run_scenario(
         aerial,
     )
     try:
-        result = loop.run()
+        with phase(progress, "simulate", scn.duration_s, "sim s") as bar:
+            loop.progress = bar
+            result = loop.run()
     finally:
         if aerial is not None:
             aerial.close()
@@ -243,11 +246,33 @@ def run_scenario(
         metrics["control_step_us_median"] = float(np.median(result.step_us))
         metrics["control_step_us_max"] = float(np.max(result.step_us))
     metrics["control_overruns"] = result.overruns
+    with phase(progress, "metrics"):
+        metrics.update(_metrics(scn, run_dir, trajectories))
+    if metrics["status"] == "ok" and any(metrics[kind] for kind in VALIDATOR_EVENTS):
+        metrics["status"] = "invalid"  # the run finished, but what it shows is not physics
+    if scn.acceptance:
+        metrics.update(acceptance(metrics, scn.acceptance))
+    (run_dir / "metrics.json").write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
+    if plots:  # imported here: matplotlib, OpenCV and the renderer cost seconds a run without them never needs
+        from twin.outputs.plots.figures import make_plots
+
+        with phase(progress, "plots"):
+            make_plots(run_dir, scn, trajectories)
+    if video:
+        from twin.outputs.video.render import RenderOptions, render_run
+
+        render_run(run_dir, RenderOptions(), progress=None if progress is None else progress.label)
+    return RunOutcome(run_dir, metrics)
+
+
+def _metrics(scn: Scenario, run_dir: Path, trajectories: dict[str, Any]) -> dict[str, Any]:
+    """The metrics computed from the run's logs (``twin.outputs.metrics``; the fire mission's too)."""
     formations = {
         r.name: (r.controller.leader, r.controller.distance_m, math.radians(r.controller.angle_deg))
         for r in scn.robots
         if isinstance(r.controller, FormationCfg)
     }
+    metrics: dict[str, Any] = {}
     metrics.update(
         compute_metrics(
             run_dir,
@@ -265,17 +290,4 @@ def run_scenario(
         from twin.physics.fire import fire_of
 
         metrics.update(fire_metrics(run_dir, scn, fire_of(scn)))
-    if metrics["status"] == "ok" and any(metrics[kind] for kind in VALIDATOR_EVENTS):
-        metrics["status"] = "invalid"  # the run finished, but what it shows is not physics
-    if scn.acceptance:
-        metrics.update(acceptance(metrics, scn.acceptance))
-    (run_dir / "metrics.json").write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
-    if plots:  # imported here: matplotlib, OpenCV and the renderer cost seconds a run without them never needs
-        from twin.outputs.plots.figures import make_plots
-
-        make_plots(run_dir, scn, trajectories)
-    if video:
-        from twin.outputs.video.render import render_run
-
-        render_run(run_dir)
-    return RunOutcome(run_dir, metrics)
+    return metrics

@@ -66,11 +66,14 @@ def imported(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 @pytest.mark.parametrize("seed", [TUNED_SEED, UNTUNED_SEED])
 def test_identification_recovers_the_hidden_hardware_and_closes_the_gap(
-    seed: int, imported: Path, tmp_path: Path
+    seed: int, imported: Path, tmp_path: Path, capsys: pytest.CaptureFixture
 ) -> None:
     take = imported if seed == TUNED_SEED else _import_take(tmp_path, seed)
     cal = tmp_path / "calibration.yaml"
+    capsys.readouterr()
     assert main(["identify", str(take), "--out", str(cal)]) == EXIT_OK
+    shown = capsys.readouterr()  # the identify phase's line; no solver iteration table without --verbose
+    assert "nfev" not in shown.out and "Iteration" not in shown.out and "leader: identify in" in shown.err
     res = yaml.safe_load(cal.read_text())["robots"]["leader"]
     for key, truth in TRUE.items():
         f = res["fitted"][key]

@@ -50,6 +50,7 @@ from twin.outputs.video.overlay import (
 )
 from twin.outputs.video.replay import MAX_SEGMENTS, RenderInputError, Replay
 from twin.physics.scene import OBSTACLE_PREFIX
+from twin.progress import Progress, phase
 
 __all__ = [
     "GLBackendError",
@@ -156,12 +157,15 @@ def check_render_input(run_dir: Path, options: RenderOptions) -> None:
             )
 
 
-def render_run(run_dir: Path, options: RenderOptions = RenderOptions(), out: Path | None = None) -> RenderResult:
-    """Render the run in ``run_dir`` (finished or killed) into ``out`` (default ``run_dir/video.mp4``)."""
+def render_run(
+    run_dir: Path, options: RenderOptions = RenderOptions(), out: Path | None = None, progress: str | None = None
+) -> RenderResult:
+    """Render the run in ``run_dir`` (finished or killed) into ``out`` (default ``run_dir/video.mp4``); with
+    ``progress`` (a label), its phases (video frames, encode) are shown on stderr (``twin.progress``)."""
     run_dir = Path(run_dir)
     check_render_input(run_dir, options)
     out = Path(out) if out is not None else run_dir / "video.mp4"
-    payload = {"run_dir": str(run_dir), "options": asdict(options), "out": str(out)}
+    payload = {"run_dir": str(run_dir), "options": asdict(options), "out": str(out), "progress": progress}
     result = _run_worker("render", payload, f"rendering {run_dir}")
     return RenderResult(Path(result["path"]), result["frames"], result["wall_s"], result["backend"])
 
@@ -325,10 +329,19 @@ class FrameSource:
 def _render_task(p: dict[str, Any]) -> dict[str, Any]:
     options, out = RenderOptions(**p["options"]), Path(p["out"])
     start = time.perf_counter()
+    progress = Progress(p["progress"]) if p.get("progress") else None
     with FrameSource(Path(p["run_dir"]), options) as src:
-        with VideoEncoder(out, options.width, options.height, options.fps, options.codec) as enc:
-            for img in src.frames():
-                enc.write(img)
+        enc = VideoEncoder(out, options.width, options.height, options.fps, options.codec)
+        try:
+            with phase(progress, "video frames", len(src), "frames") as bar:
+                for img in src.frames():
+                    enc.write(img)
+                    bar.update()
+        except BaseException:
+            enc.abort()
+            raise
+        with phase(progress, "encode"):
+            enc.close()
     return {
         "path": str(out),
         "frames": enc.frames,
