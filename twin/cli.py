@@ -26,8 +26,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from twin import progress as progress_output
-from twin.progress import Progress
+from twin.outputs import progress as progress_output
+from twin.outputs.progress import Progress
 from twin.real import cli as real_cli
 from twin.scenario import SCENARIO_DIR, ScenarioError, list_scenarios, load_scenario
 from twin.scenario.files import CAMPAIGN_DIR
@@ -92,7 +92,7 @@ def _parser() -> argparse.ArgumentParser:
     real_cli.add_commands(sub)
     bench = sub.add_parser("bench", help="performance figures: a table on stdout, JSON to --out")
     bench.add_argument("--out", type=Path, default=Path("bench.json"))
-    for name in ("run", "render", "sweep", "serve", "bench", "identify", "gap"):
+    for name in ("run", "render", "sweep", "bench", "identify", "gap"):
         sub.choices[name].add_argument(
             "--verbose", action="store_true", help="show the libraries' own output (e.g. solver iteration tables)"
         )

@@ -73,10 +73,10 @@ from twin.bench.controllers import controller_figures
 from twin.bench.pso import pso_figures
 from twin.bench.scale import scale_figures
 from twin.bench.sweep import sweep_figures
+from twin.outputs.progress import Progress, phase
 from twin.outputs.runlog import table_columns
 from twin.outputs.video.render import measure_fps
 from twin.physics.scene import build_scene, compile_model
-from twin.progress import Progress, phase
 from twin.run.runner import run_scenario
 from twin.scenario import load_scenario
 

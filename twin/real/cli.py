@@ -15,7 +15,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from twin.progress import Progress, quiet
+from twin.outputs.progress import Progress, quiet
 
 EXIT_OK, EXIT_INVALID = 0, 2
 

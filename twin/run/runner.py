@@ -31,13 +31,13 @@ from twin.lab.radio import RadioLink
 from twin.lab.rng import component_rng
 from twin.lab.sensor_faults import RobotFaults, SensorFault
 from twin.outputs.metrics import acceptance, compute_metrics
+from twin.outputs.progress import Progress, phase
 from twin.outputs.runlog import FRAME_COLUMNS, RunLog
 from twin.physics.contacts import overlaps
 from twin.physics.plant import KinematicPlant, MujocoPlant, Plant
 from twin.physics.rangefinder import RangeFinder
 from twin.physics.scene import build_scene, compile_model, save_scene
 from twin.physics.validator import VALIDATOR_EVENTS, RunValidator
-from twin.progress import Progress, phase
 from twin.run.chain import LoopIO, RobotChain
 from twin.run.guard import GuardedStation
 from twin.run.loop import MultiRateLoop

@@ -25,6 +25,7 @@ worker count (machine keys aside: ``twin.outputs.metrics.is_timing_key``).
 from __future__ import annotations
 
 import json
+import logging
 import os
 import sys
 import traceback
@@ -36,6 +37,7 @@ from typing import Any, Literal
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from twin.outputs import progress as progress_output
 from twin.scenario import ScenarioError, scenario_dict, scenario_path
 from twin.sweep.checks import check_samples
 from twin.sweep.design import Design, Sampler, make_design
@@ -213,6 +215,8 @@ def _run_ray(todo: list[Task], args: SweepArgs) -> Generator[dict[str, Any], Non
         from ray.exceptions import RayError
     except ImportError as e:
         raise ScenarioError("--backend ray: Ray is not installed (pip install -e '.[ray]')") from e
+    if not progress_output.VERBOSE:  # Ray's own INFO lines (Ray Client's kwargs, the cluster it started)
+        logging.getLogger("ray").setLevel(logging.WARNING)
     started = not ray.is_initialized()
     if started:
         if args.address is None:  # a local cluster for this campaign, on the loopback address

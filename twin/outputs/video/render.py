@@ -29,6 +29,7 @@ import yaml
 
 from controllers.numerics import TIME_TOL_S
 from twin.outputs.fire.video import FireScene
+from twin.outputs.progress import Progress, phase
 from twin.outputs.video.cameras import CameraTrack, chase_camera, team_camera
 from twin.outputs.video.encoding import CODECS, VideoEncoder
 from twin.outputs.video.gl import GLBackendError, RenderError, gl_backend, worker_env
@@ -50,7 +51,6 @@ from twin.outputs.video.overlay import (
 )
 from twin.outputs.video.replay import MAX_SEGMENTS, RenderInputError, Replay
 from twin.physics.scene import OBSTACLE_PREFIX
-from twin.progress import Progress, phase
 
 __all__ = [
     "GLBackendError",
@@ -161,7 +161,7 @@ def render_run(
     run_dir: Path, options: RenderOptions = RenderOptions(), out: Path | None = None, progress: str | None = None
 ) -> RenderResult:
     """Render the run in ``run_dir`` (finished or killed) into ``out`` (default ``run_dir/video.mp4``); with
-    ``progress`` (a label), its phases (video frames, encode) are shown on stderr (``twin.progress``)."""
+    ``progress`` (a label), its phases (video frames, encode) are shown on stderr (``twin.outputs.progress``)."""
     run_dir = Path(run_dir)
     check_render_input(run_dir, options)
     out = Path(out) if out is not None else run_dir / "video.mp4"

@@ -1,4 +1,4 @@
-"""Progress that tells the truth (``twin.progress``): a line per phase on stderr without a terminal (what
+"""Progress that tells the truth (``twin.outputs.progress``): a line per phase on stderr without a terminal (what
 ``twin run`` writes), bars that never run past their total on one, and library output hidden unless
 ``--verbose``."""
 
@@ -11,9 +11,9 @@ from pathlib import Path
 
 import pytest
 
-from twin import progress as progress_module
 from twin.cli import EXIT_OK, main
-from twin.progress import Progress, quiet
+from twin.outputs import progress as progress_module
+from twin.outputs.progress import Progress, quiet
 
 
 def test_twin_run_without_a_terminal_writes_a_line_per_phase(tmp_path: Path, capsys) -> None:
