@@ -189,9 +189,9 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     )
     try:
         scn, _ = load_scenario(args.scenario)
+        path, raw, design = campaign_design(sweep)
+        check_samples(design, raw, path)  # before any progress is shown: bad input is one line
         if args.check:
-            path, raw, design = campaign_design(sweep)
-            check_samples(design, raw, path)
             print(f"{scn.id}: {args.samples} samples, every one a valid scenario")
             return EXIT_OK
         progress = Progress(f"sweep {scn.id}")

@@ -29,6 +29,7 @@ import logging
 import os
 import sys
 import traceback
+import warnings
 from collections.abc import Callable, Generator
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -215,8 +216,9 @@ def _run_ray(todo: list[Task], args: SweepArgs) -> Generator[dict[str, Any], Non
         from ray.exceptions import RayError
     except ImportError as e:
         raise ScenarioError("--backend ray: Ray is not installed (pip install -e '.[ray]')") from e
-    if not progress_output.VERBOSE:  # Ray's own INFO lines (Ray Client's kwargs, the cluster it started)
+    if not progress_output.VERBOSE:  # Ray's own INFO lines and warnings (what its error then says again)
         logging.getLogger("ray").setLevel(logging.WARNING)
+        warnings.filterwarnings("ignore", category=UserWarning, module=r"ray\.")
     started = not ray.is_initialized()
     if started:
         if args.address is None:  # a local cluster for this campaign, on the loopback address

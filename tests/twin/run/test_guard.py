@@ -6,6 +6,7 @@ likewise; and in ``twin sweep`` such a sample is an error, neither a pass nor a 
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import pyarrow.parquet as pq
@@ -46,8 +47,10 @@ def test_a_plugin_that_breaks_any_contract_method_fails_the_run(tmp_path: Path, 
     assert metrics["status"] == "failed" and metrics["failure_source"] == "station"
     truth = table_columns(run_dir, "truth", "f1")["t"]
     assert truth.max() >= event["t"] - 0.011  # the logs up to the failure were flushed
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and f"at fault in {method}" in err[0] and "Traceback" not in err[0]
+    err = capsys.readouterr().err
+    errors = [line for line in err.splitlines() if line.startswith("error:")]  # the rest: a line per phase
+    assert len(errors) == 1 and f"at fault in {method}" in errors[0] and "Traceback" not in err
+    assert re.search(r"probe_station: simulate 0\.3(5)?/0\.6 sim s in", err)  # the phase says how far it got
 
 
 def test_a_shipped_follower_that_raises_in_on_team_message_fails_the_run(tmp_path: Path) -> None:
