@@ -119,21 +119,24 @@ def test_a_campaign_joins_a_ray_cluster_through_ray_client_and_outlives_a_killed
     ]
     temp = tempfile.mkdtemp(prefix="ray", dir="/tmp")  # short: Ray's socket paths must fit 107 bytes
     head += ["--num-cpus=2", "--include-dashboard=false", "--disable-usage-stats", f"--temp-dir={temp}"]
-    cluster = subprocess.Popen(
-        [*head, *ports], start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE
-    )
+    said = Path(temp) / "ray_start.log"
+    with open(said, "w") as log:
+        cluster = subprocess.Popen([*head, *ports], start_new_session=True, stdout=log, stderr=subprocess.STDOUT)
     try:
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline and cluster.poll() is None:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and cluster.poll() is None and "Ray runtime started" not in said.read_text():
+            time.sleep(0.2)
+        for attempt in range(2):  # a cluster just started may not take its first client yet (a loaded machine)
+            joined = tmp_path / f"joined{attempt}"
+            proc = _sweep(joined, "--backend", "ray", "--address", f"ray://127.0.0.1:{client}")
             try:
-                socket.create_connection(("127.0.0.1", client), 0.5).close()
-                break
-            except OSError:
-                time.sleep(0.2)
-        joined = tmp_path / "joined"
-        proc = _sweep(joined, "--backend", "ray", "--address", f"ray://127.0.0.1:{client}")
-        _kill_during_a_sample(joined, proc)
-        _, err = proc.communicate(timeout=300)
+                _kill_during_a_sample(joined, proc)
+            except AssertionError:
+                if proc.returncode == 2 and attempt == 0:
+                    continue
+                raise
+            _, err = proc.communicate(timeout=300)
+            break
     finally:
         _stop(cluster)
         shutil.rmtree(temp, ignore_errors=True)
