@@ -26,6 +26,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from twin.outputs import progress as progress_output
+from twin.outputs.progress import Progress
 from twin.real import cli as real_cli
 from twin.scenario import SCENARIO_DIR, ScenarioError, list_scenarios, load_scenario
 from twin.scenario.files import CAMPAIGN_DIR
@@ -90,6 +92,10 @@ def _parser() -> argparse.ArgumentParser:
     real_cli.add_commands(sub)
     bench = sub.add_parser("bench", help="performance figures: a table on stdout, JSON to --out")
     bench.add_argument("--out", type=Path, default=Path("bench.json"))
+    for name in ("run", "render", "sweep", "bench", "identify", "gap"):
+        sub.choices[name].add_argument(
+            "--verbose", action="store_true", help="show the libraries' own output (e.g. solver iteration tables)"
+        )
     return p
 
 
@@ -141,7 +147,14 @@ def _sweep_parser(sub: Any) -> None:
     s.add_argument("scenario", metavar="SCENARIO", help="scenario id (twin list) or YAML file")
     s.add_argument("--samples", type=int, required=True, metavar="N")
     s.add_argument(
-        "--vary", nargs="+", default=[], metavar="KEY=DIST", help="e.g. robots.*.hardware.mass_kg=uniform(10.3,12.5)"
+        "--vary",
+        nargs="+",
+        action="extend",
+        default=[],
+        metavar="KEY=DIST",
+        help="repeatable, the keys accumulate (each at most once): uniform(a,b), normal(mean,std), loguniform(a,b), "
+        "each with an optional step=s (a grid), or choice(v1,v2,...); e.g. robots.*.hardware.mass_kg=uniform(10.3,12.5)"
+        ", mocap.latency_s=uniform(0.005,0.02,step=0.001) (docs/sweep.md)",
     )
     s.add_argument("--seed", type=int, default=0, help="the campaign seed (samples and run seeds derive from it)")
     s.add_argument("--sampler", choices=("sobol", "lhs"), default="sobol", help="scipy.stats.qmc engine")
@@ -150,10 +163,14 @@ def _sweep_parser(sub: Any) -> None:
     s.add_argument("--backend", choices=("local", "ray"), default="local")
     s.add_argument("--address", help="Ray: the cluster to join (default: start a local one on 127.0.0.1)")
     s.add_argument("--out", type=Path, default=Path("sweep"), help="campaign folder (default sweep/)")
+    s.add_argument("--max-errors", type=int, metavar="N", help="stop once N samples errored (default: never)")
+    s.add_argument("--retries", type=int, default=2, metavar="N", help="runs again of a sample whose worker died")
+    s.add_argument("--check", action="store_true", help="validate every sample and exit, writing nothing")
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
-    from twin.sweep.campaign import SUMMARY, SweepArgs, run_sweep
+    from twin.sweep.campaign import SUMMARY, SweepArgs, campaign_design, run_sweep
+    from twin.sweep.checks import check_samples
     from twin.sweep.report import write_report
 
     sweep = SweepArgs(
@@ -167,29 +184,48 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         args.workers,
         args.backend,
         args.address,
+        args.max_errors,
+        max(0, args.retries),
     )
     try:
         scn, _ = load_scenario(args.scenario)
-        bar = _progress(f"sweep {scn.id}", float(args.samples))
-        done = [0]
-
-        def progress(n: int, total: int) -> None:
-            if bar is not None:
-                bar.update(n - done[0])
-            done[0] = n
-
-        rows = run_sweep(sweep, progress)
+        path, raw, design = campaign_design(sweep)
+        check_samples(design, raw, path)  # before any progress is shown: bad input is one line
+        if args.check:
+            print(f"{scn.id}: {args.samples} samples, every one a valid scenario")
+            return EXIT_OK
+        progress = Progress(f"sweep {scn.id}")
+        with progress.phase("samples", float(args.samples), "samples") as bar:
+            rows = run_sweep(sweep, lambda done, _total: bar.set(done))
     except ScenarioError as e:
         print(f"error: {e}", file=sys.stderr)
         return EXIT_INVALID
-    figures = write_report(rows, sweep.campaign(), list(scn.acceptance), args.out / "report.html")
+    with progress.phase("report"):
+        figures = write_report(rows, sweep.campaign(), list(scn.acceptance), args.out / "report.html")
     low, high = figures["pass_rate_ci95"]
+    ran, errors = figures["ran"], figures["errors"]
     verdict = (
-        f"passed {figures['passed']} ({figures['pass_rate']:.1%}, 95 % CI {low:.1%}–{high:.1%})"
-        if scn.acceptance
+        f"passed {figures['passed']} of the {ran} that ran ({figures['pass_rate']:.1%}, 95 % CI {low:.1%}–{high:.1%})"
+        if scn.acceptance and ran
         else "no acceptance criteria in the scenario"
+        if ran
+        else "none ran"
     )
-    print(f"{scn.id}: {figures['samples']} samples → {args.out / SUMMARY}, {args.out / 'report.html'}; {verdict}")
+    print(f"{scn.id}: {len(rows)} samples → {args.out / SUMMARY}, {args.out / 'report.html'}; {verdict}")
+    if len(rows) < args.samples:
+        left = args.samples - len(rows)
+        print(
+            f"error: {scn.id}: stopped after {errors} errors (--max-errors {args.max_errors}): {left} samples not run",
+            file=sys.stderr,
+        )
+    if errors:
+        sample, first = figures["first_errors"][0]
+        print(
+            f"error: {scn.id}: {errors} of {len(rows)} samples errored (no result, neither passed nor failed); "
+            f"sample {sample}: {first}",
+            file=sys.stderr,
+        )
+        return EXIT_FAILED
     return EXIT_OK
 
 
@@ -309,9 +345,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
             return EXIT_FAILED
     status = EXIT_OK
     for scn, path in loaded:
-        progress = _progress(scn.id, scn.duration_s)
         try:
-            outcome = run_scenario(scn, path, args.out, progress, video=args.video, plots=args.plots)
+            outcome = run_scenario(scn, path, args.out, Progress(scn.id), video=args.video, plots=args.plots)
         except ScenarioError as e:  # a plug-in controller that cannot be built: nothing was written
             print(f"error: {e}", file=sys.stderr)
             status = max(status, EXIT_INVALID)
@@ -320,9 +355,6 @@ def _cmd_run(args: argparse.Namespace) -> int:
             print(f"error: {scn.id}: {e}", file=sys.stderr)
             status = EXIT_FAILED
             continue
-        finally:
-            if progress is not None:
-                progress.close()
         m = outcome.metrics
         summary = ", ".join(f"{k}={_fmt(m[k])}" for k in _SUMMARY_KEYS if k in m)
         print(f"{scn.id}: {m['status']} → {outcome.run_dir}  ({summary})")
@@ -335,20 +367,6 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 def _fmt(v: object) -> str:
     return f"{v:.4g}" if isinstance(v, float) else str(v)
-
-
-def _progress(label: str, total_s: float):  # noqa: ANN202 - tqdm or None
-    if not sys.stderr.isatty():
-        return None
-    from tqdm import tqdm
-
-    return tqdm(
-        total=total_s,
-        desc=label,
-        unit="sim s",
-        leave=False,
-        bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.0f} sim s [{elapsed}<{remaining}]",
-    )
 
 
 def _cmd_plot(run_dir: Path) -> int:
@@ -373,7 +391,7 @@ def _cmd_render(args: argparse.Namespace) -> int:
         options = RenderOptions(
             camera=args.camera, size=args.size, fps=args.fps, codec=args.codec, quality=args.quality
         )
-        result = render_run(args.run_dir, options, args.out)
+        result = render_run(args.run_dir, options, args.out, progress=args.run_dir.name)
     except RenderInputError as e:
         print(f"error: {e}", file=sys.stderr)
         return EXIT_INVALID
@@ -390,7 +408,7 @@ def _cmd_render(args: argparse.Namespace) -> int:
 def _cmd_bench(out: Path) -> int:
     from twin.bench import run_bench
 
-    results = run_bench()
+    results = run_bench(progress=Progress("bench"))
     out.write_text(json.dumps(results, indent=2, sort_keys=True) + "\n")
     print(f"JSON written to {out}")
     return EXIT_OK
@@ -398,6 +416,7 @@ def _cmd_bench(out: Path) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    progress_output.VERBOSE = bool(getattr(args, "verbose", False))
     if args.command == "list":
         return _cmd_list(args.campaigns)
     if args.command == "show":

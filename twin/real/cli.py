@@ -16,6 +16,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from twin.outputs.progress import Progress, quiet
 from twin.real.shadow import cli as shadow_cli
 
 EXIT_OK, EXIT_INVALID = 0, 2
@@ -101,8 +102,11 @@ def _cmd_import(args: argparse.Namespace) -> int:
         if args.counts_per_rev is not None:
             options.counts_per_rev = args.counts_per_rev
         source = import_run(args.files, args.out, options)
-    except (LogFormatError, ValueError) as e:
+    except LogFormatError as e:
         print(f"error: {e}", file=sys.stderr)
+        return EXIT_INVALID
+    except Exception as e:  # a file its reader cannot make sense of (e.g. truncated or corrupted): bad input
+        print(f"error: {_culprit(e, args.files)}: cannot be imported: {_first_line(e)}", file=sys.stderr)
         return EXIT_INVALID
     for robot, p in source["poses"].items():
         print(f"{robot}: {p['frames']} frames ({p['valid']} valid) from {p['source']}")
@@ -110,6 +114,25 @@ def _cmd_import(args: argparse.Namespace) -> int:
         print(f"{src}: clock offset {off['offset_s']:+.3f} s ({off['method']})")
     print(args.out)
     return EXIT_OK
+
+
+def _culprit(e: BaseException, files: list[Path]) -> str:
+    """The file being read when ``e`` was raised (a reader's ``Path`` argument in its traceback), else all
+    the files: the importer reads every file before it writes anything."""
+    given = {f.resolve(): f for f in files}
+    found = None
+    tb = e.__traceback__
+    while tb is not None:
+        for value in tb.tb_frame.f_locals.values():
+            if isinstance(value, Path) and value.resolve() in given:
+                found = given[value.resolve()]
+        tb = tb.tb_next
+    return str(found) if found is not None else ", ".join(map(str, files))
+
+
+def _first_line(e: BaseException) -> str:
+    text = str(e).strip()
+    return f"{type(e).__name__}: {text.splitlines()[0]}" if text else type(e).__name__
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
@@ -165,7 +188,8 @@ def _cmd_identify(args: argparse.Namespace) -> int:
             if args.report is not None:
                 args.report.mkdir(parents=True, exist_ok=True)
             report = None if args.report is None else args.report / f"{robot}.html"
-            results[robot] = identify(args.runs, robot, list(args.params or DEFAULT_PARAMS), report)
+            with Progress(robot).phase("identify"), quiet():
+                results[robot] = identify(args.runs, robot, list(args.params or DEFAULT_PARAMS), report)
     except IdentifyError as e:
         print(f"error: {e}", file=sys.stderr)
         return EXIT_INVALID
@@ -200,7 +224,8 @@ def _cmd_gap(args: argparse.Namespace) -> int:
 
     try:
         scenario_path(args.scenario)
-        gap = gap_report(args.real_run, args.scenario, args.out)
+        with Progress(args.real_run.name).phase("gap: nominal runs, identification, calibrated runs"), quiet():
+            gap = gap_report(args.real_run, args.scenario, args.out)
     except (IdentifyError, ScenarioError) as e:
         print(f"error: {e}", file=sys.stderr)
         return EXIT_INVALID

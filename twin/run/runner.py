@@ -31,6 +31,7 @@ from twin.lab.radio import RadioLink
 from twin.lab.rng import component_rng
 from twin.lab.sensor_faults import RobotFaults, SensorFault
 from twin.outputs.metrics import acceptance, compute_metrics
+from twin.outputs.progress import Progress, phase
 from twin.outputs.runlog import FRAME_COLUMNS, RunLog
 from twin.physics.contacts import overlaps
 from twin.physics.plant import KinematicPlant, MujocoPlant, Plant
@@ -38,6 +39,7 @@ from twin.physics.rangefinder import RangeFinder
 from twin.physics.scene import build_scene, compile_model, save_scene
 from twin.physics.validator import VALIDATOR_EVENTS, RunValidator
 from twin.run.chain import LoopIO, RobotChain
+from twin.run.guard import GuardedStation
 from twin.run.loop import MultiRateLoop
 from twin.run.stations import make_contact_watch, make_executive, make_station, trajectory_of
 from twin.scenario import FormationCfg, PythonCfg, RobotCfg, Scenario, ScenarioError
@@ -137,7 +139,7 @@ def run_scenario(
     scn: Scenario,
     scenario_file: Path,
     out_root: Path,
-    progress: Any = None,
+    progress: Progress | None = None,
     video: bool = False,
     station_hook: StationHook | None = None,
     plots: bool = True,
@@ -164,7 +166,7 @@ def run_scenario(
     chains = [
         RobotChain(
             name=r.name,
-            station=built[r.name],
+            station=GuardedStation(r.name, built[r.name], lambda: plant.time),
             radio=RadioLink(scn.radio_params(), component_rng(scn.seed, f"radio/{r.name}")),
             driver=motor_driver(scn, r.name),
             encoders=Encoders(EncoderParams(counts_per_rev=hw[r.name].encoder_counts_per_rev)),
@@ -202,7 +204,7 @@ def run_scenario(
         log,
         scn.timing.control_period_s,
         scn.duration_s,
-        progress,
+        None,  # the progress bar: the "simulate" phase's, below
         rangefinder,
         executive,
         validator,
@@ -212,7 +214,9 @@ def run_scenario(
         aerial,
     )
     try:
-        result = loop.run()
+        with phase(progress, "simulate", scn.duration_s, "sim s") as bar:
+            loop.progress = bar
+            result = loop.run()
     finally:
         if aerial is not None:
             aerial.close()
@@ -230,7 +234,7 @@ def run_scenario(
         "mujoco_warnings": int(getattr(plant, "warnings", 0)),
     }
     if result.failed:
-        metrics["failure"] = result.failed
+        metrics["failure"], metrics["failure_source"] = result.failed, result.failure_source
     if result.solve_us:  # wall-clock timings live in metrics.json only, so the logs stay deterministic
         metrics["mpc_solve_us_median"] = float(np.median(result.solve_us))
         metrics["mpc_solve_us_p99"] = float(np.percentile(result.solve_us, 99))
@@ -242,11 +246,33 @@ def run_scenario(
         metrics["control_step_us_median"] = float(np.median(result.step_us))
         metrics["control_step_us_max"] = float(np.max(result.step_us))
     metrics["control_overruns"] = result.overruns
+    with phase(progress, "metrics"):
+        metrics.update(_metrics(scn, run_dir, trajectories))
+    if metrics["status"] == "ok" and any(metrics[kind] for kind in VALIDATOR_EVENTS):
+        metrics["status"] = "invalid"  # the run finished, but what it shows is not physics
+    if scn.acceptance:
+        metrics.update(acceptance(metrics, scn.acceptance))
+    (run_dir / "metrics.json").write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
+    if plots:  # imported here: matplotlib, OpenCV and the renderer cost seconds a run without them never needs
+        from twin.outputs.plots.figures import make_plots
+
+        with phase(progress, "plots"):
+            make_plots(run_dir, scn, trajectories)
+    if video:
+        from twin.outputs.video.render import RenderOptions, render_run
+
+        render_run(run_dir, RenderOptions(), progress=None if progress is None else progress.label)
+    return RunOutcome(run_dir, metrics)
+
+
+def _metrics(scn: Scenario, run_dir: Path, trajectories: dict[str, Any]) -> dict[str, Any]:
+    """The metrics computed from the run's logs (``twin.outputs.metrics``; the fire mission's too)."""
     formations = {
         r.name: (r.controller.leader, r.controller.distance_m, math.radians(r.controller.angle_deg))
         for r in scn.robots
         if isinstance(r.controller, FormationCfg)
     }
+    metrics: dict[str, Any] = {}
     metrics.update(
         compute_metrics(
             run_dir,
@@ -264,17 +290,4 @@ def run_scenario(
         from twin.physics.fire import fire_of
 
         metrics.update(fire_metrics(run_dir, scn, fire_of(scn)))
-    if metrics["status"] == "ok" and any(metrics[kind] for kind in VALIDATOR_EVENTS):
-        metrics["status"] = "invalid"  # the run finished, but what it shows is not physics
-    if scn.acceptance:
-        metrics.update(acceptance(metrics, scn.acceptance))
-    (run_dir / "metrics.json").write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
-    if plots:  # imported here: matplotlib, OpenCV and the renderer cost seconds a run without them never needs
-        from twin.outputs.plots.figures import make_plots
-
-        make_plots(run_dir, scn, trajectories)
-    if video:
-        from twin.outputs.video.render import render_run
-
-        render_run(run_dir)
-    return RunOutcome(run_dir, metrics)
+    return metrics
