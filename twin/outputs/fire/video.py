@@ -43,12 +43,13 @@ class FireScene:
         self._uav_qpos = [model.joint(f"{u}/root").qposadr[0] for u in uavs]
         self._trail_frames = max(1, round(TRAIL_S / (replay.t[1] - replay.t[0]))) if len(replay.t) > 1 else 1
         self.inset_camera: str | None = None
-        self._inset: mujoco.Renderer | None = None
+        self._inset: mujoco.Renderer | None = None  # made at the first frame: a scene is built without GL
+        self._inset_size = (0, 0)  # (height, width) [px]
         if aerial is not None:
             seen = next((e["uav"] for _, e in replay.events if e.get("type") == "fire_detected"), None)
             self.inset_camera = f"{seen or aerial.leader.name}/down"
             w = int(width * INSET_FRACTION) // 2 * 2
-            self._inset = mujoco.Renderer(model, int(w * 3 / 4), w)
+            self._inset_size = (int(w * 3 / 4), w)
 
     @classmethod
     def of(cls, model: mujoco.MjModel, replay: Replay, width: int) -> FireScene | None:
@@ -94,12 +95,14 @@ class FireScene:
     @property
     def inset_bottom_px(self) -> int:
         """The inset's lower edge, border included [px from the top]; 0 without an inset."""
-        return 0 if self._inset is None else 4 * BORDER_PX + self._inset.height
+        return 0 if self.inset_camera is None else 4 * BORDER_PX + self._inset_size[0]
 
     def draw_inset(self, img: np.ndarray, data: mujoco.MjData) -> None:
         """Paste the inset camera's picture, for the state in ``data``, into ``img``'s lower right corner."""
-        if self._inset is None or self.inset_camera is None:
+        if self.inset_camera is None:
             return
+        if self._inset is None:
+            self._inset = mujoco.Renderer(self.model, *self._inset_size)
         self._inset.update_scene(data, camera=self.inset_camera)
         small = self._inset.render()
         h, w = small.shape[:2]

@@ -231,8 +231,7 @@ class FrameSource:
         )
         self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = QUALITY[options.quality].shadow_map_px > 0
         self.geoms = UserGeoms(self.renderer.scene, options.height / 720)
-        keys = () if self.ghost is None else (("predicted ghost", GHOST, "box"),)
-        self.overlay = Overlay(self.replay, options.width, options.height, options.fps, keys)
+        self.overlay = _overlay(self.replay, options, self.ghost)
         self.fire = FireScene.of(self.model, self.replay, options.width)
         self.camera, self.track = self._camera(options.camera)
         self._chassis = [self.model.material(f"{name}/chassis").id for name in self.replay.robots]
@@ -242,23 +241,12 @@ class FrameSource:
 
     def _camera(self, spec: str) -> tuple[mujoco.MjvCamera, CameraTrack | None]:
         cam = mujoco.MjvCamera()
-        kind, _, robot = spec.partition(":")
-        r = self.replay
-        if kind in ("team", "top"):
-            points = np.concatenate([r.pose[:, :, :2], np.zeros((*r.pose.shape[:2], 1))], axis=2)  # on the floor
-            if self.fire is not None:  # the UAVs in the air and the fire in view too
-                points = np.concatenate([points, self.fire.framing_points()], axis=1)
-            aspect = self.options.width / self.options.height
-            panels = max(self.overlay.legend_bottom_px, 0 if self.fire is None else self.fire.inset_bottom_px)
-            fovy = float(self.model.vis.global_.fovy)
-            track = team_camera(r.t, points, fovy, aspect, top=kind == "top", reserved_top=panels / self.options.height)
-        elif kind == "chase":
-            track = chase_camera(r.t, r.pose[:, r.robots.index(robot or r.robots[0])])
-        else:
+        track = _track(spec, self.model, self.replay, self.options, self.overlay, self.fire)
+        if track is None:
             cam.type = mujoco.mjtCamera.mjCAMERA_FIXED
             cam.fixedcamid = self.model.camera(spec).id
-            return cam, None
-        cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+        else:
+            cam.type = mujoco.mjtCamera.mjCAMERA_FREE
         return cam, track
 
     def __len__(self) -> int:
@@ -336,6 +324,38 @@ class FrameSource:
 
 
 # ========================================================================================= the worker
+def camera_track(run_dir: Path, options: RenderOptions) -> CameraTrack | None:
+    """The free camera of a run's video frame by frame, as :class:`FrameSource` aims it (no GL needed: for
+    projecting points into its pictures); None for a camera of the scene."""
+    model = mujoco.MjModel.from_xml_path(str(Path(run_dir) / "scene.xml"))
+    replay = Replay.load(run_dir, model, options.fps)
+    overlay = _overlay(replay, options, Ghost.load(run_dir, replay))
+    return _track(options.camera, model, replay, options, overlay, FireScene.of(model, replay, options.width))
+
+
+def _overlay(replay: Replay, options: RenderOptions, ghost: Ghost | None) -> Overlay:
+    keys = () if ghost is None else (("predicted ghost", GHOST, "box"),)
+    return Overlay(replay, options.width, options.height, options.fps, keys)
+
+
+def _track(
+    spec: str, model: mujoco.MjModel, replay: Replay, options: RenderOptions, overlay: Overlay, fire: FireScene | None
+) -> CameraTrack | None:
+    """``team``, ``top`` and ``chase[:ROBOT]`` as free-camera tracks; None for a camera of the scene."""
+    kind, _, robot = spec.partition(":")
+    r = replay
+    if kind == "chase":
+        return chase_camera(r.t, r.pose[:, r.robots.index(robot or r.robots[0])])
+    if kind not in ("team", "top"):
+        return None
+    points = np.concatenate([r.pose[:, :, :2], np.zeros((*r.pose.shape[:2], 1))], axis=2)  # on the floor
+    if fire is not None:  # the UAVs in the air and the fire in view too
+        points = np.concatenate([points, fire.framing_points()], axis=1)
+    panels = max(overlay.legend_bottom_px, 0 if fire is None else fire.inset_bottom_px)  # kept clear
+    aspect, fovy = options.width / options.height, float(model.vis.global_.fovy)
+    return team_camera(r.t, points, fovy, aspect, top=kind == "top", reserved_top=panels / options.height)
+
+
 def _render_task(p: dict[str, Any]) -> dict[str, Any]:
     options, out = RenderOptions(**p["options"]), Path(p["out"])
     start = time.perf_counter()

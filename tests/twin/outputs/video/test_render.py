@@ -22,13 +22,19 @@ import pytest
 
 import twin.outputs.video.gl as gl
 import twin.outputs.video.overlay as overlay
-import twin.outputs.video.replay as replay
 from twin.outputs.gallery import build_gallery
 from twin.outputs.runlog import table_columns
 from twin.outputs.video.cameras import CameraTrack, critically_damped, team_camera
 from twin.outputs.video.gl import GLBackendError
 from twin.outputs.video.overlay import caption_text
-from twin.outputs.video.render import RenderInputError, RenderOptions, check_render_input, measure_fps, render_run
+from twin.outputs.video.render import (
+    RenderInputError,
+    RenderOptions,
+    camera_track,
+    check_render_input,
+    measure_fps,
+    render_run,
+)
 from twin.outputs.video.replay import frame_times
 from twin.run.runner import run_scenario
 from twin.scenario import load_scenario
@@ -138,16 +144,16 @@ def test_run_with_video_decodes_with_the_scenarios_length(cli_video: tuple[Path,
 
 
 def test_frames_show_the_robot_where_truth_says(cli_video: tuple[Path, str]) -> None:
-    """First and last frame: the leader's logged position, projected with the team camera's pose and the
-    model's fovy, falls on leader-coloured pixels; a point 1 m away does not."""
+    """First and last frame: the leader's logged position, projected with the video's team camera (the
+    render's own track, its projection from MuJoCo's documented free-camera geometry and the model's fovy),
+    falls on leader-coloured pixels; a point 1 m away does not."""
     run_dir, _ = cli_video
     frames, fps, _ = _frames(run_dir / "video.mp4")
     model = mujoco.MjModel.from_xml_path(str(run_dir / "scene.xml"))
     fovy = float(model.vis.global_.fovy)
-    truth = table_columns(run_dir, "truth", "leader")
     t = frame_times(2.0, 30)
-    xy = np.stack([np.column_stack([truth["x"], truth["y"]])[replay.latest_at(truth["t"], t)]], axis=1)
-    track = team_camera(t, xy, fovy, 1280 / 720)
+    track = camera_track(run_dir, RenderOptions())
+    assert track is not None
     for k in (0, len(frames) - 1):
         p = _truth_point(run_dir, "leader", t[k])
         px = _free_camera_pixel(track, k, fovy, p, 1280, 720)
@@ -229,7 +235,8 @@ def test_faulty_robot_is_marked_from_its_fault(tmp_path: Path, write_scenario) -
     fovy = float(mujoco.MjModel.from_xml_path(str(run_dir / "scene.xml")).vis.global_.fovy)
     t = frame_times(2.0, 5)
     q = np.array([_truth_point(run_dir, "leader", tk) for tk in t])
-    track = team_camera(t, q[:, None, :2], fovy, 640 / 480, top=True)
+    track = camera_track(run_dir, RenderOptions(camera="top", size="640x480", fps=5))
+    assert track is not None
     for k, tk in enumerate(t):
         px = _free_camera_pixel(track, k, fovy, q[k], 640, 480)
         role, other = (overlay.FAULTY, overlay.LEADER) if tk >= 1.0 else (overlay.LEADER, overlay.FAULTY)
