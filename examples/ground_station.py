@@ -98,7 +98,7 @@ def main(argv: list[str] | None = None) -> int:
     link.connect((args.host, args.robot_port or args.command_port + row))  # a closed port then raises
     try:
         steps, t, duty = 0, 0.0, (0.0, 0.0)  # the first datagram names this station the robot's peer
-        answer = _exchange(link, duty, max(0.1, deadline - time.monotonic()))
+        answer = _first_answer(link, deadline)
         if not isinstance(answer, np.ndarray):
             return _fail(f"the run never started: {answer} from the robot's port {link.getpeername()}")
         telemetry, wall0 = answer, time.monotonic()
@@ -153,6 +153,16 @@ def _exchange(link: socket.socket, duty: tuple[float, ...], timeout_s: float, ne
         return found
     except ConnectionRefusedError:
         return GONE
+
+
+def _first_answer(link: socket.socket, deadline: float) -> np.ndarray | str:
+    """The telemetry that answers the first (zero) duty. A closed port is asked again every 0.2 s until the
+    deadline: the port may belong to a program still starting (``twin shadow``'s proxy in front of it)."""
+    while True:
+        answer = _exchange(link, (0.0, 0.0), max(0.1, deadline - time.monotonic()))
+        if answer is not GONE or time.monotonic() >= deadline:
+            return answer
+        time.sleep(0.2)
 
 
 def _fail(message: str) -> int:

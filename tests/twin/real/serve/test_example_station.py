@@ -1,4 +1,4 @@
-"""The example ground station as a user runs it: README's block pasted into one shell (server in the
+"""The example ground station as a user runs it: docs/serve.md's block pasted into one shell (server in the
 background, client at once), a client that outlives its server's ``--duration``, one with no server at
 all; and a served run whose plug-in breaks the contract in each method (lock-step)."""
 
@@ -23,12 +23,11 @@ PROBE = ROOT / "tests" / "twin" / "run" / "probe_station.yaml"
 COMMAND = struct.Struct("<2d")
 
 
-def _readme_block() -> str:
-    """The shell block of README's "Your ground station against the twin", less its install line."""
-    section = (ROOT / "README.md").read_text().split("## Your ground station against the twin", 1)[1]
-    block = re.search(r"```\n(.*?)```", section, re.S)
+def _docs_block() -> str:
+    """The first shell block of docs/serve.md (the page README sends a ground station's author to)."""
+    block = re.search(r"```bash\n(.*?)```", (ROOT / "docs" / "serve.md").read_text(), re.S)
     assert block is not None
-    lines = [line for line in block.group(1).splitlines() if "pip install" not in line]
+    lines = [line for line in block.group(1).splitlines() if not line.startswith("#")]
     assert any(line.rstrip().endswith("&") for line in lines), lines  # the server in the background
     return "\n".join(lines) + "\n"
 
@@ -42,14 +41,14 @@ def _port_free(port: int) -> bool:
     return True
 
 
-def test_readmes_serve_block_pasted_into_one_shell_runs_to_the_end(tmp_path: Path) -> None:
-    """Exactly README's lines in one bash, from a folder with the checkout's ``.venv`` and ``examples``:
+def test_the_serve_pages_block_pasted_into_one_shell_runs_to_the_end(tmp_path: Path) -> None:
+    """Exactly the page's lines in one bash, from a folder with the checkout's ``.venv`` and ``examples``:
     the client starts before the server listens, retries, drives the 30 s run and ends with it."""
     if not all(_port_free(p) for p in (1510, 1511, 18000)):
         pytest.skip("the block's default ports are in use on this machine")
     (tmp_path / ".venv").symlink_to(Path(sys.prefix))
     (tmp_path / "examples").symlink_to(ROOT / "examples")
-    script = _readme_block() + 'client=$?\nwait $!\necho "exit codes: client $client, server $?"\n'
+    script = _docs_block() + 'client=$?\nwait $!\necho "exit codes: client $client, server $?"\n'
     ran = subprocess.run(["bash", "-c", script], cwd=tmp_path, capture_output=True, text=True, timeout=240)
     assert "exit codes: client 0, server 0" in ran.stdout, ran.stdout + ran.stderr
     assert re.search(r"leader: the run is over at t = 29\.95 s: 600 commands sent", ran.stderr), ran.stderr
