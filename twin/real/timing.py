@@ -38,21 +38,37 @@ def _uniform(t: np.ndarray, s: np.ndarray, dt: float) -> tuple[float, np.ndarray
     return float(grid[0]), np.interp(grid, t, s)
 
 
-DERIVATIVE_WINDOW = 21
-"""Samples of the local quadratic fit that differentiates a captured position (0.2 s at 100 Hz): a plain
-difference of 1 mm-noise positions 10 ms apart has ≈ 0.14 m/s of noise, the fit ≈ 3 mm/s."""
+DERIVATIVE_WINDOW, DERIVATIVE_ORDER = 31, 3
+"""The local cubic fit that differentiates a captured position: 31 samples (0.3 s at 100 Hz). A plain
+difference of 1 mm-noise positions 10 ms apart has ≈ 0.14 m/s of noise, this fit ≈ 5 mm/s (0.050 σ/Δt);
+its slope bias on the real throws of ``tests/data/real`` (6.4 m/s, 40 m/s²) is ≤ 0.15 %, where a
+quadratic over 21 samples (3.6 mm/s of noise) took 0.5 % (``docs/decisions.md``)."""
+GAP_PERIODS = 1.5
+"""A step longer than this many sample periods is a gap (lost frames): the fit does not reach across it."""
 
 
 def smoothed_derivative(t: np.ndarray, values: np.ndarray) -> np.ndarray:
-    """d(values)/dt along axis 0 by a Savitzky–Golay quadratic fit (samples taken as evenly spaced at their
-    median period; gaps of a few lost frames shift it by a fraction of the window)."""
+    """d(values)/dt along axis 0 by a Savitzky–Golay cubic fit over each stretch of evenly spaced
+    samples, at the stretch's own period (its median step: the frame period where ``t`` comes from frame
+    numbers); the stretches are split where a step exceeds ``GAP_PERIODS`` periods (lost frames)."""
     from scipy.signal import savgol_filter
 
+    t, values = np.asarray(t, float), np.asarray(values, float)
     n = len(t)
-    if n < 5:
-        return np.gradient(values, t, axis=0)
-    window = min(DERIVATIVE_WINDOW, n - (1 - n % 2))
-    return savgol_filter(values, window, 2, deriv=1, delta=float(np.median(np.diff(t))), axis=0)
+    if n < DERIVATIVE_ORDER + 2:
+        return np.gradient(values, t, axis=0) if n > 1 else np.zeros_like(values)
+    steps = np.diff(t)
+    cuts = np.flatnonzero(steps > GAP_PERIODS * float(np.median(steps))) + 1
+    out = np.empty_like(values)
+    for a, b in zip(np.concatenate([[0], cuts]), np.concatenate([cuts, [n]])):
+        m = b - a
+        if m < DERIVATIVE_ORDER + 2:
+            out[a:b] = np.gradient(values[a:b], t[a:b], axis=0) if m > 1 else 0.0
+            continue
+        window = min(DERIVATIVE_WINDOW, m - (1 - m % 2))
+        period = float(np.median(steps[a : b - 1]))
+        out[a:b] = savgol_filter(values[a:b], window, DERIVATIVE_ORDER, deriv=1, delta=period, axis=0)
+    return out
 
 
 def _pearson_by_lag(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
