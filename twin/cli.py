@@ -9,7 +9,8 @@
     twin render RUN_DIR [--camera team|top|chase[:ROBOT]|NAME] [--size WxH] [--fps N] [--codec C]
              [--quality standard|high] [--out FILE]
     twin serve SCENARIO [--external ROBOT ...] [--clock realtime|lockstep] [--host H] [--command-port BASE]
-               [--natnet-command-port P] [--natnet-data-port P] [--up y|z] [--allow HOST ...] [--out DIR] ...
+               [--natnet-command-port P] [--natnet-data-port P] [--up y|z] [--multicast [GROUP]]
+               [--natnet-version 4.0|4.1] [--allow HOST ...] [--out DIR] ...
     twin bench [--out FILE]
     twin import | compare | export ...   (sim-to-real: twin.real.cli)
 
@@ -122,6 +123,16 @@ def _serve_parser(sub: Any) -> None:
     s.add_argument("--natnet-command-port", type=int, default=1510, metavar="P", help="default 1510 (0: free)")
     s.add_argument("--natnet-data-port", type=int, default=1511, metavar="P", help="default 1511 (0: free)")
     s.add_argument("--up", choices=("y", "z"), default="y", help="NatNet frame: y (Motive's default) or z")
+    s.add_argument(
+        "--multicast",
+        nargs="?",
+        const="239.255.42.99",
+        metavar="GROUP",
+        help="NatNet frames to a multicast group on --host, as Motive (default group 239.255.42.99)",
+    )
+    s.add_argument(
+        "--natnet-version", choices=("4.0", "4.1"), default="4.0", help="the multicast stream's NatNet bitstream"
+    )
     s.add_argument("--allow", nargs="+", metavar="HOST", help="hosts whose commands are accepted (default: --host)")
     s.add_argument("--connect-timeout", type=float, default=60.0, metavar="S", help="wait for ground stations")
     s.add_argument("--wait", type=float, default=5.0, metavar="S", help="lockstep: wall time to wait for a command")
@@ -211,6 +222,8 @@ def _cmd_serve(args: argparse.Namespace) -> int:
         command_port_base=args.command_port,
         clock=args.clock,
         up=args.up,
+        multicast=args.multicast,
+        natnet_version=(4, int(args.natnet_version[-1])),
         allowed_hosts=tuple(args.allow or [args.host]),
         connect_timeout_s=args.connect_timeout,
         wait_s=args.wait,

@@ -54,6 +54,10 @@ class ServeOptions:
     command_port_base: int = 18000
     clock: Clock = "realtime"
     up: Up = "y"
+    multicast: str | None = None
+    """The NatNet multicast group (``None``: unicast to each client)."""
+    natnet_version: tuple[int, int] = (4, 0)
+    """The multicast stream's NatNet bitstream (unicast: each client's, by what its connect asks)."""
     allowed_hosts: tuple[str, ...] = ("127.0.0.1",)
     connect_timeout_s: float = 60.0
     wait_s: float = 5.0
@@ -82,7 +86,13 @@ class ServeIO:
         self.log: RunLog | None = None
         self.live: LiveView | None = None
         self.natnet = NatNetServer(
-            names, options.host, options.natnet_command_port, options.natnet_data_port, options.up
+            names,
+            options.host,
+            options.natnet_command_port,
+            options.natnet_data_port,
+            options.up,
+            options.multicast,
+            options.natnet_version,
         )
         self.links: dict[int, CommandLink] = {}
         try:
@@ -119,7 +129,12 @@ class ServeIO:
         """Where everything listens (printed by ``twin serve`` once bound)."""
         p = self.natnet.ports
         return {
-            "natnet": {"host": p.host, "command_port": p.command_port, "data_port": p.data_port},
+            "natnet": {"host": p.host, "command_port": p.command_port, "data_port": p.data_port}
+            | (
+                {"multicast": self.options.multicast, "version": ".".join(map(str, self.options.natnet_version))}
+                if self.options.multicast
+                else {}
+            ),
             "robots": {self.names[row]: {"host": link.host, "port": link.port} for row, link in self.links.items()},
             "clock": self.options.clock,
             **({} if self.live is None else {"foxglove": {"host": self.options.host, "port": self.live.port}}),
