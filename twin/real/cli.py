@@ -1,10 +1,10 @@
 """The sim-to-real commands of the ``twin`` command line (``docs/sim_to_real.md``):
 
 twin import FILE [FILE ...] --out RUN_DIR [--format F [F ...]] [--map ROBOT=NAME ...]
-            [--rows ROBOT.FIELD=ROW ...] [--mat-variable V] [--up y|z] [--robot NAME]
+            [--rows ROBOT.FIELD=ROW ...] [--mat-variable V] [--up y|z] [--tf-parent FRAME] [--robot NAME]
             [--clock-offset S] [--counts-per-rev N]
 twin compare REFERENCE CANDIDATE [CANDIDATE ...] --out DIR [--align se2|none] [--time-offset S]
-twin export RUN_DIR --mcap FILE
+twin export RUN_DIR [--mcap FILE] [--motive-csv FILE] [--quarc-mat FILE]
 twin identify RUN_DIR [RUN_DIR ...] --out calibration.yaml [--params KEY ...] [--robot NAME ...] [--report DIR]
 twin gap REAL_RUN --scenario ID --out DIR
 """
@@ -33,6 +33,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     )
     imp.add_argument("--mat-variable", help="QUARC MAT: the matrix to read (default: the file's only one)")
     imp.add_argument("--up", choices=["y", "z"], help="the capture's up axis (default y for Motive, else z)")
+    imp.add_argument("--tf-parent", metavar="FRAME", help="MCAP /tf: the robots' parent frame (default: theirs)")
     imp.add_argument("--robot", default="leader", help="the robot of a CSV without a robot column")
     imp.add_argument("--clock-offset", type=float, metavar="S", help="drive log time + S = capture time")
     imp.add_argument("--counts-per-rev", type=float, help="encoder counts per wheel revolution (default: nominal)")
@@ -44,9 +45,11 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     cmp.add_argument("--align", choices=["se2", "none"], default="se2", help="planar alignment (default se2)")
     cmp.add_argument("--time-offset", type=float, metavar="S", help="candidate time + S = reference time")
 
-    exp = sub.add_parser("export", help="a run as an MCAP file (Foxglove, Lichtblick, PlotJuggler)")
+    exp = sub.add_parser("export", help="a run as MCAP (Foxglove), a Motive take, a QUARC log (docs/sim_to_real.md)")
     exp.add_argument("run_dir", type=Path)
-    exp.add_argument("--mcap", type=Path, required=True, metavar="FILE", help="the MCAP file to write (new)")
+    exp.add_argument("--mcap", type=Path, metavar="FILE", help="an MCAP file for Foxglove, Lichtblick, PlotJuggler")
+    exp.add_argument("--motive-csv", type=Path, metavar="FILE", help="the motion capture as a Motive CSV take")
+    exp.add_argument("--quarc-mat", type=Path, metavar="FILE", help="the drive logs as a QUARC To Host File MAT")
 
     idf = sub.add_parser("identify", help="fit the robots' hardware values from their logs → a calibration file")
     idf.add_argument("runs", type=Path, nargs="+", metavar="RUN_DIR", help="run directories (e.g. from twin import)")
@@ -91,6 +94,7 @@ def _cmd_import(args: argparse.Namespace) -> int:
             rows=rows,
             mat_variable=args.mat_variable,
             up=args.up,
+            tf_parent=args.tf_parent,
             robot=args.robot,
             clock_offset_s=args.clock_offset,
         )
@@ -101,7 +105,8 @@ def _cmd_import(args: argparse.Namespace) -> int:
         print(f"error: {e}", file=sys.stderr)
         return EXIT_INVALID
     for robot, p in source["poses"].items():
-        print(f"{robot}: {p['frames']} frames ({p['valid']} valid) from {p['source']}")
+        clock = "" if p["clock"] in ("capture", "header stamp") else f", timed by {p['clock']}"
+        print(f"{robot}: {p['frames']} frames ({p['valid']} valid) from {p['source']}{clock}")
     for src, off in source["clock_offsets"].items():
         print(f"{src}: clock offset {off['offset_s']:+.3f} s ({off['method']})")
     print(args.out)
@@ -133,14 +138,36 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 
 def _cmd_export(args: argparse.Namespace) -> int:
+    from twin.real.lab_export import LabExportError, write_motive_csv, write_quarc_mat
     from twin.real.mcap_export import ExportError, export_mcap
 
+    outputs = [f for f in (args.mcap, args.motive_csv, args.quarc_mat) if f is not None]
+    fresh: list[Path] = []  # outputs that did not exist: removed again if the export fails
     try:
-        counts = export_mcap(args.run_dir, args.mcap)
-    except ExportError as e:
+        if not outputs:
+            raise ExportError("twin export: name a file to write (--mcap, --motive-csv or --quarc-mat)")
+        if not (args.run_dir / "mocap.parquet").is_dir():
+            raise ExportError(f"{args.run_dir}: not a run directory (no mocap.parquet)")
+        for f in outputs:
+            if f.exists():
+                raise ExportError(f"{f}: exists; choose a new file")
+        fresh = outputs
+        if args.mcap is not None:
+            counts = export_mcap(args.run_dir, args.mcap)
+            print(f"{args.mcap}: {sum(counts.values())} messages on {len(counts)} topics")
+        if args.motive_csv is not None:
+            bodies = write_motive_csv(args.run_dir, args.motive_csv)
+            maps = " ".join(f"{robot}={body}" for robot, body in bodies.items())
+            print(f"{args.motive_csv}: Motive 1.23 take of {len(bodies)} rigid bodies (twin import --map {maps})")
+        if args.quarc_mat is not None:
+            rows = write_quarc_mat(args.run_dir, args.quarc_mat)
+            spec = " ".join(f"{r}.{f}={i}" for r, fields in rows.items() for f, i in fields.items())
+            print(f"{args.quarc_mat}: QUARC matrix 'data' (twin import --rows {spec})")
+    except (ExportError, LabExportError) as e:
+        for f in fresh:
+            f.unlink(missing_ok=True)
         print(f"error: {e}", file=sys.stderr)
         return EXIT_INVALID
-    print(f"{args.mcap}: {sum(counts.values())} messages on {len(counts)} topics")
     return EXIT_OK
 
 
@@ -169,7 +196,10 @@ def _cmd_identify(args: argparse.Namespace) -> int:
     for robot, res in results.items():
         for key, f in res["fitted"].items():
             ci = f.get("ci95_segments", f["ci95"])
-            print(f"{robot}.{key} = {_show(f['value'])} ± {_show(ci)} ({f['method']})")
+            tail = "" if f["identifiable"] else f"; {f['note']}, not applied"
+            print(f"{robot}.{key} = {_show(f['value'])} ± {_show(ci)} ({f['method']}{tail})")
+        shift = res["drive_clock_shift_s"]
+        print(f"{robot}: drive log clock shift {1000 * shift['value']:+.1f} ms ({shift['method']})")
         rmse = res["segment_rmse_m"]
         print(
             f"{robot}: {res['segments']} segments replayed, position RMSE nominal {1000 * rmse['nominal']:.2f} mm, "

@@ -71,6 +71,8 @@ class ImportOptions:
     mat_variable: str | None = None
     up: Up | None = None
     """The capture frame's up axis; default Y for Motive (its default), Z for MCAP and plain CSV."""
+    tf_parent: str | None = None
+    """MCAP ``/tf``: the parent frame of the robots' transforms (default: the one they share)."""
     robot: str = "leader"
     """The robot of a plain CSV without a ``robot`` column."""
     clock_offset_s: float | None = None
@@ -104,7 +106,7 @@ def read_logs(files: list[Path], options: ImportOptions) -> tuple[list[PoseTrack
         if fmt == "motive-csv":
             poses += read_motive_csv(path, options.names, options.up or "y")
         elif fmt == "mcap":
-            poses += read_mcap_poses(path, options.names, options.up or "z")
+            poses += read_mcap_poses(path, options.names, options.up or "z", options.tf_parent)
         elif fmt == "quarc-mat":
             drives += read_quarc_mat(path, options.rows, options.mat_variable)
         else:
@@ -188,7 +190,10 @@ def import_run(files: list[Path], out: Path, options: ImportOptions) -> dict:
         "rows": options.rows,
         "up": options.up,
         "time_origin_s": t0,
-        "poses": {p.robot: {"source": p.source, "frames": len(p.t), "valid": int(p.valid.sum())} for p in poses},
+        "poses": {
+            p.robot: {"source": p.source, "frames": len(p.t), "valid": int(p.valid.sum()), "clock": p.clock}
+            for p in poses
+        },
         "drives": {d.robot: {"source": d.source, "samples": len(d.t), "fields": sorted(d.signals)} for d in drives},
         "clock_offsets": offsets,
         "truth": "the motion capture's valid frames (a real run has no ground truth)",

@@ -13,6 +13,13 @@
 - :func:`write_ros2_poses`, :func:`write_foxglove_json_poses`: MCAP pose streams, ROS 2
   ``geometry_msgs/msg/PoseStamped`` (CDR, its message definition concatenated as ``ros2 bag`` records
   it) and Foxglove ``foxglove.PoseInFrame`` in JSON, through the MCAP project's writers.
+- :func:`write_ros2_bag`: a ROS 2 bag as rosbag2's MCAP storage records it (profile ``ros2``, CDR,
+  ``ros2msg`` schemas: each definition followed by its dependencies after a line of 80 ``=`` and ``MSG:
+  pkg/Name``, ``builtin_interfaces/Time`` included, as in rosbag2's own test bag ``talker.mcap``) with
+  ``/tf`` (``tf2_msgs/msg/TFMessage``), ``nav_msgs/msg/Odometry`` and
+  ``geometry_msgs/msg/PoseWithCovarianceStamped`` topics, the fields of the ROS 2 message definitions
+  (ros2/common_interfaces @ c0c0bc5, ros2/geometry2 @ 1b005c6, ros2/rcl_interfaces' builtin_interfaces).
+  No real bag with a pose, TF or odometry topic could be found in a public repository.
 """
 
 from __future__ import annotations
@@ -182,3 +189,100 @@ def quarc_robot_matrix(run_dir: Path, robot: str) -> tuple[np.ndarray, dict[str,
     instant = ("current_left", "current_right", "wheel_speed_left", "wheel_speed_right")
     rows = [m["t"][:-1]] + [m[k][1:] for k in held] + [m[k][:-1] for k in instant]
     return np.vstack(rows), {k: i + 1 for i, k in enumerate(held + instant)}
+
+
+ROS2_MSGS = {
+    "builtin_interfaces/Time": "int32 sec\nuint32 nanosec",
+    "std_msgs/Header": "builtin_interfaces/Time stamp\nstring frame_id",
+    "geometry_msgs/Point": "float64 x\nfloat64 y\nfloat64 z",
+    "geometry_msgs/Quaternion": "float64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1",
+    "geometry_msgs/Pose": "Point position\nQuaternion orientation",
+    "geometry_msgs/Vector3": "float64 x\nfloat64 y\nfloat64 z",
+    "geometry_msgs/Transform": "Vector3 translation\nQuaternion rotation",
+    "geometry_msgs/TransformStamped": "std_msgs/Header header\nstring child_frame_id\nTransform transform",
+    "tf2_msgs/TFMessage": "geometry_msgs/TransformStamped[] transforms",
+    "geometry_msgs/PoseWithCovariance": "Pose pose\nfloat64[36] covariance",
+    "geometry_msgs/PoseWithCovarianceStamped": "std_msgs/Header header\nPoseWithCovariance pose",
+    "geometry_msgs/Twist": "Vector3  linear\nVector3  angular",
+    "geometry_msgs/TwistWithCovariance": "Twist twist\nfloat64[36] covariance",
+    "nav_msgs/Odometry": (
+        "std_msgs/Header header\nstring child_frame_id\ngeometry_msgs/PoseWithCovariance pose\n"
+        "geometry_msgs/TwistWithCovariance twist"
+    ),
+}
+DEPENDENCIES = {
+    "tf2_msgs/TFMessage": [
+        "geometry_msgs/TransformStamped",
+        "std_msgs/Header",
+        "builtin_interfaces/Time",
+        "geometry_msgs/Transform",
+        "geometry_msgs/Quaternion",
+        "geometry_msgs/Vector3",
+    ],
+    "nav_msgs/Odometry": [
+        "std_msgs/Header",
+        "builtin_interfaces/Time",
+        "geometry_msgs/PoseWithCovariance",
+        "geometry_msgs/Pose",
+        "geometry_msgs/Point",
+        "geometry_msgs/Quaternion",
+        "geometry_msgs/TwistWithCovariance",
+        "geometry_msgs/Twist",
+        "geometry_msgs/Vector3",
+    ],
+    "geometry_msgs/PoseWithCovarianceStamped": [
+        "std_msgs/Header",
+        "builtin_interfaces/Time",
+        "geometry_msgs/PoseWithCovariance",
+        "geometry_msgs/Pose",
+        "geometry_msgs/Point",
+        "geometry_msgs/Quaternion",
+    ],
+}
+
+
+def ros2_msgdef(name: str) -> str:
+    """A message's definition with its dependencies, concatenated as rosbag2 records it."""
+    return "\n".join([ROS2_MSGS[name], *(f"{_RULE}\nMSG: {d}\n{ROS2_MSGS[d]}" for d in DEPENDENCIES[name])])
+
+
+def _stamp(ns: int) -> dict:
+    return {"sec": ns // 10**9, "nanosec": ns % 10**9}
+
+
+def write_ros2_bag(
+    path: Path, tracks: dict[str, tuple[str, str, np.ndarray, np.ndarray, np.ndarray, np.ndarray]], stamped: bool = True
+) -> None:
+    """``tracks``: robot → (kind, name, t, x, y, yaw): kind ``tf`` (``name`` = its child frame under
+    ``world``, on ``/tf`` with an unmapped ``camera`` frame beside it), ``odom`` or ``pwc`` (``name`` = the
+    topic); header stamps at t [s] (zero if not ``stamped``: then only the log time, 4 ms later, says when)."""
+    with open(path, "wb") as f:
+        w = Ros2Writer(f)
+        schemas = {k: w.register_msgdef(k.replace("/", "/msg/"), ros2_msgdef(k)) for k in DEPENDENCIES}
+        events = []
+        for kind, name, t, x, y, yaw in tracks.values():
+            for ti, xi, yi, psi in zip(t, x, y, yaw):
+                events.append((int(round(ti * 1e9)), kind, name, _pose_dict(xi, yi, psi)))
+        events.sort(key=lambda e: e[0])
+        for ns, kind, name, pose in events:
+            stamp = _stamp(ns if stamped else 0)
+            header = {"stamp": stamp, "frame_id": "world"}
+            if kind == "tf":
+                tfs = []
+                for child, p in ((name, pose), ("camera", _pose_dict(0.0, 0.0, 0.0))):
+                    transform = {"translation": p["position"], "rotation": p["orientation"]}
+                    tfs.append({"header": header, "child_frame_id": child, "transform": transform})
+                w.write_message("/tf", schemas["tf2_msgs/TFMessage"], {"transforms": tfs}, log_time=ns + 4_000_000)
+                continue
+            cov = {"pose": pose, "covariance": [0.0] * 36}
+            if kind == "odom":
+                twist = {
+                    "twist": {"linear": {"x": 0.0, "y": 0.0, "z": 0.0}, "angular": {"x": 0.0, "y": 0.0, "z": 0.0}},
+                    "covariance": [0.0] * 36,
+                }
+                msg = {"header": header, "child_frame_id": "base_link", "pose": cov, "twist": twist}
+                w.write_message(name, schemas["nav_msgs/Odometry"], msg, log_time=ns + 4_000_000)
+            else:
+                msg = {"header": header, "pose": cov}
+                w.write_message(name, schemas["geometry_msgs/PoseWithCovarianceStamped"], msg, log_time=ns + 4_000_000)
+        w.finish()

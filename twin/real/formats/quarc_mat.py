@@ -1,9 +1,11 @@
 """MAT files written by QUARC's To Host File (or To File) blocks → drive tracks.
 
 Such a file holds one matrix whose row 0 is the time [s] and whose every other row is one signal, one
-column per sample (the block's "Array" layout), in MAT version 4 or 5 (``scipy.io.loadmat`` reads both;
-v7.3 is HDF5 and is refused with that advice). Which row is which is the lab model's wiring, so it is
-given: ``rows`` maps a robot to ``{field: row}``, the fields of
+column per sample (the block's "Array" layout), in MAT version 4 or 5 (``scipy.io.loadmat`` reads both)
+or 7.3, as Simulink writes large logs: an HDF5 file (``h5py``, the ``mat73`` extra) whose datasets hold
+the variables column-major, so a matrix reads transposed and is turned back (``MATLAB_class`` double or
+single; MATLAB's own ``#refs#`` and ``#subsystem#`` groups are skipped). Which row is which is the lab
+model's wiring, so it is given: ``rows`` maps a robot to ``{field: row}``, the fields of
 :data:`~twin.real.formats.tracks.DRIVE_FIELDS` (duty in [−1, 1], encoder counts, wheel speed [rad/s],
 volts [V], current [A]).
 """
@@ -24,10 +26,10 @@ def read_quarc_mat(path: Path, rows: dict[str, dict[str, int]], variable: str | 
         raise LogFormatError(path, "rows", "no mapping: say which rows hold what (--rows ROBOT.FIELD=ROW)")
     try:
         content = scipy.io.loadmat(path)
-    except NotImplementedError:
-        raise LogFormatError(path, "header", "MAT v7.3 (HDF5) is not read: save the data as v4 or v5") from None
+    except NotImplementedError:  # v7.3: HDF5
+        content = _read_v73(path)
     except (ValueError, TypeError, OSError) as e:
-        raise LogFormatError(path, "header", f"not a MAT v4/v5 file ({e})") from None
+        raise LogFormatError(path, "header", f"not a MAT v4/v5/v7.3 file ({e})") from None
     matrices = {k: v for k, v in content.items() if not k.startswith("__") and getattr(v, "ndim", 0) == 2}
     if variable is None:
         if len(matrices) != 1:
@@ -60,3 +62,24 @@ def read_quarc_mat(path: Path, rows: dict[str, dict[str, int]], variable: str | 
             signals[field] = values
         tracks.append(DriveTrack(robot, t, signals, f"{path.name}: {variable}"))
     return tracks
+
+
+def _read_v73(path: Path) -> dict[str, np.ndarray]:
+    """The numeric 2-D variables of a MAT v7.3 (HDF5) file, in MATLAB's row × column order."""
+    try:
+        import h5py
+    except ImportError:
+        raise LogFormatError(path, "header", "MAT v7.3 (HDF5) needs h5py: pip install -e '.[mat73]'") from None
+    out: dict[str, np.ndarray] = {}
+    try:
+        with h5py.File(path, "r") as f:
+            for name, item in f.items():
+                if name.startswith("#") or not isinstance(item, h5py.Dataset):
+                    continue
+                kind = item.attrs.get("MATLAB_class", b"")
+                kind = kind.decode() if isinstance(kind, bytes) else str(kind)
+                if kind in ("double", "single") and item.ndim == 2:
+                    out[name] = np.asarray(item, dtype=float).T
+    except OSError as e:
+        raise LogFormatError(path, "header", f"not a MAT v7.3 (HDF5) file ({e})") from None
+    return out

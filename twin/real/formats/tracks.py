@@ -60,6 +60,8 @@ class PoseTrack:
     valid: np.ndarray
     mean_error_m: np.ndarray
     source: str = ""
+    clock: str = "capture"
+    """What ``t`` is: the capture's own time, a message's header stamp, or its log time (a fallback)."""
 
 
 @dataclass
