@@ -4,7 +4,7 @@ twin import FILE [FILE ...] --out RUN_DIR [--format F [F ...]] [--map ROBOT=NAME
             [--rows ROBOT.FIELD=ROW ...] [--mat-variable V] [--up y|z] [--tf-parent FRAME] [--robot NAME]
             [--clock-offset S] [--counts-per-rev N]
 twin compare REFERENCE CANDIDATE [CANDIDATE ...] --out DIR [--align se2|none] [--time-offset S]
-twin export RUN_DIR [--mcap FILE] [--motive-csv FILE] [--quarc-mat FILE]
+twin export RUN_DIR [--mcap FILE] [--motive-csv FILE [--body ROBOT=NAME ...]] [--quarc-mat FILE]
 twin identify RUN_DIR [RUN_DIR ...] --out calibration.yaml [--params KEY ...] [--robot NAME ...] [--report DIR]
 twin gap REAL_RUN --scenario ID --out DIR
 """
@@ -50,6 +50,9 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     exp.add_argument("--mcap", type=Path, metavar="FILE", help="an MCAP file for Foxglove, Lichtblick, PlotJuggler")
     exp.add_argument("--motive-csv", type=Path, metavar="FILE", help="the motion capture as a Motive CSV take")
     exp.add_argument("--quarc-mat", type=Path, metavar="FILE", help="the drive logs as a QUARC To Host File MAT")
+    exp.add_argument(
+        "--body", nargs="+", default=[], metavar="ROBOT=NAME", help="Motive: a robot's rigid-body name (default ROBOT)"
+    )
 
     idf = sub.add_parser("identify", help="fit the robots' hardware values from their logs → a calibration file")
     idf.add_argument("runs", type=Path, nargs="+", metavar="RUN_DIR", help="run directories (e.g. from twin import)")
@@ -156,14 +159,14 @@ def _cmd_export(args: argparse.Namespace) -> int:
             counts = export_mcap(args.run_dir, args.mcap)
             print(f"{args.mcap}: {sum(counts.values())} messages on {len(counts)} topics")
         if args.motive_csv is not None:
-            bodies = write_motive_csv(args.run_dir, args.motive_csv)
+            bodies = write_motive_csv(args.run_dir, args.motive_csv, dict(_pairs(args.body, "--body")) or None)
             maps = " ".join(f"{robot}={body}" for robot, body in bodies.items())
             print(f"{args.motive_csv}: Motive 1.23 take of {len(bodies)} rigid bodies (twin import --map {maps})")
         if args.quarc_mat is not None:
             rows = write_quarc_mat(args.run_dir, args.quarc_mat)
             spec = " ".join(f"{r}.{f}={i}" for r, fields in rows.items() for f, i in fields.items())
             print(f"{args.quarc_mat}: QUARC matrix 'data' (twin import --rows {spec})")
-    except (ExportError, LabExportError) as e:
+    except (ExportError, LabExportError, ValueError) as e:
         for f in fresh:
             f.unlink(missing_ok=True)
         print(f"error: {e}", file=sys.stderr)

@@ -47,7 +47,10 @@ def write_motive_csv(run_dir: Path, path: Path, bodies: dict[str, str] | None = 
     """``path`` from the run's ``mocap.parquet``; ``bodies``: robot → rigid-body name (default: the robot's
     name in upper case, ``leader`` → ``LEADER``). Returns the robot → body map (``twin import --map``)."""
     robots = _robots(run_dir, "mocap")
-    bodies = bodies or {r: r.upper() for r in robots}
+    bodies = {r: r.upper() for r in robots} | (bodies or {})
+    unknown = sorted(set(bodies) - set(robots))
+    if unknown:
+        raise LabExportError(f"{run_dir}: --body: {unknown[0]!r} is not a robot of the run ({robots})")
     cols = {r: table_columns(run_dir, "mocap", r) for r in robots if r in bodies}
     t = next(iter(cols.values()))["t_capture"]
     steps = np.diff(t)
@@ -115,5 +118,5 @@ def write_quarc_mat(run_dir: Path, path: Path) -> dict[str, dict[str, int]]:
         first = sum(len(b) for b in blocks)
         rows[robot] = {f: first + j for j, f in enumerate(fields)}
         blocks.append(matrix[1:])
-    scipy.io.savemat(path, {"data": np.vstack(blocks)}, format="5")
+    scipy.io.savemat(path, {"data": np.vstack(blocks)}, format="5", do_compression=True)
     return rows

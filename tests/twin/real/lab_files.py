@@ -210,6 +210,14 @@ ROS2_MSGS = {
         "geometry_msgs/TwistWithCovariance twist"
     ),
 }
+_POSE_WITH_COVARIANCE = [
+    "std_msgs/Header",
+    "builtin_interfaces/Time",
+    "geometry_msgs/PoseWithCovariance",
+    "geometry_msgs/Pose",
+    "geometry_msgs/Point",
+    "geometry_msgs/Quaternion",
+]
 DEPENDENCIES = {
     "tf2_msgs/TFMessage": [
         "geometry_msgs/TransformStamped",
@@ -220,24 +228,12 @@ DEPENDENCIES = {
         "geometry_msgs/Vector3",
     ],
     "nav_msgs/Odometry": [
-        "std_msgs/Header",
-        "builtin_interfaces/Time",
-        "geometry_msgs/PoseWithCovariance",
-        "geometry_msgs/Pose",
-        "geometry_msgs/Point",
-        "geometry_msgs/Quaternion",
+        *_POSE_WITH_COVARIANCE,
         "geometry_msgs/TwistWithCovariance",
         "geometry_msgs/Twist",
         "geometry_msgs/Vector3",
     ],
-    "geometry_msgs/PoseWithCovarianceStamped": [
-        "std_msgs/Header",
-        "builtin_interfaces/Time",
-        "geometry_msgs/PoseWithCovariance",
-        "geometry_msgs/Pose",
-        "geometry_msgs/Point",
-        "geometry_msgs/Quaternion",
-    ],
+    "geometry_msgs/PoseWithCovarianceStamped": _POSE_WITH_COVARIANCE,
 }
 
 

@@ -94,3 +94,18 @@ def test_an_export_that_cannot_be_written_exits_2_and_writes_nothing(
     assert "not a run directory" in capsys.readouterr().err and not (tmp_path / "a.csv").exists()
     assert main(["export", str(run120)]) == EXIT_INVALID
     assert "name a file to write" in capsys.readouterr().err
+
+
+def test_the_sample_in_examples_imports_as_the_sim_to_real_commands_give_it(tmp_path: Path) -> None:
+    """``examples/lab/`` (``tools/make_lab_sample.py``): the import line of docs/sim_to_real.md, as pasted."""
+    rows = [f"leader.{f}={i + 1}" for i, f in enumerate(("duty_left", "duty_right", "volts_left", "volts_right"))]
+    rows += [f"leader.{f}={i + 5}" for i, f in enumerate(("current_left", "current_right"))]
+    rows += [f"leader.{f}={i + 7}" for i, f in enumerate(("wheel_speed_left", "wheel_speed_right"))]
+    lab = Path("examples/lab")
+    out = tmp_path / "take1"
+    args = ["import", str(lab / "take.csv"), str(lab / "robot.mat"), "--map", "leader=QGV1", "--out", str(out)]
+    assert main([*args, "--rows", *rows]) == EXIT_OK
+    mocap, motors = table_columns(out, "mocap", "leader"), table_columns(out, "motors", "leader")
+    assert len(mocap["t"]) == 3000 and mocap["valid"].mean() > 0.95 and np.isfinite(motors["volts_left"][1:]).all()
+    offset = yaml.safe_load((out / "source.json").read_text())["clock_offsets"]["robot.mat: data"]
+    assert offset["method"] == "cross-correlation" and abs(offset["offset_s"]) < 0.05
