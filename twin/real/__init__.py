@@ -6,5 +6,7 @@
   QUARC MAT, plain CSV, MCAP);
 - ``compare``: the gap between two runs (``twin compare``: time offset, planar alignment, trajectory
   errors, path shape, drive residuals, per phase);
-- ``mcap_export``: a run written as an MCAP file for Foxglove, Lichtblick and PlotJuggler (``twin export``).
+- ``mcap_export``: a run written as an MCAP file for Foxglove, Lichtblick and PlotJuggler (``twin export``);
+- ``lab_export``: a run written as the lab logs it, a Motive take and a QUARC MAT file (``twin export``);
+- ``identify``: the robot's hardware fitted from its logs (``twin identify``).
 """

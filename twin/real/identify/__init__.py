@@ -24,7 +24,14 @@ import yaml
 from twin.outputs.runlog import table_columns
 from twin.real.identify.prefit import drive_prefit
 from twin.real.identify.segments import IdentifyError, robot_model, run_segments
-from twin.real.identify.whole_robot import FITTED, fit_whole_robot, model_clock_offset, segment_rmse_m, with_values
+from twin.real.identify.whole_robot import (
+    FITTED,
+    SHIFT,
+    fit_whole_robot,
+    model_clock_offset,
+    segment_rmse_m,
+    with_values,
+)
 from twin.scenario import HardwareCfg
 
 PREFIT = ("battery_v", "battery_internal_resistance_ohm", "motor_resistance_ohm", "motor_torque_constant_nm_per_a")
@@ -33,6 +40,17 @@ FOLDED = {
     "gear_efficiency": "the twin's drive carries η only as R/η: fit motor_resistance_ohm "
     "(written with gear_efficiency 1)"
 }
+
+NOT_IDENTIFIABLE_RANGE = 0.25
+"""A whole-robot value whose 95 % half-width exceeds this fraction of its search range is not identifiable."""
+NOT_IDENTIFIABLE_RELATIVE = 0.5
+"""A drive pre-fit value whose 95 % half-width exceeds this fraction of itself is not identifiable."""
+EXCITATION = {
+    "mass_kg": "openloop_step (hard accelerations: mass is seen only while the speed changes)",
+    "battery_internal_resistance_ohm": "openloop_step (large currents: the sag is R_int times them)",
+    "wheel_coulomb_friction_nm": "openloop_step (slow driving and stops: friction shows where the torque is small)",
+}
+"""What a value needs to be seen, for the note of one the logs did not pin down."""
 
 __all__ = ["DEFAULT_PARAMS", "IdentifyError", "identify", "write_calibration"]
 
@@ -67,18 +85,35 @@ def identify(runs: list[Path], robot: str, params: list[str], report: Path | Non
         | ({"gear_efficiency": 1.0} if "motor_resistance_ohm" in fitted else {})
     )
     model = robot_model(base)
-    segments = [s for r in runs for s in run_segments(r, robot, model)]
-    shift = model_clock_offset(segments, base)  # the drive log onto the capture's clock, through the model
-    segments = [s for r in runs for s in run_segments(r, robot, model, drive_shift_s=shift)]
+    first = {r: run_segments(r, robot, model) for r in runs}
+    # a first estimate of what remains of the drive log's clock offset, through the nominal-mass model
+    shift0 = model_clock_offset([s for v in first.values() for s in v], base)
+    shift: dict[str, object] = {"value": shift0, "method": "model replay"}
+    starts = {r: [s.t0 for s in v] for r, v in first.items()}
+
+    def segments_at(c: float) -> list:
+        return [s for r in runs for s in run_segments(r, robot, model, drive_shift_s=c, starts=starts[r])]
+
     whole = [k for k in params if k in FITTED]
-    whole_fit = fit_whole_robot(segments, base, whole, report) if whole else {}
+    whole_fit = fit_whole_robot(segments_at, shift0, base, whole, report) if whole else {}
+    if whole_fit:
+        fitted_shift = whole_fit.pop(SHIFT)
+        shift0 = fitted_shift["value"]
+        shift = {**fitted_shift, "method": "mujoco.sysid (whole robot), fitted with the values"}
     for k, w in whole_fit.items():
         fitted[k] = {**w, "method": "mujoco.sysid (whole robot)"}
-    calibrated = with_values(base, {k: w["value"] for k, w in whole_fit.items()})
+    for k, f in fitted.items():
+        _judge_identifiable(k, f)
+    applied = {k: w["value"] for k, w in whole_fit.items() if fitted[k]["identifiable"]}
+    calibrated = with_values(base, applied)
     hardware = {
         k: list(v) if isinstance(v := getattr(calibrated, k), tuple) else v
-        for k in (*fitted, *(("gear_efficiency",) if "motor_resistance_ohm" in fitted else ()))
+        for k in (
+            *(k for k in fitted if fitted[k]["identifiable"]),
+            *(("gear_efficiency",) if "motor_resistance_ohm" in fitted else ()),
+        )
     }
+    segments = segments_at(shift0)
     rmse = {"nominal": segment_rmse_m(segments, HardwareCfg()), "calibrated": segment_rmse_m(segments, calibrated)}
     return {
         "hardware": hardware,
@@ -88,6 +123,22 @@ def identify(runs: list[Path], robot: str, params: list[str], report: Path | Non
         "drive_clock_shift_s": shift,
         "runs": [str(r) for r in runs],
     }
+
+
+def _judge_identifiable(key: str, f: dict) -> None:
+    """Mark ``f`` identifiable or not: a whole-robot value whose interval spans more than
+    ``NOT_IDENTIFIABLE_RANGE`` of its search range, or a drive value whose interval exceeds
+    ``NOT_IDENTIFIABLE_RELATIVE`` of itself, was not pinned down by the logs; it is reported with the
+    excitation it needs and not applied."""
+    ci = np.atleast_1d(f.get("ci95_segments", f["ci95"]))
+    if key in FITTED:
+        lo, hi = FITTED[key]
+        loose = bool(np.any(~np.isfinite(ci) | (ci > NOT_IDENTIFIABLE_RANGE * (hi - lo))))
+    else:
+        loose = bool(np.any(~np.isfinite(ci) | (ci > NOT_IDENTIFIABLE_RELATIVE * np.abs(np.atleast_1d(f["value"])))))
+    f["identifiable"] = not loose
+    if loose:
+        f["note"] = f"not identifiable from this run: excite it with {EXCITATION.get(key, 'openloop_step')}"
 
 
 def write_calibration(path: Path, results: dict[str, dict]) -> None:

@@ -10,6 +10,9 @@ from the parameter covariance s²(AᵀA)⁻¹ and Student's t:
   resolution and through the deadband, ``MotorDriver.applied_duty``) → the open-circuit voltage E [V] and
   internal resistance R_int [Ω], from samples with |d| > ``MIN_DUTY``.
 
+To the armature's interval is added half the spread of the fit over a skew of ``TIMING_S`` between the
+logged currents and wheel speeds (the pairing of samples is known only to that).
+
 Each volts sample is what was held over the period ending at it (the twin's convention,
 ``twin.real.importer.HELD_OUTPUTS``), and only periods without a new command in them count. The armature
 fit takes currents and speeds at the period's midpoint; the battery fit takes the currents at its start,
@@ -34,6 +37,15 @@ from scipy import stats
 from controllers.qgv import GEAR_RATIO, WHEELS
 from twin.lab.motor_driver import MotorDriver, MotorDriverParams
 
+RELATIVE_FLOOR = 1e-9
+"""The narrowest half-width a fitted value gets, relative to itself: an exact fit (the twin's own logged
+volts are the driver's model without a sensor's noise) is still only as exact as float64 rounding
+(11.199999999999998 for 11.2 V)."""
+TIMING_S = 0.001
+"""How well the logged currents' timing against the logged wheel speeds' is known [s]: the armature fit is
+repeated with the speeds moved by ± this, and its spread is added to the interval (the twin's current
+follows the wheel speed of one 1 ms physics step earlier: 0.75–1.5 % on R/η, measured on seeds 11, 23,
+37, 53 and 1999; a real logger's sampling has its own such skew)."""
 MIN_DUTY = 0.15
 MIN_WHEEL_SPEED = 0.5
 """[rad/s]: slower samples carry little back-EMF information."""
@@ -54,7 +66,7 @@ def _ols(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     dof = max(len(b) - a.shape[1], 1)
     s2 = float(np.sum((b - a @ coef) ** 2)) / dof
     cov = s2 * np.linalg.inv(a.T @ a)
-    return coef, stats.t.ppf(0.975, dof) * np.sqrt(np.diag(cov))
+    return coef, np.maximum(stats.t.ppf(0.975, dof) * np.sqrt(np.diag(cov)), RELATIVE_FLOOR * np.abs(coef))
 
 
 def _mid(x: np.ndarray) -> np.ndarray:
@@ -81,9 +93,15 @@ def drive_prefit(
     steady = np.logical_and.reduce([motors[f"duty_{w}"][1:] == motors[f"duty_{w}"][:-1] for w in WHEELS])
     out: dict[str, DriveFit] = {}
     res, kt, res_ci, kt_ci, counts = [], [], [], [], []
+    period = float(np.nanmedian(np.diff(motors["t"]))) if "t" in motors else 0.01
     for w in WHEELS:
         ok = steady & np.isfinite(v[w]) & np.isfinite(i[w]) & np.isfinite(om[w]) & (np.abs(om[w]) > MIN_WHEEL_SPEED)
         coef, ci = _ols(np.column_stack([i[w][ok], gear_ratio * om[w][ok]]), v[w][ok])
+        rate = np.diff(motors[f"wheel_speed_{w}"]) / period  # dω/dt over each period
+        for skew in (-TIMING_S, TIMING_S):
+            moved = om[w] + skew * rate
+            alt, _ = _ols(np.column_stack([i[w][ok], gear_ratio * moved[ok]]), v[w][ok])
+            ci = ci + np.abs(alt - coef) / 2
         res.append(float(coef[0]))
         kt.append(float(coef[1]))
         res_ci.append(float(ci[0]))

@@ -1,11 +1,12 @@
 """Short stretches of a run that a model of one robot replays from the measured state (``twin identify``).
 
 A free robot's open-loop rollout drifts (a heading error grows into a position error without bound), so the
-fit and its figure of merit use segments of ``SEGMENT_S``, each started from what was measured at its
-first valid capture frame: the pose from the motion capture (a local quadratic fit over ``START_WINDOW``
-frames), the body's velocity from the wheel speeds through eq. 2.6 (v = r(ω_l + ω_r)/2,
-ω = r(ω_r − ω_l)/2h; differentiating the capture's noisy positions would be worse), the caster swivelled
-to trail that motion and its wheel rolling with it, the armature currents as logged. The motors are
+fit and its figure of merit use segments of ``SEGMENT_S`` (after ``WARM_S`` not compared), each started
+from what was measured at its first valid capture frame: the pose from the motion capture (a local
+quadratic fit over ``START_WINDOW`` frames), the body's velocity from the wheel speeds through eq. 2.6
+(v = r(ω_l + ω_r)/2, ω = r(ω_r − ω_l)/2h; differentiating the capture's noisy positions would be
+worse), the caster swivelled to trail that motion and its wheel rolling with it, the armature currents
+as logged. The motors are
 driven with what the robot held: the logged terminal volts (``motors.parquet``, each the value over the
 period that ends at its sample) as a zero-order hold, never interpolated; the measured poses are the
 valid capture frames inside the segment.
@@ -29,6 +30,11 @@ from twin.scenario import HardwareCfg
 SEGMENT_S = 2.0
 """Length of a replayed segment [s]: long enough for mass and friction to move the robot measurably (at
 0.2 m/s, 0.4 m), short enough that an initial heading error of 0.01 rad costs < 4 mm."""
+WARM_S = 0.2
+"""The first stretch of each replayed segment that is not compared with the capture [s]: the replay starts
+with its tyres' contacts unloaded, and their creep builds up in its first milliseconds; from a segment's
+first frame on, that lag cost ~0.3 kg of mass bias on ``ch3_exp1_infinity`` (half as much once left out,
+``docs/decisions.md``)."""
 CASTER_WHEEL_RADIUS_M = 0.03
 START_WINDOW = 21
 """Capture frames (0.2 s at 100 Hz) of the start pose's quadratic fit."""
@@ -92,10 +98,16 @@ def initial_state(model: mujoco.MjModel, pose: tuple[float, float, float], wheel
 
 
 def run_segments(
-    run_dir: Path, robot: str, model: mujoco.MjModel, segment_s: float = SEGMENT_S, drive_shift_s: float = 0.0
+    run_dir: Path,
+    robot: str,
+    model: mujoco.MjModel,
+    segment_s: float = SEGMENT_S,
+    drive_shift_s: float = 0.0,
+    starts: list[float] | None = None,
 ) -> list[Segment]:
     """Back-to-back segments of ``robot``'s log (from its second second on; the robot must be moving), the
-    drive log's times moved by ``drive_shift_s`` onto the capture's clock."""
+    drive log's times moved by ``drive_shift_s`` onto the capture's clock; ``starts``: the segments' start
+    times [s] instead (the same segments whatever the shift, as a fit of the shift needs)."""
     mocap, motors = table_columns(run_dir, "mocap", robot), table_columns(run_dir, "motors", robot)
     need = ("volts_left", "volts_right", "current_left", "current_right", "wheel_speed_left", "wheel_speed_right")
     if not mocap or not motors or any(not np.isfinite(motors.get(k, [np.nan])).any() for k in need):
@@ -113,17 +125,20 @@ def run_segments(
     th, volts = tm[keep], np.column_stack([motors["volts_left"][keep], motors["volts_right"][keep]])
     duty = np.column_stack([motors["duty_left"][keep], motors["duty_right"][keep]])
     out = []
-    for start in np.arange(max(t[0], th[0]) + 1.0, min(t[-1], th[-1]) - segment_s, segment_s):
+    grid = np.arange(max(t[0], th[0]) + 1.0, min(t[-1], th[-1]) - segment_s, segment_s) if starts is None else starts
+    for start in grid:
+        if start + WARM_S + segment_s > min(t[-1], th[-1]):
+            continue
         i = int(np.searchsorted(t, start))
         t0 = float(t[i])
         wheels = np.array([np.interp(t0, tm, motors[f"wheel_speed_{s}"]) for s in ("left", "right")])
-        if np.hypot(*wheels) < 0.5:  # standing: nothing to learn
+        if starts is None and np.hypot(*wheels) < 0.5:  # standing: nothing to learn
             continue
         act = np.array([np.interp(t0, tm, motors[f"current_{s}"]) for s in ("left", "right")])
         pose = (float(smooth[0][i]), float(smooth[1][i]), float(smooth[2][i]))
         qpos, qvel, act = initial_state(model, pose, wheels, act)
-        sel = (t > t0) & (t <= t0 + segment_s)
-        inside = (th > t0) & (th <= t0 + segment_s + 0.05)
+        sel = (t > t0 + WARM_S) & (t <= t0 + WARM_S + segment_s)
+        inside = (th > t0) & (th <= t0 + WARM_S + segment_s + 0.05)
         out.append(
             Segment(
                 str(run_dir),

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import importlib
 import math
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any, TypedDict
 
@@ -71,10 +72,38 @@ def _yaw(quat: np.ndarray) -> np.ndarray:
     return 2.0 * np.arctan2(quat[:, 3], quat[:, 0])
 
 
+SHIFT = "drive_clock_shift_s"
+"""The drive log's clock against the capture's [s], fitted with the hardware values: a drive log late by
+c looks like a heavier robot (both delay the response to the volts), so fixing c first biases the mass
+by what c's estimate got wrong and hides that uncertainty from the mass's interval."""
+SHIFT_RANGE_S = 0.03
+"""How far the fit may move the shift from the model's first estimate (``model_clock_offset``) [s]."""
+STEP: dict[str, float] = {
+    "mass_kg": 0.05,
+    "wheel_coulomb_friction_nm": 0.002,
+    "wheel_viscous_friction_nm_s": 0.002,
+    "tyre_friction": 0.02,
+    "caster_swivel_damping_nm_s": 0.005,
+    SHIFT: 0.002,
+}
+"""Central-difference steps of the Jacobian (HardwareCfg's units; s). A replayed segment's cost is rough
+in the values at small scales (contact events come and go: ±1 % of a segment's cost per 0.01 kg of mass
+on ``ch3_exp1_infinity``, ``docs/decisions.md``): scipy's default step (1e-8 relative) measured that
+roughness instead of the trend, stalled the solver away from the optimum and gave intervals 10⁵ times too
+narrow. These steps are a few times the roughness's scale and well inside the cost's curvature; the shift
+moves the zero-order hold's edges by whole 1 ms physics steps, so its step is two of them."""
+
+
 def fit_whole_robot(
-    segments: list[Segment], base: HardwareCfg, keys: list[str], report: Path | None = None
+    segments_at: Callable[[float], list[Segment]],
+    shift0: float,
+    base: HardwareCfg,
+    keys: list[str],
+    report: Path | None = None,
 ) -> dict[str, WholeFit]:
-    """``{key: {value, ci95, ci95_segments, nominal}}`` for ``keys`` (of ``FITTED``), from ``base``'s values."""
+    """``{key: {value, ci95, ci95_segments, nominal}}`` for ``keys`` (of ``FITTED``) and the drive clock
+    shift ``SHIFT``, from ``base``'s values and ``shift0``; ``segments_at(c)``: the segments with the drive
+    log moved by c [s] onto the capture's clock."""
     sysid = mujoco_sysid()
     model0 = robot_model(base)
     params = sysid.ParameterDict()
@@ -83,18 +112,17 @@ def fit_whole_robot(
         start = getattr(base, key)
         start = float(start[0] if isinstance(start, tuple) else start)
         params.add(sysid.Parameter(key, nominal=start, min_value=lo, max_value=hi))
+    params.add(
+        sysid.Parameter(SHIFT, nominal=shift0, min_value=shift0 - SHIFT_RANGE_S, max_value=shift0 + SHIFT_RANGE_S)
+    )
     params.move_off_bounds()  # a value that starts at its bound (a friction of 0) can stall the solver there
-    dt = model0.opt.timestep
-    states, controls, sensors = [], [], []
-    for s in segments:
-        states.append(sysid.create_initial_state(model0, s.qpos, s.qvel, s.act))
-        steps = np.arange(int(round(s.t_meas[-1] / dt)) + 1) * dt
-        controls.append(sysid.TimeSeries(steps, held(s.t_held, s.volts, steps + dt / 2)))
-        half = np.column_stack([np.cos(s.yaw / 2), np.zeros((len(s.yaw), 2)), np.sin(s.yaw / 2)])
-        data = np.column_stack([s.xy, np.full(len(s.yaw), model0.qpos0[2]), half])
-        sensors.append(sysid.TimeSeries.from_names(s.t_meas, data, model0))
-    names = [f"{Path(s.run).name}@{s.t0:.2f}s" for s in segments]
-    sequences = sysid.ModelSequences("qgv", robot_spec(base), names, states, controls, sensors)
+    names = [*keys, SHIFT]
+    cache: dict[float, Any] = {}
+
+    def sequences(shift: float) -> Any:
+        if round(shift, 9) not in cache:
+            cache[round(shift, 9)] = _sequences(sysid, segments_at(shift), model0, base)
+        return cache[round(shift, 9)]
 
     def build(p: Any, _spec: mujoco.MjSpec) -> mujoco.MjModel:
         return robot_model(with_values(base, {k: float(p[k].value[0]) for k in keys}))
@@ -105,15 +133,29 @@ def fit_whole_robot(
         dyaw = np.angle(np.exp(1j * (_yaw(meas.data[:, 3:7]) - _yaw(p.data[:, 3:7])))) / SIGMA_YAW_RAD
         return np.column_stack([dxy, dyaw]), p, sysid.TimeSeries(meas.times, meas.data, p.signal_mapping)
 
-    fn = sysid.build_residual_fn(models_sequences=[sequences], build_model=build, modify_residual=residual)
-    opt, result = sysid.optimize(initial_params=params, residual_fn=fn, optimizer="scipy", verbose=False)
+    inner = sysid.build_residual_fn(build_model=build, modify_residual=residual)
+
+    def fn(x: np.ndarray, p: Any, **kw: Any) -> Any:
+        return inner(x, p, models_sequences=[sequences(float(x[-1]))], **kw)
+
+    steps = np.array([STEP[k] for k in names])
+    x0 = params.as_vector()
+    opt, result = sysid.optimize(
+        initial_params=params,
+        residual_fn=fn,
+        optimizer="scipy",
+        verbose=False,
+        jac="3-point",
+        diff_step=steps / np.maximum(1.0, np.abs(x0)),
+        x_scale=steps,
+    )
     r, _, _ = fn(opt.as_vector(), opt)
-    _, ci = sysid.calculate_intervals([np.ravel(x) for x in r], result.jac)
     flat = [np.ravel(x) for x in r]
+    _, ci = sysid.calculate_intervals(flat, result.jac)
     ci_segments = segment_intervals(flat, np.asarray(result.jac))
     if report is not None:
         rep = sysid.default_report(
-            [sequences],
+            [sequences(float(opt[SHIFT].value[0]))],
             params,
             opt,
             fn,
@@ -130,8 +172,24 @@ def fit_whole_robot(
             "ci95_segments": float(ci_segments[k]),
             "nominal": float(params[key].nominal[0]),
         }
-        for k, key in enumerate(keys)
+        for k, key in enumerate(names)
     }
+
+
+def _sequences(sysid: Any, segments: list[Segment], model0: mujoco.MjModel, base: HardwareCfg) -> Any:
+    """The segments as sysid's measured rollouts: initial states, the held volts at every physics step
+    (a zero-order hold), the capture's positions and headings."""
+    dt = model0.opt.timestep
+    states, controls, sensors = [], [], []
+    for s in segments:
+        states.append(sysid.create_initial_state(model0, s.qpos, s.qvel, s.act))
+        steps = np.arange(int(round(s.t_meas[-1] / dt)) + 1) * dt
+        controls.append(sysid.TimeSeries(steps, held(s.t_held, s.volts, steps + dt / 2)))
+        half = np.column_stack([np.cos(s.yaw / 2), np.zeros((len(s.yaw), 2)), np.sin(s.yaw / 2)])
+        data = np.column_stack([s.xy, np.full(len(s.yaw), model0.qpos0[2]), half])
+        sensors.append(sysid.TimeSeries.from_names(s.t_meas, data, model0))
+    names = [f"{Path(s.run).name}@{s.t0:.2f}s" for s in segments]
+    return sysid.ModelSequences("qgv", robot_spec(base), names, states, controls, sensors)
 
 
 def segment_intervals(residuals: list[np.ndarray], jac: np.ndarray) -> np.ndarray:
@@ -183,7 +241,10 @@ def model_clock_offset(segments: list[Segment], hardware: HardwareCfg) -> float:
 
 
 def replay(segments: list[Segment], hardware: HardwareCfg, drive: str) -> list[np.ndarray]:
-    """Each segment's replayed positions (n × 2) [m] at its measured frames."""
+    """Each segment's replayed positions (n × 2) [m] at its measured frames: driven by the held duty through
+    the twin's driver, sampled at each 10 ms period's middle as the twin's loop does (``"duty"``), or by
+    the logged volts held at every physics step as the fit holds them (``"volts"``: sampled once a period
+    they would move by a whole period as a clock shift crosses a period's middle)."""
     from twin.lab.motor_driver import MotorDriver, MotorDriverParams
 
     model = robot_model(hardware)
@@ -203,14 +264,17 @@ def replay(segments: list[Segment], hardware: HardwareCfg, drive: str) -> list[n
         mujoco.mj_forward(model, data)
         n = int(math.ceil(s.t_meas[-1] / period))
         t_exp, xy = np.arange(1, n + 1) * period, np.zeros((n, 2))
+        dt = model.opt.timestep
+        step_volts = held(s.t_held, s.volts, (np.arange(n * substeps) + 0.5) * dt) if drive == "volts" else None
         for k in range(n):
-            mid = np.array([(k + 0.5) * period])
-            if drive == "duty":
-                volts = driver.volts(held(s.t_held, s.duty, mid)[0], k * period, data.act[act])
+            if step_volts is None:
+                mid = np.array([(k + 0.5) * period])
+                data.ctrl[act] = driver.volts(held(s.t_held, s.duty, mid)[0], k * period, data.act[act])
+                mujoco.mj_step(model, data, nstep=substeps)
             else:
-                volts = held(s.t_held, s.volts, mid)[0]
-            data.ctrl[act] = volts
-            mujoco.mj_step(model, data, nstep=substeps)
+                for j in range(k * substeps, (k + 1) * substeps):
+                    data.ctrl[act] = step_volts[j]
+                    mujoco.mj_step(model, data)
             xy[k] = data.xpos[model.body("robot/base").id][:2]
         out.append(np.column_stack([np.interp(s.t_meas, t_exp, xy[:, j]) for j in (0, 1)]))
     return out
