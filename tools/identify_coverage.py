@@ -77,11 +77,13 @@ def one_robot(seed: int, duration: float, work: Path, capture_hz: float = 100.0)
     out = {"seed": seed, "hidden": hw, "values": {}, "segments": res["segments"]}
     for key, f in res["fitted"].items():
         truth, value = np.atleast_1d(hw[key]), np.atleast_1d(f["value"])
-        ci = np.atleast_1d(f.get("ci95_segments", f["ci95"]))
+        ci = np.atleast_1d(f["ci95_total"])
+        stat = np.atleast_1d(f.get("ci95_segments", f["ci95"]))
         out["values"][key] = {
             "truth": truth.tolist(),
             "value": value.tolist(),
             "ci95": ci.tolist(),
+            "ci95_statistical": stat.tolist(),
             "covered": (np.abs(value - truth) <= ci).tolist(),
             "identifiable": bool(f["identifiable"]),
         }
@@ -93,19 +95,23 @@ def one_robot(seed: int, duration: float, work: Path, capture_hz: float = 100.0)
 def summary(results: list[dict]) -> list[dict]:
     rows = []
     for key in results[0]["values"]:
-        err, ci, cov, ident = [], [], [], []
+        err, ci, stat, cov, ident = [], [], [], [], []
         for r in results:
             v = r["values"][key]
             err += list(np.subtract(v["value"], v["truth"]))
             ci += v["ci95"]
+            stat += v.get("ci95_statistical", v["ci95"])
             cov += v["covered"]
             ident += [v["identifiable"]] * len(v["value"])
-        err_a, ci_a, cov_a = np.array(err), np.array(ci), np.array(cov)
+        err_a, ci_a, cov_a, stat_a = np.array(err), np.array(ci), np.array(cov), np.array(stat)
+        ratio = np.abs(err_a) / np.maximum(stat_a, 1e-300)
         rows.append(
             {
                 "value": key,
                 "n": len(err),
                 "coverage": float(cov_a.mean()),
+                "coverage_statistical": float(np.mean(ratio <= 1.0)),
+                "error_over_statistical_p95": float(np.percentile(ratio, 95)),
                 "bias": float(err_a.mean()),
                 "bias_se": float(err_a.std(ddof=1) / np.sqrt(len(err))) if len(err) > 1 else float("nan"),
                 "rms_error": float(np.sqrt(np.mean(err_a**2))),
@@ -122,13 +128,15 @@ def write_markdown(path: Path, rows: list[dict], results: list[dict], args: argp
         f"{args.duration:g} s with the lab's sensors; per value: how often its 95 % interval holds the truth, the "
         "mean error (± its standard error), the RMS error and the mean half-width.",
         "",
-        "| value | n | coverage of the 95 % interval | bias ± s.e. | RMS error | mean half-width | not identifiable |",
-        "|---|---|---|---|---|---|---|",
+        "| value | n | coverage of the 95 % interval | (statistical alone) | bias ± s.e. | RMS error | mean half-width "
+        "| 95th pct of error / statistical | not identifiable |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         lines.append(
-            f"| {r['value']} | {r['n']} | {100 * r['coverage']:.0f} % | {r['bias']:+.4g} ± {r['bias_se']:.2g} | "
-            f"{r['rms_error']:.4g} | {r['mean_ci95']:.4g} | {r['not_identifiable']} |"
+            f"| {r['value']} | {r['n']} | {100 * r['coverage']:.0f} % | {100 * r['coverage_statistical']:.0f} % | "
+            f"{r['bias']:+.4g} ± {r['bias_se']:.2g} | {r['rms_error']:.4g} | {r['mean_ci95']:.4g} | "
+            f"{r['error_over_statistical_p95']:.3g} | {r['not_identifiable']} |"
         )
     path.write_text("\n".join(lines) + "\n")
 

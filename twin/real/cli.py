@@ -198,7 +198,7 @@ def _cmd_identify(args: argparse.Namespace) -> int:
     write_calibration(args.out, results)
     for robot, res in results.items():
         for key, f in res["fitted"].items():
-            ci = f.get("ci95_segments", f["ci95"])
+            ci = f["ci95_total"]
             tail = "" if f["identifiable"] else f"; {f['note']}, not applied"
             print(f"{robot}.{key} = {_show(f['value'])} ± {_show(ci)} ({f['method']}{tail})")
         shift = res["drive_clock_shift_s"]

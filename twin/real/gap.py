@@ -91,7 +91,7 @@ def _html(path: Path, gap: dict) -> None:
         parts.append(f"<h3>{html.escape(robot)}</h3><table><tr><th>value</th><th>fitted</th><th>± 95 %</th>")
         parts.append("<th>method</th></tr>")
         for key, f in ident["fitted"].items():
-            ci = f.get("ci95_segments", f["ci95"])
+            ci = f["ci95_total"]
             parts.append(
                 f"<tr><td style='text-align:left'>{html.escape(key)}</td><td>{_cell(f['value'])}</td>"
                 f"<td>{_cell(ci)}</td><td>{html.escape(f['method'])}</td></tr>"

@@ -83,7 +83,7 @@ def test_identification_recovers_the_hidden_hardware_and_closes_the_gap(
     for key, truth in TRUE.items():
         f = res["fitted"][key]
         value, truth_ = np.atleast_1d(f["value"]), np.atleast_1d(truth)
-        ci = np.atleast_1d(f.get("ci95_segments", f["ci95"]))
+        ci = np.atleast_1d(f["ci95_total"])
         assert np.all(np.abs(value - truth_) <= ACCURACY[key] * np.abs(truth_)), (key, value, truth_)
         assert np.all(np.isfinite(ci) & (ci > 0)) and f["identifiable"], (key, f)
     assert abs(res["drive_clock_shift_s"]["value"]) < 0.02  # the same simulated clock, less the import's estimate

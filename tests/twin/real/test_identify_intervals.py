@@ -40,9 +40,9 @@ def test_the_segment_clustered_interval_holds_the_truth_where_frames_are_not_ind
 
 def test_a_value_the_logs_do_not_pin_down_is_reported_and_not_applied() -> None:
     lo, hi = FITTED["mass_kg"]
-    loose = {"value": 11.0, "ci95": 0.1, "ci95_segments": 1.01 * NOT_IDENTIFIABLE_RANGE * (hi - lo)}
-    tight = {"value": 12.0, "ci95": 0.05, "ci95_segments": 0.3}
-    drive = {"value": [2.1, 2.0], "ci95": [0.01, 1.5]}  # one motor's R spans most of itself
+    loose = {"value": 11.0, "ci95_total": 1.01 * NOT_IDENTIFIABLE_RANGE * (hi - lo)}
+    tight = {"value": 12.0, "ci95_total": 0.3}
+    drive = {"value": [2.1, 2.0], "ci95_total": [0.01, 1.5]}  # one motor's R spans most of itself
     for f in (loose, tight, drive):
         _judge_identifiable("motor_resistance_ohm" if f is drive else "mass_kg", f)
     assert not loose["identifiable"] and "not identifiable from this run: excite it with openloop_step" in loose["note"]

@@ -41,6 +41,22 @@ FOLDED = {
     "(written with gear_efficiency 1)"
 }
 
+MODEL_ERROR_FACTOR: dict[str, float] = {
+    "motor_resistance_ohm": 2.7,
+    "motor_torque_constant_nm_per_a": 1.6,
+    "mass_kg": 5.0,
+    "wheel_coulomb_friction_nm": 3.0,
+}
+"""How much wider than its statistical interval (``ci95_segments``, the drive pre-fit's ``ci95``) a value's
+reported one, ``ci95_total``, is: what the segments' replay and the armature model leave out biases the
+values by about their statistical interval's width. Measured on the coverage campaign's tuning seeds
+(2001–2020: the 95th percentile of |error| / statistical half-width, 2.61, 1.53, 4.84, 5.26, rounded up),
+validated on others (2021–2040), ``docs/identify_coverage.md``; the battery's values need none. The wheel
+friction's error does not shrink with its statistical interval (that is narrowest where the friction is
+small): it gets 3 × that interval but at least ``MODEL_ERROR_FLOOR``, chosen on seeds 2001–2040 and
+validated on 2041–2060."""
+MODEL_ERROR_FLOOR: dict[str, float] = {"wheel_coulomb_friction_nm": 0.008}
+"""The narrowest reported half-width of a value [its unit] (``MODEL_ERROR_FACTOR``)."""
 NOT_IDENTIFIABLE_RANGE = 0.25
 """A whole-robot value whose 95 % half-width exceeds this fraction of its search range is not identifiable."""
 NOT_IDENTIFIABLE_RELATIVE = 0.5
@@ -103,6 +119,9 @@ def identify(runs: list[Path], robot: str, params: list[str], report: Path | Non
     for k, w in whole_fit.items():
         fitted[k] = {**w, "method": "mujoco.sysid (whole robot)"}
     for k, f in fitted.items():
+        statistical = np.atleast_1d(np.asarray(f.get("ci95_segments", f["ci95"]), dtype=float))
+        total = np.maximum(MODEL_ERROR_FACTOR.get(k, 1.0) * statistical, MODEL_ERROR_FLOOR.get(k, 0.0))
+        f["ci95_total"] = total.tolist() if isinstance(f["value"], list) else float(total[0])
         _judge_identifiable(k, f)
     applied = {k: w["value"] for k, w in whole_fit.items() if fitted[k]["identifiable"]}
     calibrated = with_values(base, applied)
@@ -130,7 +149,7 @@ def _judge_identifiable(key: str, f: dict) -> None:
     ``NOT_IDENTIFIABLE_RANGE`` of its search range, or a drive value whose interval exceeds
     ``NOT_IDENTIFIABLE_RELATIVE`` of itself, was not pinned down by the logs; it is reported with the
     excitation it needs and not applied."""
-    ci = np.atleast_1d(f.get("ci95_segments", f["ci95"]))
+    ci = np.atleast_1d(f["ci95_total"])
     if key in FITTED:
         lo, hi = FITTED[key]
         loose = bool(np.any(~np.isfinite(ci) | (ci > NOT_IDENTIFIABLE_RANGE * (hi - lo))))
