@@ -60,7 +60,9 @@ nav:
   - Your ground station:
       - Against the twin (twin serve): serve.md
       - The ground-station contract: ground_station.md
-  - Sim-to-real: sim_to_real.md
+  - Sim-to-real:
+      - Real logs in, the gap, the calibration: sim_to_real.md
+      - Identification intervals, tested: identify_coverage.md
   - The live twin: shadow.md
   - The models:
       - The QGV (model card): models/qgv.md
