@@ -2,7 +2,8 @@
 
 Each copy is classified by the robots' command-link format (``docs/serve.md``): a datagram to the robot
 is a command when it is exactly two finite little-endian float64 (duty left, right), one to the ground
-station is telemetry when it is exactly six finite float64 (t, encoder counts, wheel speeds, battery volts);
+station is telemetry when it is exactly six finite float64 (t, encoder counts, wheel speeds, battery volts),
+and an empty one to the station is the robot's *end of run* (``twin serve`` sends it when its run is over);
 anything else is *malformed* (forwarded all the same, and counted).
 """
 
@@ -46,6 +47,11 @@ class Copy:
     def delay_us(self) -> float:
         """What the proxy added [µs] (NaN if not forwarded)."""
         return (self.sent_ns - self.arrival_ns) / 1e3 if self.sent_ns else math.nan
+
+    @property
+    def is_end(self) -> bool:
+        """The robot's end of run: an empty datagram to the station (``docs/serve.md``)."""
+        return self.direction != TO_ROBOT and not self.payload
 
     def decoded(self) -> tuple[float, ...] | None:
         """The command's two duties or the telemetry's six values; None if malformed."""

@@ -79,7 +79,7 @@ class ShadowLog:
                 "direction": [DIRECTIONS[c.direction]],
                 "bytes": [len(c.payload)],
                 "payload": np.array([c.payload], dtype=object),  # bytes as they were (no NUL stripped)
-                "malformed": [values is None],
+                "malformed": [values is None and not c.is_end],
                 "forwarded": [c.sent_ns != 0],
                 "delay_us": [c.delay_us],
             },

@@ -215,7 +215,7 @@ class Shadow:
                 self._forwarded[(robot, c.direction)] += 1
                 self._delays.append(c.delay_us)
             if values is None:
-                self._malformed[(robot, c.direction)] += 1
+                self._malformed[(robot, c.direction)] += not c.is_end
             elif math.isfinite(t):
                 self._use(t, robot, row, c.direction, values)
 

@@ -73,5 +73,7 @@ def test_malformed_and_a_burst_of_10000_are_forwarded_counted_and_lose_nothing(t
     counts = {k.split(".")[0].removeprefix("command_datagrams_"): v for k, v in sm.items() if "datagrams" in k}
     assert counts["kernel_dropped"] == 0 and counts["accepted"] == good
     assert counts["accepted"] + counts["short"] + counts["oversized"] + counts["non_finite"] == len(sent)
-    # every command the robot accepted was answered, and every answer reached the station
-    assert m["proxy_forwarded_to_station.leader"] == counts["accepted"] == replies
+    # every command the robot accepted was answered, and every answer reached the station, and so did the end
+    # of the run (the server's one empty datagram when it finished, docs/serve.md)
+    assert counts["accepted"] == replies and m["proxy_forwarded_to_station.leader"] == replies + 1
+    assert m["proxy_malformed_to_station.leader"] == 0  # the end of the run is not a malformed reply

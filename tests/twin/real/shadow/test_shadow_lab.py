@@ -47,14 +47,18 @@ def test_calibrated_shadow_runs_30_s_without_alarm_forwarding_every_datagram(tmp
     m, sm = _metrics(run), _metrics(tmp_path / "served" / "worn_lab")
     assert "gap_alarm" not in {e["type"] for e in read_events(run)}
     assert m["shadow_predictions.leader"] >= 100 and m["shadow_horizon_error_m_median.leader"] < MEDIAN_BOUND_M
-    # every datagram forwarded: the station's commands (and its hello) reached the robot, every reply came back
+    # every datagram forwarded: the station's commands (and its hello) reached the robot, every reply came back;
+    # the station's last command meets a finished run, which answers it with its end (one empty datagram)
     sent = _sent(station.stderr) + 1
-    assert m["proxy_forwarded_to_robot.leader"] == sent == sm["command_datagrams_accepted.leader"]
-    assert m["proxy_forwarded_to_station.leader"] == len(table_columns(run, "telemetry")["t"]) == sent
+    accepted = sm["command_datagrams_accepted.leader"]
+    assert m["proxy_forwarded_to_robot.leader"] == sent and accepted == sent - 1
+    assert m["proxy_forwarded_to_station.leader"] == len(table_columns(run, "telemetry")["t"]) + 1 == accepted + 1
     assert m["proxy_malformed"] == 0 and m["proxy_kernel_dropped_to_robot.leader"] == 0
     mine, theirs = table_columns(run, "commands"), table_columns(tmp_path / "served" / "worn_lab", "commands")
-    for k in ("duty_left", "duty_right"):  # the served run logs every command but the hello
-        assert np.array_equal(mine[k][1:], theirs[k])
+    # the served run logs every command it accepted but the hello; the shadow also the one that came too late
+    assert len(mine["t"]) == sent and len(theirs["t"]) == accepted - 1
+    for k in ("duty_left", "duty_right"):
+        assert np.array_equal(mine[k][1:accepted], theirs[k])
     # the same robot driven without the shadow in between
     direct = serve(lab, tmp_path / "direct", 30)
     started.append(direct)
