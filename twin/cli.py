@@ -10,7 +10,7 @@
              [--quality standard|high] [--out FILE]
     twin serve SCENARIO [--external ROBOT ...] [--clock realtime|lockstep] [--host H] [--command-port BASE]
                [--natnet-command-port P] [--natnet-data-port P] [--up y|z] [--allow HOST ...] [--out DIR] ...
-    twin bench [--out FILE]
+    twin bench [--out FILE] [--only KEY|GROUP ...] [--repeats N]
     twin import | compare | export ...   (sim-to-real: twin.real.cli)
 
 Exit codes: 0 success; 2 invalid input (the message names the file, the field and the value, and nothing
@@ -90,6 +90,10 @@ def _parser() -> argparse.ArgumentParser:
     real_cli.add_commands(sub)
     bench = sub.add_parser("bench", help="performance figures: a table on stdout, JSON to --out")
     bench.add_argument("--out", type=Path, default=Path("bench.json"))
+    bench.add_argument(
+        "--only", nargs="+", metavar="KEY", help="only the groups that give these keys or groups (twin.bench.GROUPS)"
+    )
+    bench.add_argument("--repeats", type=int, default=3, metavar="N", help="rounds of each ratio's two sides (3)")
     return p
 
 
@@ -387,10 +391,17 @@ def _cmd_render(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _cmd_bench(out: Path) -> int:
-    from twin.bench import run_bench
+def _cmd_bench(out: Path, only: list[str] | None, repeats: int) -> int:
+    from twin.bench import groups_for, run_bench
 
-    results = run_bench()
+    try:
+        groups_for(only)
+        if repeats < 1:
+            raise ValueError(f"--repeats: value {repeats}: at least 1 round")
+    except ValueError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return EXIT_INVALID
+    results = run_bench(repeats, only)
     out.write_text(json.dumps(results, indent=2, sort_keys=True) + "\n")
     print(f"JSON written to {out}")
     return EXIT_OK
@@ -416,7 +427,7 @@ def main(argv: list[str] | None = None) -> int:
         return _cmd_sweep(args)
     if args.command in real_cli.COMMANDS:
         return real_cli.run_command(args)
-    return _cmd_bench(args.out)
+    return _cmd_bench(args.out, args.only, args.repeats)
 
 
 if __name__ == "__main__":

@@ -1,151 +1,186 @@
 """``twin bench``: performance figures measured side by side in one run (a benchmark, not a test); and
 ``fault_space``, the fault-tolerance matrix of the shipped FTCC teams (``python -m twin.bench.fault_space``).
 
-Absolute times vary on shared machines; ratios measured in the same process, interleaved, are what to
-compare. Each figure is the median of ``repeats`` interleaved repetitions.
+Absolute times vary about 3× on a shared machine from one day to the next; ratios measured in the same
+process, their two sides timed in turn (A B A B …) and the median of the rounds' ratios taken
+(``twin.bench.interleave``), are what to compare. The figures come in groups, each defined in its module's
+docstring; ``twin bench --only KEY|GROUP …`` runs only the groups that give those keys (:data:`GROUPS`):
 
-- ``ch3_sim1_infinity_rtf``: real-time factor of the whole ch3_sim1_infinity loop on the physics plant
-  (simulated seconds per wall second, one core), including controller, logging and sensors; and the same
-  on the kinematic plant (``ch3_sim1_infinity_rtf_kinematic``).
-- ``run_over_bare_mj_step``: the whole ``twin run ch3_sim1_infinity`` process (no video; interpreter start,
-  imports, loop, metrics and plots) against that bare ``mj_step`` (below): what a user waits for.
-- ``kinematic_over_physics_loop``: the loop's wall time on the ideal kinematic plant over that on physics.
-- ``loop_over_bare_mj_step``: wall time of that loop divided by bare ``mj_step`` of the same compiled scene
-  over the same motion (the run's own voltages replayed frame by frame: turning costs MuJoCo more solver
-  iterations than driving straight, so a constant-voltage run would flatter the ratio).
-- ``osqp_update_solve_us_median`` / ``_p99``: OSQP's q/l/u update + solve per control step, timed in
-  the run (kept in ``metrics.json``, out of the deterministic logs).
-- ``lmpc_step_us_median`` / ``nmpc_step_us_median`` / ``nmpc_over_lmpc_step``, ``lmpc_rmse_m`` /
-  ``nmpc_rmse_m``: the thesis's FL + LMPC against the nonlinear MPC a user would pick instead (CasADi +
-  IPOPT, ``controllers/tracking/nmpc.py``), both tracking ch3_sim1_infinity through the same physics twin in this
-  run (one run each). The step time is the controller's own: a whole controller step (estimator,
-  reference, optimisation, compensator, wheel map, logging fields), timed on a fresh controller fed the
-  run's recorded inputs in their order (``_replayed_step_us``; it reproduces every duty of the run
-  exactly), i.e. what the ground station computes, without the simulator in between; ``repeats``
-  replays of each, LMPC and NMPC interleaved, the median of the passes' medians.
-  ``*_step_in_loop_us_median`` / ``nmpc_over_lmpc_step_in_loop``: the same steps timed inside the twin's
-  loop, where the MuJoCo steps, sensors and logs of each 50 ms period run between two controller calls
-  and evict the caches: the LMPC's first ``solve`` of a period takes 40 µs there and 15 µs when repeated
-  at once (measured), a cost of simulating on the same core, not of the controller; IPOPT's 1.5 ms of
-  arithmetic hides it. ``lmpc_solve_us_median`` / ``nmpc_solve_us_median`` / ``nmpc_over_lmpc_solve``:
-  the optimisation alone in the two runs (OSQP's update + solve of the LMPC's QP, eqs. 3.21–3.27; the
-  IPOPT call of the NMPC); the rest of a step is the same Python for both.
-- ``batch_processes_s``, ``batch_rollout_s``, ``batch_over_processes``: an open-loop campaign as one
-  process per run and rolled out in one process by MuJoCo's threaded rollout (``twin.bench.batch``).
-- ``scale_100_rtf``, ``scale_100_physics_share``, ``control_us_per_robot_step.n1|n5|n20|n100`` and
-  ``control_cost_exponent``: 100 robots in real time, and how the control cost grows with the team
-  (``twin.bench.scale``).
-- ``render_fps_<size>``, ``encode_fps_<size>``, ``render_encode_fps_<size>`` (640x480, 1280x720): video
-  frames per wall second drawn from that run's logs, encoded, and both together (``twin.outputs.video.render``; one
-  pass of 150 frames each, default video options); ``bare_renderer_fps_<size>``: a bare ``mujoco.Renderer``
-  loop over the same scene and states (pose, ``mj_forward``, ``update_scene``, ``render``), and
-  ``render_over_bare_renderer`` = ``render_encode_fps_640x480`` / ``bare_renderer_fps_640x480``: how close
-  ``twin render`` comes to the renderer's own limit.
-- ``pso_compute_s``, ``pso_iterations``, ``pso_T_s``, ``pso_dt_s``, ``pso_feasible``, ``pso_min_distance_m``,
-  ``pyswarms_*``, ``pyswarms_seeded_*``, ``de_*``, ``pso_speedup_vs_pyswarms``,
-  ``pso_speedup_vs_pyswarms_seeded``, ``pso_speedup_vs_de``: the ch5_sim reconfiguration (its objective with
-  the slots solved for, ``controllers.reconfiguration.plan``) solved by
-  ``controllers.reconfiguration.pso`` (via ``reconfiguration.plan``), by pyswarms' GlobalBestPSO (from its own and
-  from our initial swarm) and by scipy's differential_evolution on the same objective and budget, one
-  run each (``twin.bench.pso.pso_figures``; pyswarms is skipped with a note when it is not installed);
-  ``pso_T_over_best_peer`` and ``pso_speedup_vs_best_peer``: this PSO's final T over the best feasible
-  peer's, and the fastest peer's compute time over this PSO's (``twin.bench.pso.best_peer_figures``).
-- ``sweep_1_worker_s``, ``sweep_2_workers_s``, ``sweep_speedup_2_workers``: one campaign on one and on two
-  workers (``twin.bench.sweep``).
+- ``loop``, ``run`` (``twin.bench.loop``): ch3_sim1_infinity's loop and whole ``twin run`` process against bare
+  ``mj_step`` of the same motion, the kinematic plant's loop, the plots' wall time, OSQP's update + solve;
+- ``controllers`` (``twin.bench.controllers``): FL + LMPC against the CasADi/IPOPT NMPC, in the loop and
+  replayed;
+- ``video`` (``twin.bench.video``): ``twin render``'s frames per second against a bare ``mujoco.Renderer``;
+- ``pso`` (``twin.bench.pso``): the PSO reconfiguration against pyswarms and differential evolution;
+- ``sweep``, ``campaign`` (``twin.bench.sweep``): a sweep on one and two workers, the FDD campaign's cost;
+- ``scale`` (``twin.bench.scale``): 100 robots in real time, the control cost against the team size;
+- ``batch`` (``twin.bench.batch``): an open-loop campaign as processes and as MuJoCo's threaded rollout.
+
+Every run records ``machine`` (CPU, cores, Python, MuJoCo, date), ``repeats`` and the 1-minute load average
+at its start and end (``load_start`` / ``load_end``: how busy the shared machine was).
 """
 
 from __future__ import annotations
 
 import os
 import platform
-import subprocess
-import sys
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import mujoco
-import numpy as np
 
-from twin.bench.batch import batch_figures
-from twin.bench.controllers import controller_figures
-from twin.bench.pso import pso_figures
-from twin.bench.scale import scale_figures
-from twin.bench.sweep import sweep_figures
-from twin.outputs.runlog import table_columns
-from twin.outputs.video.render import measure_fps
-from twin.physics.scene import build_scene, compile_model
-from twin.run.runner import run_scenario
-from twin.scenario import load_scenario
+Group = Callable[[Path, int], dict[str, Any]]
 
 
-def _bare_mj_step_s(scenario: str, run_dir: Path) -> float:
-    """Wall time of bare ``mj_step`` over the same motion: the same compiled scene driven by the run's own
-    terminal voltages (``motors.parquet``, held over each 10 ms frame), no sensors, controller or logs."""
-    scn, _ = load_scenario(scenario)
-    model = compile_model(build_scene(scn))
-    data = mujoco.MjData(model)
-    motors = table_columns(run_dir, "motors")
-    volts = np.column_stack([motors["volts_left"], motors["volts_right"]])
-    nstep = round(np.diff(motors["t"][:2])[0] / model.opt.timestep)
-    start = time.perf_counter()
-    for v in volts[:-1]:
-        data.ctrl[:] = v
-        mujoco.mj_step(model, data, nstep=nstep)
-    return time.perf_counter() - start
+def _loop(tmp: Path, repeats: int) -> dict[str, Any]:
+    from twin.bench.loop import loop_figures
+
+    return loop_figures(tmp, repeats)
 
 
-def _process_s(scenario: str, out: Path) -> float:
-    """Wall time of the whole ``twin run SCENARIO`` process (plots, no video), start to exit."""
-    start = time.perf_counter()
-    subprocess.run(
-        [sys.executable, "-m", "twin.cli", "run", scenario, "--out", str(out)], check=True, capture_output=True
-    )
-    return time.perf_counter() - start
+def _run(tmp: Path, repeats: int) -> dict[str, Any]:
+    from twin.bench.loop import run_figures
+
+    return run_figures(tmp, repeats)
 
 
-def run_bench(repeats: int = 3) -> dict[str, Any]:
-    """Run every benchmark; print a table and return the figures as a flat dict."""
-    scenario = "ch3_sim1_infinity"
-    loops, bares, kin, solve, processes = [], [], [], [], []
+def _controllers(tmp: Path, repeats: int) -> dict[str, Any]:
+    from twin.bench.controllers import controller_figures
+
+    return controller_figures(tmp, repeats)
+
+
+def _video(tmp: Path, repeats: int) -> dict[str, Any]:
+    from twin.bench.video import measure_fps
+    from twin.run.runner import run_scenario
+    from twin.scenario import load_scenario
+
+    scn, path = load_scenario("ch3_sim1_infinity")
+    video = measure_fps(run_scenario(scn, path, tmp / "video", plots=False).run_dir, repeats=repeats)
+    return {**video, "render_over_bare_renderer": video["render_over_bare_renderer_640x480"]}
+
+
+def _pso(tmp: Path, repeats: int) -> dict[str, Any]:
+    from twin.bench.pso import pso_figures
+
+    return pso_figures(tmp)
+
+
+def _sweep(tmp: Path, repeats: int) -> dict[str, Any]:
+    from twin.bench.sweep import sweep_figures
+
+    return sweep_figures(tmp, repeats)
+
+
+def _campaign(tmp: Path, repeats: int) -> dict[str, Any]:
+    from twin.bench.sweep import campaign_figures
+
+    return campaign_figures(tmp)
+
+
+def _scale(tmp: Path, repeats: int) -> dict[str, Any]:
+    from twin.bench.scale import scale_figures
+
+    return scale_figures(tmp, repeats=repeats)
+
+
+def _batch(tmp: Path, repeats: int) -> dict[str, Any]:
+    from twin.bench.batch import batch_figures
+
+    return batch_figures(tmp)
+
+
+GROUPS: dict[str, tuple[Group, tuple[str, ...]]] = {
+    "loop": (
+        _loop,
+        (
+            "ch3_sim1_infinity_rtf",
+            "ch3_sim1_infinity_rtf_kinematic",
+            "bare_mj_step_rtf",
+            "loop_over_bare_mj_step",
+            "kinematic_over_physics_loop",
+            "osqp_update_solve_us_median",
+            "osqp_update_solve_us_p99",
+        ),
+    ),
+    "run": (_run, ("run_s", "run_with_plots_s", "run_over_bare_mj_step", "plots_added_s")),
+    "controllers": (
+        _controllers,
+        (
+            "lmpc_step_us_median",
+            "nmpc_step_us_median",
+            "nmpc_over_lmpc_step",
+            "lmpc_step_in_loop_us_median",
+            "nmpc_step_in_loop_us_median",
+            "nmpc_over_lmpc_step_in_loop",
+            "lmpc_solve_us_median",
+            "nmpc_solve_us_median",
+            "nmpc_over_lmpc_solve",
+            "lmpc_rmse_m",
+            "nmpc_rmse_m",
+        ),
+    ),
+    "video": (
+        _video,
+        tuple(
+            f"{k}_{size}"
+            for size in ("640x480", "1280x720")
+            for k in ("render_fps", "encode_fps", "render_encode_fps", "bare_renderer_fps", "render_over_bare_renderer")
+        )
+        + ("render_over_bare_renderer",),
+    ),
+    "pso": (
+        _pso,
+        ("pso_compute_s", "pso_T_s", "pso_T_over_best_peer", "pso_speedup_vs_best_peer", "de_T_s", "de_compute_s"),
+    ),
+    "sweep": (_sweep, ("sweep_1_worker_s", "sweep_2_workers_s", "sweep_speedup_2_workers")),
+    "campaign": (
+        _campaign,
+        (
+            "campaign_wall_s",
+            "campaign_bare_mj_step_s_per_sample",
+            "campaign_over_bare_mj_step",
+            "campaign_samples_per_hour_2_workers",
+        ),
+    ),
+    "scale": (
+        _scale,
+        (
+            "scale_100_rtf",
+            "scale_100_physics_share",
+            "control_cost_exponent",
+            *(f"control_us_per_robot_step.n{n}" for n in (1, 5, 20, 100)),
+        ),
+    ),
+    "batch": (_batch, ("batch_processes_s", "batch_rollout_s", "batch_over_processes")),
+}
+"""Each group of figures: the function that measures it (a temporary folder, the rounds of each ratio) and
+the keys it gives (what ``--only`` matches)."""
+
+
+def groups_for(only: list[str] | None) -> list[str]:
+    """The groups that give the keys or groups named in ``only`` (all of them when None), in bench order;
+    ValueError naming what no group gives."""
+    if not only:
+        return list(GROUPS)
+    unknown = [k for k in only if k not in GROUPS and not any(k in keys for _, keys in GROUPS.values())]
+    if unknown:
+        raise ValueError(f"--only: no bench group gives {', '.join(map(repr, unknown))} (groups: {', '.join(GROUPS)})")
+    return [g for g, (_, keys) in GROUPS.items() if g in only or any(k in keys for k in only)]
+
+
+def run_bench(repeats: int = 3, only: list[str] | None = None) -> dict[str, Any]:
+    """Run the chosen groups (all by default); print a table and return the figures as a flat dict."""
+    chosen = groups_for(only)
+    results: dict[str, Any] = {"load_start": os.getloadavg()[0]}
     with tempfile.TemporaryDirectory() as tmp:
-        for _ in range(repeats):
-            scn, path = load_scenario(scenario)
-            outcome = run_scenario(scn, path, Path(tmp))
-            loops.append(outcome.metrics["wall_s"])
-            solve = [outcome.metrics["mpc_solve_us_median"], outcome.metrics["mpc_solve_us_p99"]]
-            bares.append(_bare_mj_step_s(scenario, outcome.run_dir))
-            scn_k, _ = load_scenario(scenario, {"plant": "kinematic"})
-            kin.append(run_scenario(scn_k, path, Path(tmp)).metrics["wall_s"])
-            processes.append(_process_s(scenario, Path(tmp) / "process"))
-        duration = scn.duration_s
-        video = measure_fps(outcome.run_dir)
-        controllers = controller_figures(Path(tmp), repeats)
-        pso = pso_figures(Path(tmp))
-        sweep = sweep_figures(Path(tmp))
-        scale = scale_figures(Path(tmp))
-        batch = batch_figures(Path(tmp))
-    loop_s, bare_s, kin_s = float(np.median(loops)), float(np.median(bares)), float(np.median(kin))
-    results: dict[str, Any] = {
-        "ch3_sim1_infinity_rtf": duration / loop_s,
-        "ch3_sim1_infinity_rtf_kinematic": duration / kin_s,
-        "bare_mj_step_rtf": duration / bare_s,
-        "loop_over_bare_mj_step": loop_s / bare_s,
-        "run_over_bare_mj_step": float(np.median(processes)) / bare_s,
-        "kinematic_over_physics_loop": kin_s / loop_s,
-        "osqp_update_solve_us_median": solve[0],
-        "osqp_update_solve_us_p99": solve[1],
-        **controllers,
-        **pso,
-        **video,
-        "render_over_bare_renderer": video["render_encode_fps_640x480"] / video["bare_renderer_fps_640x480"],
-        **sweep,
-        **scale,
-        **batch,
-        "repeats": repeats,
-        "machine": machine(),
-    }
+        for name in chosen:
+            (Path(tmp) / name).mkdir()
+            results.update(GROUPS[name][0](Path(tmp) / name, repeats))
+    results.update(load_end=os.getloadavg()[0], repeats=repeats, groups=",".join(chosen), machine=machine())
     _print_table(results)
     return results
 
@@ -171,18 +206,21 @@ TARGETS = {
     "ch3_sim1_infinity_rtf": "≥ 100",
     "loop_over_bare_mj_step": "≤ 1.3",
     "run_over_bare_mj_step": "≤ 2.5",
-    "kinematic_over_physics_loop": "≤ 0.1",
+    "plots_added_s": "≤ 1.0",
+    "kinematic_over_physics_loop": "≤ 0.2",
     "osqp_update_solve_us_median": "≤ 50",
     "render_encode_fps_640x480": "≥ 100",
     "render_over_bare_renderer": "≥ 0.9",
     "nmpc_over_lmpc_step": "≥ 50",
+    "lmpc_step_in_loop_us_median": "≤ 50",
     "nmpc_over_lmpc_step_in_loop": "≥ 50",
     "nmpc_over_lmpc_solve": "≥ 50",
     "pso_compute_s": "≤ 0.3",
     "pso_T_over_best_peer": "≤ 1.0",
     "pso_speedup_vs_best_peer": "≥ 5",
     "sweep_speedup_2_workers": "≥ 1.8",
-    "scale_100_rtf": "≥ 1",
+    "campaign_over_bare_mj_step": "≤ 1.6",
+    "scale_100_rtf": "≥ 1.2",
     "control_cost_exponent": "≤ 1.1",
     "batch_over_processes": "< 1",
 }

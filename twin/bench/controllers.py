@@ -18,6 +18,7 @@ from controllers.station.contract import (
     RobotStation,
     StationCommand,
 )
+from twin.bench.interleave import median, paired_ratio, rounds
 from twin.run.runner import run_scenario
 from twin.run.stations import make_station
 from twin.scenario import RobotCfg, Scenario, load_scenario
@@ -96,34 +97,42 @@ def _recorded_run(scn: Scenario, path: Path, out_root: Path) -> tuple[dict[str, 
         records.append(_RecordingStation(station))
         return records[-1]
 
-    return run_scenario(scn, path, out_root, station_hook=record).metrics, records[0]
+    return run_scenario(scn, path, out_root, station_hook=record, plots=False).metrics, records[0]
 
 
 def controller_figures(tmp: Path, repeats: int) -> dict[str, Any]:
-    """FL + LMPC against the CasADi/IPOPT NMPC on ch3_sim1_infinity through the same physics twin (the
-    controller steps replayed ``repeats`` times, interleaved, each a fresh controller: median of the
-    passes' medians)."""
+    """FL + LMPC against the CasADi/IPOPT NMPC on ch3_sim1_infinity through the same physics twin: the runs
+    interleaved (LMPC, NMPC, LMPC, …; ``twin.bench.interleave``), the in-loop ratio the median of the rounds'
+    ratios; the first round's recorded steps replayed ``repeats`` times, interleaved, each on a fresh
+    controller (median of the passes' medians)."""
     scn, path = load_scenario("ch3_sim1_infinity")
-    runs = {"lmpc": (scn, *_recorded_run(scn, path, tmp / "lmpc"))}
     scn_n = _with_controller(scn, mpc="nonlinear")
-    runs["nmpc"] = (scn_n, *_recorded_run(scn_n, path, tmp / "nmpc"))
+    runs: dict[str, list[tuple[dict[str, Any], _RecordingStation]]] = {"lmpc": [], "nmpc": []}
+
+    def run(name: str, s: Scenario) -> float:
+        runs[name].append(_recorded_run(s, path, tmp / name))
+        return float(runs[name][-1][0]["control_step_us_median"])
+
+    side = rounds([("lmpc", lambda: run("lmpc", scn)), ("nmpc", lambda: run("nmpc", scn_n))], repeats)
     passes: dict[str, list[float]] = {"lmpc": [], "nmpc": []}
     for _ in range(repeats):
-        for name, (s, _, record) in runs.items():
+        for name, s in (("lmpc", scn), ("nmpc", scn_n)):
+            record = runs[name][0][1]
             passes[name].append(float(np.median(_replayed_step_us(record, make_station(s.robots[0], s, path)))))
-    lmpc, nmpc = runs["lmpc"][1], runs["nmpc"][1]
-    lmpc_step, nmpc_step = float(np.median(passes["lmpc"])), float(np.median(passes["nmpc"]))
-    out: dict[str, Any] = {
+    lmpc, nmpc = runs["lmpc"][0][0], runs["nmpc"][0][0]
+    lmpc_step, nmpc_step = median(passes["lmpc"]), median(passes["nmpc"])
+    lmpc_solve = [m["mpc_solve_us_median"] for m, _ in runs["lmpc"]]
+    nmpc_solve = [m["mpc_solve_us_median"] for m, _ in runs["nmpc"]]
+    return {
         "lmpc_step_us_median": lmpc_step,
         "nmpc_step_us_median": nmpc_step,
-        "nmpc_over_lmpc_step": nmpc_step / lmpc_step,
-        "lmpc_step_in_loop_us_median": lmpc["control_step_us_median"],
-        "nmpc_step_in_loop_us_median": nmpc["control_step_us_median"],
-        "nmpc_over_lmpc_step_in_loop": nmpc["control_step_us_median"] / lmpc["control_step_us_median"],
-        "lmpc_solve_us_median": lmpc["mpc_solve_us_median"],
-        "nmpc_solve_us_median": nmpc["mpc_solve_us_median"],
-        "nmpc_over_lmpc_solve": nmpc["mpc_solve_us_median"] / lmpc["mpc_solve_us_median"],
+        "nmpc_over_lmpc_step": paired_ratio(passes["nmpc"], passes["lmpc"]),
+        "lmpc_step_in_loop_us_median": median(side["lmpc"]),
+        "nmpc_step_in_loop_us_median": median(side["nmpc"]),
+        "nmpc_over_lmpc_step_in_loop": paired_ratio(side["nmpc"], side["lmpc"]),
+        "lmpc_solve_us_median": median(lmpc_solve),
+        "nmpc_solve_us_median": median(nmpc_solve),
+        "nmpc_over_lmpc_solve": paired_ratio(nmpc_solve, lmpc_solve),
         "lmpc_rmse_m": lmpc["tracking_rmse_m"],
         "nmpc_rmse_m": nmpc["tracking_rmse_m"],
     }
-    return out

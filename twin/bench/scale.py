@@ -104,9 +104,9 @@ def cost_exponent(sizes: list[int], us_per_robot_step: list[float]) -> float:
     return float(np.polyfit(np.log(n), np.log(n * np.asarray(us_per_robot_step)), 1)[0])
 
 
-def scale_figures(tmp: Path, duration_s: float = 10.0) -> dict[str, float]:
-    """``scale_100`` for ``duration_s`` on the physics plant, timed with and without its ``mj_step``s,
-    and the control cost of the 1-, 5-, 20- and 100-robot teams (5 s each, kinematic)."""
+def scale_figures(tmp: Path, duration_s: float = 10.0, repeats: int = 1) -> dict[str, float]:
+    """``scale_100`` for ``duration_s`` on the physics plant, ``repeats`` times (the medians), timed with and
+    without its ``mj_step``s, and the control cost of the 1-, 5-, 20- and 100-robot teams (5 s each, kinematic)."""
     physics = {"s": 0.0}
     advance = MujocoPlant.advance
 
@@ -116,12 +116,14 @@ def scale_figures(tmp: Path, duration_s: float = 10.0) -> dict[str, float]:
         physics["s"] += time.perf_counter() - start
 
     scn, path = load_scenario("scale_100", {"duration_s": duration_s})
-    with mock.patch.object(MujocoPlant, "advance", timed):
-        metrics = run_scenario(scn, path, tmp / "scale_100", plots=False).metrics
-    out = {
-        "scale_100_rtf": metrics["real_time_factor"],
-        "scale_100_physics_share": physics["s"] / metrics["wall_s"],
-    }
+    rtf, share = [], []
+    for _ in range(repeats):
+        physics["s"] = 0.0
+        with mock.patch.object(MujocoPlant, "advance", timed):
+            metrics = run_scenario(scn, path, tmp / "scale_100", plots=False).metrics
+        rtf.append(metrics["real_time_factor"])
+        share.append(physics["s"] / metrics["wall_s"])
+    out = {"scale_100_rtf": float(np.median(rtf)), "scale_100_physics_share": float(np.median(share))}
     costs = []
     for n in TEAM_SIZES:
         costs.append(

@@ -15,7 +15,6 @@ import math
 import os
 import subprocess
 import sys
-import tempfile
 import time
 import xml.etree.ElementTree as ET
 from collections.abc import Iterator
@@ -59,7 +58,6 @@ __all__ = [
     "RenderResult",
     "check_render_input",
     "gl_backend",
-    "measure_fps",
     "render_run",
 ]
 
@@ -162,32 +160,16 @@ def render_run(run_dir: Path, options: RenderOptions = RenderOptions(), out: Pat
     check_render_input(run_dir, options)
     out = Path(out) if out is not None else run_dir / "video.mp4"
     payload = {"run_dir": str(run_dir), "options": asdict(options), "out": str(out)}
-    result = _run_worker("render", payload, f"rendering {run_dir}")
+    result = run_worker(__name__, ["render", json.dumps(payload)], f"rendering {run_dir}")
     return RenderResult(Path(result["path"]), result["frames"], result["wall_s"], result["backend"])
 
 
-def measure_fps(run_dir: Path, sizes: tuple[str, ...] = ("640x480", "1280x720"), frames: int = 150) -> dict[str, float]:
-    """Frames per wall second of rendering alone, encoding alone and both together, at each size.
-
-    Keys ``render_fps_<size>``, ``encode_fps_<size>``, ``render_encode_fps_<size>``, and
-    ``bare_renderer_fps_<size>`` (a bare ``mujoco.Renderer`` loop over the same states); ``frames`` frames of
-    the run in ``run_dir`` with the default options otherwise (team camera, 30 fps, h264, standard quality).
-    """
-    check_render_input(run_dir, RenderOptions())
-    payload = {"run_dir": str(run_dir), "sizes": list(sizes), "frames": frames}
-    return _run_worker("bench", payload, f"measuring render speed on {run_dir}")
-
-
-def _run_worker(task: str, payload: dict[str, Any], what: str) -> dict[str, Any]:
-    """Run ``python -m twin.outputs.video.render TASK PAYLOAD`` with the chosen back end; its last stdout line is
-    JSON."""
+def run_worker(module: str, args: list[str], what: str) -> dict[str, Any]:
+    """Run ``python -m MODULE ARGS…`` (the render worker, or ``twin.bench.video``'s) with the chosen OpenGL back
+    end; its last stdout line is JSON."""
     backend = gl_backend()
-    proc = subprocess.run(
-        [sys.executable, "-m", "twin.outputs.video.render", task, json.dumps(payload)],
-        env=worker_env(backend),
-        stdout=subprocess.PIPE,
-        text=True,
-    )
+    command = [sys.executable, "-m", module, *args]
+    proc = subprocess.run(command, env=worker_env(backend), stdout=subprocess.PIPE, text=True)
     if proc.returncode != 0:
         raise RenderError(f"{what} failed (render worker exit status {proc.returncode}, MUJOCO_GL={backend})")
     return json.loads(proc.stdout.strip().splitlines()[-1])
@@ -337,57 +319,9 @@ def _render_task(p: dict[str, Any]) -> dict[str, Any]:
     }
 
 
-def _bench_task(p: dict[str, Any]) -> dict[str, float]:
-    results: dict[str, float] = {}
-    n = int(p["frames"])
-    for size in p["sizes"]:
-        options = RenderOptions(size=size)
-        with FrameSource(Path(p["run_dir"]), options) as src:
-            start = time.perf_counter()
-            kept = [img for j, img in enumerate(src.frames(n)) if j < 30]
-            frames = min(n, len(src))
-            results[f"render_fps_{size}"] = frames / (time.perf_counter() - start)
-            with tempfile.TemporaryDirectory() as tmp:
-                start = time.perf_counter()
-                with VideoEncoder(Path(tmp) / "encode.mp4", options.width, options.height, options.fps) as enc:
-                    for j in range(frames):
-                        enc.write(kept[j % len(kept)])
-                results[f"encode_fps_{size}"] = frames / (time.perf_counter() - start)
-                start = time.perf_counter()
-                with VideoEncoder(Path(tmp) / "both.mp4", options.width, options.height, options.fps) as enc:
-                    for img in src.frames(n):
-                        enc.write(img)
-                results[f"render_encode_fps_{size}"] = frames / (time.perf_counter() - start)
-            results[f"bare_renderer_fps_{size}"] = _bare_fps(src, frames)
-    return results
-
-
-def _bare_fps(src: FrameSource, frames: int) -> float:
-    """Frames per wall second of a bare ``mujoco.Renderer`` loop over the same scene, size, states and views:
-    pose, ``mj_forward``, the video's camera (``FrameSource.aim``), ``update_scene``, ``render``; no
-    decoration, overlay or encoding (the renderer's limit ``twin render`` is measured against)."""
-    r, m, d = src.replay, src.model, src.data
-    renderer = mujoco.Renderer(m, src.options.height, src.options.width)
-    try:
-        camera = mujoco.MjvCamera()
-        start = time.perf_counter()
-        for k in range(frames):
-            d.qpos[:] = r.qpos[k]
-            d.mocap_pos[:] = r.mocap_pos[k]
-            mujoco.mj_forward(m, d)
-            src.aim(camera, k)
-            renderer.update_scene(d, camera=camera)
-            renderer.render()
-        return frames / (time.perf_counter() - start)
-    finally:
-        renderer.close()
-
-
 def _worker(argv: list[str]) -> int:
-    """``python -m twin.outputs.video.render render|bench PAYLOAD_JSON``: prints one JSON line with the result."""
-    task, payload = argv[0], json.loads(argv[1])
-    result = _render_task(payload) if task == "render" else _bench_task(payload)
-    print(json.dumps(result))
+    """``python -m twin.outputs.video.render render PAYLOAD_JSON``: prints one JSON line with the result."""
+    print(json.dumps(_render_task(json.loads(argv[1]))))
     return 0
 
 

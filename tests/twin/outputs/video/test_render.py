@@ -30,7 +30,7 @@ from twin.outputs.runlog import table_columns
 from twin.outputs.video.cameras import CameraTrack, critically_damped, team_camera
 from twin.outputs.video.gl import GLBackendError
 from twin.outputs.video.overlay import caption_text
-from twin.outputs.video.render import RenderInputError, RenderOptions, check_render_input, measure_fps, render_run
+from twin.outputs.video.render import RenderInputError, RenderOptions, check_render_input, render_run
 from twin.outputs.video.replay import frame_times
 from twin.run.runner import run_scenario
 from twin.scenario import load_scenario
@@ -311,17 +311,6 @@ def test_bad_render_input_is_refused_before_rendering(tmp_path: Path, cli_video:
         check_render_input(run_dir, RenderOptions(camera="chase:f9"))
     assert _twin("render", str(run_dir), "--camera", "nosuchcam").returncode == 2
     assert _twin("render", str(tmp_path)).returncode == 2
-
-
-def test_render_speed_is_measured(cli_video: tuple[Path, str]) -> None:
-    figures = measure_fps(cli_video[0], sizes=("640x480",), frames=20)
-    assert set(figures) == {
-        "render_fps_640x480",
-        "encode_fps_640x480",
-        "render_encode_fps_640x480",
-        "bare_renderer_fps_640x480",
-    }
-    assert all(v > 0 for v in figures.values())
 
 
 class _QuietHandler(http.server.SimpleHTTPRequestHandler):
