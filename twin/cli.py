@@ -292,6 +292,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     except ScenarioError as e:
         print(f"error: {e}", file=sys.stderr)
         return EXIT_INVALID
+    from twin.outputs.plots.worker import PlotError
     from twin.outputs.video.gl import RenderError, gl_backend
     from twin.physics.validator import VALIDATOR_EVENTS
     from twin.run.runner import composed_scene, run_scenario  # heavy imports only once the input is valid
@@ -320,7 +321,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
             print(f"error: {e}", file=sys.stderr)
             status = max(status, EXIT_INVALID)
             continue
-        except RenderError as e:
+        except (RenderError, PlotError) as e:
             print(f"error: {scn.id}: {e}", file=sys.stderr)
             status = EXIT_FAILED
             continue

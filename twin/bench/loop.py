@@ -3,7 +3,9 @@
 Every ratio's sides are timed in turn, round after round (``twin.bench.interleave``):
 
 - ``loop_figures``: the loop on the physics plant (``run_scenario``'s ``wall_s``), bare ``mj_step`` over the
-  same motion (:func:`bare_mj_step_s`) and the loop on the kinematic plant;
+  same motion (:func:`bare_mj_step_s`) and the loop on the kinematic plant; beside them, the CPU time of the
+  whole in-process run (set-up, loop, metrics) over the bare steps' (``run_scenario_cpu_over_bare_mj_step_cpu``:
+  what a neighbour's load does not inflate);
 - ``run_figures``: the whole ``twin run ch3_sim1_infinity --no-plots`` process (interpreter start to exit),
   bare ``mj_step``, and the same process with its five plots (``plots_added_s``: the plots' extra wall time).
 """
@@ -45,15 +47,18 @@ class BareReplay:
         volts = np.column_stack([motors["volts_left"], motors["volts_right"]])  # frame-major, robot rows
         self._volts = volts.reshape(len(t), n * 2)
         self._nstep = round((t[1] - t[0]) / self.model.opt.timestep)
+        self.cpu_s: list[float] = []
+        """CPU time [s] of each replay (``seconds``)."""
 
     def seconds(self) -> float:
-        """Wall time [s] of one replay from the scene's initial state."""
+        """Wall time [s] of one replay from the scene's initial state (its CPU time in ``cpu_s``)."""
         model, data = self.model, mujoco.MjData(self.model)
         ids, nstep = self._ids, self._nstep
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.process_time()
         for v in self._volts[:-1]:
             data.ctrl[ids] = v
             mujoco.mj_step(model, data, nstep=nstep)
+        self.cpu_s.append(time.process_time() - cpu)
         return time.perf_counter() - start
 
 
@@ -67,9 +72,12 @@ def loop_figures(tmp: Path, repeats: int) -> dict[str, Any]:
     scn, path = load_scenario(SCENARIO)
     scn_k, _ = load_scenario(SCENARIO, {"plant": "kinematic"})
     runs: list[dict[str, Any]] = []
+    cpu: list[float] = []  # CPU time of each physics run [s] (set-up and metrics included)
 
     def loop() -> float:
+        start = time.process_time()
         runs.append(run_scenario(scn, path, tmp / "loop", plots=False).metrics)
+        cpu.append(time.process_time() - start)
         return float(runs[-1]["wall_s"])
 
     def kinematic() -> float:
@@ -85,6 +93,7 @@ def loop_figures(tmp: Path, repeats: int) -> dict[str, Any]:
         "bare_mj_step_rtf": duration / median(side["bare"]),
         "loop_over_bare_mj_step": paired_ratio(side["loop"], side["bare"]),
         "kinematic_over_physics_loop": paired_ratio(side["kinematic"], side["loop"]),
+        "run_scenario_cpu_over_bare_mj_step_cpu": paired_ratio(cpu[1:], bare.cpu_s),
         "osqp_update_solve_us_median": median([m["mpc_solve_us_median"] for m in runs[1:]]),
         "osqp_update_solve_us_p99": median([m["mpc_solve_us_p99"] for m in runs[1:]]),
     }

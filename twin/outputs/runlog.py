@@ -23,7 +23,6 @@ from typing import Any
 
 import numpy as np
 import pyarrow as pa
-import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 TABLES = ("truth", "mocap", "control", "motors", "state")
@@ -98,7 +97,30 @@ class Table:
 
     def _arrow(self, sizes: np.ndarray) -> pa.Table:
         """The buffered blocks as one Arrow table (``sizes``: each block's rows)."""
-        return pa.table({k: _column(v, sizes) for k, v in self._cols.items()})
+        return _table({k: _column(v, sizes) for k, v in self._cols.items()})
+
+
+def _table(columns: dict[str, np.ndarray]) -> pa.Table:
+    return pa.table({k: arrow_array(v) for k, v in columns.items()})
+
+
+def arrow_array(values: np.ndarray) -> pa.Array:
+    """A 1-D numpy column as the Arrow array ``pyarrow.array`` makes of it, for the dtypes the logs hold (float,
+    integer, bool, str: no nulls), built from its buffers with ``pyarrow.Array.from_buffers``. ``pyarrow.array``'s
+    first call imports pandas where it is installed (0.25–0.4 s, to check for pandas objects), which a run's
+    logs never hold; any other dtype goes to ``pyarrow.array``."""
+    values = np.ascontiguousarray(values)
+    n, kind = len(values), values.dtype.kind
+    if kind in "fiu" and values.dtype.byteorder in "=|":
+        return pa.Array.from_buffers(pa.from_numpy_dtype(values.dtype), n, [None, pa.py_buffer(values)])
+    if kind == "b":
+        return pa.Array.from_buffers(pa.bool_(), n, [None, pa.py_buffer(np.packbits(values, bitorder="little"))])
+    if kind == "U":
+        encoded = [s.encode() for s in values.tolist()]
+        offsets = np.zeros(n + 1, dtype=np.int32)
+        np.cumsum([len(b) for b in encoded], out=offsets[1:])
+        return pa.Array.from_buffers(pa.string(), n, [None, pa.py_buffer(offsets), pa.py_buffer(b"".join(encoded))])
+    return pa.array(values)
 
 
 def _column(values: list[Any], sizes: np.ndarray) -> np.ndarray:
@@ -135,7 +157,7 @@ class FrameTable(Table):
         values = np.concatenate(self._cols["values"])
         robots = np.tile(self.robots, len(values) // len(self.robots))
         columns = {c: values[:, j] for j, c in enumerate(self.columns)}
-        return pa.table({"t": np.concatenate(self._cols["t"]), "robot": robots, **columns})
+        return _table({"t": np.concatenate(self._cols["t"]), "robot": robots, **columns})
 
 
 class WideTable(Table):
@@ -157,7 +179,7 @@ class WideTable(Table):
     def _arrow(self, sizes: np.ndarray) -> pa.Table:
         values = np.concatenate(self._cols["values"])
         columns = {f"{self.prefix}{j:03d}": values[:, j] for j in range(values.shape[1])}
-        return pa.table({"t": np.concatenate(self._cols["t"]), **columns})
+        return _table({"t": np.concatenate(self._cols["t"]), **columns})
 
 
 class EventLog:
@@ -204,7 +226,6 @@ class RunLog:
         flush_interval_s: float = 1.0,
     ) -> None:
         """``frame_columns`` names the tables written frame-wise (:class:`FrameTable`) and their columns."""
-        pa.array(np.zeros(1))  # pyarrow's first conversion imports pandas if installed (0.25 s): not mid-run
         self.run_dir = run_dir
         self._flush = (flush_rows, flush_interval_s)
         self.tables: dict[str, Table] = {}
@@ -261,17 +282,43 @@ def read_table(run_dir: Path, name: str) -> pa.Table:
 
 @functools.lru_cache(maxsize=4)
 def _read_parts(path: Path, parts: tuple[tuple[str, int, int], ...]) -> pa.Table:
-    """The dataset at ``path``, cached on its parts' names, sizes and modification times (a part written
-    or replaced since is another key; Arrow tables are immutable, so sharing one is safe)."""
-    return pq.read_table(path)
+    """The dataset at ``path``, its parts read in name order (``pyarrow.parquet.read_table`` of the folder reads
+    the same rows; its dataset module imports pandas, :func:`arrow_array`), cached on the parts' names, sizes
+    and modification times (a part written or replaced since is another key; Arrow tables are immutable, so
+    sharing one is safe)."""
+    return pa.concat_tables([pq.ParquetFile(path / name).read() for name, _, _ in parts], promote_options="default")
 
 
 def table_columns(run_dir: Path, name: str, robot: str | None = None) -> dict[str, np.ndarray]:
-    """A table of a run as numpy columns, optionally only the rows of one robot."""
+    """A table of a run as numpy columns (strings as objects), optionally only the rows of one robot."""
     table = read_table(run_dir, name)
+    columns = {c: numpy_column(table[c]) for c in table.column_names}
     if robot is not None and table.num_rows:
-        table = table.filter(pc.equal(table["robot"], robot))
-    return {c: table[c].to_numpy(zero_copy_only=False) for c in table.column_names}
+        keep = columns["robot"] == robot
+        columns = {c: v[keep] for c, v in columns.items()}
+    return columns
+
+
+def numpy_column(column: pa.ChunkedArray) -> np.ndarray:
+    """An Arrow column as ``to_numpy(zero_copy_only=False)`` gives it (numbers and bools as their dtype, strings
+    as objects), read from its buffers for the null-free columns the logs hold (``to_numpy`` imports pandas
+    where it is installed, :func:`arrow_array`); any other goes to ``to_numpy``."""
+    kind = column.type
+    plain = pa.types.is_floating(kind) or pa.types.is_integer(kind) or kind in _BOOL_STR
+    if column.null_count or not plain or not column.num_chunks:
+        return column.to_numpy(zero_copy_only=False)
+    if pa.types.is_string(kind):
+        return np.array(column.to_pylist(), dtype=object)
+    if pa.types.is_boolean(kind):
+        chunks = [
+            np.unpackbits(np.frombuffer(c.buffers()[1], np.uint8), bitorder="little")[c.offset : c.offset + len(c)]
+            for c in column.chunks
+        ]
+        return np.concatenate(chunks).astype(bool)
+    return np.concatenate([np.from_dlpack(c) for c in column.chunks])
+
+
+_BOOL_STR = (pa.bool_(), pa.string())
 
 
 def read_events(run_dir: Path) -> list[dict[str, Any]]:

@@ -31,6 +31,7 @@ from twin.lab.radio import RadioLink
 from twin.lab.rng import component_rng
 from twin.lab.sensor_faults import RobotFaults, SensorFault
 from twin.outputs.metrics import acceptance, compute_metrics
+from twin.outputs.plots.worker import PlotWorker
 from twin.outputs.runlog import FRAME_COLUMNS, RunLog
 from twin.physics.contacts import overlaps
 from twin.physics.plant import KinematicPlant, MujocoPlant, Plant
@@ -157,6 +158,35 @@ def run_scenario(
         r.name: hook(r, given[r.name] if r.name in given else make_station(r, scn, scenario_file)) for r in scn.robots
     }
     run_dir = Path(out_root) / scn.id
+    worker = PlotWorker() if plots else None  # imports matplotlib while the loop runs
+    try:
+        outcome = _run(scn, scenario_file, (spec, model), run_dir, built, progress, io, worker)
+    except BaseException:
+        if worker is not None:
+            worker.cancel()
+        raise
+    if worker is not None:
+        worker.wait()
+    if video:
+        from twin.outputs.video.render import render_run
+
+        render_run(run_dir)
+    return outcome
+
+
+def _run(
+    scn: Scenario,
+    scenario_file: Path,
+    scene: tuple[mujoco.MjSpec, mujoco.MjModel],
+    run_dir: Path,
+    built: dict[str, RobotStation],
+    progress: Any,
+    io: LoopIO | None,
+    worker: PlotWorker | None,
+) -> RunOutcome:
+    """``run_scenario`` from its run directory on: the loop, its logs (handed to the plot ``worker`` as they
+    close) and its metrics."""
+    spec, model = scene
     _prepare_dir(run_dir)
     (run_dir / "scenario.yaml").write_text(scenario_yaml(scn, scenario_file))
     plant = build_plant(scn, spec, model, run_dir)
@@ -217,6 +247,8 @@ def run_scenario(
         if aerial is not None:
             aerial.close()
         log.close()
+    if worker is not None:
+        worker.draw(run_dir)  # the plots are drawn while the metrics are computed
     trajectories = {r.name: t for r in scn.robots if (t := trajectory_of(r.controller)) is not None}
     metrics: dict[str, Any] = {
         "status": "failed" if result.failed else "ok",
@@ -269,12 +301,4 @@ def run_scenario(
     if scn.acceptance:
         metrics.update(acceptance(metrics, scn.acceptance))
     (run_dir / "metrics.json").write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
-    if plots:  # imported here: matplotlib, OpenCV and the renderer cost seconds a run without them never needs
-        from twin.outputs.plots.figures import make_plots
-
-        make_plots(run_dir, scn, trajectories)
-    if video:
-        from twin.outputs.video.render import render_run
-
-        render_run(run_dir)
     return RunOutcome(run_dir, metrics)
