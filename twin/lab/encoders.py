@@ -84,7 +84,7 @@ class Encoders:
         self.params = params
         self.n_wheels = int(n_wheels)
         self._t_read = -math.inf
-        self._prev: tuple[float, np.ndarray] | None = None
+        self._prev: tuple[float, list[int]] | None = None
 
     def read(self, t: float, wheel_angle_rad: np.ndarray) -> np.ndarray:
         """Counts of each wheel (int64, shape (n_wheels,)) for the true wheel angles at time ``t``.
@@ -98,14 +98,15 @@ class Encoders:
             ValueError: on a shape mismatch, non-finite angles, or ``t`` earlier than the last read.
         """
         angle = np.asarray(wheel_angle_rad, dtype=float)
-        if angle.shape != (self.n_wheels,) or not np.all(np.isfinite(angle)):
+        values = angle.tolist() if angle.shape == (self.n_wheels,) else None
+        if values is None or not all(map(math.isfinite, values)):
             raise ValueError(
                 f"Encoders.read: wheel_angle_rad must be finite with shape ({self.n_wheels},), got {wheel_angle_rad!r}"
             )
         if t < self._t_read:
             raise ValueError(f"Encoders.read: t={t!r} is earlier than the last read {self._t_read!r}")
         self._t_read = t
-        return np.floor(angle * self.params.counts_per_rev / (2.0 * math.pi)).astype(np.int64)
+        return np.array([math.floor(a * self.params.counts_per_rev / (2.0 * math.pi)) for a in values], dtype=np.int64)
 
     def speed(self, counts: np.ndarray, t: float) -> np.ndarray:
         """Wheel speed estimate (rad/s, shape (n_wheels,)) from ``counts`` taken at time ``t`` (s).
@@ -118,10 +119,10 @@ class Encoders:
         Raises:
             ValueError: on a shape mismatch, or if ``t`` does not exceed the previous call's time.
         """
-        c = np.asarray(counts)
-        if c.shape != (self.n_wheels,):
-            raise ValueError(f"Encoders.speed: counts must have shape ({self.n_wheels},), got {c.shape}")
-        c = c.astype(np.int64)
+        array = np.asarray(counts)
+        if array.shape != (self.n_wheels,):
+            raise ValueError(f"Encoders.speed: counts must have shape ({self.n_wheels},), got {array.shape}")
+        c = array.astype(np.int64).tolist()  # Python ints and floats: the same arithmetic on two numbers
         if self._prev is None:
             self._prev = (t, c)
             return np.zeros(self.n_wheels)
@@ -129,4 +130,5 @@ class Encoders:
         if not t > t_prev:
             raise ValueError(f"Encoders.speed: t={t!r} must exceed the previous call's {t_prev!r}")
         self._prev = (t, c)
-        return (c - c_prev) * self.params.rad_per_count / (t - t_prev)
+        rad, dt = self.params.rad_per_count, t - t_prev
+        return np.array([(a - b) * rad / dt for a, b in zip(c, c_prev)])

@@ -167,26 +167,30 @@ class MotionCapture:
         times = np.asarray(times, dtype=float)
         truth = np.asarray(poses, dtype=float)
         k = len(times)
-        if truth.shape != (k, self.n_robots, 4) or not np.isfinite(truth).all():
+        if truth.shape != (k, self.n_robots, 4) or not math.isfinite(float(truth.sum())):
+            if truth.shape != (k, self.n_robots, 4) or not np.isfinite(truth).all():
+                raise ValueError(
+                    f"MotionCapture.capture: poses must be finite with shape ({k}, {self.n_robots}, 4), "
+                    f"got shape {truth.shape}"
+                )
+        t_list = times.tolist()
+        if not (t_list[0] > self._t_last and all(a < b for a, b in zip(t_list, t_list[1:]))):
             raise ValueError(
-                f"MotionCapture.capture: poses must be finite with shape ({k}, {self.n_robots}, 4), "
-                f"got shape {truth.shape}"
+                f"MotionCapture.capture: times {t_list} must increase and exceed the last capture {self._t_last!r}"
             )
-        if not (times[0] > self._t_last and np.all(np.diff(times) > 0)):
-            raise ValueError(
-                f"MotionCapture.capture: times {times.tolist()} must increase and exceed "
-                f"the last capture {self._t_last!r}"
-            )
-        self._t_last = float(times[-1])
+        self._t_last = t_list[-1]
         p = self.params
         noise = self._rng.standard_normal((k, self.n_robots, 4))
         u = self._rng.random((k, self.n_robots))
-        lost = np.empty((k, self.n_robots), dtype=bool)
         state = self._lost
-        for i in range(k):
-            state = np.where(state, u[i] >= p.dropout_exit_prob, u[i] < p.dropout_enter_prob)
-            lost[i] = state
-        self._lost = state
+        if p.dropout_enter_prob == 0.0 and not state.any():  # nothing lost and nothing can be: no chain to step
+            lost = np.zeros((k, self.n_robots), dtype=bool)
+        else:
+            lost = np.empty((k, self.n_robots), dtype=bool)
+            for i in range(k):
+                state = np.where(state, u[i] >= p.dropout_exit_prob, u[i] < p.dropout_enter_prob)
+                lost[i] = state
+            self._lost = state
 
         meas = truth.copy()
         if self._offsets is not None:  # the rigid body's pivot, rotated with the robot
@@ -195,14 +199,14 @@ class MotionCapture:
             meas[..., 1] += s * self._offsets[:, 0] + c * self._offsets[:, 1]
         meas[..., :3] += p.pos_noise_std_m * noise[..., :3]
         meas[..., 3] = wrap_angles(truth[..., 3] + p.yaw_noise_std_rad * noise[..., 3])
-        meas[lost] = np.nan
-        mean_error = np.where(lost, np.nan, p.pos_noise_std_m)
-        arrival = times + p.latency_s
+        lost_any = bool(lost.any())
+        if lost_any:
+            meas[lost] = np.nan
+        error = p.pos_noise_std_m
+        errors = np.where(lost, np.nan, error).tolist() if lost_any else [[error] * self.n_robots] * k
         frame = [
-            PoseSample(r, tc, ta, x, y, z, yaw, not bad, err)
-            for tc, ta, rows, lost_k, err_k in zip(
-                times.tolist(), arrival.tolist(), meas.tolist(), lost.tolist(), mean_error.tolist()
-            )
+            PoseSample(r, tc, tc + p.latency_s, x, y, z, yaw, not bad, err)
+            for tc, rows, lost_k, err_k in zip(t_list, meas.tolist(), lost.tolist(), errors)
             for r, ((x, y, z, yaw), bad, err) in enumerate(zip(rows, lost_k, err_k))
         ]
         self._queue.extend(frame)

@@ -187,10 +187,10 @@ class MotorDriver:
             ValueError: if ``duty`` is not a finite array of shape (2,).
         """
         d = np.asarray(duty, dtype=float)
-        if d.shape != (2,) or not np.all(np.isfinite(d)):
+        if d.shape != (2,) or not all(map(math.isfinite, values := d.tolist())):
             raise ValueError(f"MotorDriver.volts: duty must be finite with shape (2,), got {duty!r}")
         supply = self.supply_v(d, current_a)
-        e = self.applied_duty(d) * supply
+        e = [self._applied(v) * supply for v in values]  # Python floats: ``applied_duty``'s arithmetic, two numbers
         for f in self.faults:
             if not f.active(t):
                 continue
@@ -200,7 +200,16 @@ class MotorDriver:
                 e[f.wheel] = f.stuck_duty * supply
             else:  # outage
                 e[f.wheel] = 0.0
-        return e
+        return np.array(e)
+
+    def _applied(self, duty: float) -> float:
+        """``applied_duty`` of one finite duty, in Python floats (the same operations, in the same order)."""
+        p = self.params
+        d = min(max(duty, -p.max_duty), p.max_duty)
+        if p.duty_resolution > 0.0:
+            top = math.floor(p.max_duty / p.duty_resolution + 1e-9)
+            d = min(max(round(d / p.duty_resolution), -top), top) * p.duty_resolution
+        return 0.0 if abs(d) < p.deadband_duty else d
 
     def gamma_true(self, t: float) -> np.ndarray:
         """True loss of effectiveness per wheel at time ``t`` (s), shape (2,), in eq. 4.9's sense.

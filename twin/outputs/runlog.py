@@ -63,6 +63,8 @@ class Table:
         self._sizes: list[int] = []
         self._rows = 0
         self._parts = 0
+        self._tuples: list[tuple[Any, ...]] = []  # rows appended as tuples (``append_tuples``), columns ``_names``
+        self._names: tuple[str, ...] = ()
 
     def append(self, block: dict[str, Any]) -> None:
         """Append a block of rows: each value is a scalar (broadcast) or a sequence of the block's length.
@@ -74,9 +76,26 @@ class Table:
             self._cols = {k: [] for k in block}
         elif block.keys() != self._cols.keys():
             raise KeyError(f"{self.path.name}: columns {list(block)} differ from {list(self._cols)}")
+        if self._names:
+            raise KeyError(f"{self.path.name}: rows of this table are appended as tuples (append_tuples)")
         for k, v in block.items():
             self._cols[k].append(v)
         self._sizes.append(n)
+        self._added(n)
+
+    def append_tuples(self, columns: tuple[str, ...], rows: list[tuple[Any, ...]]) -> None:
+        """Append rows given as tuples in the order of ``columns`` (the same for every call; no per-column lists
+        on the hot path). The table is written exactly as if each row's values had been given to :meth:`append`."""
+        if not self._names:
+            if self._cols:
+                raise KeyError(f"{self.path.name}: rows of this table are appended as blocks (append)")
+            self._names = columns
+        elif columns != self._names:
+            raise KeyError(f"{self.path.name}: columns {list(columns)} differ from {list(self._names)}")
+        self._tuples += rows
+        self._added(len(rows))
+
+    def _added(self, n: int) -> None:
         self._rows += n
         if self._rows >= self.flush_rows or time.monotonic() - self._last_flush > self.flush_interval_s:
             self.flush()
@@ -93,10 +112,13 @@ class Table:
         self._parts += 1
         self._cols = {k: [] for k in self._cols}
         self._sizes = []
+        self._tuples = []
         self._rows = 0
 
     def _arrow(self, sizes: np.ndarray) -> pa.Table:
-        """The buffered blocks as one Arrow table (``sizes``: each block's rows)."""
+        """The buffered blocks (or rows) as one Arrow table (``sizes``: each block's rows)."""
+        if self._names:
+            return _table({k: np.asarray(column) for k, column in zip(self._names, zip(*self._tuples), strict=True)})
         return _table({k: _column(v, sizes) for k, v in self._cols.items()})
 
 
@@ -151,13 +173,16 @@ class FrameTable(Table):
     def append_frames(self, t: np.ndarray, values: np.ndarray) -> None:
         """Append K frames: times (K,) [s] and values (K, N, C) in the order of ``columns`` (one row per
         frame and robot, frame-major; the columns are built at the flush)."""
-        self.append({"t": np.repeat(t, values.shape[1]), "values": values.reshape(-1, values.shape[2])})
+        self.append({"t": t, "values": values})  # one row per frame and robot: ``_added`` counts them
+
+    def _added(self, n: int) -> None:
+        super()._added(n * len(self.robots))
 
     def _arrow(self, sizes: np.ndarray) -> pa.Table:
-        values = np.concatenate(self._cols["values"])
+        values = np.concatenate(self._cols["values"]).reshape(-1, len(self.columns))
         robots = np.tile(self.robots, len(values) // len(self.robots))
         columns = {c: values[:, j] for j, c in enumerate(self.columns)}
-        return _table({"t": np.concatenate(self._cols["t"]), "robot": robots, **columns})
+        return _table({"t": np.repeat(np.concatenate(self._cols["t"]), len(self.robots)), "robot": robots, **columns})
 
 
 class WideTable(Table):
@@ -257,6 +282,11 @@ class RunLog:
         if table not in self.tables:
             self.tables[table] = Table(self.run_dir / f"{table}.parquet", *self._flush)
         self.tables[table].append(block)
+
+    def append_row_tuples(self, table: str, columns: tuple[str, ...], rows: list[tuple[Any, ...]]) -> None:
+        """Append rows given as tuples (``Table.append_tuples``) to one of the run's tables."""
+        if rows:
+            self.tables[table].append_tuples(columns, rows)
 
     def event(self, t: float, type_: str, **fields: Any) -> None:
         self.events.emit(t, type_, **fields)

@@ -100,6 +100,7 @@ class ContactMonitor:
         self._sensor_pairs, self._times, self._values = self._history_index(model, robot_names, entity)
         # (S, n): where each sensor's history keeps its normal force (none without sensors)
         self._forces = self._values[..., 0] if self._sensor_pairs else np.zeros((0, 0), dtype=int)
+        self._force_list = self._forces.reshape(-1)  # the same, flat: one gather and a list's max per exposure
 
     def _history_index(
         self, model: mujoco.MjModel, robot_names: list[str], entity: list[str | None]
@@ -129,8 +130,10 @@ class ContactMonitor:
     def _between(self, data: mujoco.MjData, t: float) -> dict[tuple[int, int], tuple[float, float, float, float]]:
         """Pairs in contact at a physics step since the last exposure: (first step [s], last step [s], largest
         normal force [N], deepest penetration [m])."""
+        if not self._sensor_pairs:
+            return {}
         h = data.history
-        if not self._sensor_pairs or not (h[self._forces] > 0).any():  # the usual exposure: nothing touched
+        if max(h[self._force_list].tolist()) <= 0.0:  # the usual exposure: nothing touched (a numpy any() costs more)
             return {}
         times, values = h[self._times], h[self._values]
         hit = (values[..., 0] > 0) & (times >= self._t_last - 1e-9) & (times < t - 1e-9)

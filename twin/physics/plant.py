@@ -217,9 +217,11 @@ class MujocoPlant(_FrameReadouts):
         self._i_qvel = np.hstack([dof_root + np.arange(6), dof_wheel])
         self._moving = _moving_obstacles(model, obstacles)
         self._act_state = act_state
-        self._frame = np.empty((self.n_robots, FRAME_WIDTH))
         self._contacts = ContactMonitor(model, self.robot_names, riders)
         self._warnings = 0
+        self._warning_counts = self.data.warning.number  # a view of mjData's warning counters
+        self._mocap_flat = self.data.mocap_pos.reshape(-1)  # a view: the moving obstacles' positions
+        self._i_wheel = self._i_qpos[:, 7:9]
         mujoco.mj_forward(model, self.data)
 
     @property
@@ -230,9 +232,10 @@ class MujocoPlant(_FrameReadouts):
         self.data.ctrl[self._act[robot]] = volts
 
     def advance(self, nstep: int) -> None:
-        _place_obstacles(self.data, self._moving, self.data.time + 0.5 * nstep * self.dt)
+        if self._moving:
+            _place_obstacles(self.data, self._moving, self.data.time + 0.5 * nstep * self.dt)
         mujoco.mj_step(self.model, self.data, nstep=nstep)
-        n = int(self.data.warning.number.sum())
+        n = sum(self._warning_counts.tolist())  # a list's sum: a numpy reduction costs ten times more here
         if n != self._warnings:
             self._warnings = n
             raise PhysicsDiverged(self.warning_summary())
@@ -255,16 +258,17 @@ class MujocoPlant(_FrameReadouts):
 
     def scene_state(self) -> np.ndarray:
         """The whole scene's configuration for rendering: ``[qpos, mocap_pos (flattened)]``."""
-        return np.concatenate([self.data.qpos, self.data.mocap_pos.reshape(-1)])
+        return np.concatenate((self.data.qpos, self._mocap_flat))
 
     def frame(self) -> np.ndarray:
         """Raw per-robot state (N, FRAME_WIDTH), see :data:`FRAME_LAYOUT` (a fresh array)."""
-        f, d = self._frame, self.data
-        f[:, 0:9] = d.qpos[self._i_qpos]
-        f[:, 9:17] = d.qvel[self._i_qvel]
-        f[:, 17:19] = d.act[self._act_state]
-        f[:, 19:21] = d.ctrl[self._act]
-        return f.copy()
+        d = self.data
+        parts = (d.qpos[self._i_qpos], d.qvel[self._i_qvel], d.act[self._act_state], d.ctrl[self._act])
+        return np.concatenate(parts, 1)
+
+    def wheel_angles(self) -> np.ndarray:
+        """(N, 2) left and right wheel angles [rad] (the frame's, without the rest of it)."""
+        return self.data.qpos[self._i_wheel]
 
     def contacts(self, t: float) -> ContactReport:
         """Collision episodes that began or ended since the last call and the robots on their wheels, at the

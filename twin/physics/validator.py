@@ -91,13 +91,10 @@ class RunValidator:
         speed = np.hypot(state["vx"], state["vy"])
         dx, dy = np.abs(state["x"] - self.center[0]), np.abs(state["y"] - self.center[1])
         bound = math.radians(p.tilt_deg)
-        if (
-            self._clear
-            and on_floor.all()
-            and (speed <= self.limit).all()
-            and (dx <= self.half[0]).all()
-            and ((dy <= self.half[1]).all() and (not self.contacts or (state["tilt"] <= bound).all()))
-        ):
+        usual = on_floor & (speed <= self.limit) & (dx <= self.half[0]) & (dy <= self.half[1])
+        if self.contacts:
+            usual &= state["tilt"] <= bound
+        if self._clear and usual.all():
             return []  # the usual batch: every robot on its wheels, upright, inside, within its speed
         self._clear = False
         airborne = np.zeros(on_floor.shape, dtype=bool)

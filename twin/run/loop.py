@@ -50,6 +50,7 @@ At the end of the run (or when the physics diverges, or a station raises or comm
 
 from __future__ import annotations
 
+import bisect
 import gc
 import heapq
 import math
@@ -71,12 +72,13 @@ from controllers.station.contract import (
 from controllers.station.team import TeamExecutive
 from controllers.station.team_settings import Rewiring
 from twin.lab.mocap import MotionCapture
-from twin.outputs.runlog import FRAME_COLUMNS, RunLog
+from twin.outputs.runlog import RunLog
 from twin.physics.contacts import Episode
-from twin.physics.plant import FRAME_LAYOUT, PhysicsDiverged, Plant, decode_frames
+from twin.physics.plant import FRAME_LAYOUT, PhysicsDiverged, Plant
 from twin.physics.rangefinder import RangeFinder
 from twin.physics.validator import RunValidator
 from twin.run.chain import AerialTeam, LoopIO, RobotChain
+from twin.run.exposures import Exposures
 
 
 class StationFailed(RuntimeError):
@@ -138,12 +140,12 @@ class MultiRateLoop:
         self._arrivals: list[int] = []  # heap of ticks at which a radio packet arrives
         times = [t for r in robots for t in r.driver.fault_times() + (r.faults.times() if r.faults else [])]
         self._fault_ticks = sorted({fault_tick(t, self.dt) for t in times})
-        self._was_valid = np.ones(len(robots), dtype=bool)
-        self._frames: list[tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []  # exposed, unprocessed
-        self._states: list[np.ndarray] = []  # the scene's qpos + mocap_pos at the same exposures (rendering)
+        self.exposures = Exposures(self.names, mocap, log, validator, [r.faults for r in robots])
         self._solve_us: list[float] = []
         self._step_us: list[float] = []  # wall time of each robot's controller step (µs)
-        self._held = np.array([r.radio.held for r in robots])  # duty each robot's receiver holds
+        # duty each robot's receiver holds and the true loss of effectiveness: replaced, never changed in place
+        # (each exposure keeps the arrays of its instant without a copy)
+        self._held = np.array([r.radio.held for r in robots])
         self._gamma = np.array([r.driver.gamma_true(0.0) for r in robots])  # switched at fault ticks
         self._overruns = 0
         self._sagging = [i for i, r in enumerate(robots) if r.driver.params.internal_resistance_ohm > 0.0]
@@ -161,23 +163,21 @@ class MultiRateLoop:
         return round(tick * self.dt, 9)
 
     def _next_tick(self, tick: int) -> int:
-        candidates = [
-            (tick // self.n_mocap + 1) * self.n_mocap,
-            (tick // self.n_ctrl + 1) * self.n_ctrl,
-            self.n_end,
-        ]
-        while self._arrivals and self._arrivals[0] <= tick:
-            heapq.heappop(self._arrivals)
-        if self._arrivals:
-            candidates.append(self._arrivals[0])
-        nxt = next((f for f in self._fault_ticks if f > tick), None)
-        if nxt is not None:
-            candidates.append(nxt)
+        nxt = min((tick // self.n_mocap + 1) * self.n_mocap, (tick // self.n_ctrl + 1) * self.n_ctrl, self.n_end)
+        arrivals = self._arrivals
+        while arrivals and arrivals[0] <= tick:
+            heapq.heappop(arrivals)
+        if arrivals and arrivals[0] < nxt:
+            nxt = arrivals[0]
+        k = bisect.bisect_right(self._fault_ticks, tick)
+        if k < len(self._fault_ticks) and self._fault_ticks[k] < nxt:
+            nxt = self._fault_ticks[k]
         if self.n_watchdog is not None and not self._stopped.all():
-            candidates.append(int(self._last_rx[~self._stopped].min()) + self.n_watchdog)
+            if (due := int(self._last_rx[~self._stopped].min()) + self.n_watchdog) > tick:
+                nxt = min(nxt, due)
         if self.aerial is not None:
-            candidates.append((tick // self.aerial.n_ticks + 1) * self.aerial.n_ticks)
-        return min(c for c in candidates if c > tick)
+            nxt = min(nxt, (tick // self.aerial.n_ticks + 1) * self.aerial.n_ticks)
+        return nxt
 
     def _schedule(self, t_arrival: float | None) -> None:
         if t_arrival is not None:
@@ -234,6 +234,7 @@ class MultiRateLoop:
             self.aerial.step(t)
 
     def _switch_faults(self, t_prev: float, t: float) -> None:
+        self._gamma = self._gamma.copy()  # the exposures keep the previous one
         for i, r in enumerate(self.robots):
             for f in r.driver.activations(t_prev, t):
                 self.log.event(
@@ -253,17 +254,14 @@ class MultiRateLoop:
                 self.log.event(t, event, robot=r.name, kind=sf.kind, wheel=wheel, t_end_s=sf.t_end_s)
 
     def _capture(self, t: float) -> None:
-        """Expose a frame: copy the plant's raw state (decoded, logged, measured and validated in batches
-        later); collision episodes that begin or end here become events."""
+        """Expose a frame: keep the plant's raw state (``twin.run.exposures``, processed at the control tick);
+        collision episodes that begin or end here become events."""
         contacts = self.plant.contacts(t)
         frame = self.plant.frame()
-        self._frames.append((t, frame, self._held.copy(), self._gamma.copy(), contacts.on_floor))
+        self.exposures.capture(t, frame, self._held, self._gamma, contacts.on_floor, self.plant.scene_state())
         self._currents = frame[:, FRAME_LAYOUT["current"]]
         for i in self._sagging:  # the battery's terminal voltage follows the current it delivers
             self.plant.set_volts(i, self.robots[i].driver.volts(self._held[i], t, self._currents[i]))
-        state = self.plant.scene_state()
-        if state is not None:
-            self._states.append(state)
         for ep in contacts.started:
             self.log.event(ep.t_start, "collision", a=ep.a, b=ep.b)  # its first physics step in contact
         for ep in contacts.ended:
@@ -285,33 +283,9 @@ class MultiRateLoop:
         )
 
     def _process_frames(self, t: float) -> None:
-        """Log the frames exposed since the last call, measure them with the OptiTrack, and hand the
-        controllers every sample that has arrived by ``t`` (controllers only act at control ticks)."""
-        if self._frames:
-            times = np.array([f[0] for f in self._frames])
-            raw = np.array([f[1] for f in self._frames])
-            d = decode_frames(raw)
-            d.update(
-                duty_left=np.array([f[2][:, 0] for f in self._frames]),
-                duty_right=np.array([f[2][:, 1] for f in self._frames]),
-                gamma_true_left=np.array([f[3][:, 0] for f in self._frames]),
-                gamma_true_right=np.array([f[3][:, 1] for f in self._frames]),
-            )
-            for table, columns in FRAME_COLUMNS.items():
-                self.log.append_frames(table, times, _last_axis(d, columns))
-            if self.validator is not None:
-                for t_event, kind, fields in self.validator.check(times, d, np.array([f[4] for f in self._frames])):
-                    self.log.event(t_event, kind, **fields)
-            for s in self.mocap.capture_frames(times, _last_axis(d, ["x", "y", "z", "yaw"])):
-                if (faults := self.robots[s.robot].faults) is not None:
-                    faults.corrupt(s)  # occlusion, pose bias: what reaches the ground station
-                if self._was_valid[s.robot] and not s.valid:
-                    self.log.event(s.t_capture, "mocap_dropout", robot=self.names[s.robot])
-                self._was_valid[s.robot] = s.valid
-            self._frames.clear()
-            if self._states:
-                self.log.append_rows("state", times, np.array(self._states))
-                self._states.clear()
+        """Process the exposures since the last call (``twin.run.exposures``), and hand the controllers every
+        sample that has arrived by ``t`` (controllers only act at control ticks)."""
+        self.exposures.process()
         samples = self.mocap.deliver(t)
         if not samples:
             return
@@ -319,20 +293,7 @@ class MultiRateLoop:
             self.io.on_mocap(samples)
         for s in samples:
             self.robots[s.robot].station.on_measurement(s)
-        self.log.append(
-            "mocap",
-            {
-                "t": [s.t_arrival for s in samples],
-                "t_capture": [s.t_capture for s in samples],
-                "robot": [self.names[s.robot] for s in samples],
-                "x": [s.x for s in samples],
-                "y": [s.y for s in samples],
-                "z": [s.z for s in samples],
-                "yaw": [s.yaw for s in samples],
-                "valid": [s.valid for s in samples],
-                "mean_error_m": [s.mean_error_m for s in samples],
-            },
-        )
+        self.exposures.log_samples(samples)
 
     def _control(self, t: float) -> None:
         angles = self.plant.wheel_angles()
@@ -381,7 +342,7 @@ class MultiRateLoop:
                     link.send(t, payload)
             lost = sent and arrival is None
             rows.append((t, r.name, duty[0], duty[1], sent, lost, *counts[:2], *speed[:2], *out.fields))
-        self.log.append("control", {k: list(column) for k, column in zip(_CONTROL_TABLE, zip(*rows), strict=True)})
+        self.log.append_row_tuples("control", _CONTROL_TABLE, rows)
         if self.contact_watch is not None:
             for robot, order in self.contact_watch.after_control(t, steps):
                 self.robots[self._index[robot]].station.command(order)
@@ -416,17 +377,21 @@ class MultiRateLoop:
 
     def _deliver_radio(self, t: float) -> None:
         tick = round(t / self.dt)
+        held = self._held  # replaced by a copy before it changes: the exposures keep the previous one
         for i, r in enumerate(self.robots):
             duty = r.radio.deliver(t)
             if duty is not None:
-                self._held[i] = duty
+                held = held.copy() if held is self._held else held
+                held[i] = duty
                 self.plant.set_volts(i, r.driver.volts(duty, t, self._currents[i]))
                 self._last_rx[i], self._stopped[i] = tick, False
             elif self.n_watchdog is not None and not self._stopped[i] and tick - self._last_rx[i] >= self.n_watchdog:
                 self._stopped[i] = True
-                self._held[i] = 0.0
-                self.plant.set_volts(i, r.driver.volts(self._held[i], t))
+                held = held.copy() if held is self._held else held
+                held[i] = 0.0
+                self.plant.set_volts(i, r.driver.volts(held[i], t))
                 self.log.event(t, "watchdog_stop", robot=r.name, last_command_s=self._t(int(self._last_rx[i])))
+        self._held = held
 
 
 def fault_tick(t_s: float, dt_s: float) -> int:
@@ -439,12 +404,3 @@ _CONTROL_TABLE = (
     "encoder_speed_left", "encoder_speed_right", *CONTROL_COLUMNS,
 )  # fmt: skip
 """The control table's columns (docs/logs.md): the loop's, then the station's ``ControlStep.fields``."""
-
-
-def _last_axis(columns: dict[str, np.ndarray], keys: list[str]) -> np.ndarray:
-    """Stack same-shaped arrays along a new last axis (cheaper than ``np.stack`` for small arrays)."""
-    first = columns[keys[0]]
-    out = np.empty(first.shape + (len(keys),))
-    for j, k in enumerate(keys):
-        out[..., j] = columns[k]
-    return out
