@@ -34,8 +34,9 @@ so the clamp is a no-op.
 Per-step arithmetic. Around the solver, ``solve`` makes one numpy product (f = F z_e and W z_e
 together) and works on Python floats otherwise (the bounds, the clip, the cost), taking J from OSQP's
 objective ½UᵀHU + fᵀU plus the constant z_eᵀ W z_e: with 4 decision variables each numpy call costs
-more than its arithmetic (``twin bench`` times the step). The matrices are built with numpy once, in the
-constructor.
+more than its arithmetic (``twin bench`` times the step). q, l and u go to OSQP in three arrays kept for
+the purpose and refilled in place (OSQP converts a list element by element: 11 µs against 5 µs). The
+matrices are built with numpy once, in the constructor.
 
 Only the status ``"solved"`` is accepted. Any other status (``"solved inaccurate"``,
 ``"maximum iterations reached"``, infeasible, …) returns the fallback: the unconstrained optimum
@@ -168,6 +169,8 @@ class LinearMPC:
         )
         self._compiled = self.solver._solver
         """OSQP's compiled solver object, called directly by ``solve`` (module docstring)."""
+        self._vectors = (np.zeros(len(self._lo)), np.zeros(len(self._lo)), np.zeros(len(self._lo)))
+        """q, l, u handed to OSQP's update, refilled by each ``solve`` (numpy arrays: OSQP takes them whole)."""
 
     def linear_term(self, z_err: np.ndarray) -> np.ndarray:
         """f(k) of eq. 3.26 for the error z_e = z − z_ref, shape (m·N_c,)."""
@@ -181,20 +184,25 @@ class LinearMPC:
         u_lo, u_hi (m,): bounds on every move for this step [m/s²] (e.g. u_min − ü_ref); the
         constructor's u_min, u_max when omitted. Raises ValueError if u_lo > u_hi anywhere.
         """
-        fw = self._fw.dot(z_err).tolist()
-        f, constant = fw[: len(self._lo)], sum(map(mul, z_err, fw[len(self._lo) :]))  # f (eq. 3.26), z_eᵀ W z_e
+        fw = self._fw.dot(z_err)
+        n = len(self._lo)
+        q, lo_vec, hi_vec = self._vectors
+        q[:] = fw[:n]  # f (eq. 3.26), into the array OSQP reads (it converts a list element by element)
+        constant = sum(map(mul, z_err, fw[n:].tolist()))  # z_eᵀ W z_e
         lo = self._lo if u_lo is None else list(map(float, u_lo)) * self._n_ctrl  # the same bounds on every move
         hi = self._hi if u_hi is None else list(map(float, u_hi)) * self._n_ctrl
         if any(map(gt, lo, hi)):  # OSQP would reject the update and silently keep the old bounds
             raise ValueError(f"u_lo {lo[: self._m]} exceeds u_hi {hi[: self._m]}")
+        lo_vec[:], hi_vec[:] = lo, hi
         start = time.perf_counter()
-        self._compiled.update_data_vec(q=f, l=lo, u=hi)  # direct calls: module docstring
+        self._compiled.update_data_vec(q=q, l=lo_vec, u=hi_vec)  # direct calls: module docstring
         self._compiled.solve()
         solve_time = time.perf_counter() - start
         info = self._compiled.info
         status = info.status
         fallback = status != "solved"
         if fallback:
+            f = q.tolist()
             moves = list(map(min, map(max, self._unconstrained_gain.dot(z_err).tolist(), lo), hi))
             self.solver.warm_start(x=np.array(moves), y=np.zeros(len(moves)))
             objective = sum(map(mul, moves, (0.5 * sum(map(mul, row, moves)) + fi for row, fi in zip(self._h_rows, f))))

@@ -18,6 +18,7 @@ import math
 import os
 import time
 from collections import Counter
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -160,29 +161,47 @@ class FrameTable(Table):
     """A table of fixed float columns sampled for every robot at once (truth, motors at 100 Hz).
 
     ``append_frames(t, values)`` takes K frames of an (N, C) array each: no per-row Python objects on the
-    hot path. Written exactly like :class:`Table` (same parts, same reader).
+    hot path. With ``decode`` the frames are raw records (K, N, W) and ``decode`` of all the frames buffered
+    (M, N, W) gives the columns by name at the flush: the arithmetic of a second of frames in one call each.
+    Written exactly like :class:`Table` (same parts, same reader).
     """
 
     def __init__(
-        self, path: Path, robots: list[str], columns: list[str], flush_rows: int = 4000, flush_interval_s: float = 1.0
+        self,
+        path: Path,
+        robots: list[str],
+        columns: list[str],
+        flush_rows: int = 4000,
+        flush_interval_s: float = 1.0,
+        decode: Decode | None = None,
     ) -> None:
         super().__init__(path, flush_rows, flush_interval_s)
         self.robots = np.asarray(robots)
         self.columns = list(columns)
+        self.decode = decode
 
     def append_frames(self, t: np.ndarray, values: np.ndarray) -> None:
-        """Append K frames: times (K,) [s] and values (K, N, C) in the order of ``columns`` (one row per
-        frame and robot, frame-major; the columns are built at the flush)."""
+        """Append K frames: times (K,) [s] and values (K, N, C) in the order of ``columns`` (or raw records,
+        with ``decode``); one row per frame and robot, frame-major; the columns are built at the flush."""
         self.append({"t": t, "values": values})  # one row per frame and robot: ``_added`` counts them
 
     def _added(self, n: int) -> None:
         super()._added(n * len(self.robots))
 
     def _arrow(self, sizes: np.ndarray) -> pa.Table:
-        values = np.concatenate(self._cols["values"]).reshape(-1, len(self.columns))
-        robots = np.tile(self.robots, len(values) // len(self.robots))
-        columns = {c: values[:, j] for j, c in enumerate(self.columns)}
+        frames = np.concatenate(self._cols["values"])
+        if self.decode is None:
+            values = frames.reshape(-1, len(self.columns))
+            columns = {c: values[:, j] for j, c in enumerate(self.columns)}
+        else:
+            named = self.decode(frames)
+            columns = {c: named[c].reshape(-1) for c in self.columns}
+        robots = np.tile(self.robots, len(frames))
         return _table({"t": np.repeat(np.concatenate(self._cols["t"]), len(self.robots)), "robot": robots, **columns})
+
+
+Decode = Callable[[np.ndarray], dict[str, np.ndarray]]
+"""Raw frame records (M, N, W) → named columns (M, N) (:class:`FrameTable`)."""
 
 
 class WideTable(Table):
@@ -249,15 +268,17 @@ class RunLog:
         frame_columns: dict[str, list[str]],
         flush_rows: int = 4000,
         flush_interval_s: float = 1.0,
+        decode: Decode | None = None,
     ) -> None:
-        """``frame_columns`` names the tables written frame-wise (:class:`FrameTable`) and their columns."""
+        """``frame_columns`` names the tables written frame-wise (:class:`FrameTable`) and their columns,
+        ``decode`` the function that gives them from raw frame records (None: frames are the columns)."""
         self.run_dir = run_dir
         self._flush = (flush_rows, flush_interval_s)
         self.tables: dict[str, Table] = {}
         for name in TABLES:
             path = run_dir / f"{name}.parquet"
             if name in frame_columns:
-                self.tables[name] = FrameTable(path, robots, frame_columns[name], flush_rows, flush_interval_s)
+                self.tables[name] = FrameTable(path, robots, frame_columns[name], flush_rows, flush_interval_s, decode)
             elif name in WIDE_TABLES:
                 self.tables[name] = WideTable(path, WIDE_TABLES[name], flush_rows, flush_interval_s)
             else:

@@ -45,22 +45,36 @@ FRAME_LAYOUT = {
 FRAME_WIDTH = 21
 
 
+def pose_quantities(frames: np.ndarray) -> dict[str, np.ndarray]:
+    """The part of :func:`decode_frames` that the exposure chain needs at every control period: position
+    x, y, z, yaw, world velocity vx, vy and tilt of raw frames (..., N, FRAME_WIDTH)."""
+    pos, quat, lin = (
+        frames[..., FRAME_LAYOUT["pos"]],
+        frames[..., FRAME_LAYOUT["quat"]],
+        frames[..., FRAME_LAYOUT["lin_vel"]],
+    )
+    w, x, y, z = (quat[..., i] for i in range(4))
+    return {
+        # tilt from upright: the angle between the body's z axis and the world's, cos = 1 − 2(x² + y²)
+        "tilt": np.arccos(np.clip(1.0 - 2.0 * (x * x + y * y), -1.0, 1.0)),
+        "x": pos[..., 0],
+        "y": pos[..., 1],
+        "z": pos[..., 2],
+        "yaw": np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)),
+        "vx": lin[..., 0],
+        "vy": lin[..., 1],
+    }
+
+
 def decode_frames(frames: np.ndarray) -> dict[str, np.ndarray]:
     """Named quantities of raw frames (..., N, FRAME_WIDTH): poses, yaw, velocities, wheels, motors."""
     f = {k: frames[..., sl] for k, sl in FRAME_LAYOUT.items()}
     w, x, y, z = (f["quat"][..., i] for i in range(4))
     wx, wy, wz = (f["ang_vel"][..., i] for i in range(3))
-    yaw = np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-    vx, vy = f["lin_vel"][..., 0], f["lin_vel"][..., 1]
+    q = pose_quantities(frames)
+    yaw, vx, vy = q["yaw"], q["vx"], q["vy"]
     return {
-        # tilt from upright: the angle between the body's z axis and the world's, cos = 1 − 2(x² + y²)
-        "tilt": np.arccos(np.clip(1.0 - 2.0 * (x * x + y * y), -1.0, 1.0)),
-        "x": f["pos"][..., 0],
-        "y": f["pos"][..., 1],
-        "z": f["pos"][..., 2],
-        "yaw": yaw,
-        "vx": vx,
-        "vy": vy,
+        **q,
         "v": vx * np.cos(yaw) + vy * np.sin(yaw),
         # world yaw rate: row 3 of R(q) times the body-frame angular velocity
         "wz": 2 * (x * z - w * y) * wx + 2 * (y * z + w * x) * wy + (1 - 2 * (x * x + y * y)) * wz,

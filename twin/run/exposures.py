@@ -10,7 +10,8 @@ else is computed there. :meth:`Exposures.process` then takes every exposure kept
 corrupt the samples and a robot whose tracking is lost gets a ``mocap_dropout`` event at that sample's capture
 time. The loop calls it at each control tick; ``twin serve`` calls it at every exposure (K = 1), so each sample
 goes out as it arrives, through the same arithmetic. :meth:`Exposures.log_samples` appends delivered samples
-to ``mocap``. Logs and events are the same whatever K (tested).
+to ``mocap``. Logs and events are the same whatever K (tested), except that the OptiTrack model draws its noise
+per call (``twin.lab.mocap``): a served run with noise has a stream of its own.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from controllers.station.contract import PoseSample
 from twin.lab.mocap import MotionCapture
 from twin.lab.sensor_faults import RobotFaults
 from twin.outputs.runlog import FRAME_COLUMNS, RunLog
-from twin.physics.plant import decode_frames
+from twin.physics.plant import FRAME_WIDTH, decode_frames, pose_quantities
 from twin.physics.validator import RunValidator
 
 MOCAP_COLUMNS = ("t", "t_capture", "robot", "x", "y", "z", "yaw", "valid", "mean_error_m")
@@ -78,16 +79,15 @@ class Exposures:
         if not kept:
             return
         times = np.array([e.t for e in kept])
-        d = decode_frames(np.array([e.frame for e in kept]))
-        held, gamma = np.array([e.held for e in kept]), np.array([e.gamma for e in kept])
-        d.update(duty_left=held[..., 0], duty_right=held[..., 1])
-        d.update(gamma_true_left=gamma[..., 0], gamma_true_right=gamma[..., 1])
-        for table, columns in FRAME_COLUMNS.items():
-            self.log.append_frames(table, times, _last_axis(d, columns))
+        raw = np.array([e.frame for e in kept])
+        record = np.concatenate((raw, np.array([e.held for e in kept]), np.array([e.gamma for e in kept])), -1)
+        for table in FRAME_COLUMNS:  # decoded when the table is written (``record_columns``)
+            self.log.append_frames(table, times, record)
+        q = pose_quantities(raw)
         if self.validator is not None:
-            for t_event, kind, fields in self.validator.check(times, d, np.array([e.on_floor for e in kept])):
+            for t_event, kind, fields in self.validator.check(times, q, np.array([e.on_floor for e in kept])):
                 self.log.event(t_event, kind, **fields)
-        samples = self.mocap.capture_frames(times, _last_axis(d, ["x", "y", "z", "yaw"]))
+        samples = self.mocap.capture_frames(times, _last_axis(q, ["x", "y", "z", "yaw"]))
         for i in self._corrupting:  # occlusion, pose bias: what reaches the ground station
             corrupt = self.faults[i].corrupt  # type: ignore[union-attr]
             for s in samples[i :: len(self.names)]:
@@ -107,6 +107,15 @@ class Exposures:
         n = self.names
         rows = [(s.t_arrival, s.t_capture, n[s.robot], s.x, s.y, s.z, s.yaw, s.valid, s.mean_error_m) for s in samples]
         self.log.append_row_tuples("mocap", MOCAP_COLUMNS, rows)
+
+
+def record_columns(records: np.ndarray) -> dict[str, np.ndarray]:
+    """The ``truth`` and ``motors`` columns of exposure records (M, N, FRAME_WIDTH + 4): the raw frame, then
+    the duty held and the true loss of effectiveness, left and right (``twin.outputs.runlog.FrameTable``)."""
+    d = decode_frames(records[..., :FRAME_WIDTH])
+    d.update(duty_left=records[..., FRAME_WIDTH], duty_right=records[..., FRAME_WIDTH + 1])
+    d.update(gamma_true_left=records[..., FRAME_WIDTH + 2], gamma_true_right=records[..., FRAME_WIDTH + 3])
+    return d
 
 
 def _last_axis(columns: dict[str, np.ndarray], keys: list[str]) -> np.ndarray:

@@ -39,6 +39,7 @@ from twin.physics.rangefinder import RangeFinder
 from twin.physics.scene import build_scene, compile_model, save_scene
 from twin.physics.validator import VALIDATOR_EVENTS, RunValidator
 from twin.run.chain import LoopIO, RobotChain
+from twin.run.exposures import record_columns
 from twin.run.loop import MultiRateLoop
 from twin.run.stations import make_contact_watch, make_executive, make_station, trajectory_of
 from twin.scenario import FormationCfg, PythonCfg, RobotCfg, Scenario, ScenarioError
@@ -215,7 +216,7 @@ def _run(
     rangefinder = RangeFinder(plant.model, scn.robot_names) if avoiding else None
     pivots = np.array([hw[r.name].mocap_offset_m for r in scn.robots])
     mocap = MotionCapture(scn.mocap_params(), len(chains), component_rng(scn.seed, "mocap"), pivots)
-    log = RunLog(run_dir, scn.robot_names, FRAME_COLUMNS)
+    log = RunLog(run_dir, scn.robot_names, FRAME_COLUMNS, decode=record_columns)
     watch = make_contact_watch(scn)
     executive = make_executive(scn, watch)
     validator = RunValidator(plant.model, scn.robot_names, mocap.period_s, contacts=scn.plant == "mujoco")
