@@ -431,5 +431,18 @@ def main(argv: list[str] | None = None) -> int:
     return _cmd_bench(args.out, args.only, args.repeats)
 
 
+def entry() -> None:
+    """The ``twin`` command (``[project.scripts]``, ``python -m twin.cli``): :func:`main`; after ``twin run``, whose
+    files are all written and closed when it returns, the process ends without the interpreter's teardown
+    (freeing every module and object of MuJoCo, OSQP, Arrow and pydantic: 0.15-0.5 s, measured), so the
+    prompt returns when the result is printed."""
+    status = main()
+    if len(sys.argv) > 1 and sys.argv[1] == "run":
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(status)
+    sys.exit(status)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    entry()

@@ -185,8 +185,9 @@ class MultiRateLoop:
 
     # ----------------------------------------------------------------------------------------- run
     def run(self) -> LoopResult:
-        gc.collect()
         gc.freeze()  # the set-up's objects (models, specs, stations) are not scanned again by every collection
+        # (no collection first: a full one costs 30-70 ms; the set-up's garbage goes back to the collector with
+        # the rest at ``unfreeze``)
         start = wallclock.perf_counter()
         tick, t_prev, failed = 0, -1.0, None
         try:
