@@ -357,16 +357,14 @@ def _progress(label: str, total_s: float):  # noqa: ANN202 - tqdm or None
 
 
 def _cmd_plot(run_dir: Path) -> int:
-    from twin.outputs.plots.figures import make_plots
-    from twin.run.stations import trajectory_of
+    from twin.outputs.plots.worker import draw
 
     try:
-        scn, path = load_scenario(str(run_dir / "scenario.yaml"))
+        written = draw(run_dir)
     except ScenarioError as e:
         print(f"error: {e}", file=sys.stderr)
         return EXIT_INVALID
-    trajectories = {r.name: t for r in scn.robots if (t := trajectory_of(r.controller)) is not None}
-    for p in make_plots(run_dir, scn, trajectories):
+    for p in written:
         print(p)
     return EXIT_OK
 

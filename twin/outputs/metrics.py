@@ -13,14 +13,12 @@ from typing import Any
 
 import numpy as np
 
-from controllers.fault.fdd.monitor import MonitorParams
 from controllers.formation.leader_follower import relative_position
 from controllers.numerics import TIME_TOL_S, wrap_angles
 from controllers.qgv import WHEELS, DriverModel
 from controllers.reconfiguration.footprint import clearance_m
 from controllers.tracking.trajectory import Trajectory
 from twin.outputs.runlog import read_events, table_columns
-from twin.physics.validator import VALIDATOR_EVENTS
 from twin.scenario import ObstacleCfg
 
 TIMING_KEYS = ("wall_s", "real_time_factor", "pso_compute_s", "control_overruns")
@@ -239,6 +237,8 @@ def compute_metrics(
     for e in events:
         counts[e["type"]] = counts.get(e["type"], 0) + 1
     out["collisions"] = counts.get("collision", 0)
+    from twin.physics.validator import VALIDATOR_EVENTS  # here: it imports MuJoCo, which the plots never need
+
     for kind in VALIDATOR_EVENTS:  # a physically absurd state (twin.physics.validator): the run is invalid
         out[kind] = counts.get(kind, 0)
     severity = [e for e in events if e["type"] == "collision_end"]
@@ -355,6 +355,8 @@ def _final_observable(t: np.ndarray, control: dict[str, np.ndarray], side: str, 
     γ enters the model only through B·diag(u)·γ (eq. 4.11): at zero volts (a parked robot, a robot
     holding still) it is unobservable and γ̂ drifts on Qγ alone, which says nothing about the
     diagnosis. If the motor was never driven, the last ``window_s`` of the run."""
+    from controllers.fault.fdd.monitor import MonitorParams  # here: it imports scipy.linalg (the FDD's filters)
+
     plain = t >= t[-1] - window_s + TIME_TOL_S
     driven = np.abs(DriverModel().voltage(control[f"duty_{side}"])) >= MonitorParams().min_volts
     if not driven.any():

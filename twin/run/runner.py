@@ -41,7 +41,8 @@ from twin.physics.validator import VALIDATOR_EVENTS, RunValidator
 from twin.run.chain import LoopIO, RobotChain
 from twin.run.exposures import record_columns
 from twin.run.loop import MultiRateLoop
-from twin.run.stations import make_contact_watch, make_executive, make_station, trajectory_of
+from twin.run.references import references
+from twin.run.stations import make_contact_watch, make_executive, make_station
 from twin.scenario import FormationCfg, PythonCfg, RobotCfg, Scenario, ScenarioError
 from twin.scenario.resolved import scenario_yaml
 
@@ -250,7 +251,7 @@ def _run(
         log.close()
     if worker is not None:
         worker.draw(run_dir)  # the plots are drawn while the metrics are computed
-    trajectories = {r.name: t for r in scn.robots if (t := trajectory_of(r.controller)) is not None}
+    trajectories = references(scn)
     metrics: dict[str, Any] = {
         "status": "failed" if result.failed else "ok",
         "scenario": scn.id,

@@ -31,53 +31,24 @@ from controllers.station.team import TeamExecutive
 from controllers.station.team_settings import ExecutiveParams, VirtualFault
 from controllers.tracking.nmpc import NMPCParams, NonlinearMPCTracker
 from controllers.tracking.tracker import TrackerParams, TrajectoryTracker
-from controllers.tracking.trajectory import Circle, Lissajous, Polyline, Trajectory
+from controllers.tracking.trajectory import Trajectory
 from twin.outputs.runlog import table_columns
 from twin.run.plugins import load_factory, plugin_station
+from twin.run.references import make_trajectory
 from twin.scenario import (
-    CircleCfg,
-    ControllerCfg,
     ExternalCfg,
     FormationCfg,
     FTCCCfg,
-    LissajousCfg,
     OpenLoopCfg,
-    PolylineCfg,
     PythonCfg,
     ReplayCfg,
     RobotCfg,
     Scenario,
     ScenarioError,
     TrackingCfg,
-    TrajectoryCfg,
     resolve_relative,
 )
 from twin.scenario.arenas import floor
-
-
-def make_trajectory(cfg: TrajectoryCfg) -> Trajectory:
-    if isinstance(cfg, LissajousCfg):
-        return Lissajous(center_m=cfg.center_m, amplitude_m=cfg.amplitude_m, period_s=cfg.period_s)
-    if isinstance(cfg, CircleCfg):
-        return Circle(
-            center_m=cfg.center_m,
-            radius_m=cfg.radius_m,
-            angular_rate_rad_s=cfg.angular_rate_rad_s,
-            phase_rad=cfg.phase_rad,
-        )
-    assert isinstance(cfg, PolylineCfg)
-    return Polyline(
-        corners_m=np.array(cfg.corners_m, dtype=float),
-        speed_m_s=cfg.speed_m_s,
-        blend_radius_m=cfg.blend_radius_m,
-        closed=cfg.closed,
-    )
-
-
-def trajectory_of(cfg: ControllerCfg) -> Trajectory | None:
-    """The reference a controller tracks (for metrics and plots), or None for open-loop controllers."""
-    reference = cfg.trajectory if isinstance(cfg, TrackingCfg | PythonCfg | ExternalCfg) else None
-    return None if reference is None else make_trajectory(reference)
 
 
 def _tracker(cfg: TrackingCfg | FormationCfg, scn: Scenario, trajectory: Trajectory) -> Tracker:

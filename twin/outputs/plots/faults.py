@@ -18,7 +18,6 @@ from typing import Any
 
 import numpy as np
 
-from controllers.fault.fdd.monitor import MonitorParams
 from controllers.qgv import WHEELS
 from twin.outputs.metrics import formation_errors, position_at
 from twin.outputs.plots.reconfiguration import make_reconfiguration_plots
@@ -78,8 +77,10 @@ def _fdd(out_dir: Path, rows: dict[str, tuple[dict, dict]], marks: list[tuple[fl
             ax.plot(
                 motors["t"], motors[f"gamma_true_{side}"], "--", color=line.get_color(), lw=1.0, label=f"{name} γ true"
             )
+    from controllers.fault.fdd.monitor import MonitorParams  # here: it imports scipy.linalg (the FDD's filters)
+
+    margin = MonitorParams().gamma_margin
     for ax in axes:  # γ ∈ [0, 1] (eq. 4.9); the filter's start-up excursions would squash the plot
-        margin = MonitorParams().gamma_margin
         ax.set_ylim(-margin, 1.0 + margin)
     _mark(axes, marks)
     return finish_stack(fig, axes, ("γ left motor", "γ right motor"), out_dir / "fdd.png")

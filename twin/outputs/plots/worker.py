@@ -63,21 +63,25 @@ class PlotWorker:
         self._proc.communicate()
 
 
-def _main() -> int:
-    from twin.outputs.plots.figures import make_plots  # the imports that overlap the run's loop
-    from twin.run.stations import trajectory_of
+def draw(run_dir: Path) -> list[Path]:
+    """Every plot of the run in ``run_dir`` from its logs and ``scenario.yaml`` (``ScenarioError`` if that
+    file is not a valid scenario): the files written."""
+    from twin.outputs.plots.figures import make_plots
+    from twin.run.references import references
     from twin.scenario import load_scenario
 
-    line = sys.stdin.readline().strip()
-    if not line:
-        print("[]")
-        return 0
-    run_dir = Path(line)
     scn, _ = load_scenario(str(run_dir / "scenario.yaml"))
-    trajectories = {r.name: t for r in scn.robots if (t := trajectory_of(r.controller)) is not None}
-    print(json.dumps([str(p) for p in make_plots(run_dir, scn, trajectories)]))
-    return 0
+    return make_plots(run_dir, scn, references(scn))
+
+
+def _main() -> None:
+    import twin.outputs.plots.figures  # noqa: F401 - the imports that overlap the run's loop
+
+    line = sys.stdin.readline().strip()
+    print(json.dumps([str(p) for p in draw(Path(line))] if line else []))
+    sys.stdout.flush()
+    os._exit(0)  # no interpreter teardown: the run waits for this process to end (twin.cli.entry)
 
 
 if __name__ == "__main__":
-    sys.exit(_main())
+    _main()
