@@ -32,8 +32,9 @@ SCENARIO = "ch3_sim1_infinity"
 
 class BareReplay:
     """Bare ``mj_step`` over a run's motion: the run's compiled scene (from its resolved ``scenario.yaml``)
-    driven by the run's own terminal voltages (``motors.parquet``, every robot's, held over each exposure), no
-    sensors, controller or logs. Turning costs MuJoCo more solver iterations than driving straight, so a
+    driven by the run's own terminal voltages (``motors.parquet``, every robot's: those an exposure logs were
+    applied since the exposure before), no sensors, controller or logs: with an ideal radio the run's own
+    motion, bit for bit (tested). Turning costs MuJoCo more solver iterations than driving straight, so a
     constant-voltage run would flatter the loop's ratio."""
 
     def __init__(self, run_dir: Path) -> None:
@@ -49,17 +50,21 @@ class BareReplay:
         self._nstep = round((t[1] - t[0]) / self.model.opt.timestep)
         self.cpu_s: list[float] = []
         """CPU time [s] of each replay (``seconds``)."""
+        self.final: mujoco.MjData | None = None
+        """The scene's state at the end of the last replay."""
 
     def seconds(self) -> float:
         """Wall time [s] of one replay from the scene's initial state (its CPU time in ``cpu_s``)."""
         model, data = self.model, mujoco.MjData(self.model)
         ids, nstep = self._ids, self._nstep
         start, cpu = time.perf_counter(), time.process_time()
-        for v in self._volts[:-1]:
+        for v in self._volts[1:]:  # an exposure logs the volts applied since the one before
             data.ctrl[ids] = v
             mujoco.mj_step(model, data, nstep=nstep)
+        wall = time.perf_counter() - start
         self.cpu_s.append(time.process_time() - cpu)
-        return time.perf_counter() - start
+        self.final = data
+        return wall
 
 
 def bare_mj_step_s(run_dir: Path) -> float:

@@ -8,15 +8,18 @@ rounds' ratios (target ≥ 1.8 on two cores).
 ``campaign_over_bare_mj_step``: the wall time of a 32-sample local sweep of ``campaigns/fdd_lab_fault_free.yaml``
 (the lab's three-robot FDD team, 32 s, the realistic hardware spread of docs/sweep.md, seed 100), 2 workers,
 no plots, per sample and per core (wall × workers / samples), over bare ``mj_step`` of the samples' own
-physics (``twin.bench.loop.BareReplay`` of every sample's run, one core; their mean);
-``campaign_samples_per_hour_2_workers`` the same campaign's throughput. The campaign is one 32-sample sweep
-(about a minute), then its replays: its two sides are timed once each, one after the other.
+physics (``twin.bench.loop.BareReplay`` of every sample's run, their mean, replayed on as many processes at
+once as the sweep ran: both sides share the machine alike); ``campaign_samples_per_hour_2_workers`` the same
+campaign's throughput. The campaign is one 32-sample sweep (a minute or more), then its replays: its two
+sides are timed once each, one after the other.
 """
 
 from __future__ import annotations
 
+import multiprocessing
 import shutil
 import time
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 from twin.bench.interleave import median, paired_ratio, rounds
@@ -60,13 +63,20 @@ def sweep_figures(tmp: Path, repeats: int = 3, samples: int = 8) -> dict[str, fl
 def campaign_figures(tmp: Path, samples: int = 32, workers: int = 2) -> dict[str, float]:
     args = SweepArgs(CAMPAIGN, SPREAD, samples, seed=100, out=tmp / "campaign", workers=workers)
     wall = _sweep_s(args)
-    bare = [
-        BareReplay(next((args.out / "runs" / f"{i:05d}").glob("*/scenario.yaml")).parent).seconds()
-        for i in range(samples)
-    ]
+    runs = [str(next((args.out / "runs" / f"{i:05d}").glob("*/scenario.yaml")).parent) for i in range(samples)]
+    context = multiprocessing.get_context(
+        "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
+    )
+    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:  # as many at once as the sweep ran
+        bare = list(pool.map(_replay_s, runs))
     return {
         "campaign_wall_s": wall,
         "campaign_bare_mj_step_s_per_sample": sum(bare) / samples,
         "campaign_over_bare_mj_step": (wall * workers / samples) / (sum(bare) / samples),
         "campaign_samples_per_hour_2_workers": samples * 3600.0 / wall,
     }
+
+
+def _replay_s(run_dir: str) -> float:
+    """Bare ``mj_step`` of one sample's run [s] (in a worker of the replays' pool)."""
+    return BareReplay(Path(run_dir)).seconds()
