@@ -324,30 +324,65 @@ class RunLog:
 def read_table(run_dir: Path, name: str) -> pa.Table:
     """Read a table of a (finished or killed) run; an empty table if nothing was flushed. The metrics and
     plots read a table once per robot: the same parts are read from disk once (:func:`_read_parts`)."""
+    read = _read(run_dir, name)
+    return pa.table({}) if read is None else read.table
+
+
+def _read(run_dir: Path, name: str) -> _Read | None:
     path = Path(run_dir) / f"{name}.parquet"
     parts = sorted(path.glob("part-*.parquet")) if path.exists() else []
     if not parts:
-        return pa.table({})
+        return None
     return _read_parts(path.resolve(), tuple((p.name, p.stat().st_size, p.stat().st_mtime_ns) for p in parts))
 
 
+class _Read:
+    """A table as read (Arrow, immutable) and, made on first use, its numpy columns (read-only: shared by every
+    caller) and each robot's rows."""
+
+    def __init__(self, table: pa.Table) -> None:
+        self.table = table
+        self._columns: dict[str, np.ndarray] | None = None
+        self._rows: dict[str, np.ndarray] | None = None
+
+    def columns(self) -> dict[str, np.ndarray]:
+        if self._columns is None:
+            self._columns = {c: numpy_column(self.table[c]) for c in self.table.column_names}
+            for values in self._columns.values():
+                values.flags.writeable = False
+        return self._columns
+
+    def rows(self, robot: str) -> np.ndarray:
+        """Indices of ``robot``'s rows, in table order."""
+        if self._rows is None:
+            robots = self.columns()["robot"]
+            order = np.argsort(robots, kind="stable")  # each robot's rows stay in table order
+            names, starts = np.unique(robots[order], return_index=True)
+            self._rows = dict(zip(names.tolist(), np.split(order, starts[1:]), strict=True))
+        return self._rows.get(robot, np.zeros(0, dtype=np.intp))
+
+
 @functools.lru_cache(maxsize=4)
-def _read_parts(path: Path, parts: tuple[tuple[str, int, int], ...]) -> pa.Table:
+def _read_parts(path: Path, parts: tuple[tuple[str, int, int], ...]) -> _Read:
     """The dataset at ``path``, its parts read in name order (``pyarrow.parquet.read_table`` of the folder reads
     the same rows; its dataset module imports pandas, :func:`arrow_array`), cached on the parts' names, sizes
     and modification times (a part written or replaced since is another key; Arrow tables are immutable, so
     sharing one is safe)."""
-    return pa.concat_tables([pq.ParquetFile(path / name).read() for name, _, _ in parts], promote_options="default")
+    parts_read = [pq.ParquetFile(path / name).read() for name, _, _ in parts]
+    return _Read(pa.concat_tables(parts_read, promote_options="default"))
 
 
 def table_columns(run_dir: Path, name: str, robot: str | None = None) -> dict[str, np.ndarray]:
-    """A table of a run as numpy columns (strings as objects), optionally only the rows of one robot."""
-    table = read_table(run_dir, name)
-    columns = {c: numpy_column(table[c]) for c in table.column_names}
-    if robot is not None and table.num_rows:
-        keep = columns["robot"] == robot
-        columns = {c: v[keep] for c, v in columns.items()}
-    return columns
+    """A table of a run as numpy columns (strings as objects; the whole table's are read-only), optionally only
+    the rows of one robot (new arrays)."""
+    read = _read(run_dir, name)
+    if read is None:
+        return {}
+    columns = read.columns()
+    if robot is None or not read.table.num_rows:
+        return dict(columns)
+    rows = read.rows(robot)
+    return {c: v[rows] for c, v in columns.items()}
 
 
 def numpy_column(column: pa.ChunkedArray) -> np.ndarray:
