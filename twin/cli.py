@@ -11,7 +11,7 @@
     twin serve SCENARIO [--external ROBOT ...] [--clock realtime|lockstep] [--host H] [--command-port BASE]
                [--natnet-command-port P] [--natnet-data-port P] [--up y|z] [--multicast [GROUP]]
                [--natnet-version 4.0|4.1] [--allow HOST ...] [--out DIR] ...
-    twin bench [--out FILE]
+    twin bench [--out FILE] [--only KEY|GROUP ...] [--repeats N]
     twin import | compare | export | identify | gap | shadow ...   (sim-to-real and the live twin: twin.real.cli)
 
 Exit codes: 0 success; 2 invalid input (the message names the file, the field and the value, and nothing
@@ -93,6 +93,10 @@ def _parser() -> argparse.ArgumentParser:
     real_cli.add_commands(sub)
     bench = sub.add_parser("bench", help="performance figures: a table on stdout, JSON to --out")
     bench.add_argument("--out", type=Path, default=Path("bench.json"))
+    bench.add_argument(
+        "--only", nargs="+", metavar="KEY", help="only the groups that give these keys or groups (twin.bench.GROUPS)"
+    )
+    bench.add_argument("--repeats", type=int, default=3, metavar="N", help="rounds of each ratio's two sides (3)")
     for name in ("run", "render", "sweep", "bench", "identify", "gap"):
         sub.choices[name].add_argument(
             "--verbose", action="store_true", help="show the libraries' own output (e.g. solver iteration tables)"
@@ -337,6 +341,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     except ScenarioError as e:
         print(f"error: {e}", file=sys.stderr)
         return EXIT_INVALID
+    from twin.outputs.plots.worker import PlotError
     from twin.outputs.video.gl import RenderError, gl_backend
     from twin.physics.validator import VALIDATOR_EVENTS
     from twin.run.runner import composed_scene, run_scenario  # heavy imports only once the input is valid
@@ -364,7 +369,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
             print(f"error: {e}", file=sys.stderr)
             status = max(status, EXIT_INVALID)
             continue
-        except RenderError as e:
+        except (RenderError, PlotError) as e:
             print(f"error: {scn.id}: {e}", file=sys.stderr)
             status = EXIT_FAILED
             continue
@@ -383,16 +388,14 @@ def _fmt(v: object) -> str:
 
 
 def _cmd_plot(run_dir: Path) -> int:
-    from twin.outputs.plots.figures import make_plots
-    from twin.run.stations import trajectory_of
+    from twin.outputs.plots.worker import draw
 
     try:
-        scn, path = load_scenario(str(run_dir / "scenario.yaml"))
+        written = draw(run_dir)
     except ScenarioError as e:
         print(f"error: {e}", file=sys.stderr)
         return EXIT_INVALID
-    trajectories = {r.name: t for r in scn.robots if (t := trajectory_of(r.controller)) is not None}
-    for p in make_plots(run_dir, scn, trajectories):
+    for p in written:
         print(p)
     return EXIT_OK
 
@@ -418,10 +421,17 @@ def _cmd_render(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _cmd_bench(out: Path) -> int:
-    from twin.bench import run_bench
+def _cmd_bench(out: Path, only: list[str] | None, repeats: int) -> int:
+    from twin.bench import groups_for, run_bench
 
-    results = run_bench(progress=Progress("bench"))
+    try:
+        groups_for(only)
+        if repeats < 1:
+            raise ValueError(f"--repeats: value {repeats}: at least 1 round")
+    except ValueError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return EXIT_INVALID
+    results = run_bench(repeats, only, progress=Progress("bench"))
     out.write_text(json.dumps(results, indent=2, sort_keys=True) + "\n")
     print(f"JSON written to {out}")
     return EXIT_OK
@@ -448,8 +458,21 @@ def main(argv: list[str] | None = None) -> int:
         return _cmd_sweep(args)
     if args.command in real_cli.COMMANDS:
         return real_cli.run_command(args)
-    return _cmd_bench(args.out)
+    return _cmd_bench(args.out, args.only, args.repeats)
+
+
+def entry() -> None:
+    """The ``twin`` command (``[project.scripts]``, ``python -m twin.cli``): :func:`main`; after ``twin run``, whose
+    files are all written and closed when it returns, the process ends without the interpreter's teardown
+    (freeing every module and object of MuJoCo, OSQP, Arrow and pydantic: 0.15-0.5 s, measured), so the
+    prompt returns when the result is printed."""
+    status = main()
+    if len(sys.argv) > 1 and sys.argv[1] == "run":
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(status)
+    sys.exit(status)
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    entry()

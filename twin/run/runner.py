@@ -31,6 +31,7 @@ from twin.lab.radio import RadioLink
 from twin.lab.rng import component_rng
 from twin.lab.sensor_faults import RobotFaults, SensorFault
 from twin.outputs.metrics import acceptance, compute_metrics
+from twin.outputs.plots.worker import PlotWorker
 from twin.outputs.progress import Progress, phase
 from twin.outputs.runlog import FRAME_COLUMNS, RunLog
 from twin.physics.contacts import overlaps
@@ -39,9 +40,11 @@ from twin.physics.rangefinder import RangeFinder
 from twin.physics.scene import build_scene, compile_model, save_scene
 from twin.physics.validator import VALIDATOR_EVENTS, RunValidator
 from twin.run.chain import LoopIO, RobotChain
+from twin.run.exposures import record_columns
 from twin.run.guard import GuardedStation
 from twin.run.loop import MultiRateLoop
-from twin.run.stations import make_contact_watch, make_executive, make_station, trajectory_of
+from twin.run.references import references
+from twin.run.stations import make_contact_watch, make_executive, make_station
 from twin.scenario import FormationCfg, PythonCfg, RobotCfg, Scenario, ScenarioError
 from twin.scenario.resolved import scenario_yaml
 
@@ -159,6 +162,36 @@ def run_scenario(
         r.name: hook(r, given[r.name] if r.name in given else make_station(r, scn, scenario_file)) for r in scn.robots
     }
     run_dir = Path(out_root) / scn.id
+    worker = PlotWorker() if plots else None  # imports matplotlib while the loop runs
+    try:
+        outcome = _run(scn, scenario_file, (spec, model), run_dir, built, progress, io, worker)
+    except BaseException:
+        if worker is not None:
+            worker.cancel()
+        raise
+    if worker is not None:
+        with phase(progress, "plots"):
+            worker.wait()
+    if video:  # imported here: OpenCV and the renderer cost seconds a run without a video never needs
+        from twin.outputs.video.render import RenderOptions, render_run
+
+        render_run(run_dir, RenderOptions(), progress=None if progress is None else progress.label)
+    return outcome
+
+
+def _run(
+    scn: Scenario,
+    scenario_file: Path,
+    scene: tuple[mujoco.MjSpec, mujoco.MjModel],
+    run_dir: Path,
+    built: dict[str, RobotStation],
+    progress: Any,
+    io: LoopIO | None,
+    worker: PlotWorker | None,
+) -> RunOutcome:
+    """``run_scenario`` from its run directory on: the loop, its logs (handed to the plot ``worker`` as they
+    close) and its metrics."""
+    spec, model = scene
     _prepare_dir(run_dir)
     (run_dir / "scenario.yaml").write_text(scenario_yaml(scn, scenario_file))
     plant = build_plant(scn, spec, model, run_dir)
@@ -187,7 +220,7 @@ def run_scenario(
     rangefinder = RangeFinder(plant.model, scn.robot_names) if avoiding else None
     pivots = np.array([hw[r.name].mocap_offset_m for r in scn.robots])
     mocap = MotionCapture(scn.mocap_params(), len(chains), component_rng(scn.seed, "mocap"), pivots)
-    log = RunLog(run_dir, scn.robot_names, FRAME_COLUMNS)
+    log = RunLog(run_dir, scn.robot_names, FRAME_COLUMNS, decode=record_columns)
     watch = make_contact_watch(scn)
     executive = make_executive(scn, watch)
     validator = RunValidator(plant.model, scn.robot_names, mocap.period_s, contacts=scn.plant == "mujoco")
@@ -221,7 +254,9 @@ def run_scenario(
         if aerial is not None:
             aerial.close()
         log.close()
-    trajectories = {r.name: t for r in scn.robots if (t := trajectory_of(r.controller)) is not None}
+    if worker is not None:
+        worker.draw(run_dir)  # the plots are drawn while the metrics are computed
+    trajectories = references(scn)
     metrics: dict[str, Any] = {
         "status": "failed" if result.failed else "ok",
         "scenario": scn.id,
@@ -253,15 +288,6 @@ def run_scenario(
     if scn.acceptance:
         metrics.update(acceptance(metrics, scn.acceptance))
     (run_dir / "metrics.json").write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
-    if plots:  # imported here: matplotlib, OpenCV and the renderer cost seconds a run without them never needs
-        from twin.outputs.plots.figures import make_plots
-
-        with phase(progress, "plots"):
-            make_plots(run_dir, scn, trajectories)
-    if video:
-        from twin.outputs.video.render import RenderOptions, render_run
-
-        render_run(run_dir, RenderOptions(), progress=None if progress is None else progress.label)
     return RunOutcome(run_dir, metrics)
 
 
