@@ -29,6 +29,7 @@ import math
 import socket
 import struct
 import sys
+import textwrap
 import time
 
 import numpy as np
@@ -55,19 +56,32 @@ def twin_pose(pos: tuple[float, ...], rot: tuple[float, ...], up: str) -> tuple[
     return x, y, z, yaw
 
 
-def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def parser() -> argparse.ArgumentParser:
+    """The command line; every option's help names its default."""
+    p = argparse.ArgumentParser(
+        description=textwrap.fill(" ".join(__doc__.split("\n\n")[0].split()), 100),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="example (docs/serve.md):\n" + __doc__.rstrip().rsplit("\n\n", 1)[-1],
+    )
     p.add_argument("scenario", help="the scenario the robot's controller comes from (id or YAML)")
-    p.add_argument("--robot", required=True)
-    p.add_argument("--host", default="127.0.0.1")
-    p.add_argument("--natnet-port", type=int, default=1510, help="the server's NatNet command port")
-    p.add_argument("--command-port", type=int, default=18000, help="BASE: robot i listens at BASE + i")
+    p.add_argument("--robot", required=True, help="the robot this station drives (required)")
+    p.add_argument("--host", default="127.0.0.1", help="the server's address (default 127.0.0.1)")
+    p.add_argument("--natnet-port", type=int, default=1510, help="the server's NatNet command port (default 1510)")
+    p.add_argument("--command-port", type=int, default=18000, help="BASE: robot i listens at BASE + i (default 18000)")
     p.add_argument("--robot-port", type=int, help="this robot's command port (default BASE + its row)")
-    p.add_argument("--clock", choices=("realtime", "lockstep"), default="realtime")
-    p.add_argument("--up", choices=("y", "z"), default="y")
-    p.add_argument("--duration", type=float, help="simulated seconds (as given to twin serve)")
-    p.add_argument("--timeout", type=float, default=10.0, help="wait this long for the server, and for telemetry [s]")
-    args = p.parse_args(argv)
+    p.add_argument(
+        "--clock", choices=("realtime", "lockstep"), default="realtime", help="as twin serve's (default realtime)"
+    )
+    p.add_argument("--up", choices=("y", "z"), default="y", help="the NatNet stream's up axis (default y)")
+    p.add_argument("--duration", type=float, help="simulated seconds, as given to twin serve (default: the scenario's)")
+    p.add_argument(
+        "--timeout", type=float, default=10.0, help="wait this long for the server, and for telemetry [s] (default 10)"
+    )
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)
 
     scn, path = load_scenario(args.scenario, {"duration_s": args.duration})
     row = scn.robot_names.index(args.robot)

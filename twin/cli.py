@@ -30,8 +30,10 @@ from typing import Any
 from twin.outputs import progress as progress_output
 from twin.outputs.progress import Progress
 from twin.real import cli as real_cli
+from twin.real.serve import cli as serve_cli
 from twin.scenario import SCENARIO_DIR, ScenarioError, list_scenarios, load_scenario
 from twin.scenario.files import CAMPAIGN_DIR
+from twin.sweep import cli as sweep_cli
 
 EXIT_OK, EXIT_FAILED, EXIT_INVALID = 0, 1, 2
 
@@ -88,15 +90,20 @@ def _parser() -> argparse.ArgumentParser:
     render.add_argument("--codec", default="h264", help="h264 (default) or vp9")
     render.add_argument("--quality", default="standard", help="standard (default) or high (MSAA, shadows)")
     render.add_argument("--out", type=Path, help="output file (default RUN_DIR/video.mp4)")
-    _serve_parser(sub)
-    _sweep_parser(sub)
+    serve_cli.add_parser(sub)
+    sweep_cli.add_parser(sub)
     real_cli.add_commands(sub)
     bench = sub.add_parser("bench", help="performance figures: a table on stdout, JSON to --out")
-    bench.add_argument("--out", type=Path, default=Path("bench.json"))
+    bench.add_argument("--out", type=Path, default=Path("bench.json"), help="the figures as JSON (default bench.json)")
     bench.add_argument(
-        "--only", nargs="+", metavar="KEY", help="only the groups that give these keys or groups (twin.bench.GROUPS)"
+        "--only",
+        nargs="+",
+        metavar="KEY",
+        help="only the groups that give these keys or groups (twin.bench.GROUPS; default: all)",
     )
-    bench.add_argument("--repeats", type=int, default=3, metavar="N", help="rounds of each ratio's two sides (3)")
+    bench.add_argument(
+        "--repeats", type=int, default=3, metavar="N", help="rounds of each ratio's two sides (default 3)"
+    )
     for name in ("run", "render", "sweep", "bench", "identify", "gap"):
         sub.choices[name].add_argument(
             "--verbose", action="store_true", help="show the libraries' own output (e.g. solver iteration tables)"
@@ -109,184 +116,23 @@ def _override_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--seed", type=int, help="the run seed: every noise stream derives from it (default: the scenario's)"
     )
-    p.add_argument("--plant", choices=("mujoco", "kinematic"), help="physics twin or the thesis's ideal unicycle")
+    p.add_argument(
+        "--plant",
+        choices=("mujoco", "kinematic"),
+        help="physics twin or the thesis's ideal unicycle (default: the scenario's)",
+    )
     p.add_argument("--sensors", choices=("ideal", "lab"), help="sensor and radio profile (default: the scenario's)")
-    p.add_argument("--duration", type=float, dest="duration_s", metavar="S", help="simulated seconds to run")
+    p.add_argument(
+        "--duration",
+        type=float,
+        dest="duration_s",
+        metavar="S",
+        help="simulated seconds to run (default: the scenario's duration_s)",
+    )
 
 
 def _overrides(args: argparse.Namespace) -> dict[str, Any]:
     return {"seed": args.seed, "plant": args.plant, "sensors": args.sensors, "duration_s": args.duration_s}
-
-
-def _serve_parser(sub: Any) -> None:
-    s = sub.add_parser(
-        "serve",
-        help="run a scenario behind the lab's interfaces: NatNet out, UDP commands in (docs/serve.md)",
-    )
-    s.add_argument("scenario", metavar="SCENARIO", help="scenario id (twin list) or YAML file")
-    s.add_argument(
-        "--external", nargs="+", default=[], metavar="ROBOT", help="robots driven from outside (besides type: external)"
-    )
-    s.add_argument("--clock", choices=("realtime", "lockstep"), default="realtime", help="default realtime")
-    s.add_argument("--host", default="127.0.0.1", help="address every socket binds (default 127.0.0.1)")
-    s.add_argument("--command-port", type=int, default=18000, metavar="BASE", help="robot i at BASE + i (0: free)")
-    s.add_argument("--natnet-command-port", type=int, default=1510, metavar="P", help="default 1510 (0: free)")
-    s.add_argument("--natnet-data-port", type=int, default=1511, metavar="P", help="default 1511 (0: free)")
-    s.add_argument("--up", choices=("y", "z"), default="y", help="NatNet frame: y (Motive's default) or z")
-    s.add_argument(
-        "--multicast",
-        nargs="?",
-        const="239.255.42.99",
-        metavar="GROUP",
-        help="NatNet frames to a multicast group on --host, as Motive (default group 239.255.42.99)",
-    )
-    s.add_argument(
-        "--natnet-version", choices=("4.0", "4.1"), default="4.0", help="the multicast stream's NatNet bitstream"
-    )
-    s.add_argument("--allow", nargs="+", metavar="HOST", help="hosts whose commands are accepted (default: --host)")
-    s.add_argument("--connect-timeout", type=float, default=60.0, metavar="S", help="wait for ground stations")
-    s.add_argument("--wait", type=float, default=5.0, metavar="S", help="lockstep: wall time to wait for a command")
-    s.add_argument("--watchdog", type=float, default=None, metavar="S", help="firmware watchdog (default 0.5 s)")
-    s.add_argument(
-        "--foxglove", type=int, nargs="?", const=8765, metavar="PORT", help="live view: a Foxglove server (8765)"
-    )
-    s.add_argument("--out", type=Path, default=Path("runs"), help="output root (default runs/)")
-    s.add_argument("--seed", type=int)
-    s.add_argument("--sensors", choices=("ideal", "lab"))
-    s.add_argument("--duration", type=float, dest="duration_s", metavar="S")
-    s.add_argument("--plots", action=argparse.BooleanOptionalAction, default=False, help="draw plots (default no)")
-
-
-def _sweep_parser(sub: Any) -> None:
-    s = sub.add_parser("sweep", help="a robustness campaign: many runs with varied values (docs/sweep.md)")
-    s.add_argument("scenario", metavar="SCENARIO", help="scenario id (twin list) or YAML file")
-    s.add_argument("--samples", type=int, required=True, metavar="N")
-    s.add_argument(
-        "--vary",
-        nargs="+",
-        action="extend",
-        default=[],
-        metavar="KEY=DIST",
-        help="repeatable, the keys accumulate (each at most once): uniform(a,b), normal(mean,std), loguniform(a,b), "
-        "each with an optional step=s (a grid), or choice(v1,v2,...); e.g. robots.*.hardware.mass_kg=uniform(10.3,12.5)"
-        ", mocap.latency_s=uniform(0.005,0.02,step=0.001) (docs/sweep.md)",
-    )
-    s.add_argument("--seed", type=int, default=0, help="the campaign seed (samples and run seeds derive from it)")
-    s.add_argument("--sampler", choices=("sobol", "lhs"), default="sobol", help="scipy.stats.qmc engine")
-    s.add_argument("--duration", type=float, dest="duration_s", metavar="S", help="simulated seconds of each run")
-    s.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="parallel runs (default: the cores)")
-    s.add_argument("--backend", choices=("local", "ray"), default="local")
-    s.add_argument("--address", help="Ray: the cluster to join (default: start a local one on 127.0.0.1)")
-    s.add_argument("--out", type=Path, default=Path("sweep"), help="campaign folder (default sweep/)")
-    s.add_argument("--max-errors", type=int, metavar="N", help="stop once N samples errored (default: never)")
-    s.add_argument("--retries", type=int, default=2, metavar="N", help="runs again of a sample whose worker died")
-    s.add_argument("--check", action="store_true", help="validate every sample and exit, writing nothing")
-
-
-def _cmd_sweep(args: argparse.Namespace) -> int:
-    from twin.sweep.campaign import SUMMARY, SweepArgs, campaign_design, run_sweep
-    from twin.sweep.checks import check_samples
-    from twin.sweep.report import write_report
-
-    sweep = SweepArgs(
-        args.scenario,
-        tuple(args.vary),
-        args.samples,
-        args.seed,
-        args.sampler,
-        args.duration_s,
-        args.out,
-        args.workers,
-        args.backend,
-        args.address,
-        args.max_errors,
-        max(0, args.retries),
-    )
-    try:
-        scn, _ = load_scenario(args.scenario)
-        path, raw, design = campaign_design(sweep)
-        check_samples(design, raw, path)  # before any progress is shown: bad input is one line
-        if args.check:
-            print(f"{scn.id}: {args.samples} samples, every one a valid scenario")
-            return EXIT_OK
-        progress = Progress(f"sweep {scn.id}")
-        with progress.phase("samples", float(args.samples), "samples") as bar:
-            rows = run_sweep(sweep, lambda done, _total: bar.set(done))
-    except ScenarioError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return EXIT_INVALID
-    with progress.phase("report"):
-        figures = write_report(rows, sweep.campaign(), list(scn.acceptance), args.out / "report.html")
-    low, high = figures["pass_rate_ci95"]
-    ran, errors = figures["ran"], figures["errors"]
-    verdict = (
-        f"passed {figures['passed']} of the {ran} that ran ({figures['pass_rate']:.1%}, 95 % CI {low:.1%}–{high:.1%})"
-        if scn.acceptance and ran
-        else "no acceptance criteria in the scenario"
-        if ran
-        else "none ran"
-    )
-    print(f"{scn.id}: {len(rows)} samples → {args.out / SUMMARY}, {args.out / 'report.html'}; {verdict}")
-    if len(rows) < args.samples:
-        left = args.samples - len(rows)
-        print(
-            f"error: {scn.id}: stopped after {errors} errors (--max-errors {args.max_errors}): {left} samples not run",
-            file=sys.stderr,
-        )
-    if errors:
-        sample, first = figures["first_errors"][0]
-        print(
-            f"error: {scn.id}: {errors} of {len(rows)} samples errored (no result, neither passed nor failed); "
-            f"sample {sample}: {first}",
-            file=sys.stderr,
-        )
-        return EXIT_FAILED
-    return EXIT_OK
-
-
-def _cmd_serve(args: argparse.Namespace) -> int:
-    overrides = {"seed": args.seed, "sensors": args.sensors, "duration_s": args.duration_s}
-    from twin.real.serve import DEFAULT_WATCHDOG_S, serve_scenario, with_external
-    from twin.real.serve.server import ServeOptions
-
-    try:
-        scn, path = load_scenario(args.scenario, overrides)
-        scn = with_external(scn, path, args.external, args.watchdog or DEFAULT_WATCHDOG_S)
-    except ScenarioError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return EXIT_INVALID
-    options = ServeOptions(
-        host=args.host,
-        natnet_command_port=args.natnet_command_port,
-        natnet_data_port=args.natnet_data_port,
-        command_port_base=args.command_port,
-        clock=args.clock,
-        up=args.up,
-        multicast=args.multicast,
-        natnet_version=(4, int(args.natnet_version[-1])),
-        allowed_hosts=tuple(args.allow or [args.host]),
-        connect_timeout_s=args.connect_timeout,
-        wait_s=args.wait,
-        foxglove_port=args.foxglove,
-    )
-
-    def ready(endpoints: dict[str, Any]) -> None:
-        print(json.dumps({"ready": endpoints}), flush=True)
-
-    try:
-        outcome = serve_scenario(scn, path, args.out, options, ready, plots=args.plots)
-    except ScenarioError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return EXIT_INVALID
-    except (OSError, RuntimeError) as e:  # a port in use, an address not on this machine, no foxglove-sdk
-        print(f"error: {scn.id}: cannot serve on {args.host}: {e}", file=sys.stderr)
-        return EXIT_FAILED
-    m = outcome.metrics
-    print(f"{scn.id}: {m['status']} → {outcome.run_dir}", flush=True)
-    if outcome.failed:
-        print(f"error: {scn.id}: {m['status']}: {m.get('failure', '')}", file=sys.stderr)
-        return EXIT_FAILED
-    return EXIT_OK
 
 
 def _version() -> str:
@@ -453,9 +299,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "render":
         return _cmd_render(args)
     if args.command == "serve":
-        return _cmd_serve(args)
+        return serve_cli.run(args)
     if args.command == "sweep":
-        return _cmd_sweep(args)
+        return sweep_cli.run(args)
     if args.command in real_cli.COMMANDS:
         return real_cli.run_command(args)
     return _cmd_bench(args.out, args.only, args.repeats)

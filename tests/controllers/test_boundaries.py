@@ -62,6 +62,23 @@ def test_modules_stay_small_and_the_twin_shows_its_rooms() -> None:
     assert len(top) <= 10, top
 
 
+MAX_FOLDER_MODULES = 12
+"""Issue 33's bound: a folder of more modules than this (besides ``__init__``) is hard to find one's way in."""
+
+
+def test_a_folder_of_many_modules_says_why_in_its_init() -> None:
+    """A folder with more than :data:`MAX_FOLDER_MODULES` modules says in its ``__init__``'s docstring why it
+    holds them all ("holds N modules because …"), or it is split."""
+    unexplained = {}
+    for package in ("twin", "controllers"):
+        for init in (ROOT / package).rglob("__init__.py"):
+            n = sum(1 for f in init.parent.glob("*.py") if f.name != "__init__.py")
+            doc = ast.get_docstring(ast.parse(init.read_text())) or ""
+            if n > MAX_FOLDER_MODULES and f"holds {n} modules because" not in " ".join(doc.split()):
+                unexplained[str(init.parent.relative_to(ROOT))] = n
+    assert unexplained == {}
+
+
 ROOMS = {"qgv": 0, "numerics": 0, "drive": 1, "tracking": 2, "formation": 3, "aerial": 4, "fault": 4}
 ROOMS |= {"reconfiguration": 4, "station": 5}
 """The floors of ``controllers`` (thesis chapters): a module imports from its own room or a lower floor,

@@ -25,50 +25,81 @@ EXIT_OK, EXIT_INVALID = 0, 2
 def add_commands(sub: argparse._SubParsersAction) -> None:
     imp = sub.add_parser("import", help="real lab logs (Motive CSV, QUARC MAT, CSV, MCAP) → a run directory")
     imp.add_argument("files", type=Path, nargs="+", metavar="FILE")
-    imp.add_argument("--out", type=Path, required=True, help="the run directory to write (new or empty)")
+    imp.add_argument("--out", type=Path, required=True, help="the run directory to write, new or empty (required)")
     imp.add_argument(
-        "--format", nargs="+", choices=["motive-csv", "quarc-mat", "csv", "mcap"], help="one per file, or one for all"
+        "--format",
+        nargs="+",
+        choices=["motive-csv", "quarc-mat", "csv", "mcap"],
+        help="one per file, or one for all (default: from each file's name and contents)",
     )
     imp.add_argument(
-        "--map", nargs="+", default=[], metavar="ROBOT=NAME", help="which rigid body or topic is which robot"
+        "--map",
+        nargs="+",
+        default=[],
+        metavar="ROBOT=NAME",
+        help="which rigid body or topic is which robot (default: names as they are)",
     )
     imp.add_argument(
-        "--rows", nargs="+", default=[], metavar="ROBOT.FIELD=ROW", help="QUARC MAT: e.g. leader.duty_left=1"
+        "--rows",
+        nargs="+",
+        default=[],
+        metavar="ROBOT.FIELD=ROW",
+        help="QUARC MAT: which row is which signal, e.g. leader.duty_left=1 (default: none)",
     )
     imp.add_argument("--mat-variable", help="QUARC MAT: the matrix to read (default: the file's only one)")
     imp.add_argument("--up", choices=["y", "z"], help="the capture's up axis (default y for Motive, else z)")
     imp.add_argument("--tf-parent", metavar="FRAME", help="MCAP /tf: the robots' parent frame (default: theirs)")
-    imp.add_argument("--robot", default="leader", help="the robot of a CSV without a robot column")
-    imp.add_argument("--clock-offset", type=float, metavar="S", help="drive log time + S = capture time")
+    imp.add_argument("--robot", default="leader", help="the robot of a CSV without a robot column (default leader)")
+    imp.add_argument(
+        "--clock-offset",
+        type=float,
+        metavar="S",
+        help="drive log time + S = capture time (default: found by cross-correlation)",
+    )
     imp.add_argument("--counts-per-rev", type=float, help="encoder counts per wheel revolution (default: nominal)")
 
     cmp = sub.add_parser("compare", help="the gap between runs: time offset, alignment, APE, RPE, path shape")
     cmp.add_argument("reference", type=Path, help="a run directory (e.g. a real run from twin import)")
     cmp.add_argument("candidates", type=Path, nargs="+", metavar="CANDIDATE", help="run directories to compare")
-    cmp.add_argument("--out", type=Path, required=True, help="folder for compare.json, plots and report.html")
+    cmp.add_argument(
+        "--out", type=Path, required=True, help="folder for compare.json, plots and report.html (required)"
+    )
     cmp.add_argument("--align", choices=["se2", "none"], default="se2", help="planar alignment (default se2)")
-    cmp.add_argument("--time-offset", type=float, metavar="S", help="candidate time + S = reference time")
+    cmp.add_argument(
+        "--time-offset",
+        type=float,
+        metavar="S",
+        help="candidate time + S = reference time (default: found by cross-correlation)",
+    )
 
     exp = sub.add_parser("export", help="a run as MCAP (Foxglove), a Motive take, a QUARC log (docs/sim_to_real.md)")
     exp.add_argument("run_dir", type=Path)
-    exp.add_argument("--mcap", type=Path, metavar="FILE", help="an MCAP file for Foxglove, Lichtblick, PlotJuggler")
-    exp.add_argument("--motive-csv", type=Path, metavar="FILE", help="the motion capture as a Motive CSV take")
-    exp.add_argument("--quarc-mat", type=Path, metavar="FILE", help="the drive logs as a QUARC To Host File MAT")
+    exp.add_argument(
+        "--mcap", type=Path, metavar="FILE", help="an MCAP file for Foxglove, Lichtblick, PlotJuggler (default: none)"
+    )
+    exp.add_argument(
+        "--motive-csv", type=Path, metavar="FILE", help="the motion capture as a Motive CSV take (default: none)"
+    )
+    exp.add_argument(
+        "--quarc-mat", type=Path, metavar="FILE", help="the drive logs as a QUARC To Host File MAT (default: none)"
+    )
     exp.add_argument(
         "--body", nargs="+", default=[], metavar="ROBOT=NAME", help="Motive: a robot's rigid-body name (default ROBOT)"
     )
 
     idf = sub.add_parser("identify", help="fit the robots' hardware values from their logs → a calibration file")
     idf.add_argument("runs", type=Path, nargs="+", metavar="RUN_DIR", help="run directories (e.g. from twin import)")
-    idf.add_argument("--out", type=Path, required=True, help="the calibration YAML to write")
+    idf.add_argument("--out", type=Path, required=True, help="the calibration YAML to write (required)")
     idf.add_argument("--params", nargs="+", help="hardware keys to fit (default: docs/sim_to_real.md)")
     idf.add_argument("--robot", nargs="+", help="robots to identify (default: every robot with a drive log)")
-    idf.add_argument("--report", type=Path, help="folder for mujoco.sysid's HTML report")
+    idf.add_argument("--report", type=Path, help="folder for mujoco.sysid's HTML report (default: none)")
 
     gap = sub.add_parser("gap", help="the whole chain: nominal twin vs real, identification, calibrated twin vs real")
     gap.add_argument("real_run", type=Path, help="a real run imported with twin import")
-    gap.add_argument("--scenario", required=True, help="the scenario the real run executed (id or YAML)")
-    gap.add_argument("--out", type=Path, required=True, help="folder for calibration.yaml, runs, gap.json, report")
+    gap.add_argument("--scenario", required=True, help="the scenario the real run executed, id or YAML (required)")
+    gap.add_argument(
+        "--out", type=Path, required=True, help="folder for calibration.yaml, runs, gap.json, report (required)"
+    )
     shadow_cli.add_parser(sub)
 
 

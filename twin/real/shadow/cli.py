@@ -33,11 +33,27 @@ def add_parser(sub: Any) -> None:
         "shadow", help="the live twin beside the real lab: proxy, predictions, gap alarms (docs/shadow.md)"
     )
     s.add_argument("scenario", metavar="SCENARIO", help="the scenario the lab runs (id or YAML): its robots and twin")
-    s.add_argument("--natnet", required=True, metavar="HOST[:PORT]", help="Motive or twin serve (command port 1510)")
+    s.add_argument(
+        "--natnet",
+        required=True,
+        metavar="HOST[:PORT]",
+        help="Motive or twin serve (required; PORT: its command port, default 1510)",
+    )
     s.add_argument("--multicast", metavar="GROUP", help="receive the frames on this multicast group (default unicast)")
     s.add_argument("--up", choices=("y", "z"), default="y", help="the NatNet frame: y (Motive's default) or z")
-    s.add_argument("--proxy", nargs="+", required=True, metavar="ROBOT=LISTEN_PORT:ROBOT_HOST:ROBOT_PORT")
-    s.add_argument("--calibration", type=Path, metavar="FILE", help="a twin identify file: the robots' hardware")
+    s.add_argument(
+        "--proxy",
+        nargs="+",
+        required=True,
+        metavar="ROBOT=LISTEN_PORT:ROBOT_HOST:ROBOT_PORT",
+        help="a robot's command link, through a port of the shadow (required, one per robot)",
+    )
+    s.add_argument(
+        "--calibration",
+        type=Path,
+        metavar="FILE",
+        help="a twin identify file: the robots' hardware (default: the scenario's)",
+    )
     s.add_argument("--horizon", type=float, default=1.0, metavar="S", help="prediction horizon (default 1 s)")
     s.add_argument("--host", default="127.0.0.1", help="address the proxy and live view bind (default 127.0.0.1)")
     s.add_argument("--duration", type=float, metavar="S", help="stop after S seconds of wall time (default: SIGINT)")
@@ -45,7 +61,9 @@ def add_parser(sub: Any) -> None:
         "--out", type=Path, default=Path("shadow"), help="output root: the run in OUT/<id>/ (default shadow/)"
     )
     s.add_argument("--foxglove", type=int, nargs="?", const=8765, metavar="PORT", help="live view (default port 8765)")
-    s.add_argument("--connect-timeout", type=float, default=10.0, metavar="S", help="wait for the NatNet server")
+    s.add_argument(
+        "--connect-timeout", type=float, default=10.0, metavar="S", help="wait for the NatNet server (default 10 s)"
+    )
 
 
 def _natnet(value: str) -> tuple[str, int]:
