@@ -41,10 +41,20 @@ DRIVE_FIELDS = (
 
 
 class LogFormatError(ValueError):
-    """A real log the twin cannot read: the message names the file, where in it, and the value."""
+    """A real log the twin cannot read: the message names the file, where in it, and the value, on one line
+    (a reader library's own message, which may quote the damaged bytes, is made printable and cut at
+    :data:`MAX_PROBLEM_CHARS`)."""
 
     def __init__(self, path: Path | str, where: str, problem: str) -> None:
-        super().__init__(f"{path}: {where}: {problem}")
+        text = " ".join(problem.split())
+        text = "".join(c if c.isprintable() else c.encode("unicode_escape").decode("ascii") for c in text)
+        if len(text) > MAX_PROBLEM_CHARS:
+            text = text[: MAX_PROBLEM_CHARS - 1] + "…"
+        super().__init__(f"{path}: {where}: {text}")
+
+
+MAX_PROBLEM_CHARS = 300
+"""The longest explanation a :class:`LogFormatError` gives (characters): enough for a file's own message."""
 
 
 @dataclass
