@@ -8,40 +8,25 @@ Problem (condensed over the control moves). With the error z_e = z − z_ref and
 
 with Q_i = Q, except Q_{N_p} = Ω (the DARE solution) for the terminal-cost variant of eq. 3.27.
 
-Horizons (Table 3.1: p = 5, c = 2). p is the prediction horizon N_p; c is the control horizon N_c,
-read as move blocking: the decision variables are the N_c moves δu(k), …, δu(k+N_c−1), and the last
-move is held for the rest of the prediction horizon, δu(k+i) = δu(k+N_c−1) for i ≥ N_c. Every input
-that acts inside the prediction horizon is penalised by R (R̂ of eq. 3.24 has N_p blocks). With the
-predictions ẑ = Φ z_e + Γ M U (eq. 3.25; M the blocking matrix, U the moves), J = ½UᵀHU + fᵀU + c with
-H = 2(MᵀΓᵀQ̂ΓM + MᵀR̂M), f = 2MᵀΓᵀQ̂Φ z_e (eq. 3.26) and c = z_eᵀΦᵀQ̂Φ z_e, which ``MPCSolution.cost``
-includes so that J → 0 as the error vanishes (Fig. 3.9).
+Horizons (Table 3.1: p = 5, c = 2; docs/decisions.md, "horizons"). p is the prediction horizon N_p; c is the
+control horizon N_c, read as move blocking: the decision variables are the N_c moves δu(k), …, δu(k+N_c−1), and
+the last is held for the rest of the prediction horizon, δu(k+i) = δu(k+N_c−1) for i ≥ N_c. Every input that acts
+inside the prediction horizon is penalised by R (R̂ of eq. 3.24 has N_p blocks). With the predictions
+ẑ = Φ z_e + Γ M U (eq. 3.25; M the blocking matrix, U the moves), J = ½UᵀHU + fᵀU + c with
+H = 2(MᵀΓᵀQ̂ΓM + MᵀR̂M), f = 2MᵀΓᵀQ̂Φ z_e (eq. 3.26) and c = z_eᵀΦᵀQ̂Φ z_e, which ``MPCSolution.cost`` includes so
+that J → 0 as the error vanishes (Fig. 3.9). No terminal set constraint (the thesis gives no 𝒵); with move
+blocking, Ω does not by itself give Theorem 3.3's guarantee. Constraints: every move in the box
+δu ∈ [u_min − ü_ref(k), u_max − ü_ref(k)] (bounds on the total input, the current ü_ref over the whole horizon).
 
-With move blocking the tail of the plan is not the nominal controller L(z_e) of Theorem 3.3, so Ω
-improves the horizon's approximation of the infinite-horizon cost but does not by itself reproduce
-the theorem's guarantee. The terminal set constraint is not imposed (the thesis gives no 𝒵).
+Solver. The Hessian and the constraint matrix (identity) are constant: OSQP is set up once in the constructor;
+each ``solve`` updates q (and l, u when bounds are passed) in three arrays refilled in place, warm-starts from
+the previous solution and calls OSQP's compiled solver object (``OSQP._solver``, what ``osqp.OSQP.update`` /
+``solve`` wrap) directly, with one numpy product (f = F z_e and W z_e) and Python floats otherwise; J is OSQP's
+objective ½UᵀHU + fᵀU plus z_eᵀ W z_e (why: docs/decisions.md, "the LMPC's solver call").
 
-Constraints: box bounds on every move, δu ∈ [u_lo, u_hi], from bounds on the total input:
-δu ∈ [u_min − ü_ref(k), u_max − ü_ref(k)], the current reference acceleration used over the horizon.
-
-Solver. The Hessian and the constraint matrix (identity) are constant: OSQP is set up once in the
-constructor; each ``solve`` updates q (and l, u when bounds are passed) and warm-starts from the
-previous solution. The per-step update and solve call OSQP's compiled solver object (the
-``OSQP._solver`` that ``osqp.OSQP.update`` / ``solve`` wrap) directly: the wrapper clamps l and u to
-OSQP_INFTY through ``importlib`` on every update and rebuilds a namespace of all 28 info fields on every
-solve, several times the cost of the ADMM iterations of this small problem; the bounds here are finite,
-so the clamp is a no-op.
-
-Per-step arithmetic. Around the solver, ``solve`` makes one numpy product (f = F z_e and W z_e
-together) and works on Python floats otherwise (the bounds, the clip, the cost), taking J from OSQP's
-objective ½UᵀHU + fᵀU plus the constant z_eᵀ W z_e: with 4 decision variables each numpy call costs
-more than its arithmetic (``twin bench`` times the step). q, l and u go to OSQP in three arrays kept for
-the purpose and refilled in place (OSQP converts a list element by element: 11 µs against 5 µs). The
-matrices are built with numpy once, in the constructor.
-
-Only the status ``"solved"`` is accepted. Any other status (``"solved inaccurate"``,
-``"maximum iterations reached"``, infeasible, …) returns the fallback: the unconstrained optimum
-U = −H⁻¹f clipped to the bounds, with ``fallback=True`` (the caller logs ``solver_fallback``), and
-re-seeds the warm start with it.
+Only the status ``"solved"`` is accepted. Any other (``"solved inaccurate"``, ``"maximum iterations reached"``,
+infeasible, …) returns the fallback: the unconstrained optimum U = −H⁻¹f clipped to the bounds, with
+``fallback=True`` (the caller logs ``solver_fallback``), and re-seeds the warm start with it.
 """
 
 from __future__ import annotations

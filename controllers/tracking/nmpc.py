@@ -1,10 +1,9 @@
 """Nonlinear MPC of the unicycle with CasADi + IPOPT: the peer of FL + LMPC for ``twin bench`` (thesis §6.1).
 
-The controller a user would pick instead of the thesis's feedback linearisation + linear MPC: the
-unicycle of eq. 2.4 itself, state (x, y, φ), input (v, ω), optimised over a horizon of N control
-periods with the input bounds of the tracker, and the same I/O as ``TrajectoryTracker``
-(``start``, ``on_measurement``, ``set_velocity_correction``, ``step`` → ``TrackerOutput``), so the
-loop can swap one for the other.
+The controller a user would pick instead of the thesis's feedback linearisation + linear MPC: the unicycle of
+eq. 2.4 itself, state (x, y, φ), input (v, ω), optimised over a horizon of N control periods with the input
+bounds of the tracker, and the same I/O as ``TrajectoryTracker`` (``start``, ``on_measurement``,
+``set_velocity_correction``, ``step`` → ``TrackerOutput``), so the loop can swap one for the other.
 
 Problem (multiple shooting; nonlinear program solved by IPOPT each period):
 
@@ -17,26 +16,18 @@ with t_k = t + k·Ts, w_k = 1 except w_N (terminal weight), p_r from the traject
 no wrap-around. f is the exact arc of the unicycle for (v, ω) held over Ts (zero-order hold):
 chord v·Ts·sinc(ωTs/2) along the mid-period heading φ + ωTs/2, with sinc expanded to a⁶ (a smooth
 polynomial; relative error below 1e-16 for |ωTs/2| ≤ 0.05, the bound at ω_max = 2 rad/s).
+Horizon: N = 10 periods (0.5 s) by default; weights are assumptions, position errors dominating like the
+LMPC's Q (why, and the RMSE and solve time at N = 5, 10, 20: docs/decisions.md, "NMPC horizon").
 
-Horizon: N = 10 periods (0.5 s) by default, twice the LMPC's N_p·Ts = 0.25 s, because the cost has
-no DARE terminal weight standing in for the tail. On the ∞ path of §3.6.1 with ideal sensors (RMSE
-over t ≥ 5 s; median IPOPT time per step on the development machine): N = 5: 0.67 mm, 1.3 ms;
-N = 10: 0.34 mm, 1.4 ms; N = 20: 0.26 mm, 1.8 ms (FL + LMPC: 0.59 mm). Weights: assumptions,
-position errors dominating like the LMPC's Q.
-
-Warm start: the previous solution shifted by one period (last input and state repeated); at
-``start`` the guess is the measured pose held with the feedforward inputs. IPOPT status
-``Solve_Succeeded`` or ``Solved_To_Acceptable_Level`` is accepted; otherwise the step applies the
-warm start's first input (the previous plan's next input; the feedforward (v_r, ω_r) right after
-``start``) with ``fallback=True`` (the caller logs ``solver_fallback``), and shifts that plan again.
-
-State: position from the ``PoseEstimator`` (latency-compensated prediction to t, Remark 3.1), yaw
-from the latest measurement (as ``TrajectoryTracker``). The estimator's known input is the normal
-acceleration v·ω of the commanded motion (at the mid-period heading); the speed steps between
-periods are not representable as a held acceleration and are left to the filter.
-
-CasADi is an optional dependency (the ``bench`` extra): it is imported when a controller is built,
-so this module imports without it.
+Warm start: the previous solution shifted by one period (last input and state repeated); at ``start`` the
+guess is the measured pose held with the feedforward inputs. IPOPT status ``Solve_Succeeded`` or
+``Solved_To_Acceptable_Level`` is accepted; otherwise the step applies the warm start's first input (the
+previous plan's next input; the feedforward (v_r, ω_r) right after ``start``) with ``fallback=True`` (the
+caller logs ``solver_fallback``), and shifts that plan again. State: position from the ``PoseEstimator``
+(latency-compensated prediction to t, Remark 3.1), yaw from the latest measurement (as ``TrajectoryTracker``).
+The estimator's known input is the normal acceleration v·ω of the commanded motion (at the mid-period heading);
+the speed steps between periods are not representable as a held acceleration and are left to the filter.
+CasADi, an optional dependency (the ``bench`` extra), is imported when a controller is built, not with this module.
 """
 
 from __future__ import annotations

@@ -5,51 +5,27 @@ One control period (``TrajectoryTracker.step``), all on the ground station, no s
 1. estimate (x, y, ẋ, ẏ) at t from the mocap samples received so far (``PoseEstimator``, Remark 3.1),
    latency compensated by prediction with the acceleration commanded in the previous periods;
 2. reference p_r, ṗ_r, p̈_r at t, and the feedforward v_r, ω_r, φ_r (eqs. 3.18–3.20, for the log);
-3. z_e = z − z_ref with z = (x, y, ẋ, ẏ) (eq. 3.12), LMPC δu (eqs. 3.21–3.27), u = p̈_r + δu,
-   with the total input bounded, |u_i| ≤ a_max;
+3. z_e = z − z_ref with z = (x, y, ẋ, ẏ) (eq. 3.12), LMPC δu (eqs. 3.21–3.27), u = p̈_r + δu, |u_i| ≤ a_max;
 4. dynamic compensator (eq. 3.11): (v, ω) to hold over the period;
-5. + the correction (v_c, ω_c) of the obstacle avoidance (Fig. 3.5), saturation to |v| ≤ v_max and
-   |ω| ≤ ω_max:
-
-       v = sat(sat_dir(v_FL) + v_c),   ω = sat((1 − λ)·sat(ω_FL) + ω_c).
-
-   The tracker's own command is first kept within the robot's limits and its driving direction,
-   v_FL ∈ [0, v_max] (Table 5.1's v ∈ [0, 0.5] m/s; [−v_max, 0] when ``reverse``), |ω_FL| ≤ ω_max.
-   Only v_c may drive the robot against its direction (backing off an obstacle ahead): a robot that
-   faces away from its reference stops and turns (ω = u_⊥/ξ_min with the direction's sign, eq. 3.11's
-   guard) instead of reversing blind, its range scanner covering ±100° ahead only.
-   Anti-windup: ξ is the velocity the tracker itself asks for, so it stays within the same limits;
-   if v was clipped, ξ is reset to the clipped v minus v_c (again within them). The compensator thus
-   never integrates a velocity the robot cannot follow (ξ(t+Ts) may still lead the held v by
-   a·Ts/2 ≤ √2·a_max·Ts/2, the ZOH half period), and a correction larger than 2·v_max wins: with
-   v_c = −2 m/s the robot backs off at −v_max whatever the MPC asks (resetting ξ to v − v_c alone
-   would wind ξ up to 2.5 m/s and cancel the correction).
-   Authority λ ∈ [0, 1] (``set_velocity_correction``; 0 by default, the thesis's plain sum). With the
-   plain sum the MPC, which steers straight back to a reference running through the obstacle, cancels
-   ω_c: a robot facing a box stalls 0.9 m in front of it with ω_FL = −ω_c. ``controllers.station.robot`` passes
-   ``ImpedanceAvoidance.authority`` (0 beyond d_max, 1 at d_min, linear in between), so near an
-   obstacle the correction steers and the tracker's turn rate yields; v is not scaled (v_c already
-   dominates it). Once the obstacle is behind, λ = 0 and the tracker takes the robot back to its
-   reference: the correction is a temporary deviation (§3.6.3). A reference through the middle of an
-   obstacle remains a local minimum of this additive scheme: the robot stops safely, turned away;
+5. + the avoidance's correction (v_c, ω_c) (Fig. 3.5), saturated to |v| ≤ v_max, |ω| ≤ ω_max [m/s, rad/s]:
+   v = sat(sat_dir(v_FL) + v_c), ω = sat((1 − λ)·sat(ω_FL) + ω_c), with v_FL ∈ [0, v_max] (Table 5.1:
+   [0, 0.5] m/s; [−v_max, 0] when ``reverse``). Only v_c drives against that direction; a robot facing away
+   from its reference stops and turns (ω = u_⊥/ξ_min with the direction's sign, eq. 3.11's guard), its
+   scanner seeing ±100° ahead only. Anti-windup: ξ stays within the same limits, and if v was clipped ξ is
+   reset to the clipped v minus v_c (docs/decisions.md, "compensator anti-windup"). λ ∈ [0, 1] is the
+   correction's authority (``set_velocity_correction``; 0 by default, the thesis's plain sum;
+   ``controllers.station.robot`` passes ``ImpedanceAvoidance.authority``; why: docs/decisions.md,
+   "impedance avoidance"); v is not scaled. With λ = 0 again once the obstacle is behind, the robot
+   returns to its reference (§3.6.3); a reference through an obstacle is a local minimum (it stops);
 6. the acceleration these (v, ω) impose, tangential (ξ(t+Ts) − ξ(t))/Ts and normal v·ω, goes to the
    estimator as its known input from t on;
 7. wheel speeds (eqs. 2.5–2.6) and PWM duty (``InverseMotorMap``).
 
-Velocity source for z3, z4. ``"estimate"`` (default) uses the filtered mocap velocity (Remark 3.1):
-the MPC then closes the loop on what the robot actually does (slip, motor lag, faults).
-``"compensator"`` uses ξ(cos φ, sin φ) (eq. 3.12) with the measured φ: noise-free, but blind to any
-difference between commanded and actual speed (only the position feedback sees it).
-
-Holding. At a reference at rest (|ṗ_r| ≤ ``hold_speed_m_s``, or ``moving(t)`` False where the
-trajectory defines it: the end of an open path, a paused or
-parked mission, a follower whose leader stopped) the unicycle cannot remove a lateral error without
-manoeuvring, and eq. 3.11 at v_r = 0 is the singularity of Remark 3.2: the FL + LMPC loop spins the
-robot back and forth (measured: ch3_exp3_cluttered's follower, ±1.9 rad/s with its slot swinging on the
-leader's yaw jitter, 17 cm off after 1 s). Within ``hold_tolerance_m`` of such a reference the tracker
-holds still instead: v = ω = 0 before the avoidance correction (which still pushes it clear of anything
-approaching), ξ = 0, no MPC solve (``mpc_status`` "holding"). Farther away it tracks as usual.
-
+z3, z4: ``"estimate"`` (default) is the filtered mocap velocity (Remark 3.1), closing the loop on what the
+robot does (slip, motor lag, faults); ``"compensator"`` is ξ(cos φ, sin φ) (eq. 3.12), noise-free but
+blind to a difference between commanded and actual speed. Holding: within ``hold_tolerance_m`` of a
+reference at rest (|ṗ_r| ≤ ``hold_speed_m_s``, or ``moving(t)`` False) v = ω = 0 before the avoidance
+correction, ξ = 0, no MPC solve (``mpc_status`` "holding"; why: docs/decisions.md, "holding at rest").
 ``step`` must be called every ``Ts_s`` seconds: the MPC model and the compensator are discretised at Ts.
 """
 

@@ -1,8 +1,8 @@
 """Package boundaries: every module of ``controllers`` imports with ``twin`` and ``mujoco`` unimportable,
 ``twin.lab`` (the lab-chain blocks) with ``mujoco`` unimportable, and none of them nor ``twin`` with a GPL
 package; no module over 450 lines and at most ten entries at the top of ``twin/`` (the layout of issue 12);
-the rooms of ``controllers`` import only from rooms below them, and no modules import each other in a
-circle (issue 33)."""
+no module docstring over 30 lines; the rooms of ``controllers`` import only from rooms below them, and no
+modules import each other in a circle (issue 33)."""
 
 from __future__ import annotations
 
@@ -60,6 +60,22 @@ def test_modules_stay_small_and_the_twin_shows_its_rooms() -> None:
     assert long == {}
     top = sorted(p.name for p in (ROOT / "twin").iterdir() if p.name != "__pycache__")
     assert len(top) <= 10, top
+
+
+MAX_MODULE_DOCSTRING_LINES = 30
+"""Issue 33's bound: a module docstring longer than this says more than what the module does, its equations, units
+and contract; the measurements and the alternatives that were rejected belong in ``docs/decisions.md``."""
+
+
+def test_module_docstrings_say_what_not_the_history() -> None:
+    long = {
+        str(p.relative_to(ROOT)): n
+        for package in ("twin", "controllers")
+        for p in (ROOT / package).rglob("*.py")
+        if (n := len((ast.get_docstring(ast.parse(p.read_text()), clean=False) or "").splitlines()))
+        > MAX_MODULE_DOCSTRING_LINES
+    }
+    assert long == {}
 
 
 MAX_FOLDER_MODULES = 12

@@ -1,52 +1,33 @@
 """The multi-rate loop: it owns time and runs every block of the lab chain at its own period.
 
-Time is an integer tick counter of the physics step ``dt`` (1 ms by default). Every period and delay is a
-whole number of ticks (checked when the scenario loads). The loop never calls Python at every physics
-step: it computes the next tick at which *something* happens (a motion-capture exposure, a control
-period, a radio packet arriving, a fault switching) and advances the plant to it in one
-``mj_step(..., nstep=k)`` call.
+Time is an integer tick counter of the physics step ``dt`` (1 ms by default); every period and delay is a whole
+number of ticks (checked when the scenario loads). The loop never calls Python at every physics step: it computes
+the next tick at which *something* happens (an exposure, a control period, a radio packet arriving, a fault
+switching) and advances the plant to it in one ``mj_step(..., nstep=k)`` call. Within a tick, in a fixed order:
 
-Order within a tick (fixed, so every period sees consistent data):
+1. **faults** that start or end at this tick switch in the motor drivers (``fault_injected`` event), and the drivers'
+   outputs are re-applied to the plant;
+2. **exposure**, every motion-capture period: the plant's raw state (for rendering also the scene's ``qpos`` and
+   mocap poses) is copied into a frame buffer with which robots stand on their wheels; collision episodes that begin
+   or end become ``collision`` / ``collision_end`` events with their severity (``twin.physics.contacts``); a battery
+   with internal resistance re-applies its motors' volts with the sag at this exposure's currents;
+3. **control**, every control period: the frames exposed since the last control tick are decoded, logged (``truth``,
+   ``motors``), validated (``twin.physics.validator``) and measured by the OptiTrack (noise, dropouts, latency);
+   every sample whose arrival time (exposure + latency) has come reaches its robot's controller; then each station,
+   leader first, receives its leader's newest broadcast (team link) and its range scan, reads its encoders and
+   computes a PWM duty, sent over its radio link, and a leader broadcasts its state; then the team executive, if any,
+   returns its rewiring for the next period (``controllers.station.team``), which the loop applies (why per control
+   period: docs/decisions.md, "the exposure chain per control period");
+4. **radio packets** that arrive at this tick reach the robot's motor driver, whose terminal volts go to the plant's
+   ``ctrl`` (zero radio delay: in step 3's tick); then carried UAVs (:class:`twin.run.chain.AerialTeam`) step.
 
-1. **faults** that start or end at this tick switch in the motor drivers (``fault_injected`` event), and
-   the drivers' outputs are re-applied to the plant;
-2. **exposure**: at every motion-capture period the plant's raw state (and, for rendering, the whole
-   scene's ``qpos`` and mocap poses) is copied into a frame buffer (a few µs) with which robots stand on
-   their wheels; collision episodes that begin become ``collision`` events, those that end
-   ``collision_end`` events with their severity (``twin.physics.contacts``); where a robot's battery has
-   an internal resistance, its motors' volts are re-applied with the supply's sag at this exposure's
-   currents (the sag follows the current at 100 Hz);
-3. **control** (every control period): the frames exposed since the last control tick are decoded,
-   logged (``truth``, ``motors``), validated (``twin.physics.validator``: airborne, flipped, out of the
-   arena, too fast) and measured by the OptiTrack (noise, dropouts, latency); every
-   sample whose arrival time (exposure + latency) has come reaches its robot's controller; then each
-   station receives its leader's newest broadcast (team link: delay, loss) and its on-board range
-   scan, reads its encoders and computes a PWM duty, which is sent over its radio link; a leader then
-   broadcasts its state to its followers (rows are processed in order, leader first); then the team
-   executive, if any, sees every robot's step and returns its rewiring (orders for the stations, who
-   listens to whom) for the next period (``controllers.station.team``), which the loop applies. Batching
-   the 100 Hz work at the 20 Hz control ticks changes nothing a controller can see (it acts only at
-   control ticks, with each sample's exposure time) and keeps Python off the 100 Hz path;
-4. **radio packets** that arrive at this tick reach the robot's motor driver, whose terminal volts go to
-   the plant's ``ctrl``. With zero radio delay, a command computed in step 3 is applied in step 4 of the
-   same tick.
-
-UAVs carried by the robots (:class:`twin.run.chain.AerialTeam`) step after the radio, at their own rate.
-Two more things happen when asked for. The robots' **firmware watchdog** (``watchdog_s``): a robot whose
-radio delivered no command for that long stops its motors (duty 0, a ``watchdog_stop`` event) until the
-next command arrives. And a **world outside the process** (:class:`LoopIO`, ``twin serve``): the frames
-are then processed at every exposure, so each sample goes out the moment it reaches the ground station;
-before each control period the outside sees every robot's encoder readings (and, in lock-step, answers
-with its commands); at every tick the commands that arrived since the last are sent over the radio; and
-before each advance the outside may hold the simulation (to pace it to the wall clock).
-
-A station's step that takes longer than the control period is an overrun (counted in ``metrics.json``);
-for a robot whose chain has ``deadline`` the late command is not sent (a ``deadline_missed`` event), as
-the lab's fixed-rate loop would drop it.
-
-At the end of the run (or when the physics diverges, or a station breaks the ground-station contract,
-``twin.run.guard``: a ``run_failed`` event, with the method, the robot and the station's traceback) the
-frames still in the buffer are processed too (after a failure they reach no station).
+On request, the robots' **firmware watchdog** (``watchdog_s``) zeroes a robot's duty after that long without a
+command, and a **world outside the process** (:class:`LoopIO`, ``twin serve``; docs/serve.md) gets each sample as it
+reaches the ground station and every robot's encoder readings before each control period (in lock-step it answers
+with commands), has the commands received since the last tick sent at each tick, and may hold the simulation before
+each advance. A step longer than the control period is an overrun (``metrics.json``; with ``deadline`` its command is
+dropped, docs/plugins.md). At the end, on divergence, or when a station breaks the ground-station contract
+(``twin.run.guard``: ``run_failed``), the buffered frames are processed too (after a failure they reach no station).
 """
 
 from __future__ import annotations

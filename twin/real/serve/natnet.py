@@ -1,31 +1,26 @@
 """OptiTrack's NatNet stream, served: the twin's motion capture as a Motive server would send it.
 
-Written from NatNet's published packet layout (NatNet SDK 4.1.1: its C++ ``PacketClient`` reference
-decoder; ``docs/serve.md`` lists every field). Every packet is ``uint16 message id, uint16 payload
-bytes, payload``, little-endian. The server speaks protocols **4.0 and 4.1**:
+Written from NatNet's published packet layout (NatNet SDK 4.1.1: its C++ ``PacketClient`` reference decoder);
+docs/serve.md lists every field of every packet. Every packet is ``uint16 message id, uint16 payload bytes,
+payload``, little-endian. The server speaks protocols **4.0 and 4.1**:
 
-- ``NAT_CONNECT`` (0) → ``NAT_SERVERINFO`` (1): application name (256 bytes, NUL-padded), application
-  version and the NatNet version this client is served (4 bytes each), the high-resolution clock
-  frequency (uint64: 10⁹, so the frame stamps below are nanoseconds of simulated time), the data port
-  (uint16), multicast flag (uint8) and multicast group (4 bytes; zero in unicast). A connect may carry
-  the SDK's connection options (``sSender`` 264 bytes, then ``subscribedDataOnly`` and the bitstream
-  version asked for, 4 bytes at payload offset 265): in unicast a client asking 4.1 or later is served
-  4.1, any other (none, 4.0, 3.x) 4.0 — said explicitly in its server info, which is what SDK clients
-  decode by; a multicast stream is one bitstream for all, ``stream_version``, whatever a client asks;
-- ``NAT_REQUEST_MODELDEF`` (4) → ``NAT_MODELDEF`` (5): one rigid-body description per robot (type 1;
-  4.1: then the description's size uint32; name = the robot's, id = its row + 1, parent −1, zero offset,
-  no markers: the twin simulates the solved rigid body, not its markers);
+- ``NAT_CONNECT`` (0) → ``NAT_SERVERINFO`` (1): application name and version, the NatNet version this client
+  is served, the clock frequency (10⁹: frame stamps are nanoseconds of simulated time), the data port and the
+  multicast flag and group. In unicast a connect asking 4.1 or later (the SDK's connection options, bitstream
+  version at payload offset 265) is served 4.1, any other (none, 4.0, 3.x) 4.0, said in its server info; a
+  multicast stream is one bitstream for all, ``stream_version`` (why: docs/decisions.md, "real lab files
+  (issue 29)");
+- ``NAT_REQUEST_MODELDEF`` (4) → ``NAT_MODELDEF`` (5): one rigid-body description per robot (id = its row + 1),
+  no markers: the twin simulates the solved rigid body, not its markers;
 - ``NAT_REQUEST_FRAMEOFDATA`` (6) → the newest ``NAT_FRAMEOFDATA`` (7); ``NAT_KEEPALIVE`` (10) keeps a
   client registered; ``NAT_DISCONNECT`` (9) drops it; any other request → ``NAT_UNRECOGNIZED_REQUEST``;
-- a frame of data for every exposure, from the data port to every registered client (unicast: the
-  address its connect or keep-alive came from) or to the group at the data port (multicast): frame
-  number, no marker sets, no unlabelled markers, one rigid body per robot (id, position, quaternion qx qy
-  qz qw as float32, mean error float32, params uint16 with bit 0 = tracking valid), no skeletons, (4.1:
-  no assets,) labelled markers, force plates or devices — in 4.1 each count followed by its data's size
-  in bytes — then the suffix: timecode 0, 0; timestamp float64 = exposure time [s]; camera
-  mid-exposure, data received and transmit stamps uint64 [ns] (exposure, exposure + latency, exposure +
-  latency); 4.1: precision timestamp seconds and fraction uint32 0, 0 (no PTP clock); params uint16 0;
-  end tag int32 0.
+- a ``NAT_FRAMEOFDATA`` for every exposure, from the data port to every registered client (unicast: the
+  address its connect or keep-alive came from) or to the group at the data port (multicast): frame number,
+  no marker sets, no unlabelled markers, one rigid body per robot (id, position, quaternion qx qy qz qw, mean
+  error, params with bit 0 = tracking valid), no skeletons, (4.1: no assets,) labelled markers, force plates
+  or devices (in 4.1 each count followed by its data's size in bytes), then the suffix: timecode 0, 0;
+  timestamp float64 = exposure time [s]; mid-exposure, data-received and transmit stamps uint64 [ns]
+  (exposure, exposure + latency, exposure + latency); 4.1: precision timestamp 0, 0 (no PTP clock); end tag.
 
 Frames are Y-up like Motive's default (the twin's x, y, z → NatNet X = x, Y = z, Z = −y; a heading ψ about
 the twin's z is a rotation ψ about NatNet's Y: q = (0, sin ψ/2, 0, cos ψ/2)), or Z-up on request (the
