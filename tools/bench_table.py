@@ -49,11 +49,17 @@ CONTEXT = (
     "render_fps_640x480",
     "sweep_1_worker_s",
     "sweep_2_workers_s",
+    "campaign_samples_per_hour_2_workers",
+    "run_s",
+    "run_scenario_cpu_over_bare_mj_step_cpu",
     "scale_100_physics_share",
     "control_us_per_robot_step.n1",
     "control_us_per_robot_step.n100",
     "batch_processes_s",
     "batch_rollout_s",
+    "shadow_proxy_added_rtt_us_median",
+    "shadow_proxy_delay_us_p99",
+    "shadow_prediction_rtf",
 )
 """Keys without a target that README shows beside the targets (docs: ``twin.bench``'s docstring)."""
 
