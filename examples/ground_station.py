@@ -36,24 +36,13 @@ import numpy as np
 from natnet import DataFrame, NatNetClient
 
 from controllers.station.contract import PoseSample
+from twin.real.shadow.natnet_client import twin_pose  # Motive's Y-up (or Z-up) to the twin's axes
 from twin.run.stations import make_station
 from twin.scenario import load_scenario
 
 COMMAND = struct.Struct("<2d")
 TELEMETRY = struct.Struct("<6d")
 NANOSECONDS = 1e9  # the twin's NatNet clock: frame stamps are nanoseconds (server info, docs/serve.md)
-
-
-def twin_pose(pos: tuple[float, ...], rot: tuple[float, ...], up: str) -> tuple[float, float, float, float]:
-    """(x, y, z, yaw) in the twin's Z-up world from a NatNet position and quaternion (qx, qy, qz, qw)."""
-    qx, qy, qz, qw = rot
-    if up == "y":  # Motive's Y-up: X = x, Y = z, Z = −y
-        x, y, z = pos[0], -pos[2], pos[1]
-        qx, qy, qz = qx, -qz, qy
-    else:
-        x, y, z = pos
-    yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
-    return x, y, z, yaw
 
 
 def parser() -> argparse.ArgumentParser:
