@@ -6,7 +6,7 @@ each of N hidden robots, on seeds no choice of the identification used (2001 on;
 Coulomb friction (ranges in ``DRAWS``), runs ``ch3_exp1_infinity`` on that hardware with the lab's
 sensors, writes the run as the lab would log it (``twin export --motive-csv --quarc-mat``), imports it
 (``twin import``) and identifies it (``twin identify``, default values). It records, per value, the
-truth, the fitted value, its 95 % interval (the segment-clustered one for the whole-robot stage) and
+truth, the fitted value, its 95 % interval (``ci95_total``, the one ``twin identify`` reports) and
 whether the logs pinned it down; then writes ``coverage.json`` and ``coverage.md`` (coverage, bias, mean
 half-width per value) into ``--out``. Sequential: about 2–3 min per robot on one core. ``--compare-rates
 SEED``: instead, one hidden robot identified from a 100 Hz and from a 120 Hz take (``rates.md``).
@@ -50,6 +50,12 @@ def hidden_hardware(rng: np.random.Generator) -> dict:
     return hw
 
 
+def _twin(seed: int, *args: str) -> None:
+    """``twin ARGS…`` in this process; a command that fails stops the campaign, naming the seed."""
+    if (code := twin(list(args))) != 0:
+        raise SystemExit(f"seed {seed}: twin {args[0]} exited {code}")
+
+
 def one_robot(seed: int, duration: float, work: Path, capture_hz: float = 100.0) -> dict:
     from twin.run.runner import run_scenario
     from twin.scenario import load_scenario
@@ -64,15 +70,15 @@ def one_robot(seed: int, duration: float, work: Path, capture_hz: float = 100.0)
     scn, p = load_scenario(str(work / "real.yaml"))
     run = run_scenario(scn, p, work / "runs", plots=False).run_dir
     take, mat = work / "take.csv", work / "robot.mat"
-    assert twin(["export", str(run), "--motive-csv", str(take), "--quarc-mat", str(mat)]) == 0
+    _twin(seed, "export", str(run), "--motive-csv", str(take), "--quarc-mat", str(mat))
     from twin.real.lab_export import quarc_matrix
 
     _, fields = quarc_matrix(run, "leader")
     rows = [f"leader.{f}={i + 1}" for i, f in enumerate(fields)]
     imported = work / "imported"
-    assert twin(["import", str(take), str(mat), "--map", "leader=LEADER", "--rows", *rows, "--out", str(imported)]) == 0
+    _twin(seed, "import", str(take), str(mat), "--map", "leader=LEADER", "--rows", *rows, "--out", str(imported))
     cal = work / "calibration.yaml"
-    assert twin(["identify", str(imported), "--out", str(cal)]) == 0
+    _twin(seed, "identify", str(imported), "--out", str(cal))
     res = yaml.safe_load(cal.read_text())["robots"]["leader"]
     out = {"seed": seed, "hidden": hw, "values": {}, "segments": res["segments"]}
     for key, f in res["fitted"].items():
@@ -183,8 +189,9 @@ def main() -> int:
     for seed in range(args.first_seed, args.first_seed + args.robots):
         with tempfile.TemporaryDirectory() as work:
             results.append(one_robot(seed, args.duration, Path(work)))
-        (args.out / "coverage.json").write_text(json.dumps({"results": results, "summary": summary(results)}, indent=1))
-        write_markdown(args.out / "coverage.md", summary(results), results, args)
+        figures = summary(results)
+        (args.out / "coverage.json").write_text(json.dumps({"results": results, "summary": figures}, indent=1))
+        write_markdown(args.out / "coverage.md", figures, results, args)
         print(f"seed {seed}: done ({len(results)}/{args.robots})", flush=True)
     return 0
 

@@ -83,6 +83,8 @@ def loop_figures(tmp: Path, repeats: int) -> dict[str, Any]:
         start = time.process_time()
         runs.append(run_scenario(scn, path, tmp / "loop", plots=False).metrics)
         cpu.append(time.process_time() - start)
+        if runs[-1]["status"] != "ok":
+            raise RuntimeError(f"bench loop: {SCENARIO}: {runs[-1]['status']}: {runs[-1].get('failure', '')}")
         return float(runs[-1]["wall_s"])
 
     def kinematic() -> float:

@@ -29,7 +29,7 @@ def reconfiguration_problem(
     ftcc = scn.ftcc
     if ftcc is None or ftcc.reconfiguration != "pso":
         raise RuntimeError(f"{scenario}: no CPTD + PSO reconfiguration (ftcc.reconfiguration: pso)")
-    run_dir = run_scenario(scn, path, out_root).run_dir
+    run_dir = run_scenario(scn, path, out_root, plots=False).run_dir
     event = next((e for e in read_events(run_dir) if e["type"] == "reconfiguration"), None)
     if event is None:
         raise RuntimeError(f"{scenario}: its run made no reconfiguration plan")

@@ -40,11 +40,17 @@ CAMPAIGN = "fdd_lab_fault_free"
 
 
 def _sweep_s(args: SweepArgs) -> float:
-    """Wall time [s] of the whole sweep, from an empty folder (a sweep resumes what a folder holds)."""
+    """Wall time [s] of the whole sweep, from an empty folder (a sweep resumes what a folder holds); a sweep
+    whose samples did not all run to the end is no figure (``RuntimeError`` naming the first)."""
     shutil.rmtree(args.out, ignore_errors=True)
     start = time.perf_counter()
-    run_sweep(args)
-    return time.perf_counter() - start
+    rows = run_sweep(args)
+    wall = time.perf_counter() - start
+    bad = [r for r in rows if r.get("error") or r.get("status") != "ok"]
+    if bad or len(rows) != args.samples:
+        why = f"sample {bad[0]['sample']}: {bad[0].get('error') or bad[0].get('status')}" if bad else "not all ran"
+        raise RuntimeError(f"bench sweep of {args.scenario}: {why}")
+    return wall
 
 
 def sweep_figures(tmp: Path, repeats: int = 3, samples: int = 8) -> dict[str, float]:

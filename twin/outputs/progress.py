@@ -53,8 +53,7 @@ class Phase:
         """``done`` so far (clamped to the total)."""
         self.done = min(done, self.total) if self.total is not None else done
         if self.bar is not None:
-            self.bar.n = self.done
-            self.bar.refresh()
+            self.bar.update(self.done - self.bar.n)  # tqdm redraws at most every mininterval
 
     def close(self, stopped: bool) -> None:
         wall = time.perf_counter() - self.start

@@ -126,7 +126,8 @@ def read_logs(files: list[Path], options: ImportOptions) -> tuple[list[PoseTrack
 
 
 def forward_speed_of_poses(tr: PoseTrack) -> tuple[np.ndarray, np.ndarray]:
-    """(t, v) [s, m/s] at the valid frames: the position's derivative (a local quadratic fit) along the heading."""
+    """(t, v) [s, m/s] at the valid frames: the position's derivative (``smoothed_derivative``'s local cubic
+    fit) along the heading."""
     ok = tr.valid
     t, x, y, yaw = tr.t[ok], tr.x[ok], tr.y[ok], tr.yaw[ok]
     if len(t) < 3:
@@ -261,8 +262,8 @@ def truth_of_poses(
     robot: str, t: np.ndarray, x: np.ndarray, y: np.ndarray, z: np.ndarray, yaw: np.ndarray, valid: np.ndarray
 ) -> dict[str, object] | None:
     """``truth.parquet``'s rows of a real run from its motion capture: the valid frames, velocities by a local
-    quadratic fit and the wheel speeds that motion implies without slip (eqs. 2.5–2.6 inverted); None with
-    fewer than three valid frames."""
+    cubic fit (``smoothed_derivative``) and the wheel speeds that motion implies without slip (eqs. 2.5–2.6
+    inverted); None with fewer than three valid frames."""
     ok = np.asarray(valid, dtype=bool)
     if ok.sum() < 3:
         return None

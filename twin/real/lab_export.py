@@ -51,8 +51,10 @@ def write_motive_csv(run_dir: Path, path: Path, bodies: dict[str, str] | None = 
     unknown = sorted(set(bodies) - set(robots))
     if unknown:
         raise LabExportError(f"{run_dir}: --body: {unknown[0]!r} is not a robot of the run ({robots})")
-    cols = {r: table_columns(run_dir, "mocap", r) for r in robots if r in bodies}
-    t = next(iter(cols.values()))["t_capture"]
+    cols = {r: table_columns(run_dir, "mocap", r) for r in robots}
+    t = cols[robots[0]]["t_capture"]
+    for r in robots[1:]:
+        _same_times(run_dir, "mocap", r, robots[0], cols[r]["t_capture"], t)
     steps = np.diff(t)
     if len(t) < 2 or np.ptp(steps) > 1e-6 * float(np.mean(steps)):
         raise LabExportError(f"{run_dir}: mocap.parquet: exposures are not evenly spaced; a take needs a frame rate")
@@ -91,7 +93,13 @@ def write_motive_csv(run_dir: Path, path: Path, bodies: dict[str, str] | None = 
             row.append(f"{1000 * float(c['mean_error_m'][i]):.6f}")
         lines.append(",".join(row))
     path.write_text("\r\n".join(lines) + "\r\n")
-    return {r: bodies[r] for r in cols}
+    return {r: bodies[r] for r in robots}
+
+
+def _same_times(run_dir: Path, table: str, robot: str, first: str, t: np.ndarray, t_first: np.ndarray) -> None:
+    """A take's or a To Host File's rows are one time for every robot: refuse a robot logged at other times."""
+    if len(t) != len(t_first) or np.abs(t - t_first).max() > 1e-9:
+        raise LabExportError(f"{run_dir}: {table}.parquet: robot {robot!r} is logged at other times than {first!r}")
 
 
 def quarc_matrix(run_dir: Path, robot: str) -> tuple[np.ndarray, list[str]]:
@@ -111,10 +119,8 @@ def write_quarc_mat(run_dir: Path, path: Path) -> dict[str, dict[str, int]]:
         if time is None:
             time = matrix[0]
             blocks.append(time[None, :])
-        elif len(matrix[0]) != len(time) or np.abs(matrix[0] - time).max() > 1e-9:
-            raise LabExportError(
-                f"{run_dir}: motors.parquet: robot {robot!r} is logged at other times than {robots[0]!r}"
-            )
+        else:
+            _same_times(run_dir, "motors", robot, robots[0], matrix[0], time)
         first = sum(len(b) for b in blocks)
         rows[robot] = {f: first + j for j, f in enumerate(fields)}
         blocks.append(matrix[1:])

@@ -169,13 +169,15 @@ def run_scenario(
         if worker is not None:
             worker.cancel()
         raise
-    if worker is not None:
-        with phase(progress, "plots"):
-            worker.wait()
-    if video:  # imported here: OpenCV and the renderer cost seconds a run without a video never needs
-        from twin.outputs.video.render import RenderOptions, render_run
+    try:
+        if video:  # imported here: OpenCV and the renderer cost seconds a run without a video never needs
+            from twin.outputs.video.render import RenderOptions, render_run
 
-        render_run(run_dir, RenderOptions(), progress=None if progress is None else progress.label)
+            render_run(run_dir, RenderOptions(), progress=None if progress is None else progress.label)
+    finally:  # the plots are drawn meanwhile; a failed video still waits for them, failed plots keep the video
+        if worker is not None:
+            with phase(progress, "plots"):
+                worker.wait()
     return outcome
 
 

@@ -97,10 +97,7 @@ def _apply_calibration(raw: dict[str, Any], path: Path) -> dict[str, Any]:
     if not isinstance(ref, str):
         raise ScenarioError(f"{path}: calibration: value {_short(ref)}: expected the path of a calibration file")
     file = resolve_relative(ref, path)
-    try:
-        cal = yaml.safe_load(file.read_text(encoding="utf-8"))
-    except (OSError, yaml.YAMLError) as e:
-        raise ScenarioError(f"{path}: calibration: value {ref!r}: cannot be read ({e})") from None
+    cal = read_yaml(file, f"{path}: calibration: value {ref!r}")
     robots = cal.get("robots") if isinstance(cal, dict) else None
     if not isinstance(robots, dict):
         raise ScenarioError(f"{path}: calibration: value {ref!r}: no 'robots' mapping (a twin identify file)")
@@ -125,21 +122,27 @@ def scenario_dict(ref: str) -> dict[str, Any]:
     return _read_raw(scenario_path(ref), ())
 
 
+def read_yaml(file: Path, where: str) -> Any:
+    """The YAML document in ``file``; a file that is missing, unreadable, not UTF-8 or not YAML is a
+    ``ScenarioError`` of one line, ``where`` (the file, or the key that names it) first."""
+    try:
+        return yaml.safe_load(file.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ScenarioError(f"{where}: file not found") from None
+    except UnicodeDecodeError as e:
+        raise ScenarioError(f"{where}: not UTF-8 text (byte {e.start}: {e.object[e.start : e.start + 1]!r})") from None
+    except OSError as e:
+        raise ScenarioError(f"{where}: cannot be read ({e.strerror})") from None
+    except yaml.YAMLError as e:
+        raise ScenarioError(f"{where}: not valid YAML: {' '.join(str(e).split())}") from None
+    except RecursionError:
+        raise ScenarioError(f"{where}: not valid YAML: nested too deeply") from None
+
+
 def _read_raw(path: Path, chain: tuple[Path, ...]) -> dict[str, Any]:
     """The file's top-level keys; with ``base: <id or path>``, the base scenario's keys updated by this
     file's (top level only: a ``robots`` or ``faults`` given here replaces the base's whole list)."""
-    try:
-        raw = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ScenarioError(f"{path}: file not found") from None
-    except UnicodeDecodeError as e:
-        raise ScenarioError(f"{path}: not UTF-8 text (byte {e.start}: {e.object[e.start : e.start + 1]!r})") from None
-    except OSError as e:
-        raise ScenarioError(f"{path}: cannot be read ({e.strerror})") from None
-    except yaml.YAMLError as e:
-        raise ScenarioError(f"{path}: not valid YAML: {' '.join(str(e).split())}") from None
-    except RecursionError:
-        raise ScenarioError(f"{path}: not valid YAML: nested too deeply") from None
+    raw = read_yaml(path, str(path))
     if not isinstance(raw, dict):
         raise ScenarioError(f"{path}: (top level): value {_short(raw)}: expected a mapping of keys")
     if "base" not in raw:

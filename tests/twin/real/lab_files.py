@@ -34,6 +34,7 @@ from mcap_ros2.writer import Writer as Ros2Writer
 from scipy.spatial.transform import Rotation
 
 from twin.outputs.runlog import table_columns
+from twin.real.lab_export import quarc_matrix
 
 MOTIVE_SCALE = {"Meters": 1.0, "Millimeters": 1000.0}
 
@@ -180,15 +181,10 @@ def write_foxglove_json_poses(
 
 
 def quarc_robot_matrix(run_dir: Path, robot: str) -> tuple[np.ndarray, dict[str, int]]:
-    """The robot side's To Host File matrix at 100 Hz, and its rows: time, the held duties and terminal
-    volts (QUARC holds a sample's value from its time on, where the twin's ``motors.parquet`` logs the
-    value held over the period that ends at the sample: one sample earlier), armature currents and wheel
-    speeds (instantaneous)."""
-    m = table_columns(run_dir, "motors", robot)
-    held = ("duty_left", "duty_right", "volts_left", "volts_right")
-    instant = ("current_left", "current_right", "wheel_speed_left", "wheel_speed_right")
-    rows = [m["t"][:-1]] + [m[k][1:] for k in held] + [m[k][:-1] for k in instant]
-    return np.vstack(rows), {k: i + 1 for i, k in enumerate(held + instant)}
+    """The robot side's To Host File matrix as ``twin export --quarc-mat`` writes it
+    (``twin.real.lab_export.quarc_matrix``), and its rows (field → row)."""
+    matrix, fields = quarc_matrix(run_dir, robot)
+    return matrix, {f: i + 1 for i, f in enumerate(fields)}
 
 
 ROS2_MSGS = {

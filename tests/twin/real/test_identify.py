@@ -43,8 +43,10 @@ ACCURACY = {
     "battery_v": 1e-6,
     "battery_internal_resistance_ohm": 1e-6,
 }
-"""Relative error each value is recovered within on these takes (the campaign's RMS errors over 20 hidden
-robots are of the same order: docs/identify_coverage.md)."""
+"""Relative error each value is recovered within on these two takes (30 s, this worn robot): pins of seeds 11
+and 53, not a claim for any robot. On 40 hidden robots drawn at random (20 s takes, seeds 2021-2060) the mass
+came within 3 % on 23 (RMS 3.7-3.9 %, worst 8.7 %) and a wheel friction near 0 has no useful relative error;
+what holds there is the intervals' coverage (docs/identify_coverage.md)."""
 TUNED_SEED, UNTUNED_SEED = 11, 53
 """The pre-fit's pairing and the whole-robot fit's segments were chosen on seed 11's take (and the pre-fit
 checked on 23 and 37); seed 53's take was used by nothing but this acceptance."""

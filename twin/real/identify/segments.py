@@ -127,7 +127,8 @@ def run_segments(
     out = []
     grid = np.arange(max(t[0], th[0]) + 1.0, min(t[-1], th[-1]) - segment_s, segment_s) if starts is None else starts
     for start in grid:
-        if start + WARM_S + segment_s > min(t[-1], th[-1]):
+        # given starts are kept whatever the shift (a fit's residuals keep their length from one shift to the next)
+        if starts is None and start + WARM_S + segment_s > min(t[-1], th[-1]):
             continue
         i = int(np.searchsorted(t, start))
         t0 = float(t[i])

@@ -81,6 +81,7 @@ def add_parser(sub: Any) -> None:
 def run(args: argparse.Namespace) -> int:
     """``twin serve``: exit 0 when the run finished, 1 when it failed or could not bind, 2 on bad input."""
     overrides = {"seed": args.seed, "sensors": args.sensors, "duration_s": args.duration_s}
+    from twin.outputs.plots.worker import PlotError
     from twin.real.serve.served_run import DEFAULT_WATCHDOG_S, serve_scenario, with_external
     from twin.real.serve.server import ServeOptions
 
@@ -113,6 +114,9 @@ def run(args: argparse.Namespace) -> int:
     except ScenarioError as e:
         print(f"error: {e}", file=sys.stderr)
         return EXIT_INVALID
+    except PlotError as e:  # the run is over and its logs kept; only its plots failed
+        print(f"error: {scn.id}: {e}", file=sys.stderr)
+        return EXIT_FAILED
     except (OSError, RuntimeError) as e:  # a port in use, an address not on this machine, no foxglove-sdk
         print(f"error: {scn.id}: cannot serve on {args.host}: {e}", file=sys.stderr)
         return EXIT_FAILED

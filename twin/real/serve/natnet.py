@@ -208,7 +208,8 @@ class NatNetServer:
         self.clients: dict[tuple[str, int], Protocol] = {}
         self.requests: Counter[str] = Counter()
         self.frames_sent = 0
-        self._last: dict[Protocol, bytes] = {}
+        self._newest: tuple[int, Sequence[PoseSample]] | None = None  # the newest exposure's frame number, samples
+        self._encoded: dict[Protocol, bytes] = {}  # that frame in each protocol asked for so far
 
     def poll(self) -> None:
         """Answer every request waiting on the command socket."""
@@ -238,8 +239,8 @@ class NatNetServer:
         elif message_id == NAT_REQUEST_MODELDEF:
             self.command.sendto(model_definitions(self.names, self._protocol(addr)), addr)
             self.requests["modeldef"] += 1
-        elif message_id == NAT_REQUEST_FRAMEOFDATA and self._protocol(addr) in self._last:
-            self.command.sendto(self._last[self._protocol(addr)], addr)
+        elif message_id == NAT_REQUEST_FRAMEOFDATA and self._newest is not None:
+            self.command.sendto(self._frame(self._protocol(addr)), addr)
             self.requests["frame"] += 1
         elif message_id == NAT_DISCONNECT:
             self.clients.pop(addr, None)
@@ -250,15 +251,22 @@ class NatNetServer:
 
     def send(self, frame_number: int, samples: Sequence[PoseSample]) -> None:
         """Send one exposure's frame to the group, or to every registered client."""
-        self._last = {v: frame_of_data(frame_number, samples, self.up, v) for v in PROTOCOLS}
+        self._newest, self._encoded = (frame_number, samples), {}
         if self.group is not None:
-            self.data.sendto(self._last[self.stream_version], (self.group, self.ports.data_port))
+            self.data.sendto(self._frame(self.stream_version), (self.group, self.ports.data_port))
         for addr, version in list(self.clients.items()) if self.group is None else ():
             try:
-                self.data.sendto(self._last[version], addr)
+                self.data.sendto(self._frame(version), addr)
             except OSError:  # a client gone away (ICMP port unreachable): it must connect again
                 self.clients.pop(addr, None)
         self.frames_sent += 1
+
+    def _frame(self, version: Protocol) -> bytes:
+        """The newest exposure's NAT_FRAMEOFDATA in ``version``, encoded once, when first asked for."""
+        if version not in self._encoded:
+            assert self._newest is not None
+            self._encoded[version] = frame_of_data(*self._newest, self.up, version)
+        return self._encoded[version]
 
     def close(self) -> None:
         self.command.close()

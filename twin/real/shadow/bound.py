@@ -94,16 +94,16 @@ def speed_steps(twin: RobotTwin, duties: np.ndarray, battery_v: float) -> np.nda
 
 
 def intervals(fitted: dict[str, Any]) -> list[tuple[str, int | None, float]]:
-    """(key, wheel or None, σ) of every fitted value of a calibration's robot (σ = ci95/1.96)."""
+    """(key, wheel or None, σ) of every fitted value of a calibration's robot (σ = ci95/1.96); a value
+    ``twin identify`` judged not identifiable (not applied to the robot) or an interval that is not a finite
+    number is left out."""
     out: list[tuple[str, int | None, float]] = []
     for key, f in fitted.items():
         ci = f.get("ci95_segments", f.get("ci95"))
-        if ci is None:
+        if ci is None or f.get("identifiable") is False:
             continue
-        if isinstance(ci, list):
-            out += [(key, w, float(c) / 1.96) for w, c in enumerate(ci) if c]
-        elif ci:
-            out.append((key, None, float(ci) / 1.96))
+        widths = [(w, c) for w, c in enumerate(ci)] if isinstance(ci, list) else [(None, ci)]
+        out += [(key, w, float(c) / 1.96) for w, c in widths if c and math.isfinite(float(c))]
     return out
 
 
@@ -133,7 +133,13 @@ def calibration_term(
         try:
             hw = shifted(key, wheel, sigma)
         except ValueError:  # a value at its bound (a friction of 0): moved the other way
-            hw = shifted(key, wheel, -sigma)
+            try:
+                hw = shifted(key, wheel, -sigma)
+            except ValueError as e:
+                why = " ".join(str(e).split())
+                raise ValueError(
+                    f"{key}: a 95 % interval of ±{1.96 * sigma:.3g} leaves the value's range: {why}"
+                ) from None
         label = key if wheel is None else f"{key}.{('left', 'right')[wheel]}"
         parts[label] = float(np.hypot(*(end(hw) - base)))
     distance = float(np.hypot(*base))

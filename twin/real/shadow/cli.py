@@ -98,12 +98,13 @@ def _options(args: argparse.Namespace) -> tuple[Any, Any, Any]:
         if not args.calibration.is_file():
             raise ValueError(f"--calibration: value {str(args.calibration)!r}: no such file")
         overrides["calibration"] = str(args.calibration.resolve())
+    scn, path = load_scenario(args.scenario, overrides)  # a calibration file that cannot be applied: ScenarioError
+    if args.calibration is not None:
         cal = yaml.safe_load(args.calibration.read_text(encoding="utf-8"))
         robots = cal.get("robots") if isinstance(cal, dict) else None
         for name, body in (robots or {}).items():
             if isinstance(body, dict) and isinstance(body.get("fitted"), dict):
                 fitted[name] = body["fitted"]
-    scn, path = load_scenario(args.scenario, overrides)
     specs = [parse_proxy(p, args.host) for p in args.proxy]
     for p, spec in zip(args.proxy, specs):
         if spec.robot not in scn.robot_names:
@@ -147,7 +148,11 @@ def run(args: argparse.Namespace) -> int:
     except (ValueError, ScenarioError) as e:
         print(f"error: {e}", file=sys.stderr)
         return EXIT_INVALID
-    shadow = Shadow(scn, options)
+    try:
+        shadow = Shadow(scn, options)  # each robot's bound, from the calibration's intervals
+    except ValueError as e:
+        print(f"error: --calibration: value {str(options.calibration)!r}: {e}", file=sys.stderr)
+        return EXIT_INVALID
     try:
         shadow.open()
     except (ProxyError, NatNetError, OSError, RuntimeError) as e:

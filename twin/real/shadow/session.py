@@ -194,8 +194,6 @@ class Shadow:
                     self.engine.robots[name].history.add_pose(f.timestamp, b.x, b.y, b.yaw)
             if self.live is not None and t_arrival >= 0.0:  # a log time is unsigned
                 self.live.samples([replace(b, t_arrival=t_arrival) for b in f.bodies])
-        if frames and self._pending:
-            self._copies([])
 
     def _copies(self, copies: list[Copy], final: bool = False) -> None:
         """Log the copies and give them to the predictions, in order, each once its time is known."""
@@ -215,7 +213,8 @@ class Shadow:
                 self._forwarded[(robot, c.direction)] += 1
                 self._delays.append(c.delay_us)
             if values is None:
-                self._malformed[(robot, c.direction)] += not c.is_end
+                if not c.is_end:  # the robot's end of run is forwarded and logged, and is no malformed reply
+                    self._malformed[(robot, c.direction)] += 1
             elif math.isfinite(t):
                 self._use(t, robot, row, c.direction, values)
 
@@ -248,8 +247,8 @@ class Shadow:
                     self.live.prediction(row, self.engine.robots[row["robot"]].alarm.raised)
             for kind, fields in events:
                 self._event(kind, fields)
-            if newest_only or not rows:
-                return
+            if newest_only or not any(self.engine.due(r) for r in self.engine.robots.values()):
+                return  # (at the end: every prediction still due, run or counted unmeasured)
 
     def _event(self, kind: str, fields: dict[str, Any]) -> None:
         assert self.log is not None

@@ -107,7 +107,7 @@ def test_the_sdk_client_and_natnet_read_every_frame_at_100_hz(tmp_path: Path, se
     sdk = natnet_sdk_dir()
     args = [str(_lab_scenario(tmp_path)), "--external", "leader"]
     served = serve(*args, *(["--multicast", "--natnet-version", "4.1"] if multicast else []))
-    natnet = served.endpoints["natnet"]
+    natnet = served.ready["natnet"]
     assert natnet.get("multicast") == (GROUP if multicast else None)
     proc = _sdk(sdk, tmp_path / "sdk.json", natnet, multicast)
     client, frames = _natnet(natnet, multicast)

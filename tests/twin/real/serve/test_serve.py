@@ -222,7 +222,7 @@ def test_the_live_view_streams_every_optitrack_sample_to_a_foxglove_client(tmp_p
     served = serve(
         "ch3_sim1_infinity", "--external", "leader", "--clock", "lockstep", "--duration", "1", "--foxglove", "0"
     )
-    port = served.endpoints["foxglove"]["port"]
+    port = served.ready["foxglove"]["port"]
     with connect(f"ws://{HOST}:{port}", subprotocols=["foxglove.sdk.v1"], open_timeout=20) as ws:
         channels = {}
         while "/optitrack/leader" not in channels:

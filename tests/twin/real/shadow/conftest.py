@@ -6,8 +6,6 @@ ground station, and ``twin shadow`` between them."""
 from __future__ import annotations
 
 import json
-import selectors
-import signal
 import socket
 import subprocess
 import sys
@@ -17,6 +15,8 @@ from typing import Any
 
 import pytest
 import yaml
+
+from ..ready import Ready
 
 ROOT = Path(__file__).resolve().parents[4]
 HOST = "127.0.0.1"
@@ -37,31 +37,6 @@ def worn_lab(folder: Path, fault_at_s: float | None = None, seed: int = 0) -> Pa
     path = folder / f"worn_lab_{seed}_{fault_at_s}.yaml"
     path.write_text(yaml.safe_dump(raw, sort_keys=False))
     return path
-
-
-class Ready:
-    """A ``twin`` subprocess that prints one JSON ready line once listening."""
-
-    def __init__(self, args: list[str]) -> None:
-        self.proc = subprocess.Popen(
-            [sys.executable, "-m", "twin.cli", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
-        )
-        sel = selectors.DefaultSelector()
-        sel.register(self.proc.stdout, selectors.EVENT_READ)
-        if not sel.select(timeout=90):
-            self.proc.kill()
-            raise TimeoutError(f"{args[0]} printed nothing in 90 s: {self.proc.stderr.read()}")
-        line = self.proc.stdout.readline()
-        if not line.startswith("{"):
-            self.proc.wait(30)
-            raise RuntimeError(f"{args[0]}: {line}{self.proc.stderr.read()}")
-        self.ready: dict[str, Any] = json.loads(line)["ready"]
-
-    def finish(self, interrupt: bool = False, timeout_s: float = 120.0) -> tuple[int, str, str]:
-        if interrupt:
-            self.proc.send_signal(signal.SIGINT)
-        out, err = self.proc.communicate(timeout=timeout_s)
-        return self.proc.returncode, out, err
 
 
 def serve(scenario: Path, out: Path, duration_s: float) -> Ready:

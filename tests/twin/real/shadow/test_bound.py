@@ -66,7 +66,8 @@ def test_the_calibrated_horizon_error_is_rayleigh_with_the_propagated_sigma(tmp_
     )
     rows = _feed(run, ShadowEngine([robot], 1.0), robot)
     ratio = np.array([r["error_m"] / r["sigma_m"] for r in rows])
-    assert len(ratio) >= 60 and robot.counts["skipped"] == 0
+    # every prediction due was run or counted unmeasured (a dropout), and the run ones are the rows
+    assert len(ratio) >= 60 and robot.counts["run"] == len(rows) and robot.counts["unmeasured"] <= 0.05 * len(rows)
     # Rayleigh(1): median √(2 ln 2) = 1.18, P(> 3) = 1.1 %, P(> k = 4) = 0.03 %
     assert 0.8 < float(np.median(ratio)) < 1.8 and np.mean(ratio > 3.0) <= 0.05 and not robot.alarm.raised
     # the calibration's intervals move the reference drive's end by well under the capture's noise

@@ -3,14 +3,17 @@ opened (a port in use, no NatNet server, a server without the robot) exits 1; no
 
 from __future__ import annotations
 
+import math
 import socket
 from pathlib import Path
 
 import pytest
+import yaml
 
 from twin.cli import main
+from twin.real.shadow.bound import intervals
 
-from .conftest import HOST
+from .conftest import CALIBRATION, HOST
 
 BASE = ["shadow", "ch3_exp1_infinity", "--natnet", f"{HOST}:9", "--connect-timeout", "0.5"]
 
@@ -78,3 +81,33 @@ def test_a_server_that_does_not_stream_the_robot_exits_1(tmp_path: Path, capsys,
     args = ["shadow", "ch3_exp1_infinity", "--natnet", f"{HOST}:{motive.port}", "--proxy", "leader=0:127.0.0.1:9"]
     code, err = _refused(tmp_path, capsys, args)
     assert code == 1 and "streams no rigid body named 'leader' (it streams 'RaceQuad')" in err
+
+
+def test_a_calibration_that_is_not_yaml_exits_2(tmp_path: Path, capsys) -> None:
+    bad = tmp_path / "calibration.yaml"
+    bad.write_text("robots: [leader: {fitted: ")
+    code, err = _refused(tmp_path, capsys, BASE + ["--proxy", "leader=0:127.0.0.1:9", "--calibration", str(bad)])
+    assert code == 2 and str(bad) in err
+
+
+def test_a_calibration_interval_wider_than_the_values_range_exits_2_and_a_loose_one_is_left_out(
+    tmp_path: Path, capsys
+) -> None:
+    """A mass of 12.6 ± 40 kg cannot move one σ either way within the mass's range (≥ 5 kg, docs/parameters.md):
+    refused, naming the value; the same interval marked not identifiable (``twin identify``'s verdict, the value
+    not applied) or infinite is no term of the bound."""
+    cal = yaml.safe_load(CALIBRATION.read_text())
+    cal["robots"]["leader"]["fitted"]["mass_kg"].update(ci95=40.0, ci95_segments=40.0)
+    wide = tmp_path / "wide.yaml"
+    wide.write_text(yaml.safe_dump(cal))
+    code, err = _refused(tmp_path, capsys, BASE + ["--proxy", "leader=0:127.0.0.1:9", "--calibration", str(wide)])
+    assert code == 2 and "--calibration" in err and "mass_kg: a 95 % interval of ±40" in err
+    fitted = cal["robots"]["leader"]["fitted"]
+    assert "mass_kg" in {k for k, _, _ in intervals(fitted)} - {k for k, _, _ in intervals(_loose(fitted, False))}
+    assert "mass_kg" not in {k for k, _, _ in intervals(_loose(fitted, math.inf))}
+
+
+def _loose(fitted: dict, how: object) -> dict:
+    """``fitted`` with its mass not identifiable (``how`` False) or of an infinite interval."""
+    mass = dict(fitted["mass_kg"], **({"identifiable": False} if how is False else {"ci95_segments": how}))
+    return {**fitted, "mass_kg": mass}
