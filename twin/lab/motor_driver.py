@@ -168,11 +168,14 @@ class MotorDriver:
     def supply_v(self, duty: np.ndarray, current_a: np.ndarray | None) -> float:
         """The battery's terminal voltage [V] while the driver passes ``current_a`` (A, per motor) at
         ``duty``: E − R_int·Σ d_i·I_i (regeneration, d·I < 0, raises it)."""
+        return self._supply(self.applied_duty(np.asarray(duty, dtype=float)), current_a)
+
+    def _supply(self, applied: Sequence[float] | np.ndarray, current_a: np.ndarray | None) -> float:
+        """:meth:`supply_v` of duties already through :meth:`applied_duty`."""
         p = self.params
         if p.internal_resistance_ohm == 0.0 or current_a is None:
             return p.battery_v
-        d = self.applied_duty(np.asarray(duty, dtype=float))
-        return p.battery_v - p.internal_resistance_ohm * float(np.dot(d, current_a))
+        return p.battery_v - p.internal_resistance_ohm * float(np.dot(applied, current_a))
 
     def volts(self, duty: np.ndarray, t: float, current_a: np.ndarray | None = None) -> np.ndarray:
         """Terminal voltage of each motor (V), shape (2,), for a duty command at time ``t`` (s).
@@ -189,8 +192,9 @@ class MotorDriver:
         d = np.asarray(duty, dtype=float)
         if d.shape != (2,) or not all(map(math.isfinite, values := d.tolist())):
             raise ValueError(f"MotorDriver.volts: duty must be finite with shape (2,), got {duty!r}")
-        supply = self.supply_v(d, current_a)
-        e = [self._applied(v) * supply for v in values]  # Python floats: ``applied_duty``'s arithmetic, two numbers
+        applied = [self._applied(v) for v in values]  # Python floats: ``applied_duty``'s arithmetic, two numbers
+        supply = self._supply(applied, current_a)
+        e = [a * supply for a in applied]
         for f in self.faults:
             if not f.active(t):
                 continue

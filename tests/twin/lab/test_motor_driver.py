@@ -142,3 +142,18 @@ def test_invalid_use_rejected():
         healthy().volts(np.array([0.1, 0.2, 0.3]), 0.0)
     with pytest.raises(ValueError, match="finite"):
         healthy().volts(np.array([np.nan, 0.2]), 0.0)
+
+
+def test_the_per_motor_path_is_applied_duty_bit_for_bit_and_the_sag_follows_the_current():
+    """``volts`` works on two Python floats, ``supply_v`` and the shadow's predictor on arrays: the same
+    saturation, quantisation and deadband to the last bit, across the resolution's and the deadband's edges;
+    and the terminal volts are (E − R_int·Σ d·I)·d."""
+    p = MotorDriverParams(battery_v=12.0, duty_resolution=0.001, deadband_duty=0.02, internal_resistance_ohm=0.1)
+    drv = MotorDriver(p)
+    grid = np.concatenate([np.linspace(-1.2, 1.2, 2401), [0.0195, 0.0205, 0.0015, 0.0025, -0.0005, 0.9995]])
+    assert [drv._applied(float(v)) for v in grid] == drv.applied_duty(grid).tolist()
+    current = np.array([1.5, -0.5])
+    d = drv.applied_duty(np.array([0.4, 0.3]))
+    supply = 12.0 - 0.1 * float(d @ current)
+    assert drv.supply_v(np.array([0.4, 0.3]), current) == supply
+    assert drv.volts(np.array([0.4, 0.3]), 0.0, current).tolist() == (d * supply).tolist()

@@ -58,12 +58,12 @@ CONNECT_VERSION_OFFSET = 265
 Up = Literal["y", "z"]
 Protocol = tuple[int, int]
 
-_HEADER = struct.Struct("<HH")
+HEADER = struct.Struct("<HH")
 _BODY = struct.Struct("<I3f4ffH")
 
 
 def packet(message_id: int, payload: bytes) -> bytes:
-    return _HEADER.pack(message_id, len(payload)) + payload
+    return HEADER.pack(message_id, len(payload)) + payload
 
 
 def served_protocol(connect_payload: bytes) -> Protocol:
@@ -224,12 +224,12 @@ class NatNetServer:
         return self.stream_version if self.group is not None else self.clients.get(addr, (4, 0))
 
     def _answer(self, data: bytes, addr: tuple[str, int]) -> None:
-        if len(data) < _HEADER.size:
+        if len(data) < HEADER.size:
             self.requests["malformed"] += 1
             return
-        message_id = _HEADER.unpack_from(data)[0]
+        message_id = HEADER.unpack_from(data)[0]
         if message_id == NAT_CONNECT:
-            asked = served_protocol(data[_HEADER.size :])
+            asked = served_protocol(data[HEADER.size :])
             self.clients[addr] = self.stream_version if self.group is not None else asked
             self.command.sendto(server_info(self.ports.data_port, self._protocol(addr), self.group), addr)
             self.requests[f"connect {'.'.join(map(str, self._protocol(addr)))}"] += 1

@@ -13,16 +13,13 @@ import json
 import math
 import os
 import selectors
-import struct
 import subprocess
 import sys
 from dataclasses import asdict, dataclass
 from typing import Any
 
+from twin.real.serve.command_link import COMMAND, TELEMETRY
 from twin.real.shadow.proxy import DATAGRAM, RECORD, SUMMARY, TO_ROBOT, ProxySpec
-
-COMMAND = struct.Struct("<2d")
-TELEMETRY = struct.Struct("<6d")
 
 
 class ProxyError(RuntimeError):

@@ -30,18 +30,25 @@ import struct
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any
 
 from controllers.station.contract import PoseSample
+from twin.real.serve.natnet import (
+    HEADER,
+    NAT_CONNECT,
+    NAT_FRAMEOFDATA,
+    NAT_KEEPALIVE,
+    NAT_MODELDEF,
+    NAT_REQUEST_MODELDEF,
+    NAT_SERVERINFO,
+    Up,
+    packet,
+)
+from twin.real.shadow.proxy import SO_TIMESTAMPNS, TIMESPEC, timespec_ns
 
 KEEPALIVE_S = 1.0
-NAT_CONNECT, NAT_SERVERINFO, NAT_REQUEST_MODELDEF, NAT_MODELDEF, NAT_FRAMEOFDATA, NAT_KEEPALIVE = 0, 1, 4, 5, 7, 10
-_HEADER = struct.Struct("<HH")
 _CONNECTION = struct.Struct("<QHB4s")  # NatNet ≥ 3.0 server info tail: clock Hz, data port, multicast, group
 _INFO_HEAD = 256 + 4 + 4
-_SO_TIMESTAMPNS = getattr(socket, "SO_TIMESTAMPNS", 35)
-_TIMESPEC = struct.Struct("=qq")
-Up = Literal["y", "z"]
 
 
 class NatNetError(RuntimeError):
@@ -120,7 +127,7 @@ class NatNetSource:
             if reuse:
                 s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
             s.bind(addr)
-            s.setsockopt(socket.SOL_SOCKET, _SO_TIMESTAMPNS, 1)
+            s.setsockopt(socket.SOL_SOCKET, SO_TIMESTAMPNS, 1)
             s.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 22)
             s.setblocking(False)
         except OSError:
@@ -134,7 +141,7 @@ class NatNetSource:
     def _request(self, message_id: int, text: str = "") -> None:
         body = (text.encode() + b"\0") if message_id == NAT_CONNECT else b""
         try:
-            self.command.sendto(_HEADER.pack(message_id, len(body)) + body, self.server)
+            self.command.sendto(packet(message_id, body), self.server)
         except OSError as e:
             raise NatNetError(f"NatNet server {self.server[0]}:{self.server[1]}: {e.strerror or e}") from None
 
@@ -151,7 +158,7 @@ class NatNetSource:
                 continue
             finally:
                 self.command.setblocking(False)
-            if len(data) >= 4 and _HEADER.unpack_from(data)[0] == message_id:
+            if len(data) >= 4 and HEADER.unpack_from(data)[0] == message_id:
                 return data
         host, port = self.server
         raise NatNetError(f"--natnet: no NatNet server answered {what} at {host}:{port} within {timeout_s:g} s")
@@ -208,15 +215,19 @@ class NatNetSource:
         for sock in self.sockets():
             while True:
                 try:
-                    data, ancillary, _, _ = sock.recvmsg(1 << 16, socket.CMSG_SPACE(_TIMESPEC.size))
+                    data, ancillary, _, _ = sock.recvmsg(1 << 16, socket.CMSG_SPACE(TIMESPEC.size))
                 except (BlockingIOError, InterruptedError):
                     break
                 except OSError:
                     continue
-                if len(data) < 4 or _HEADER.unpack_from(data)[0] != NAT_FRAMEOFDATA:
+                if len(data) < 4 or HEADER.unpack_from(data)[0] != NAT_FRAMEOFDATA:
                     continue
                 arrival = next(
-                    (_ns(v) for level, kind, v in ancillary if level == socket.SOL_SOCKET and kind == _SO_TIMESTAMPNS),
+                    (
+                        timespec_ns(v)
+                        for level, kind, v in ancillary
+                        if level == socket.SOL_SOCKET and kind == SO_TIMESTAMPNS
+                    ),
                     time.time_ns(),
                 )
                 try:
@@ -247,8 +258,3 @@ class NatNetSource:
     def close(self) -> None:
         for s in self.sockets():
             s.close()
-
-
-def _ns(value: bytes) -> int:
-    sec, ns = _TIMESPEC.unpack_from(value)
-    return sec * 1_000_000_000 + ns

@@ -43,16 +43,23 @@ RECORD = struct.Struct("<BBHqqI")
 DATAGRAM, SUMMARY = 0, 1
 TO_ROBOT, TO_STATION = 0, 1
 DIRECTIONS = ("to_robot", "to_station")
-_SO_TIMESTAMPNS = getattr(socket, "SO_TIMESTAMPNS", 35)  # Linux <asm-generic/socket.h>
+SO_TIMESTAMPNS = getattr(socket, "SO_TIMESTAMPNS", 35)  # Linux <asm-generic/socket.h>
 _SO_RXQ_OVFL = getattr(socket, "SO_RXQ_OVFL", 40)
-_TIMESPEC = struct.Struct("=qq")
+TIMESPEC = struct.Struct("=qq")
+"""The kernel's receive time stamp (``SO_TIMESTAMPNS``'s ancillary data): struct timespec."""
 _RECEIVE_BUFFER_BYTES = 1 << 22
 _MAX_DATAGRAM = 65535
-_ANCILLARY = socket.CMSG_SPACE(_TIMESPEC.size) + socket.CMSG_SPACE(4)
+_ANCILLARY = socket.CMSG_SPACE(TIMESPEC.size) + socket.CMSG_SPACE(4)
 COUNTS = ("forwarded", "unroutable", "stranger", "send_failed", "kernel_dropped")
 PROXY_NICE = -10
 """The proxy's scheduling priority where it may raise it: on a loaded machine the 99th percentile of its
 delay falls from 1–8 ms to 0.1 ms (measured, ``docs/shadow.md``); elsewhere it runs at the default."""
+
+
+def timespec_ns(value: bytes) -> int:
+    """The time [ns, CLOCK_REALTIME] in a ``SO_TIMESTAMPNS`` ancillary item."""
+    sec, ns = TIMESPEC.unpack_from(value)
+    return sec * 1_000_000_000 + ns
 
 
 @dataclass(frozen=True)
@@ -107,7 +114,7 @@ def _socket(addr: tuple[str, int]) -> socket.socket:
         s.bind(addr)
         s.setblocking(False)
         s.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, _RECEIVE_BUFFER_BYTES)
-        s.setsockopt(socket.SOL_SOCKET, _SO_TIMESTAMPNS, 1)
+        s.setsockopt(socket.SOL_SOCKET, SO_TIMESTAMPNS, 1)
         s.setsockopt(socket.SOL_SOCKET, _SO_RXQ_OVFL, 1)
     except OSError:
         s.close()
@@ -150,9 +157,8 @@ class Proxy:
                 continue
             arrival = 0
             for level, kind, value in ancillary:
-                if level == socket.SOL_SOCKET and kind == _SO_TIMESTAMPNS and len(value) >= _TIMESPEC.size:
-                    sec, ns = _TIMESPEC.unpack_from(value)
-                    arrival = sec * 1_000_000_000 + ns
+                if level == socket.SOL_SOCKET and kind == SO_TIMESTAMPNS and len(value) >= TIMESPEC.size:
+                    arrival = timespec_ns(value)
                 elif level == socket.SOL_SOCKET and kind == _SO_RXQ_OVFL and len(value) >= 4:
                     counts["kernel_dropped"] = struct.unpack("=I", value[:4])[0]  # cumulative, per socket
             arrival = arrival or time.time_ns()
