@@ -115,9 +115,18 @@ def one_run(out: Path, r: dict[str, Any]) -> None:
         "--duration",
         str(duration),
     )
-    p.wait(60)
+    served = p.wait(60)
     sh.send_signal(signal.SIGINT)
     sh.communicate(timeout=120)
+    if served != 0 or sh.returncode != 0 or not _ran(out):  # a run that did not finish is no result
+        shutil.rmtree(out / "shadow", ignore_errors=True)
+        raise SystemExit(f"{out}: twin serve exited {served}, twin shadow {sh.returncode}: run it again")
+
+
+def _ran(run: Path) -> bool:
+    """Whether the served run and its shadow both finished (their metrics say ok, or the shadow's were written)."""
+    served, shadow = run / "served" / "lab" / "metrics.json", run / "shadow" / "ch3_exp1_infinity" / "metrics.json"
+    return served.is_file() and json.loads(served.read_text())["status"] == "ok" and shadow.is_file()
 
 
 def _rows(run: Path) -> list[dict[str, Any]]:
@@ -165,7 +174,7 @@ def figures(results: list[dict[str, Any]]) -> dict[str, Any]:
 
 
 def report(root: Path) -> dict[str, Any]:
-    runs = [(root / f"seed_{r['seed']}", r) for r in plan() if (root / f"seed_{r['seed']}" / "shadow").is_dir()]
+    runs = [(root / f"seed_{r['seed']}", r) for r in plan() if _ran(root / f"seed_{r['seed']}")]
     tuning = [(p, r) for p, r in runs if r["set"] == "tuning"]
     grid = []
     for k, window in itertools.product(GRID_K, GRID_WINDOW_S):
@@ -178,7 +187,9 @@ def report(root: Path) -> dict[str, Any]:
         )
         grid.append({"k": k, "window_s": window, "ok": ok, **f})
     chosen = min((g for g in grid if g["ok"]), key=lambda g: (g.get("delay_s_mean", 9.0), -g["k"]), default=None)
-    params = AlarmParams() if chosen is None else AlarmParams(k=chosen["k"], window_s=chosen["window_s"])
+    if chosen is None or not tuning:
+        raise SystemExit(f"{root}: no (k, window) of the grid passes the {len(tuning)} tuning runs: nothing chosen")
+    params = AlarmParams(k=chosen["k"], window_s=chosen["window_s"])
     accept = [(p, r) for p, r in runs if r["set"] == "acceptance"]
     errors = [m for p, _ in accept if (m := _median_error(p)) is not None]
     # model_mismatch: a threshold above every calibrated tuning run's first-seconds median e/σ, by 25 %

@@ -104,7 +104,7 @@ def _parser() -> argparse.ArgumentParser:
     bench.add_argument(
         "--repeats", type=int, default=3, metavar="N", help="rounds of each ratio's two sides (default 3)"
     )
-    for name in ("run", "render", "sweep", "bench", "identify", "gap"):
+    for name in ("sweep", "identify", "gap"):  # the commands whose libraries print (Ray, mujoco.sysid)
         sub.choices[name].add_argument(
             "--verbose", action="store_true", help="show the libraries' own output (e.g. solver iteration tables)"
         )

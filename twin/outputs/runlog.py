@@ -385,6 +385,12 @@ def table_columns(run_dir: Path, name: str, robot: str | None = None) -> dict[st
     return {c: v[rows] for c, v in columns.items()}
 
 
+def table_robots(run_dir: Path, name: str) -> list[str]:
+    """The robots a table of a run has rows of, in the order of their first rows (none: no such table)."""
+    columns = table_columns(run_dir, name)
+    return list(dict.fromkeys(columns["robot"].tolist())) if columns else []
+
+
 def numpy_column(column: pa.ChunkedArray) -> np.ndarray:
     """An Arrow column as ``to_numpy(zero_copy_only=False)`` gives it (numbers and bools as their dtype, strings
     as objects), read from its buffers for the null-free columns the logs hold (``to_numpy`` imports pandas

@@ -233,15 +233,14 @@ def _cmd_export(args: argparse.Namespace) -> int:
 
 
 def _cmd_identify(args: argparse.Namespace) -> int:
-    from twin.outputs.runlog import table_columns
+    from twin.outputs.runlog import table_robots
     from twin.real.identify import DEFAULT_PARAMS, IdentifyError, identify, write_calibration
 
     try:
         for run in args.runs:
             if not (run / "mocap.parquet").is_dir():
                 raise IdentifyError(f"{run}: not a run directory (no mocap.parquet)")
-        motors = table_columns(args.runs[0], "motors")
-        robots = args.robot or (list(dict.fromkeys(motors["robot"].tolist())) if motors else [])
+        robots = args.robot or table_robots(args.runs[0], "motors")
         if not robots:
             raise IdentifyError(f"{args.runs[0]}: no robot has a drive log (motors.parquet)")
         results = {}

@@ -33,7 +33,7 @@ from typing import Literal
 import numpy as np
 
 from controllers.numerics import wrap_angles
-from twin.outputs.runlog import read_events, table_columns
+from twin.outputs.runlog import read_events, table_columns, table_robots
 from twin.outputs.video.replay import latest_at
 from twin.real.timing import clock_offset
 
@@ -268,5 +268,4 @@ def compare_runs(
 
 
 def _robots(run_dir: Path) -> list[str]:
-    c = table_columns(run_dir, "truth")
-    return list(dict.fromkeys(c["robot"].tolist())) if c else []
+    return table_robots(run_dir, "truth")

@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 import scipy.io
 
-from twin.outputs.runlog import table_columns
+from twin.outputs.runlog import table_columns, table_robots
 
 HELD = ("duty_left", "duty_right", "volts_left", "volts_right")
 INSTANT = ("current_left", "current_right", "wheel_speed_left", "wheel_speed_right")
@@ -37,10 +37,10 @@ class LabExportError(ValueError):
 
 
 def _robots(run_dir: Path, table: str) -> list[str]:
-    cols = table_columns(run_dir, table)
-    if not cols:
+    robots = table_robots(run_dir, table)
+    if not robots:
         raise LabExportError(f"{run_dir}: no {table}.parquet to export")
-    return list(dict.fromkeys(cols["robot"].tolist()))
+    return robots
 
 
 def write_motive_csv(run_dir: Path, path: Path, bodies: dict[str, str] | None = None) -> dict[str, str]:

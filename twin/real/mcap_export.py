@@ -28,7 +28,7 @@ import numpy as np
 import yaml
 
 from controllers.reconfiguration.footprint import FOOTPRINT_HALF_WIDTH_M, FOOTPRINT_X_M
-from twin.outputs.runlog import read_events, table_columns
+from twin.outputs.runlog import read_events, table_columns, table_robots
 
 OBSTACLE_PERIOD_S = 0.1
 WARNING_EVENTS = {"fault_injected", "sensor_fault", "link_fault", "fault_detected", "collision", "watchdog_stop"}
@@ -73,7 +73,7 @@ def export_mcap(run_dir: Path, path: Path) -> dict[str, int]:
         raise ExportError(f"{run_dir}: not a run directory with logs (no truth.parquet)")
     if path.exists():
         raise ExportError(f"{path}: exists; choose a new file")
-    robots = list(dict.fromkeys(truth["robot"].tolist()))
+    robots = table_robots(run_dir, "truth")
     scenario = yaml.safe_load((run_dir / "scenario.yaml").read_text()) if (run_dir / "scenario.yaml").exists() else {}
     queue: list[tuple[int, int, Any, Any]] = []
     counts: dict[str, int] = {}

@@ -58,7 +58,8 @@ class ShadowOptions:
     connect_timeout_s: float = 10.0
     calibration: Path | None = None
     fitted: dict[str, dict[str, Any]] = field(default_factory=dict)
-    """The calibration's ``fitted`` values per robot (their intervals set the bound)."""
+    """The calibration's ``fitted`` values per robot (their intervals set the bound): a robot here is calibrated,
+    one not here runs the scenario's hardware."""
     alarm: AlarmParams = AlarmParams()
 
 
@@ -76,7 +77,7 @@ class Shadow:
             bound = BoundModel(mp.pos_noise_std_m, mp.yaw_noise_std_rad, 1.0 / mp.rate_hz, options.alarm.k, c, parts)
             twin = RobotTwin(hw, scn.arena, 1.0 / mp.rate_hz, scn.radio_params().delay_s)
             history = RobotHistory(scn.timing.control_period_s)
-            alarm = GapAlarm(spec.robot, options.alarm, calibrated=options.calibration is not None)
+            alarm = GapAlarm(spec.robot, options.alarm, calibrated=spec.robot in options.fitted)
             robots.append(RobotShadow(spec.robot, twin, history, bound, alarm))
         self.engine = ShadowEngine(robots, options.horizon_s, EVERY_S)
         self.proxy: ProxyProcess | None = None
@@ -270,7 +271,7 @@ class Shadow:
     def _advice(self, robot: str, ratio: float) -> str:
         what = (
             "the nominal robot of the scenario"
-            if self.options.calibration is None
+            if robot not in self.options.fitted
             else f"the robot calibrated in {self.options.calibration}"
         )
         return (
